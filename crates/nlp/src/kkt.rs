@@ -1,0 +1,404 @@
+//! Sparse KKT system: assembly, factorisation with inertia detection, solve.
+//!
+//! The matrix is the *reduced* primal-dual system of dimension `n + m`
+//!
+//! ```text
+//!   K = [ W + Σx + δw I        Jᵀ        ]
+//!       [      J         −(D + δc I)     ]
+//! ```
+//!
+//! where the constraint slacks (and, in elastic / restoration mode, the
+//! elastic variables) have been eliminated into the diagonal `D`.
+//! Only the upper triangle is stored, in compressed sparse column form, in
+//! the *original* variable order. The pattern always contains the full
+//! diagonal, so structurally zero diagonals never break the factorisation.
+//! The pattern, the scatter maps from the problem's Hessian/Jacobian triplets
+//! into the value array, the AMD ordering, the symbolic factorisation, the
+//! numeric factor storage and all scratch memory are created once in
+//! [`Kkt::new`]; [`Kkt::factorize`] and [`Kkt::solve`] never allocate.
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, supernodal, CholeskySymbolicParams, LdltRef, SymbolicCholesky,
+    SymbolicCholeskyRaw, SymmetricOrdering,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+
+use crate::SetupError;
+
+/// Outcome of a numeric factorisation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Inertia {
+    /// `n` positive and `m` negative pivots, none (numerically) zero.
+    Correct,
+    /// Wrong number of positive/negative pivots.
+    Wrong,
+    /// A zero, tiny or non-finite pivot was met (singular matrix).
+    Singular,
+}
+
+pub(crate) struct Kkt {
+    n: usize,
+    m: usize,
+    dim: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    /// Values of the matrix that was last factorised (with perturbations).
+    values: Vec<f64>,
+    /// Position of diagonal entry `k` in `values`.
+    diag: Vec<usize>,
+    /// Scatter map: Hessian triplet `k` → position in `values`.
+    hess_map: Vec<usize>,
+    /// Scatter map: Jacobian triplet `k` → position in `values`.
+    jac_map: Vec<usize>,
+    /// Masks: false when the triplet touches a fixed variable / free row.
+    hess_keep: Vec<bool>,
+    jac_keep: Vec<bool>,
+    /// Diagonal values before the δw/δc perturbations.
+    base_diag: Vec<f64>,
+    /// Perturbations in the current factorisation.
+    delta_w: f64,
+    delta_c: f64,
+    /// Part of `delta_c` that iterative refinement removes again.
+    static_c: f64,
+    symbolic: SymbolicCholesky<usize>,
+    l_values: Vec<f64>,
+    buf: MemBuffer,
+    res: Vec<f64>,
+    corr: Vec<f64>,
+    rhs0: Vec<f64>,
+    /// Number of numeric factorisations done so far.
+    pub factorizations: usize,
+    /// Number of (refined) solves done so far.
+    pub solves: usize,
+    factored: bool,
+}
+
+impl Kkt {
+    /// Builds pattern, scatter maps, ordering and symbolic factorisation.
+    pub fn new(
+        n: usize,
+        m: usize,
+        hess: &[(usize, usize)],
+        jac: &[(usize, usize)],
+    ) -> Result<Self, SetupError> {
+        let dim = n + m;
+        // Upper-triangle entries (row, col) with row <= col.
+        let mut entries: Vec<(usize, usize)> = Vec::with_capacity(hess.len() + jac.len() + dim);
+        for &(r, c) in hess {
+            if r >= n || c >= n {
+                return Err(SetupError::Structure(format!(
+                    "Hessian entry ({r}, {c}) out of range for {n} variables"
+                )));
+            }
+            entries.push((r.min(c), r.max(c)));
+        }
+        for &(r, c) in jac {
+            if r >= m || c >= n {
+                return Err(SetupError::Structure(format!(
+                    "Jacobian entry ({r}, {c}) out of range ({m} x {n})"
+                )));
+            }
+            entries.push((c, n + r));
+        }
+        for k in 0..dim {
+            entries.push((k, k));
+        }
+        // Sort by column, then row; deduplicate.
+        entries.sort_unstable_by_key(|&(r, c)| (c, r));
+        entries.dedup();
+        let nnz = entries.len();
+        let mut col_ptr = vec![0usize; dim + 1];
+        let mut row_idx = Vec::with_capacity(nnz);
+        for &(r, c) in &entries {
+            col_ptr[c + 1] += 1;
+            row_idx.push(r);
+        }
+        for k in 0..dim {
+            col_ptr[k + 1] += col_ptr[k];
+        }
+        let find = |r: usize, c: usize| -> usize {
+            let slice = &row_idx[col_ptr[c]..col_ptr[c + 1]];
+            col_ptr[c] + slice.binary_search(&r).expect("entry in pattern")
+        };
+        let hess_map: Vec<usize> = hess.iter().map(|&(r, c)| find(r.min(c), r.max(c))).collect();
+        let jac_map: Vec<usize> = jac.iter().map(|&(r, c)| find(c, n + r)).collect();
+        let diag: Vec<usize> = (0..dim).map(|k| find(k, k)).collect();
+
+        let sym = SymbolicSparseColMatRef::new_checked(dim, dim, &col_ptr, None, &row_idx);
+        let symbolic = factorize_symbolic_cholesky(
+            sym,
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| SetupError::Factorization(format!("{e:?}")))?;
+        let l_values = vec![0.0; symbolic.len_val()];
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        let buf = MemBuffer::try_new(req)
+            .map_err(|_| SetupError::Factorization("out of memory for scratch".into()))?;
+        Ok(Self {
+            n,
+            m,
+            dim,
+            values: vec![0.0; nnz],
+            col_ptr,
+            row_idx,
+            diag,
+            hess_keep: vec![true; hess.len()],
+            jac_keep: vec![true; jac.len()],
+            hess_map,
+            jac_map,
+            base_diag: vec![0.0; dim],
+            delta_w: 0.0,
+            delta_c: 0.0,
+            static_c: 0.0,
+            symbolic,
+            l_values,
+            buf,
+            res: vec![0.0; dim],
+            corr: vec![0.0; dim],
+            rhs0: vec![0.0; dim],
+            factorizations: 0,
+            solves: 0,
+            factored: false,
+        })
+    }
+
+    /// Number of stored entries of the upper triangle.
+    pub fn nnz(&self) -> usize {
+        self.values.len()
+    }
+
+    /// Number of entries in the L factor.
+    pub fn factor_nnz(&self) -> usize {
+        self.l_values.len()
+    }
+
+    /// Sets which Hessian/Jacobian triplets enter the matrix: triplets touching
+    /// fixed variables or free constraint rows are dropped (those rows and
+    /// columns become identity / −identity).
+    pub fn set_masks(
+        &mut self,
+        hess: &[(usize, usize)],
+        jac: &[(usize, usize)],
+        var_fixed: &[bool],
+        row_free: &[bool],
+    ) {
+        for (k, &(r, c)) in hess.iter().enumerate() {
+            self.hess_keep[k] = !var_fixed[r] && !var_fixed[c];
+        }
+        for (k, &(r, c)) in jac.iter().enumerate() {
+            self.jac_keep[k] = !var_fixed[c] && !row_free[r];
+        }
+    }
+
+    /// Assembles the unperturbed matrix: Hessian values (may be `None` for a
+    /// zero Hessian), Jacobian values, and the two diagonals (`diag_x` is added
+    /// to the (1,1) block, `diag_c` is the (2,2) block, usually negative).
+    pub fn assemble(
+        &mut self,
+        hess: Option<&[f64]>,
+        jac: &[f64],
+        diag_x: &[f64],
+        diag_c: &[f64],
+    ) {
+        self.values.iter_mut().for_each(|v| *v = 0.0);
+        if let Some(h) = hess {
+            for k in 0..h.len() {
+                if self.hess_keep[k] {
+                    self.values[self.hess_map[k]] += h[k];
+                }
+            }
+        }
+        for k in 0..jac.len() {
+            if self.jac_keep[k] {
+                self.values[self.jac_map[k]] += jac[k];
+            }
+        }
+        for j in 0..self.n {
+            self.values[self.diag[j]] += diag_x[j];
+        }
+        for i in 0..self.m {
+            self.values[self.diag[self.n + i]] += diag_c[i];
+        }
+        for k in 0..self.dim {
+            self.base_diag[k] = self.values[self.diag[k]];
+        }
+        self.delta_w = 0.0;
+        self.delta_c = 0.0;
+        self.factored = false;
+    }
+
+    /// Factorises `K + diag(δw I, −δc I)`; `static_c <= delta_c` is the part of
+    /// `δc` that iterative refinement treats as an error to be removed.
+    pub fn factorize(&mut self, delta_w: f64, delta_c: f64, static_c: f64) -> Inertia {
+        for j in 0..self.n {
+            self.values[self.diag[j]] = self.base_diag[j] + delta_w;
+        }
+        for i in 0..self.m {
+            let d = self.diag[self.n + i];
+            self.values[d] = self.base_diag[self.n + i] - delta_c;
+        }
+        self.delta_w = delta_w;
+        self.delta_c = delta_c;
+        self.static_c = static_c.min(delta_c);
+        self.factorizations += 1;
+        if self.values.iter().any(|v| !v.is_finite()) {
+            self.factored = false;
+            return Inertia::Singular;
+        }
+        let a = SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(
+                self.dim,
+                self.dim,
+                &self.col_ptr,
+                None,
+                &self.row_idx,
+            ),
+            &self.values,
+        );
+        let stack = MemStack::new(&mut self.buf);
+        let res = self.symbolic.factorize_numeric_ldlt(
+            &mut self.l_values,
+            a,
+            Side::Upper,
+            LdltRegularization::default(),
+            Par::Seq,
+            stack,
+            Default::default(),
+        );
+        if res.is_err() {
+            self.factored = false;
+            return Inertia::Singular;
+        }
+        self.factored = true;
+        let (pos, neg, zero) = self.pivot_signs();
+        if zero > 0 {
+            self.factored = false;
+            Inertia::Singular
+        } else if pos == self.n && neg == self.m {
+            Inertia::Correct
+        } else {
+            Inertia::Wrong
+        }
+    }
+
+    /// Counts positive, negative and (numerically) zero pivots of D.
+    fn pivot_signs(&self) -> (usize, usize, usize) {
+        let (mut pos, mut neg, mut zero) = (0usize, 0usize, 0usize);
+        let mut count = |d: f64| {
+            if !d.is_finite() || d.abs() < 1e-300 {
+                zero += 1;
+            } else if d > 0.0 {
+                pos += 1;
+            } else {
+                neg += 1;
+            }
+        };
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => {
+                let cp = s.col_ptr();
+                for k in 0..self.dim {
+                    count(self.l_values[cp[k]]);
+                }
+            }
+            SymbolicCholeskyRaw::Supernodal(s) => {
+                let l = supernodal::SupernodalLdltRef::new(s, &self.l_values);
+                for sn in 0..s.n_supernodes() {
+                    let v = l.supernode(sn).val();
+                    for j in 0..v.ncols() {
+                        count(v[(j, j)]);
+                    }
+                }
+            }
+        }
+        (pos, neg, zero)
+    }
+
+    /// y = K_true x, where K_true is the factorised matrix without the static
+    /// part of δc.
+    fn matvec(&self, x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for c in 0..self.dim {
+            let xc = x[c];
+            let mut acc = 0.0;
+            for p in self.col_ptr[c]..self.col_ptr[c + 1] {
+                let r = self.row_idx[p];
+                let v = self.values[p];
+                if r == c {
+                    acc += v * xc;
+                } else {
+                    y[r] += v * xc;
+                    acc += v * x[r];
+                }
+            }
+            y[c] += acc;
+        }
+        if self.static_c != 0.0 {
+            for i in self.n..self.dim {
+                y[i] += self.static_c * x[i];
+            }
+        }
+    }
+
+    fn raw_solve(&mut self, rhs: &mut [f64]) {
+        let ldlt = LdltRef::<usize, f64>::new(&self.symbolic, &self.l_values);
+        let stack = MemStack::new(&mut self.buf);
+        ldlt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(rhs, self.dim, 1),
+            Par::Seq,
+            stack,
+        );
+    }
+
+    /// Solves `K_true v = rhs` in place (with up to `refine` steps of
+    /// iterative refinement against the matrix without the static part of
+    /// δc). Returns the final relative residual.
+    pub fn solve(&mut self, rhs: &mut [f64], refine: usize) -> f64 {
+        debug_assert!(self.factored);
+        self.solves += 1;
+        let mut rhs0 = std::mem::take(&mut self.rhs0);
+        let mut res = std::mem::take(&mut self.res);
+        let mut corr = std::mem::take(&mut self.corr);
+        rhs0.copy_from_slice(rhs);
+        let bnorm = rhs0.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+        self.raw_solve(rhs);
+        let mut rel = f64::INFINITY;
+        for it in 0..=refine {
+            self.matvec(rhs, &mut res);
+            let mut rn = 0.0f64;
+            for k in 0..self.dim {
+                res[k] = rhs0[k] - res[k];
+                rn = rn.max(res[k].abs());
+            }
+            let new_rel = rn / bnorm;
+            if !(new_rel < rel) && it > 0 {
+                // Refinement stopped helping: undo the last correction.
+                for k in 0..self.dim {
+                    rhs[k] -= corr[k];
+                }
+                break;
+            }
+            rel = new_rel;
+            if rel <= 1e-14 || it == refine {
+                break;
+            }
+            corr.copy_from_slice(&res);
+            self.raw_solve(&mut corr);
+            for k in 0..self.dim {
+                rhs[k] += corr[k];
+            }
+        }
+        self.rhs0 = rhs0;
+        self.res = res;
+        self.corr = corr;
+        rel
+    }
+}

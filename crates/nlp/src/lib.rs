@@ -1,0 +1,3 @@
+//! horizon-nlp: the sparse NLP solver.
+pub mod problem;
+pub use problem::NlpProblem;

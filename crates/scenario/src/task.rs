@@ -1,0 +1,182 @@
+//! The validated, in-memory form of a scenario or experiment file.
+//! (Loading and checking live in `load.rs` and `precheck.rs`.)
+
+use horizon_arm::{Arm, ArmState, Joints, Obstacle, Point};
+
+/// Transcription methods (`[solver] method`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Method {
+    Trapezoidal,
+    HermiteSimpson,
+    Lgl,
+    Dmoc,
+}
+
+impl Method {
+    pub const ALL: [Method; 4] = [Method::Trapezoidal, Method::HermiteSimpson, Method::Lgl, Method::Dmoc];
+    /// The name used in files and on the command line.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Trapezoidal => "trapezoidal",
+            Method::HermiteSimpson => "hermite-simpson",
+            Method::Lgl => "lgl",
+            Method::Dmoc => "dmoc",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == s)
+    }
+}
+
+/// Time profile of the tip reference between `from` and `to`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Profile {
+    /// s(t) = t / T.
+    Linear,
+    /// s(t) = (1 − cos(π t / T)) / 2: starts and ends at rest (the thesis's).
+    Cosine,
+}
+
+/// The tip's reference path over the task duration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reference {
+    pub from: Point,
+    pub to: Point,
+    pub profile: Profile,
+}
+
+impl Reference {
+    /// Reference position at time t of a task of length `duration` (held outside [0, T]).
+    pub fn position(&self, t: f64, duration: f64) -> Point {
+        let x = (t / duration).clamp(0.0, 1.0);
+        let s = match self.profile {
+            Profile::Linear => x,
+            Profile::Cosine => 0.5 * (1.0 - (std::f64::consts::PI * x).cos()),
+        };
+        self.from + (self.to - self.from) * s
+    }
+}
+
+/// The boundary condition at the end: only the parts given are constrained.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Goal {
+    pub q: Option<Joints>,
+    pub qd: Option<Joints>,
+}
+
+/// What the arm must do.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Task {
+    /// Fixed final time (s) of the problem; for an experiment, the time by
+    /// which the goal should be reached.
+    pub duration: f64,
+    pub start: ArmState,
+    pub goal: Goal,
+    /// Torque weight W_u.
+    pub w_u: f64,
+    /// Workspace tracking weight W_e (0: none).
+    pub w_e: f64,
+    pub reference: Option<Reference>,
+}
+
+/// An obstacle, possibly moving along a piecewise-linear path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MovingObstacle {
+    /// Position at t = 0.
+    pub at: Point,
+    pub radius: f64,
+    /// Waypoints (t, position), times strictly increasing; held after the last.
+    /// Before the first waypoint the obstacle moves linearly from `at` (t = 0).
+    pub path: Vec<(f64, Point)>,
+}
+
+impl MovingObstacle {
+    /// Position at time t.
+    pub fn position(&self, t: f64) -> Point {
+        let mut t_prev = 0.0;
+        let mut p_prev = self.at;
+        for &(tk, pk) in &self.path {
+            if t < tk {
+                if tk <= t_prev {
+                    return pk;
+                }
+                let s = ((t - t_prev) / (tk - t_prev)).clamp(0.0, 1.0);
+                return p_prev + (pk - p_prev) * s;
+            }
+            t_prev = tk;
+            p_prev = pk;
+        }
+        p_prev
+    }
+    /// The obstacle as it is at time t.
+    pub fn at_time(&self, t: f64) -> Obstacle {
+        Obstacle { at: self.position(t), radius: self.radius }
+    }
+    /// Whether it moves at all.
+    pub fn is_static(&self) -> bool {
+        self.path.iter().all(|(_, p)| *p == self.at)
+    }
+}
+
+/// `[solver]`: defaults for the command line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolverSection {
+    pub method: Method,
+    pub nodes: usize,
+    pub tolerance: f64,
+    /// Extra clearance check points per interval; `None` means adaptive (the default).
+    pub clearance_points: Option<usize>,
+    /// Check clearance only at the nodes, as the thesis did.
+    pub nodes_only: bool,
+    pub max_iterations: usize,
+}
+
+impl Default for SolverSection {
+    fn default() -> Self {
+        SolverSection {
+            method: Method::Trapezoidal,
+            nodes: 16,
+            tolerance: 1e-6,
+            clearance_points: None,
+            nodes_only: false,
+            max_iterations: 500,
+        }
+    }
+}
+
+/// `[rhc]`: receding-horizon settings of an experiment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rhc {
+    /// Prediction horizon (s).
+    pub prediction: f64,
+    /// Control horizon (s): how long a plan stays valid at the controller.
+    pub control: f64,
+    pub nodes: usize,
+}
+
+/// `[run]`: how long an experiment runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Run {
+    pub duration: f64,
+}
+
+/// A loaded, validated scenario (or experiment, when `rhc` and `run` are set).
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    pub name: String,
+    /// The file it came from (for messages).
+    pub source: std::path::PathBuf,
+    pub arm: Arm,
+    pub task: Task,
+    pub obstacles: Vec<MovingObstacle>,
+    pub solver: SolverSection,
+    pub rhc: Option<Rhc>,
+    pub run: Option<Run>,
+}
+
+impl Scenario {
+    /// All obstacles as they are at time t.
+    pub fn obstacles_at(&self, t: f64) -> Vec<Obstacle> {
+        self.obstacles.iter().map(|o| o.at_time(t)).collect()
+    }
+}
