@@ -1,1 +1,672 @@
-//! horizon-rt
+//! # horizon-rt — the real-time plumbing of horizon's services
+//!
+//! * [`DeadlineLoop`]: a periodic loop on absolute `CLOCK_MONOTONIC`
+//!   deadlines. Each tick sleeps with `clock_nanosleep(TIMER_ABSTIME)` until
+//!   `spin_margin` before the deadline, then spins on the clock to the
+//!   deadline itself. Absolute deadlines never drift (a relative sleep adds the
+//!   compute time and the wake-up latency to every period); the short spin
+//!   hides the kernel's wake-up latency and timer slack, at the cost of
+//!   burning at most `spin_margin` of CPU per tick. 80 µs is the default: on
+//!   a stock (non-PREEMPT_RT) kernel the wake-up latency of a SCHED_FIFO
+//!   thread is typically 5-60 µs, so the spin absorbs most wake-ups while
+//!   costing < 10% of a 1 ms period.
+//! * [`OverrunPolicy`]: what happens when a tick's work ends after the next
+//!   deadline. `SkipMissed` (default) re-phases to the next deadline still in
+//!   the future and counts the ticks that were skipped: a controller must act
+//!   on the newest state, and a burst of back-to-back catch-up ticks would
+//!   only compute stale commands. `CatchUp` runs the missed ticks back to back
+//!   (for a simulation that must keep its tick count).
+//! * [`RtConfig`] / [`apply`] / [`RtReport`]: core pinning
+//!   (`sched_setaffinity`), `SCHED_FIFO` with a priority
+//!   (`sched_setscheduler`), `mlockall(MCL_CURRENT|MCL_FUTURE)`, stack
+//!   prefaulting and a 1 ns timer slack. Each can fail without root or
+//!   `CAP_SYS_NICE`/`CAP_IPC_LOCK`; the report says what was requested and what
+//!   was granted (read back from the kernel), and nothing aborts.
+//! * [`Latency`]: an HdrHistogram of nanoseconds with a fixed range
+//!   (1 ns … 60 s, 3 significant digits), allocated once at setup. Recording
+//!   clamps into the range and never allocates (tested with a counting
+//!   allocator in `tests/no_alloc.rs`), so it is safe inside the loop.
+//!   Percentiles and HdrHistogram interval logs are produced at the end, off
+//!   the critical path.
+//! * [`floor_loop`]: the same deadline loop doing nothing, to measure the
+//!   machine's own wake-up lateness floor in the same run.
+//! * [`shutdown`]: a SIGINT/SIGTERM flag (no `SA_RESTART`, so a sleeping loop
+//!   wakes up and sees it).
+
+use std::io::Write;
+use std::path::Path;
+
+use hdrhistogram::Histogram;
+use serde_json::{json, Value};
+
+pub use horizon_messages::monotonic_ns;
+
+/// 1 ms in ns.
+pub const MS: u64 = 1_000_000;
+/// 1 µs in ns.
+pub const US: u64 = 1_000;
+
+/// Sleeps until the absolute `CLOCK_MONOTONIC` time `deadline_ns` (returns
+/// early only if a signal arrives and [`shutdown::requested`] is set).
+pub fn sleep_until(deadline_ns: u64) {
+    let ts = libc::timespec {
+        tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
+        tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,
+    };
+    loop {
+        // SAFETY: valid timespec, null remainder is allowed with TIMER_ABSTIME.
+        let rc = unsafe {
+            libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, core::ptr::null_mut())
+        };
+        if rc == libc::EINTR && !shutdown::requested() {
+            continue;
+        }
+        return;
+    }
+}
+
+/// What to do when a tick's work ends after the next deadline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OverrunPolicy {
+    /// Re-phase to the next deadline in the future; the missed ticks are
+    /// skipped and counted (`LoopStats::skipped`).
+    SkipMissed,
+    /// Keep the schedule: missed ticks run back to back until caught up.
+    CatchUp,
+}
+
+impl OverrunPolicy {
+    pub fn name(&self) -> &'static str {
+        match self {
+            OverrunPolicy::SkipMissed => "skip-missed",
+            OverrunPolicy::CatchUp => "catch-up",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<OverrunPolicy> {
+        match s {
+            "skip-missed" | "skip" => Some(OverrunPolicy::SkipMissed),
+            "catch-up" | "catchup" => Some(OverrunPolicy::CatchUp),
+            _ => None,
+        }
+    }
+}
+
+/// A fixed-range latency histogram in ns. Allocated at construction; recording
+/// never allocates.
+pub struct Latency {
+    pub name: &'static str,
+    pub hist: Histogram<u64>,
+}
+
+impl Latency {
+    /// Highest trackable value: 60 s.
+    pub const HIGH_NS: u64 = 60_000_000_000;
+
+    pub fn new(name: &'static str) -> Latency {
+        Latency { name, hist: Histogram::new_with_bounds(1, Self::HIGH_NS, 3).expect("static bounds are valid") }
+    }
+    /// Records one value (clamped into range; never allocates).
+    #[inline]
+    pub fn record(&mut self, ns: u64) {
+        self.hist.saturating_record(ns);
+    }
+    /// Records `now − stamp` (0 if the stamp is in the future or missing).
+    #[inline]
+    pub fn record_since(&mut self, stamp_ns: u64, now_ns: u64) {
+        if stamp_ns != 0 {
+            self.record(now_ns.saturating_sub(stamp_ns));
+        }
+    }
+    pub fn count(&self) -> u64 {
+        self.hist.len()
+    }
+    /// `{count, p50, p99, p999, max, mean}` in µs.
+    pub fn summary_us(&self) -> Value {
+        let h = &self.hist;
+        if h.is_empty() {
+            return json!({ "count": 0 });
+        }
+        let us = |v: u64| (v as f64 / 1e3 * 1000.0).round() / 1000.0;
+        json!({
+            "count": h.len(),
+            "p50": us(h.value_at_quantile(0.50)),
+            "p99": us(h.value_at_quantile(0.99)),
+            "p999": us(h.value_at_quantile(0.999)),
+            "max": us(h.max()),
+            "mean": (h.mean() / 1e3 * 1000.0).round() / 1000.0,
+        })
+    }
+}
+
+/// Writes histograms as one HdrHistogram interval log (V2 + deflate, base64),
+/// one tagged interval per histogram, values in ns. `duration_s` is the run's
+/// length. Setup/teardown only (allocates, does I/O).
+pub fn write_hlog(path: &Path, duration_s: f64, hists: &[&Latency]) -> std::io::Result<()> {
+    use hdrhistogram::serialization::interval_log::{IntervalLogWriterBuilder, Tag};
+    use hdrhistogram::serialization::V2DeflateSerializer;
+    let mut file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut ser = V2DeflateSerializer::new();
+    let mut builder = IntervalLogWriterBuilder::new();
+    builder.add_comment("horizon latency histograms, values in ns");
+    let mut w = builder.begin_log_with(&mut file, &mut ser)?;
+    for l in hists {
+        w.write_histogram(
+            &l.hist,
+            std::time::Duration::ZERO,
+            std::time::Duration::from_secs_f64(duration_s.max(0.0)),
+            Tag::new(l.name),
+        )
+        .map_err(|e| std::io::Error::other(format!("{e:?}")))?;
+    }
+    drop(w);
+    file.flush()
+}
+
+/// Counters and histograms of a [`DeadlineLoop`].
+pub struct LoopStats {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Ticks whose work ended after the following deadline (deadline misses).
+    pub overruns: u64,
+    /// Ticks skipped by [`OverrunPolicy::SkipMissed`].
+    pub skipped: u64,
+    /// Wake-up lateness: woke − deadline.
+    pub lateness: Latency,
+    /// Compute time: end of work − wake-up.
+    pub compute: Latency,
+}
+
+impl LoopStats {
+    fn new() -> LoopStats {
+        LoopStats {
+            ticks: 0,
+            overruns: 0,
+            skipped: 0,
+            lateness: Latency::new("lateness"),
+            compute: Latency::new("compute"),
+        }
+    }
+    pub fn to_json(&self) -> Value {
+        json!({
+            "ticks": self.ticks,
+            "overruns": self.overruns,
+            "deadline_misses": self.overruns,
+            "skipped": self.skipped,
+            "lateness_us": self.lateness.summary_us(),
+            "compute_us": self.compute.summary_us(),
+        })
+    }
+}
+
+/// One tick of a [`DeadlineLoop`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tick {
+    /// 0-based index on the schedule (skipped ticks count).
+    pub index: u64,
+    /// The deadline this tick was released at.
+    pub deadline_ns: u64,
+    /// When it actually started.
+    pub woke_ns: u64,
+}
+
+/// A periodic loop on absolute deadlines (see the crate docs).
+pub struct DeadlineLoop {
+    period_ns: u64,
+    spin_margin_ns: u64,
+    policy: OverrunPolicy,
+    first_ns: u64,
+    next_ns: u64,
+    pub stats: LoopStats,
+}
+
+impl DeadlineLoop {
+    /// Default spin margin: 80 µs.
+    pub const DEFAULT_SPIN_NS: u64 = 80 * US;
+
+    /// A loop with `period_ns`, whose first deadline is `first_deadline_ns`.
+    /// Allocates its histograms here, never later.
+    pub fn new(period_ns: u64, spin_margin_ns: u64, policy: OverrunPolicy, first_deadline_ns: u64) -> DeadlineLoop {
+        assert!(period_ns > 0, "period must be > 0");
+        DeadlineLoop {
+            period_ns,
+            spin_margin_ns: spin_margin_ns.min(period_ns),
+            policy,
+            first_ns: first_deadline_ns,
+            next_ns: first_deadline_ns,
+            stats: LoopStats::new(),
+        }
+    }
+    pub fn period_ns(&self) -> u64 {
+        self.period_ns
+    }
+    pub fn policy(&self) -> OverrunPolicy {
+        self.policy
+    }
+    /// The next deadline.
+    pub fn next_deadline_ns(&self) -> u64 {
+        self.next_ns
+    }
+
+    /// Waits for the next deadline (sleep, then spin) and records the
+    /// wake-up lateness. Returns early (unrecorded tick) if shutdown was
+    /// requested during the sleep; check [`shutdown::requested`].
+    #[inline]
+    pub fn wait(&mut self) -> Tick {
+        let deadline = self.next_ns;
+        let wake = deadline.saturating_sub(self.spin_margin_ns);
+        if monotonic_ns() < wake {
+            sleep_until(wake);
+        }
+        let mut now = monotonic_ns();
+        while now < deadline {
+            if shutdown::requested() {
+                break;
+            }
+            core::hint::spin_loop();
+            now = monotonic_ns();
+        }
+        self.stats.lateness.record(now.saturating_sub(deadline));
+        Tick { index: (deadline - self.first_ns) / self.period_ns, deadline_ns: deadline, woke_ns: now }
+    }
+
+    /// Ends a tick: records its compute time, counts an overrun if the work
+    /// ended after the following deadline and applies the overrun policy.
+    /// Returns the number of ticks skipped.
+    #[inline]
+    pub fn finish(&mut self, tick: &Tick) -> u64 {
+        let now = monotonic_ns();
+        self.stats.ticks += 1;
+        self.stats.compute.record(now.saturating_sub(tick.woke_ns));
+        let mut next = tick.deadline_ns + self.period_ns;
+        let mut skipped = 0;
+        if now > next {
+            self.stats.overruns += 1;
+            if self.policy == OverrunPolicy::SkipMissed {
+                skipped = (now - next) / self.period_ns + 1;
+                next += skipped * self.period_ns;
+                self.stats.skipped += skipped;
+            }
+        }
+        self.next_ns = next;
+        skipped
+    }
+}
+
+/// Runs the bare deadline loop (no work) for `ticks` ticks and returns its
+/// wake-up lateness: the floor this machine, kernel and load allow.
+pub fn floor_loop(period_ns: u64, spin_margin_ns: u64, ticks: u64) -> LoopStats {
+    let mut lp = DeadlineLoop::new(period_ns, spin_margin_ns, OverrunPolicy::SkipMissed, monotonic_ns() + period_ns);
+    for _ in 0..ticks {
+        let t = lp.wait();
+        if shutdown::requested() {
+            break;
+        }
+        lp.finish(&t);
+    }
+    lp.stats
+}
+
+/// What a service asks of the OS for its real-time thread.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct RtConfig {
+    /// Pin the calling thread to this CPU.
+    pub core: Option<usize>,
+    /// SCHED_FIFO with this priority (1-99).
+    pub priority: Option<i32>,
+    /// mlockall(MCL_CURRENT | MCL_FUTURE).
+    pub lock_memory: bool,
+    /// Bytes of stack to touch so that they are resident (0: none).
+    pub prefault_stack: usize,
+}
+
+/// One requested item and what the kernel granted.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grant {
+    pub requested: Value,
+    pub granted: bool,
+    /// What the kernel reports now (e.g. the affinity mask) or the error.
+    pub detail: String,
+}
+
+impl Grant {
+    fn not_requested() -> Grant {
+        Grant { requested: Value::Null, granted: false, detail: "not requested".into() }
+    }
+    fn to_json(&self) -> Value {
+        json!({ "requested": self.requested, "granted": self.granted, "detail": self.detail })
+    }
+}
+
+/// What was requested and what was granted. Never a reason to abort.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RtReport {
+    pub euid: u32,
+    pub cpus_online: usize,
+    pub affinity: Grant,
+    pub sched_fifo: Grant,
+    pub mlockall: Grant,
+    pub timer_slack: Grant,
+    pub prefault_stack: Grant,
+}
+
+impl RtReport {
+    pub fn to_json(&self) -> Value {
+        json!({
+            "euid": self.euid,
+            "cpus_online": self.cpus_online,
+            "affinity": self.affinity.to_json(),
+            "sched_fifo": self.sched_fifo.to_json(),
+            "mlockall": self.mlockall.to_json(),
+            "timer_slack": self.timer_slack.to_json(),
+            "prefault_stack": self.prefault_stack.to_json(),
+        })
+    }
+    /// Whether everything requested was granted.
+    pub fn all_granted(&self) -> bool {
+        [&self.affinity, &self.sched_fifo, &self.mlockall, &self.timer_slack, &self.prefault_stack]
+            .iter()
+            .all(|g| g.requested.is_null() || g.granted)
+    }
+}
+
+fn errno_string() -> String {
+    std::io::Error::last_os_error().to_string()
+}
+
+/// The CPUs the calling thread may run on.
+pub fn current_affinity() -> Vec<usize> {
+    // SAFETY: cpu_set_t is plain data; sched_getaffinity fills it.
+    unsafe {
+        let mut set: libc::cpu_set_t = core::mem::zeroed();
+        if libc::sched_getaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
+            return Vec::new();
+        }
+        (0..libc::CPU_SETSIZE as usize).filter(|&c| libc::CPU_ISSET(c, &set)).collect()
+    }
+}
+
+/// The calling thread's scheduling policy name and priority.
+pub fn current_scheduler() -> (String, i32) {
+    // SAFETY: plain syscalls on the calling thread.
+    unsafe {
+        let policy = libc::sched_getscheduler(0);
+        let mut p: libc::sched_param = core::mem::zeroed();
+        libc::sched_getparam(0, &mut p);
+        let name = match policy {
+            libc::SCHED_OTHER => "SCHED_OTHER",
+            libc::SCHED_FIFO => "SCHED_FIFO",
+            libc::SCHED_RR => "SCHED_RR",
+            libc::SCHED_BATCH => "SCHED_BATCH",
+            libc::SCHED_IDLE => "SCHED_IDLE",
+            _ => "other",
+        };
+        (name.to_string(), p.sched_priority)
+    }
+}
+
+#[inline(never)]
+fn touch_stack(bytes: usize) {
+    const CHUNK: usize = 16 * 1024;
+    fn rec(left: usize) {
+        let mut buf = [0u8; CHUNK];
+        // SAFETY: volatile write to a local buffer so it is not optimised out.
+        unsafe { core::ptr::write_volatile(buf.as_mut_ptr(), 1) };
+        if left > CHUNK {
+            rec(left - CHUNK);
+        }
+        core::hint::black_box(&buf);
+    }
+    rec(bytes)
+}
+
+/// Applies `cfg` to the calling thread and reports what was granted.
+pub fn apply(cfg: &RtConfig) -> RtReport {
+    // SAFETY: plain syscalls; every pointer passed is to a valid local.
+    let euid = unsafe { libc::geteuid() };
+    let cpus_online = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) }.max(1) as usize;
+
+    let affinity = match cfg.core {
+        None => Grant { detail: format!("not requested; allowed {:?}", current_affinity()), ..Grant::not_requested() },
+        Some(core) => {
+            let rc = unsafe {
+                let mut set: libc::cpu_set_t = core::mem::zeroed();
+                libc::CPU_SET(core, &mut set);
+                libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set)
+            };
+            let now = current_affinity();
+            let granted = rc == 0 && now == vec![core];
+            let detail = if rc == 0 { format!("allowed cpus {now:?}") } else { format!("{} (allowed {now:?})", errno_string()) };
+            Grant { requested: json!(core), granted, detail }
+        }
+    };
+
+    let sched_fifo = match cfg.priority {
+        None => {
+            let (p, prio) = current_scheduler();
+            Grant { detail: format!("not requested; running {p} {prio}"), ..Grant::not_requested() }
+        }
+        Some(prio) => {
+            let rc = unsafe {
+                let p = libc::sched_param { sched_priority: prio };
+                libc::sched_setscheduler(0, libc::SCHED_FIFO, &p)
+            };
+            let err = if rc != 0 { Some(errno_string()) } else { None };
+            let (p, got) = current_scheduler();
+            let granted = p == "SCHED_FIFO" && got == prio;
+            let detail = match err {
+                Some(e) => format!("{e} (running {p} {got})"),
+                None => format!("running {p} {got}"),
+            };
+            Grant { requested: json!(prio), granted, detail }
+        }
+    };
+
+    let mlockall = if cfg.lock_memory {
+        let rc = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
+        if rc == 0 {
+            Grant { requested: json!(true), granted: true, detail: "MCL_CURRENT|MCL_FUTURE".into() }
+        } else {
+            Grant { requested: json!(true), granted: false, detail: errno_string() }
+        }
+    } else {
+        Grant::not_requested()
+    };
+
+    // A normal thread's sleeps may be deferred by up to its timer slack
+    // (50 µs by default); SCHED_FIFO threads have none, others ask for 1 ns.
+    let timer_slack = {
+        let rc = unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) };
+        let now = unsafe { libc::prctl(libc::PR_GET_TIMERSLACK, 0, 0, 0, 0) };
+        Grant { requested: json!(1), granted: rc == 0 && now == 1, detail: format!("timer slack {now} ns") }
+    };
+
+    let prefault_stack = if cfg.prefault_stack > 0 {
+        touch_stack(cfg.prefault_stack);
+        Grant { requested: json!(cfg.prefault_stack), granted: true, detail: "touched".into() }
+    } else {
+        Grant::not_requested()
+    };
+
+    RtReport { euid, cpus_online, affinity, sched_fifo, mlockall, timer_slack, prefault_stack }
+}
+
+/// A SIGINT/SIGTERM flag.
+pub mod shutdown {
+    use core::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+
+    static REQUESTED: AtomicBool = AtomicBool::new(false);
+    static SIGNAL: AtomicI32 = AtomicI32::new(0);
+
+    extern "C" fn on_signal(sig: libc::c_int) {
+        SIGNAL.store(sig, Ordering::SeqCst);
+        REQUESTED.store(true, Ordering::SeqCst);
+    }
+
+    /// Installs the handler for SIGINT and SIGTERM (without SA_RESTART, so a
+    /// blocking sleep returns with EINTR and the loop sees the flag).
+    pub fn install() {
+        // SAFETY: the handler only stores to atomics (async-signal-safe).
+        unsafe {
+            let mut sa: libc::sigaction = core::mem::zeroed();
+            sa.sa_sigaction = on_signal as *const () as libc::sighandler_t;
+            sa.sa_flags = 0;
+            libc::sigemptyset(&mut sa.sa_mask);
+            libc::sigaction(libc::SIGINT, &sa, core::ptr::null_mut());
+            libc::sigaction(libc::SIGTERM, &sa, core::ptr::null_mut());
+        }
+    }
+    /// Whether a termination signal has arrived (or [`request`] was called).
+    #[inline]
+    pub fn requested() -> bool {
+        REQUESTED.load(Ordering::Relaxed)
+    }
+    /// The signal number received (0: none).
+    pub fn signal() -> i32 {
+        SIGNAL.load(Ordering::Relaxed)
+    }
+    /// Requests shutdown from inside the process.
+    pub fn request() {
+        REQUESTED.store(true, Ordering::SeqCst);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn skip_missed_rephases_and_counts() {
+        let p = MS;
+        let mut lp = DeadlineLoop::new(p, 50 * US, OverrunPolicy::SkipMissed, monotonic_ns() + p);
+        let t = lp.wait();
+        assert!(t.woke_ns >= t.deadline_ns);
+        // Work for 3.5 periods: the next three deadlines are missed.
+        while monotonic_ns() < t.deadline_ns + 3 * p + p / 2 {}
+        let skipped = lp.finish(&t);
+        assert!(skipped >= 3, "skipped {skipped}");
+        assert_eq!(lp.stats.overruns, 1);
+        assert!(lp.next_deadline_ns() > monotonic_ns());
+        assert_eq!((lp.next_deadline_ns() - t.deadline_ns) % p, 0, "stays on the grid");
+    }
+
+    #[test]
+    fn catch_up_keeps_the_schedule() {
+        let p = MS;
+        let mut lp = DeadlineLoop::new(p, 50 * US, OverrunPolicy::CatchUp, monotonic_ns() + p);
+        let t = lp.wait();
+        while monotonic_ns() < t.deadline_ns + 2 * p + p / 2 {}
+        assert_eq!(lp.finish(&t), 0);
+        assert_eq!(lp.next_deadline_ns(), t.deadline_ns + p);
+        let t2 = lp.wait();
+        assert_eq!(t2.index, t.index + 1);
+        assert_eq!(lp.stats.skipped, 0);
+    }
+
+    #[test]
+    fn floor_loop_runs_every_tick() {
+        let s = floor_loop(MS, 50 * US, 50);
+        assert!(s.ticks >= 1 && s.ticks <= 50);
+        assert_eq!(s.lateness.count(), s.ticks);
+    }
+
+    #[test]
+    fn report_never_aborts() {
+        // Request things that may or may not be granted here; it must not panic.
+        let r = apply(&RtConfig { core: Some(0), priority: None, lock_memory: false, prefault_stack: 64 * 1024 });
+        let j = r.to_json();
+        assert!(j["affinity"]["detail"].is_string());
+        assert!(r.prefault_stack.granted);
+    }
+
+    #[test]
+    fn hlog_round_trips() {
+        use hdrhistogram::serialization::interval_log::{IntervalLogIterator, LogEntry};
+        let mut a = Latency::new("hop_state");
+        for v in [1_000u64, 2_000, 3_000] {
+            a.record(v);
+        }
+        let dir = std::env::temp_dir().join(format!("horizon-rt-hlog-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("x.hlog");
+        write_hlog(&path, 1.0, &[&a]).unwrap();
+        let text = std::fs::read(&path).unwrap();
+        let n = IntervalLogIterator::new(&text)
+            .filter(|e| matches!(e, Ok(LogEntry::Interval(h)) if h.tag().map(|t| t.as_str()) == Some("hop_state")))
+            .count();
+        assert_eq!(n, 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+/// Command-line arguments every service takes (flatten into a clap parser).
+pub mod cli {
+    use super::*;
+
+    #[derive(clap::Args, Debug, Clone)]
+    pub struct CommonArgs {
+        /// Experiment: a TOML file, or `builtin:safe`.
+        #[arg(long, default_value = "builtin:safe")]
+        pub experiment: String,
+        /// Run id: the namespace of this run's services (`horizon/<id>/…`).
+        #[arg(long, default_value = "default")]
+        pub run_id: String,
+        /// Run length (s) after the epoch; default: the experiment's `[run] duration`.
+        #[arg(long)]
+        pub duration: Option<f64>,
+        /// CLOCK_MONOTONIC ns of run time 0, shared by every service of a run;
+        /// default: 200 ms after this process starts.
+        #[arg(long)]
+        pub epoch_ns: Option<u64>,
+        /// Pin the loop thread to this CPU.
+        #[arg(long)]
+        pub core: Option<usize>,
+        /// SCHED_FIFO priority (1-99) of the loop thread.
+        #[arg(long)]
+        pub priority: Option<i32>,
+        /// mlockall(MCL_CURRENT|MCL_FUTURE).
+        #[arg(long)]
+        pub lock_memory: bool,
+        /// Spin margin before each deadline (µs).
+        #[arg(long, default_value_t = 80)]
+        pub spin_us: u64,
+        /// Overrun policy: skip-missed | catch-up.
+        #[arg(long, default_value = "skip-missed")]
+        pub overrun: String,
+        /// Directory for histograms (HdrHistogram log), CSV and the JSON summary.
+        #[arg(long)]
+        pub out: Option<std::path::PathBuf>,
+    }
+
+    impl CommonArgs {
+        pub fn rt_config(&self) -> RtConfig {
+            RtConfig { core: self.core, priority: self.priority, lock_memory: self.lock_memory, prefault_stack: 256 * 1024 }
+        }
+        pub fn epoch(&self, start_ns: u64) -> u64 {
+            self.epoch_ns.unwrap_or(start_ns + 200 * MS)
+        }
+        pub fn policy(&self) -> Result<OverrunPolicy, String> {
+            OverrunPolicy::from_name(&self.overrun).ok_or_else(|| format!("--overrun: expected skip-missed or catch-up, got {:?}", self.overrun))
+        }
+        /// The run length: `--duration`, else the experiment's, else `fallback`.
+        pub fn run_duration(&self, experiment: Option<f64>, fallback: f64) -> f64 {
+            self.duration.or(experiment).unwrap_or(fallback)
+        }
+    }
+
+    /// Prints the one-line JSON summary on stdout and, with `--out`, writes it
+    /// to `<out>/<service>.json`.
+    pub fn emit_summary(service: &str, out: Option<&Path>, summary: &Value) {
+        let line = summary.to_string();
+        println!("{line}");
+        if let Some(dir) = out {
+            let _ = std::fs::create_dir_all(dir);
+            let _ = std::fs::write(dir.join(format!("{service}.json")), format!("{line}\n"));
+        }
+    }
+
+    /// Reports a fatal setup error on stderr and exits non-zero.
+    pub fn fail(service: &str, msg: impl std::fmt::Display) -> ! {
+        eprintln!("horizon-{service}: {msg}");
+        std::process::exit(2)
+    }
+}

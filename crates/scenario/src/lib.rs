@@ -1,3 +1,27 @@
-//! horizon-scenario: arm, scenario and experiment files.
+//! # horizon-scenario — arm, scenario and experiment files
+//!
+//! * [`load`] / [`load_full`]: a scenario or experiment TOML file (DESIGN.md §5)
+//!   → a validated [`Scenario`]; [`load_arm`]: an arm file → [`horizon_arm::Arm`].
+//!   Unknown keys are errors; every [`LoadError`] names the file, the key
+//!   path and what was expected.
+//! * [`precheck`]: impossible problems (start in collision, goal out of reach,
+//!   boundary conditions outside the limits, …) as [`PrecheckError`]s, before
+//!   any solve.
+//!
+//! ```no_run
+//! let s = horizon_scenario::load("data/scenarios/s1.toml")?;
+//! if let Err(problems) = horizon_scenario::precheck(&s) {
+//!     for p in problems { eprintln!("{}: {p}", s.source.display()); }
+//! }
+//! # Ok::<(), horizon_scenario::LoadError>(())
+//! ```
+pub mod error;
+pub mod load;
+pub mod precheck;
+mod raw;
 pub mod task;
+
+pub use error::LoadError;
+pub use load::{load, load_arm, load_arm_named, load_full, load_str, sniff, FileKind, Loaded};
+pub use precheck::{precheck, precheck_all, warnings, Boundary, PrecheckError, Quantity};
 pub use task::*;

@@ -1,0 +1,103 @@
+//! The control law must not touch the heap after setup: a counting global
+//! allocator is armed while the controller ticks with horizons arriving,
+//! being accepted, rejected for every reason, expiring and braking.
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use horizon_arm::{Arm, ArmState, Ellipse, Integrator, Joints, Limits, Link};
+use horizon_controller::{plan, Controller, ControllerConfig, Law, Reject};
+use horizon_messages::{status, Horizon};
+
+struct Counting;
+static ARMED: AtomicBool = AtomicBool::new(false);
+static ALLOCS: AtomicU64 = AtomicU64::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        if ARMED.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
+        if ARMED.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc_zeroed(l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        if ARMED.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+#[global_allocator]
+static A: Counting = Counting;
+
+fn arm() -> Arm {
+    let l = |length, mass, inertia, com, tau| Link {
+        length,
+        mass,
+        inertia,
+        com,
+        ellipse: Ellipse { center: length / 2.0, a: length / 2.0, b: 0.05 },
+        q: Limits::new(-3.2, 3.2),
+        qd: Limits::new(-10.0, 10.0),
+        tau: Limits::new(-tau, tau),
+    };
+    Arm::new(&[l(0.32, 9.244, 0.2097, 0.16, 30.0), l(0.21, 3.529, 0.0206, 0.046, 6.0)], 9.81).unwrap()
+}
+
+#[test]
+fn control_law_ticks_without_allocating() {
+    const MS: u64 = 1_000_000;
+    for law in [Law::Joint, Law::Workspace] {
+        let arm = arm();
+        let mut c = Controller::new(arm.clone(), ControllerConfig { law, plan_acceleration: true, ..Default::default() });
+        let integ = Integrator::new(4);
+        let from = Joints::from_column_slice(&[0.0, 1.0, 0., 0., 0., 0., 0., 0.]);
+        let to = Joints::from_column_slice(&[0.6, 0.4, 0., 0., 0., 0., 0., 0.]);
+        let t0 = 1_000 * MS;
+        let mut s = ArmState::new(from, Joints::zeros());
+        // Setup: every buffer is made here.
+        let mut h = Horizon::boxed_zeroed();
+        let mut bad = Horizon::boxed_zeroed();
+        ALLOCS.store(0, Ordering::SeqCst);
+        ARMED.store(true, Ordering::SeqCst);
+        for k in 0..4000u64 {
+            let now = t0 + k * MS;
+            if k % 50 == 0 && k < 1500 {
+                // A valid window of the move.
+                plan::fill_move(&mut h, &arm, k + 1, t0, (now - t0) as f64 * 1e-9, &from, &to, 1.2, 0.6, 16);
+                let _ = c.offer(&h, &s.q, &s.qd, now);
+            }
+            if k % 50 == 25 {
+                // Every rejection reason in turn.
+                plan::fill_move(&mut bad, &arm, k + 1, t0, (now - t0) as f64 * 1e-9, &from, &to, 1.2, 0.6, 16);
+                match (k / 50) % 5 {
+                    0 => bad.status = status::INFEASIBLE,
+                    1 => bad.valid_until_ns = now - 1,
+                    2 => bad.q[0][0] += 1.0,
+                    3 => bad.tau[2][1] = f64::INFINITY,
+                    _ => bad.nodes = 0,
+                }
+                let _ = c.offer(&bad, &s.q, &s.qd, now);
+            }
+            let out = c.tick(&s.q, &s.qd, now);
+            s = integ.step(&arm, &s, &out.tau, 1e-3);
+        }
+        let _ = c.no_state(Some(&s.q));
+        ARMED.store(false, Ordering::SeqCst);
+        assert_eq!(ALLOCS.load(Ordering::SeqCst), 0, "{law:?}: heap allocations in the control loop");
+        let k = c.counters;
+        assert!(k.accepted > 10, "{k:?}");
+        for r in [Reject::Status, Reject::Stale, Reject::FarState, Reject::NonFinite, Reject::BadNodes] {
+            assert!(k.rejected(r) > 0, "{law:?} {r:?}: {k:?}");
+        }
+        assert!(k.tracking_ticks > 0 && k.holding_ticks > 0, "{k:?}");
+    }
+}

@@ -1,0 +1,1047 @@
+//! The primal-dual interior-point algorithm: setup, main loop, barrier
+//! update, KKT assembly and search direction.
+//!
+//! The line search lives in [`crate::linesearch`], the feasibility restoration
+//! phase in [`crate::restoration`], the elastic-mode helpers in
+//! [`crate::elastic`], the starting point in [`crate::init`].
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use crate::eval::Evaluator;
+use crate::filter::Filter;
+use crate::iterate::{norm_inf, Iterate};
+use crate::kkt::{Inertia, Kkt};
+use crate::solution::{Info, Solution, Start, Timings};
+use crate::{NlpProblem, SetupError, Settings, Status};
+
+/// Damping factor for one-sided bounds (IPOPT `kappa_d`).
+pub(crate) const KAPPA_D: f64 = 1e-5;
+/// Multiplier safeguard (IPOPT `kappa_sigma`).
+pub(crate) const KAPPA_SIGMA: f64 = 1e10;
+/// Scaling constant of the optimality error (IPOPT `s_max`).
+const S_MAX: f64 = 100.0;
+
+/// Components of the optimality error at the current iterate.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Errors {
+    /// Scaled overall error `max(dual/s_d, primal, compl/s_c)`.
+    pub overall: f64,
+    /// Dual infeasibility, problem units.
+    pub dual_u: f64,
+    /// Residual of the (relaxed) constraints, problem units.
+    pub primal_u: f64,
+    /// Complementarity, problem units.
+    pub compl_u: f64,
+}
+
+/// Outcome of one line search.
+pub(crate) enum Step {
+    Accepted,
+    Failed,
+}
+
+/// A sparse primal-dual interior-point solver for one problem shape.
+///
+/// Create it once per problem structure with [`Solver::new`] (sparsity
+/// pattern, AMD ordering, symbolic factorisation and every work vector are
+/// set up there), then call [`Solver::solve`] as often as needed with new
+/// data, bounds and starting points. `solve` does not allocate.
+pub struct Solver {
+    pub(crate) settings: Settings,
+    pub(crate) n: usize,
+    pub(crate) m: usize,
+    pub(crate) hess_struct: Vec<(usize, usize)>,
+    pub(crate) jac_struct: Vec<(usize, usize)>,
+    pub(crate) kkt: Kkt,
+    pub(crate) ev: Evaluator,
+
+    // Bounds as given by the problem.
+    pub(crate) ux_lo: Vec<f64>,
+    pub(crate) ux_hi: Vec<f64>,
+    pub(crate) ug_lo: Vec<f64>,
+    pub(crate) ug_hi: Vec<f64>,
+    // Internal bounds (relaxed; constraint bounds scaled).
+    pub(crate) xl: Vec<f64>,
+    pub(crate) xu: Vec<f64>,
+    pub(crate) gl: Vec<f64>,
+    pub(crate) gu: Vec<f64>,
+    pub(crate) has_xl: Vec<bool>,
+    pub(crate) has_xu: Vec<bool>,
+    pub(crate) fixed: Vec<bool>,
+    pub(crate) has_gl: Vec<bool>,
+    pub(crate) has_gu: Vec<bool>,
+    pub(crate) row_eq: Vec<bool>,
+    pub(crate) row_free: Vec<bool>,
+    pub(crate) row_elastic: Vec<bool>,
+
+    // Function values at the current iterate (scaled).
+    pub(crate) f: f64,
+    pub(crate) f_valid: bool,
+    pub(crate) grad: Vec<f64>,
+    pub(crate) g: Vec<f64>,
+    pub(crate) jac: Vec<f64>,
+    pub(crate) hess: Vec<f64>,
+    pub(crate) jtl: Vec<f64>,
+    pub(crate) c: Vec<f64>,
+    pub(crate) theta: f64,
+    // Trial values.
+    pub(crate) f_t: f64,
+    pub(crate) g_t: Vec<f64>,
+
+    pub(crate) cur: Iterate,
+    pub(crate) trial: Iterate,
+    pub(crate) dir: Iterate,
+    pub(crate) dir_soc: Iterate,
+
+    // KKT work vectors.
+    pub(crate) rhs: Vec<f64>,
+    pub(crate) r1: Vec<f64>,
+    pub(crate) r2_extra: Vec<f64>,
+    pub(crate) c_soc: Vec<f64>,
+    pub(crate) diag_x: Vec<f64>,
+    pub(crate) diag_c: Vec<f64>,
+    pub(crate) sig_s: Vec<f64>,
+    pub(crate) sig_p: Vec<f64>,
+    pub(crate) sig_n: Vec<f64>,
+    pub(crate) q_s: Vec<f64>,
+    pub(crate) r_p: Vec<f64>,
+    pub(crate) r_n: Vec<f64>,
+
+    // Globalisation state.
+    pub(crate) filter: Filter,
+    pub(crate) filter_saved: Filter,
+    pub(crate) mu: f64,
+    pub(crate) tau: f64,
+    pub(crate) theta_min: f64,
+    pub(crate) theta_max: f64,
+    pub(crate) delta_w_last: f64,
+    pub(crate) last_delta_w: f64,
+    pub(crate) force_mu_update: bool,
+    pub(crate) tiny_steps: usize,
+
+    // Restoration state.
+    pub(crate) resto: bool,
+    pub(crate) zeta: f64,
+    pub(crate) xr: Vec<f64>,
+    pub(crate) dr: Vec<f64>,
+    pub(crate) saved_mu: f64,
+    pub(crate) saved_theta_min: f64,
+    pub(crate) saved_theta_max: f64,
+    pub(crate) resto_theta_entry: f64,
+    pub(crate) resto_iters: usize,
+
+    pub(crate) time_factor: Duration,
+    pub(crate) time_solve: Duration,
+
+    pub(crate) solution: Solution,
+    pub(crate) info: Info,
+}
+
+impl Solver {
+    /// Sets up the solver for the shape of `problem`: reads the Jacobian and
+    /// Hessian structures, builds the KKT pattern and its scatter maps, runs
+    /// the AMD ordering and the symbolic factorisation, and allocates all
+    /// work memory. Bounds and values are read in every `solve`.
+    pub fn new<P: NlpProblem + ?Sized>(problem: &P, settings: Settings) -> Result<Self, SetupError> {
+        let n = problem.num_vars();
+        let m = problem.num_cons();
+        if n == 0 {
+            return Err(SetupError::Structure("problem has no variables".into()));
+        }
+        let hess_struct = problem.hessian_structure();
+        let jac_struct = problem.jacobian_structure();
+        for &(r, c) in &hess_struct {
+            if r < c {
+                return Err(SetupError::Structure(format!(
+                    "Hessian entry ({r}, {c}) is not in the lower triangle"
+                )));
+            }
+        }
+        let kkt = Kkt::new(n, m, &hess_struct, &jac_struct)?;
+        let ev = Evaluator::new(m, &jac_struct);
+        let cap = settings.filter_capacity;
+        let vn = || vec![0.0; n];
+        let vm = || vec![0.0; m];
+        Ok(Self {
+            n,
+            m,
+            kkt,
+            ev,
+            ux_lo: vn(),
+            ux_hi: vn(),
+            ug_lo: vm(),
+            ug_hi: vm(),
+            xl: vn(),
+            xu: vn(),
+            gl: vm(),
+            gu: vm(),
+            has_xl: vec![false; n],
+            has_xu: vec![false; n],
+            fixed: vec![false; n],
+            has_gl: vec![false; m],
+            has_gu: vec![false; m],
+            row_eq: vec![false; m],
+            row_free: vec![false; m],
+            row_elastic: vec![false; m],
+            f: 0.0,
+            f_valid: false,
+            grad: vn(),
+            g: vm(),
+            jac: vec![0.0; jac_struct.len()],
+            hess: vec![0.0; hess_struct.len()],
+            jtl: vn(),
+            c: vm(),
+            theta: 0.0,
+            f_t: 0.0,
+            g_t: vm(),
+            cur: Iterate::new(n, m),
+            trial: Iterate::new(n, m),
+            dir: Iterate::new(n, m),
+            dir_soc: Iterate::new(n, m),
+            rhs: vec![0.0; n + m],
+            r1: vn(),
+            r2_extra: vm(),
+            c_soc: vm(),
+            diag_x: vn(),
+            diag_c: vm(),
+            sig_s: vm(),
+            sig_p: vm(),
+            sig_n: vm(),
+            q_s: vm(),
+            r_p: vm(),
+            r_n: vm(),
+            filter: Filter::with_capacity(cap),
+            filter_saved: Filter::with_capacity(cap),
+            mu: settings.mu_init,
+            tau: settings.tau_min,
+            theta_min: 0.0,
+            theta_max: 0.0,
+            delta_w_last: 0.0,
+            last_delta_w: 0.0,
+            force_mu_update: false,
+            tiny_steps: 0,
+            resto: false,
+            zeta: 0.0,
+            xr: vn(),
+            dr: vn(),
+            saved_mu: 0.0,
+            saved_theta_min: 0.0,
+            saved_theta_max: 0.0,
+            resto_theta_entry: 0.0,
+            resto_iters: 0,
+            time_factor: Duration::ZERO,
+            time_solve: Duration::ZERO,
+            solution: Solution::zeros(n, m),
+            info: Info::default(),
+            hess_struct,
+            jac_struct,
+            settings,
+        })
+    }
+
+    /// Solves the problem from `start`. Can be called any number of times on
+    /// the same solver (receding-horizon re-solves); problem values and
+    /// bounds may change between calls, the sparsity structure may not.
+    ///
+    /// `cancel` is polled once per iteration; when it is set the solve stops
+    /// with [`Status::Cancelled`] and the current iterate. The wall-clock
+    /// budget `Settings::max_time` is checked at the same place.
+    ///
+    /// The result is in [`Solver::solution`]; the returned [`Info`] is also
+    /// available as [`Solver::info`].
+    pub fn solve<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &mut P,
+        start: &Start<'_>,
+        cancel: &AtomicBool,
+    ) -> Info {
+        let t0 = Instant::now();
+        self.ev.reset();
+        let fact0 = self.kkt.factorizations;
+        let solves0 = self.kkt.solves;
+        self.time_factor = Duration::ZERO;
+        self.time_solve = Duration::ZERO;
+        self.resto_iters = 0;
+        let (status, iters) = self.run(problem, start, cancel, t0);
+        self.finish(problem, status, iters);
+        self.info.factorizations = self.kkt.factorizations - fact0;
+        self.info.kkt_solves = self.kkt.solves - solves0;
+        self.info.timings = Timings {
+            total: t0.elapsed(),
+            evaluation: self.ev.time,
+            factorization: self.time_factor,
+            kkt_solve: self.time_solve,
+        };
+        self.info
+    }
+
+    /// The solution of the last `solve` (problem units, IPOPT sign convention).
+    pub fn solution(&self) -> &Solution {
+        &self.solution
+    }
+
+    /// The report of the last `solve`.
+    pub fn info(&self) -> &Info {
+        &self.info
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// Mutable access to the settings (takes effect at the next `solve`;
+    /// `filter_capacity` is fixed at construction).
+    pub fn settings_mut(&mut self) -> &mut Settings {
+        &mut self.settings
+    }
+
+    /// Number of variables.
+    pub fn num_vars(&self) -> usize {
+        self.n
+    }
+
+    /// Number of constraints.
+    pub fn num_cons(&self) -> usize {
+        self.m
+    }
+
+    /// Nonzeros of the (upper triangle of the) KKT matrix and of its factor.
+    pub fn kkt_nonzeros(&self) -> (usize, usize) {
+        (self.kkt.nnz(), self.kkt.factor_nnz())
+    }
+
+    // ------------------------------------------------------------------
+    // Row / variable classification helpers.
+
+    /// Inequality row with a slack variable.
+    #[inline]
+    pub(crate) fn is_ineq(&self, i: usize) -> bool {
+        !self.row_eq[i] && !self.row_free[i]
+    }
+
+    /// Row carrying elastic variables in the current phase.
+    #[inline]
+    pub(crate) fn has_pn(&self, i: usize) -> bool {
+        self.has_pn_in(i, self.resto)
+    }
+
+    #[inline]
+    pub(crate) fn has_pn_in(&self, i: usize, resto: bool) -> bool {
+        !self.row_free[i] && (resto || self.row_elastic[i])
+    }
+
+    /// Objective factor σ and ℓ1 penalty ρ of the current phase.
+    #[inline]
+    pub(crate) fn sigma_rho(&self, resto: bool) -> (f64, f64) {
+        if resto {
+            (0.0, self.settings.restoration_penalty)
+        } else {
+            (1.0, self.settings.elastic_penalty)
+        }
+    }
+
+    // ------------------------------------------------------------------
+    // Main loop.
+
+    fn run<P: NlpProblem + ?Sized>(
+        &mut self,
+        prob: &mut P,
+        start: &Start<'_>,
+        cancel: &AtomicBool,
+        t0: Instant,
+    ) -> (Status, usize) {
+        if let Err(status) = self.initialize(prob, start) {
+            return (status, 0);
+        }
+        let mut iter = 0usize;
+        let mut acceptable_count = 0usize;
+        loop {
+            self.update_residuals();
+            let err = self.errors(0.0);
+            self.info.overall_error = err.overall;
+            self.info.dual_infeasibility = err.dual_u;
+            self.info.complementarity = err.compl_u;
+            if !self.resto {
+                if err.overall <= self.settings.tolerance
+                    && err.dual_u <= self.settings.dual_inf_tol
+                    && err.primal_u <= self.settings.constr_viol_tol
+                    && err.compl_u <= self.settings.compl_inf_tol
+                {
+                    return (Status::Solved, iter);
+                }
+                if self.is_acceptable(&err) {
+                    acceptable_count += 1;
+                    if self.settings.acceptable_iter > 0
+                        && acceptable_count >= self.settings.acceptable_iter
+                    {
+                        return (Status::AlmostSolved, iter);
+                    }
+                } else {
+                    acceptable_count = 0;
+                }
+            } else if err.overall <= self.settings.tolerance.max(1e-2 * self.mu_min()) {
+                // The restoration problem converged: a stationary point of the
+                // constraint violation.
+                if self.violation_orig_inf() > self.settings.constr_viol_tol {
+                    return (Status::Infeasible, iter);
+                }
+                self.exit_restoration(prob);
+                continue;
+            }
+            if cancel.load(Ordering::Relaxed) {
+                return (Status::Cancelled, iter);
+            }
+            if let Some(budget) = self.settings.max_time {
+                if t0.elapsed() >= budget {
+                    return (Status::MaxTime, iter);
+                }
+            }
+            if iter >= self.settings.max_iter {
+                return (Status::MaxIterations, iter);
+            }
+
+            self.update_barrier();
+
+            // Hessian of the Lagrangian of the current phase.
+            let (sigma, _) = self.sigma_rho(self.resto);
+            self.ev.hessian(prob, &self.cur.x, sigma, &self.cur.lam, &mut self.hess);
+            if self.hess.iter().any(|v| !v.is_finite()) {
+                return (Status::NumericalError, iter);
+            }
+            self.assemble_kkt();
+            if !self.factorize_kkt() {
+                return (Status::NumericalError, iter);
+            }
+            self.compute_rhs();
+            self.solve_direction(false);
+
+            iter += 1;
+            if self.resto {
+                self.resto_iters += 1;
+            }
+            match self.line_search(prob) {
+                Step::Accepted => {
+                    if self.resto {
+                        self.check_restoration_exit(prob);
+                    }
+                }
+                Step::Failed => {
+                    if self.resto {
+                        self.update_residuals();
+                        return if self.violation_orig_inf() > self.settings.constr_viol_tol {
+                            (Status::RestorationFailed, iter)
+                        } else {
+                            (Status::NumericalError, iter)
+                        };
+                    }
+                    self.enter_restoration(prob);
+                }
+            }
+            if self.tiny_steps >= 3 {
+                // Stalled at the minimal barrier parameter.
+                self.update_residuals();
+                let err = self.errors(0.0);
+                return if self.is_acceptable(&err) && !self.resto {
+                    (Status::AlmostSolved, iter)
+                } else {
+                    (Status::NumericalError, iter)
+                };
+            }
+            if self.settings.verbose {
+                self.print_iter(iter);
+            }
+        }
+    }
+
+    fn is_acceptable(&self, err: &Errors) -> bool {
+        err.overall <= self.settings.acceptable_tolerance
+            && err.primal_u <= self.settings.acceptable_constr_viol_tol
+            && err.compl_u <= 1e-2
+            && err.dual_u <= 1e10
+    }
+
+    pub(crate) fn mu_min(&self) -> f64 {
+        self.settings.tolerance.min(self.settings.compl_inf_tol)
+            / (self.settings.barrier_tol_factor + 1.0)
+    }
+
+    fn print_iter(&self, iter: usize) {
+        let err = self.errors(0.0);
+        eprintln!(
+            "{:4}{} f={:+.6e} θ={:.2e} err={:.2e} μ={:.1e} δw={:.1e}",
+            iter,
+            if self.resto { "r" } else { " " },
+            self.f / self.ev.obj_scale,
+            self.theta,
+            err.overall,
+            self.mu,
+            self.last_delta_w
+        );
+    }
+
+    /// Monotone Fiacco-McCormick barrier update (IPOPT), repeated while the
+    /// barrier subproblem is solved to `κ_ε μ`.
+    fn update_barrier(&mut self) {
+        let mu_min = self.mu_min();
+        for _ in 0..20 {
+            if self.mu <= mu_min {
+                self.force_mu_update = false;
+                break;
+            }
+            let e_mu = self.errors(self.mu).overall;
+            if !(self.force_mu_update || e_mu <= self.settings.barrier_tol_factor * self.mu) {
+                break;
+            }
+            self.force_mu_update = false;
+            let new_mu = (self.settings.mu_linear_decrease * self.mu)
+                .min(self.mu.powf(self.settings.mu_superlinear_decrease))
+                .max(mu_min);
+            self.mu = new_mu;
+            self.tau = self.settings.tau_min.max(1.0 - self.mu);
+            self.filter.clear();
+        }
+    }
+
+    // ------------------------------------------------------------------
+    // Residuals and optimality error.
+
+    /// Recomputes `c = g − s − p + n`, θ = ‖c‖₁ and `Jᵀλ` at the current iterate.
+    pub(crate) fn update_residuals(&mut self) {
+        let mut theta = 0.0;
+        for i in 0..self.m {
+            self.c[i] = self.residual_row(i, &self.g, &self.cur, self.resto);
+            theta += self.c[i].abs();
+        }
+        self.theta = theta;
+        self.jtl.iter_mut().for_each(|v| *v = 0.0);
+        for (k, &(r, col)) in self.jac_struct.iter().enumerate() {
+            self.jtl[col] += self.jac[k] * self.cur.lam[r];
+        }
+    }
+
+    /// Constraint residual of row `i` for iterate `it` with values `g`.
+    #[inline]
+    pub(crate) fn residual_row(&self, i: usize, g: &[f64], it: &Iterate, resto: bool) -> f64 {
+        if self.row_free[i] {
+            return 0.0;
+        }
+        let mut r = g[i] - it.s[i];
+        if self.has_pn_in(i, resto) {
+            r += it.nn[i] - it.p[i];
+        }
+        r
+    }
+
+    /// θ = ‖g − s − p + n‖₁ of iterate `it` with values `g` in phase `resto`.
+    pub(crate) fn theta_of(&self, g: &[f64], it: &Iterate, resto: bool) -> f64 {
+        (0..self.m).map(|i| self.residual_row(i, g, it, resto).abs()).sum()
+    }
+
+    /// Optimality error of the current phase's barrier problem with
+    /// parameter `mu` (0 for the overall optimality error).
+    pub(crate) fn errors(&self, mu: f64) -> Errors {
+        let a = self.ev.obj_scale;
+        let (sigma, rho) = self.sigma_rho(self.resto);
+        let it = &self.cur;
+        let mut dual = 0.0f64;
+        let mut dual_u = 0.0f64;
+        let mut compl = 0.0f64;
+        let mut primal = 0.0f64;
+        let mut primal_u = 0.0f64;
+        let mut zsum = 0.0;
+        let mut zcount = 0usize;
+        let mut lsum = 0.0;
+        for j in 0..self.n {
+            if self.fixed[j] {
+                continue;
+            }
+            let mut r = sigma * self.grad[j] + self.jtl[j] - it.zl[j] + it.zu[j];
+            if self.resto {
+                r += self.zeta * self.dr[j] * self.dr[j] * (it.x[j] - self.xr[j]);
+            }
+            dual = dual.max(r.abs());
+            dual_u = dual_u.max(r.abs() / a);
+            if self.has_xl[j] {
+                compl = compl.max(((it.x[j] - self.xl[j]) * it.zl[j] - mu).abs());
+                zsum += it.zl[j];
+                zcount += 1;
+            }
+            if self.has_xu[j] {
+                compl = compl.max(((self.xu[j] - it.x[j]) * it.zu[j] - mu).abs());
+                zsum += it.zu[j];
+                zcount += 1;
+            }
+        }
+        for i in 0..self.m {
+            if self.row_free[i] {
+                continue;
+            }
+            let d = self.ev.con_scale[i];
+            lsum += it.lam[i].abs();
+            primal = primal.max(self.c[i].abs());
+            primal_u = primal_u.max(self.c[i].abs() / d);
+            if self.is_ineq(i) {
+                let r = -it.lam[i] - it.vl[i] + it.vu[i];
+                dual = dual.max(r.abs());
+                dual_u = dual_u.max(r.abs() * d / a);
+                if self.has_gl[i] {
+                    compl = compl.max(((it.s[i] - self.gl[i]) * it.vl[i] - mu).abs());
+                    zsum += it.vl[i];
+                    zcount += 1;
+                }
+                if self.has_gu[i] {
+                    compl = compl.max(((self.gu[i] - it.s[i]) * it.vu[i] - mu).abs());
+                    zsum += it.vu[i];
+                    zcount += 1;
+                }
+            }
+            if self.has_pn(i) {
+                let rp = rho - it.lam[i] - it.zp[i];
+                let rn = rho + it.lam[i] - it.zn[i];
+                dual = dual.max(rp.abs()).max(rn.abs());
+                dual_u = dual_u.max(rp.abs() * d / a).max(rn.abs() * d / a);
+                compl = compl.max((it.p[i] * it.zp[i] - mu).abs());
+                compl = compl.max((it.nn[i] * it.zn[i] - mu).abs());
+                zsum += it.zp[i] + it.zn[i];
+                zcount += 2;
+            }
+        }
+        let s_d = ((lsum + zsum) / ((self.m + zcount).max(1) as f64)).max(S_MAX) / S_MAX;
+        let s_c = (zsum / (zcount.max(1) as f64)).max(S_MAX) / S_MAX;
+        Errors {
+            overall: (dual / s_d).max(primal).max(compl / s_c),
+            dual_u,
+            primal_u,
+            compl_u: compl / a,
+        }
+    }
+
+    /// Max violation of the *original* constraints (without the restoration
+    /// variables; elastic variables do count as violation), problem units.
+    pub(crate) fn violation_orig_inf(&self) -> f64 {
+        let mut v = 0.0f64;
+        for i in 0..self.m {
+            if self.row_free[i] {
+                continue;
+            }
+            let gi = self.g[i] / self.ev.con_scale[i];
+            v = v.max(self.ug_lo[i] - gi).max(gi - self.ug_hi[i]);
+        }
+        v.max(0.0)
+    }
+
+    // ------------------------------------------------------------------
+    // KKT system.
+
+    /// Fills the diagonals (Σx, eliminated slack blocks) and assembles K.
+    fn assemble_kkt(&mut self) {
+        let it = &self.cur;
+        for j in 0..self.n {
+            if self.fixed[j] {
+                self.diag_x[j] = 1.0;
+                continue;
+            }
+            let mut d = 0.0;
+            if self.has_xl[j] {
+                d += it.zl[j] / (it.x[j] - self.xl[j]);
+            }
+            if self.has_xu[j] {
+                d += it.zu[j] / (self.xu[j] - it.x[j]);
+            }
+            if self.resto {
+                d += self.zeta * self.dr[j] * self.dr[j];
+            }
+            self.diag_x[j] = d;
+        }
+        for i in 0..self.m {
+            if self.row_free[i] {
+                self.diag_c[i] = -1.0;
+                continue;
+            }
+            let mut dd = 0.0;
+            if self.is_ineq(i) {
+                let mut sg = 0.0;
+                if self.has_gl[i] {
+                    sg += it.vl[i] / (it.s[i] - self.gl[i]);
+                }
+                if self.has_gu[i] {
+                    sg += it.vu[i] / (self.gu[i] - it.s[i]);
+                }
+                let sg = sg.max(1e-200);
+                self.sig_s[i] = sg;
+                dd += 1.0 / sg;
+            } else {
+                self.sig_s[i] = 0.0;
+            }
+            if self.has_pn(i) {
+                let sp = it.zp[i] / it.p[i];
+                let sn = it.zn[i] / it.nn[i];
+                self.sig_p[i] = sp;
+                self.sig_n[i] = sn;
+                dd += 1.0 / sp + 1.0 / sn;
+            } else {
+                self.sig_p[i] = 0.0;
+                self.sig_n[i] = 0.0;
+            }
+            self.diag_c[i] = -dd;
+        }
+        let hess = if self.hess.is_empty() { None } else { Some(&self.hess[..]) };
+        self.kkt.assemble(hess, &self.jac, &self.diag_x, &self.diag_c);
+    }
+
+    /// Factorises K with IPOPT's inertia correction (Algorithm IC).
+    fn factorize_kkt(&mut self) -> bool {
+        let t = Instant::now();
+        let ok = self.factorize_inner();
+        self.time_factor += t.elapsed();
+        ok
+    }
+
+    fn factorize_inner(&mut self) -> bool {
+        const DW_MIN: f64 = 1e-20;
+        const DW_0: f64 = 1e-4;
+        const DW_MAX: f64 = 1e40;
+        const KW_MINUS: f64 = 1.0 / 3.0;
+        const KW_PLUS: f64 = 8.0;
+        const KW_PLUS_BAR: f64 = 100.0;
+        let st = self.settings.static_regularization;
+        let mut dc = st;
+        let first = self.kkt.factorize(0.0, dc, st);
+        if first == Inertia::Correct {
+            self.last_delta_w = 0.0;
+            return true;
+        }
+        if first == Inertia::Singular {
+            dc = st + 1e-8 * self.mu.powf(0.25);
+        }
+        let mut dw = if self.delta_w_last == 0.0 {
+            DW_0
+        } else {
+            (KW_MINUS * self.delta_w_last).max(DW_MIN)
+        };
+        loop {
+            if self.kkt.factorize(dw, dc, st) == Inertia::Correct {
+                self.delta_w_last = dw;
+                self.last_delta_w = dw;
+                return true;
+            }
+            dw *= if self.delta_w_last == 0.0 { KW_PLUS_BAR } else { KW_PLUS };
+            if dw > DW_MAX {
+                return false;
+            }
+        }
+    }
+
+    /// Right-hand side parts that do not depend on the constraint residual.
+    fn compute_rhs(&mut self) {
+        let mu = self.mu;
+        let (sigma, rho) = self.sigma_rho(self.resto);
+        let it = &self.cur;
+        for j in 0..self.n {
+            if self.fixed[j] {
+                self.r1[j] = 0.0;
+                continue;
+            }
+            let mut r = sigma * self.grad[j] + self.jtl[j];
+            if self.resto {
+                r += self.zeta * self.dr[j] * self.dr[j] * (it.x[j] - self.xr[j]);
+            }
+            r += self.barrier_grad_x(j, it, mu);
+            self.r1[j] = -r;
+        }
+        for i in 0..self.m {
+            if self.row_free[i] {
+                self.r2_extra[i] = 0.0;
+                continue;
+            }
+            let mut e = 0.0;
+            if self.is_ineq(i) {
+                let q = it.lam[i] - self.barrier_grad_s(i, it, mu);
+                self.q_s[i] = q;
+                e += q / self.sig_s[i];
+            }
+            if self.has_pn(i) {
+                let rp = rho - it.lam[i] - mu / it.p[i];
+                let rn = rho + it.lam[i] - mu / it.nn[i];
+                self.r_p[i] = rp;
+                self.r_n[i] = rn;
+                e += -rp / self.sig_p[i] + rn / self.sig_n[i];
+            }
+            self.r2_extra[i] = e;
+        }
+    }
+
+    /// ∂/∂x_j of the barrier terms (incl. one-sided damping).
+    #[inline]
+    pub(crate) fn barrier_grad_x(&self, j: usize, it: &Iterate, mu: f64) -> f64 {
+        let mut b = 0.0;
+        let (l, u) = (self.has_xl[j], self.has_xu[j]);
+        if l {
+            b -= mu / (it.x[j] - self.xl[j]);
+        }
+        if u {
+            b += mu / (self.xu[j] - it.x[j]);
+        }
+        if l && !u {
+            b += KAPPA_D * mu;
+        } else if u && !l {
+            b -= KAPPA_D * mu;
+        }
+        b
+    }
+
+    /// ∂/∂s_i of the barrier terms (incl. one-sided damping).
+    #[inline]
+    pub(crate) fn barrier_grad_s(&self, i: usize, it: &Iterate, mu: f64) -> f64 {
+        let mut b = 0.0;
+        let (l, u) = (self.has_gl[i], self.has_gu[i]);
+        if l {
+            b -= mu / (it.s[i] - self.gl[i]);
+        }
+        if u {
+            b += mu / (self.gu[i] - it.s[i]);
+        }
+        if l && !u {
+            b += KAPPA_D * mu;
+        } else if u && !l {
+            b -= KAPPA_D * mu;
+        }
+        b
+    }
+
+    /// Solves for the full primal-dual direction into `dir` (or `dir_soc`
+    /// with the second-order-correction residual `c_soc`).
+    pub(crate) fn solve_direction(&mut self, soc: bool) {
+        let t = Instant::now();
+        let n = self.n;
+        self.rhs[..n].copy_from_slice(&self.r1);
+        {
+            let c = if soc { &self.c_soc } else { &self.c };
+            for i in 0..self.m {
+                self.rhs[n + i] =
+                    if self.row_free[i] { 0.0 } else { -c[i] + self.r2_extra[i] };
+            }
+        }
+        self.kkt.solve(&mut self.rhs, self.settings.refinement_steps);
+        self.time_solve += t.elapsed();
+
+        let mu = self.mu;
+        let mut d = if soc {
+            std::mem::replace(&mut self.dir_soc, Iterate::new(0, 0))
+        } else {
+            std::mem::replace(&mut self.dir, Iterate::new(0, 0))
+        };
+        let it = &self.cur;
+        for j in 0..n {
+            let dx = if self.fixed[j] { 0.0 } else { self.rhs[j] };
+            d.x[j] = dx;
+            d.zl[j] = if self.has_xl[j] {
+                let sl = it.x[j] - self.xl[j];
+                mu / sl - it.zl[j] - it.zl[j] / sl * dx
+            } else {
+                0.0
+            };
+            d.zu[j] = if self.has_xu[j] {
+                let su = self.xu[j] - it.x[j];
+                mu / su - it.zu[j] + it.zu[j] / su * dx
+            } else {
+                0.0
+            };
+        }
+        for i in 0..self.m {
+            if self.row_free[i] {
+                d.lam[i] = 0.0;
+                d.s[i] = 0.0;
+                d.vl[i] = 0.0;
+                d.vu[i] = 0.0;
+                d.p[i] = 0.0;
+                d.nn[i] = 0.0;
+                d.zp[i] = 0.0;
+                d.zn[i] = 0.0;
+                continue;
+            }
+            let dl = self.rhs[n + i];
+            d.lam[i] = dl;
+            let ds = if self.is_ineq(i) { (dl + self.q_s[i]) / self.sig_s[i] } else { 0.0 };
+            d.s[i] = ds;
+            d.vl[i] = if self.is_ineq(i) && self.has_gl[i] {
+                let el = it.s[i] - self.gl[i];
+                mu / el - it.vl[i] - it.vl[i] / el * ds
+            } else {
+                0.0
+            };
+            d.vu[i] = if self.is_ineq(i) && self.has_gu[i] {
+                let eu = self.gu[i] - it.s[i];
+                mu / eu - it.vu[i] + it.vu[i] / eu * ds
+            } else {
+                0.0
+            };
+            if self.has_pn(i) {
+                let dp = (dl - self.r_p[i]) / self.sig_p[i];
+                let dn = (-dl - self.r_n[i]) / self.sig_n[i];
+                d.p[i] = dp;
+                d.nn[i] = dn;
+                d.zp[i] = mu / it.p[i] - it.zp[i] - it.zp[i] / it.p[i] * dp;
+                d.zn[i] = mu / it.nn[i] - it.zn[i] - it.zn[i] / it.nn[i] * dn;
+            } else {
+                d.p[i] = 0.0;
+                d.nn[i] = 0.0;
+                d.zp[i] = 0.0;
+                d.zn[i] = 0.0;
+            }
+        }
+        if soc {
+            self.dir_soc = d;
+        } else {
+            self.dir = d;
+        }
+    }
+
+    /// Least-squares estimate of the constraint multipliers at the current
+    /// point: `[[I, Jᵀ], [J, −E]] [w; λ] = [−(σ∇f − z_L + z_U); v_L − v_U]`
+    /// with `E` the identity on inequality rows. Rejected (λ = 0) if
+    /// ‖λ‖∞ > 1000 (IPOPT `constr_mult_init_max`).
+    pub(crate) fn least_squares_multipliers(&mut self) {
+        self.cur.lam.iter_mut().for_each(|l| *l = 0.0);
+        if self.m == 0 {
+            return;
+        }
+        let n = self.n;
+        let (sigma, _) = self.sigma_rho(self.resto);
+        for j in 0..n {
+            self.diag_x[j] = 1.0;
+        }
+        for i in 0..self.m {
+            self.diag_c[i] = if self.row_free[i] || self.is_ineq(i) { -1.0 } else { 0.0 };
+        }
+        self.kkt.assemble(None, &self.jac, &self.diag_x, &self.diag_c);
+        let st = self.settings.static_regularization.max(1e-12);
+        let t = Instant::now();
+        let inertia = self.kkt.factorize(0.0, st, st);
+        self.time_factor += t.elapsed();
+        if inertia != Inertia::Correct {
+            return;
+        }
+        let it = &self.cur;
+        for j in 0..n {
+            self.rhs[j] = if self.fixed[j] {
+                0.0
+            } else {
+                -(sigma * self.grad[j] - it.zl[j] + it.zu[j])
+            };
+        }
+        for i in 0..self.m {
+            self.rhs[n + i] = if self.is_ineq(i) { it.vl[i] - it.vu[i] } else { 0.0 };
+        }
+        let t = Instant::now();
+        self.kkt.solve(&mut self.rhs, self.settings.refinement_steps);
+        self.time_solve += t.elapsed();
+        let lam = &self.rhs[n..];
+        if norm_inf(lam) <= 1e3 && lam.iter().all(|v| v.is_finite()) {
+            for i in 0..self.m {
+                self.cur.lam[i] = if self.row_free[i] { 0.0 } else { lam[i] };
+            }
+        }
+    }
+
+    /// Safeguard `μ/(κσ d) <= z <= κσ μ/d` on all bound multipliers.
+    pub(crate) fn clip_multipliers(&mut self) {
+        let mu = self.mu;
+        let clip = |z: &mut f64, d: f64| {
+            let d = d.max(1e-300);
+            *z = z.clamp(mu / (KAPPA_SIGMA * d), KAPPA_SIGMA * mu / d);
+        };
+        let it = &mut self.cur;
+        for j in 0..self.n {
+            if self.fixed[j] {
+                continue;
+            }
+            if self.has_xl[j] {
+                clip(&mut it.zl[j], it.x[j] - self.xl[j]);
+            }
+            if self.has_xu[j] {
+                clip(&mut it.zu[j], self.xu[j] - it.x[j]);
+            }
+        }
+        for i in 0..self.m {
+            if !self.row_eq[i] && !self.row_free[i] {
+                if self.has_gl[i] {
+                    clip(&mut it.vl[i], it.s[i] - self.gl[i]);
+                }
+                if self.has_gu[i] {
+                    clip(&mut it.vu[i], self.gu[i] - it.s[i]);
+                }
+            }
+            if !self.row_free[i] && (self.resto || self.row_elastic[i]) {
+                clip(&mut it.zp[i], it.p[i]);
+                clip(&mut it.zn[i], it.nn[i]);
+            }
+        }
+    }
+
+    // ------------------------------------------------------------------
+    // Result.
+
+    fn finish<P: NlpProblem + ?Sized>(&mut self, prob: &mut P, status: Status, iters: usize) {
+        let a = self.ev.obj_scale;
+        if !self.f_valid {
+            self.f = self.ev.objective(prob, &self.cur.x);
+            self.f_valid = true;
+        }
+        self.update_residuals();
+        let mut status = status;
+        let viol = self.violation_total_inf();
+        if status == Status::Solved && self.settings.elastic && viol > self.settings.constr_viol_tol {
+            status = Status::SolvedElastic;
+        }
+        let sol = &mut self.solution;
+        sol.x.copy_from_slice(&self.cur.x);
+        for i in 0..self.m {
+            sol.lambda[i] = if self.row_free[i] {
+                0.0
+            } else {
+                self.cur.lam[i] * self.ev.con_scale[i] / a
+            };
+        }
+        for j in 0..self.n {
+            if self.fixed[j] {
+                let r = (self.grad[j] + self.jtl[j]) / a;
+                sol.z_l[j] = r.max(0.0);
+                sol.z_u[j] = (-r).max(0.0);
+            } else {
+                sol.z_l[j] = if self.has_xl[j] { self.cur.zl[j] / a } else { 0.0 };
+                sol.z_u[j] = if self.has_xu[j] { self.cur.zu[j] / a } else { 0.0 };
+            }
+        }
+        let mut elastic = 0.0;
+        if !self.resto {
+            for i in 0..self.m {
+                if self.has_pn(i) {
+                    elastic += (self.cur.p[i] + self.cur.nn[i]) / self.ev.con_scale[i];
+                }
+            }
+        }
+        let info = &mut self.info;
+        info.status = status;
+        info.iterations = iters;
+        info.restoration_iterations = self.resto_iters;
+        info.objective = self.f / a;
+        info.primal_infeasibility = viol;
+        info.mu = self.mu;
+        info.regularization = self.last_delta_w;
+        info.elastic_violation = elastic;
+        info.evaluations = self.ev.counts;
+    }
+
+    /// Max violation of constraint and variable bounds (problem units).
+    fn violation_total_inf(&self) -> f64 {
+        let mut v = self.violation_orig_inf();
+        for j in 0..self.n {
+            let x = self.cur.x[j];
+            v = v.max(self.ux_lo[j] - x).max(x - self.ux_hi[j]);
+        }
+        v.max(0.0)
+    }
+}

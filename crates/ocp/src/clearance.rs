@@ -1,0 +1,296 @@
+//! Clearance constraints at the nodes and between them.
+//!
+//! A row h_L(q(t), o_j(t)) >= 0 is imposed at every node and at check points
+//! inside every interval, with q(t) the method's own interpolant (so each row
+//! is a fixed linear combination of variable blocks, see
+//! [`Transcription::q_combo`]).
+//!
+//! **How many check points** ([`ClearanceMode::Adaptive`], the default). For
+//! interval k and link L, the distance any point of L's ellipse can move is
+//! bounded by the sweep
+//!
+//! ```text
+//!   S_{k,L} = Σ_{i<=L} R_{i,L} · TV_k(q_i) + TV_k(o_j)
+//! ```
+//!
+//! where TV_k is the total variation over the interval (of the interpolant of
+//! the current trajectory estimate, sampled finely) and R_{i,L} bounds the
+//! distance from joint i to any point of the ellipse. Check points are placed
+//! so that between two of them the ellipse moves at most `sweep_fraction · b_L`
+//! (b_L the inflated semi-minor axis): m = ⌈S / (κ b_L)⌉ − 1 extra points,
+//! clamped to [`min_points`, `max_points`]. Between two clear checks the
+//! penetration is then bounded by ~κ/2·b_L; the **refinement loop** of
+//! [`crate::solve`] removes what is left: after each solve it recomputes the
+//! counts from the solution, samples the interpolant densely, adds a check
+//! point at every local minimum below zero, and re-solves from the previous
+//! solution, until the dense check is clean or the round limit is reached.
+//!
+//! **Passive links** (the thesis's inactive ellipses): a link gets no row in
+//! an interval if it cannot reach the obstacle anywhere in the interval's time
+//! window — the obstacle's path over the window is a polyline, and each of its
+//! segments is tested with [`horizon_arm::Arm::link_can_reach_segment`]
+//! (conservative: joint limits ignored). Rows whose variables are all fixed
+//! (the start node) are dropped; the start is checked up front instead.
+//!
+//! [`ClearanceMode::NodesOnly`] reproduces the thesis (rows at nodes only);
+//! [`ClearanceMode::Fixed`] puts a fixed number of evenly spaced points in
+//! every interval (the CasADi comparison runs used 3).
+
+use horizon_arm::{Arm, Joints, Obstacle, MAX_LINKS};
+
+use crate::problem::Ocp;
+use crate::transcription::{ClearanceRow, Transcription};
+
+/// Where clearance is imposed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ClearanceMode {
+    /// At the nodes only (the thesis).
+    NodesOnly,
+    /// At the nodes and this many evenly spaced points per interval.
+    Fixed(usize),
+    /// At the nodes and a sweep-adaptive number of points per interval, with refinement.
+    Adaptive,
+}
+
+/// Clearance settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClearanceOptions {
+    pub mode: ClearanceMode,
+    /// κ: the largest sweep between two checks, as a fraction of the semi-minor axis.
+    pub sweep_fraction: f64,
+    /// Fewest extra points per interval in adaptive mode.
+    pub min_points: usize,
+    /// Most extra points per interval (adaptive counts and refinement).
+    pub max_points: usize,
+    /// Refinement rounds after the first solve (0: none). Also used by `Fixed`.
+    pub refine_rounds: usize,
+    /// Samples per interval of the dense check (report and refinement).
+    pub dense_samples: usize,
+    /// Dense-check clearance below −`tolerance` triggers a refinement point.
+    pub tolerance: f64,
+}
+
+impl Default for ClearanceOptions {
+    fn default() -> Self {
+        ClearanceOptions {
+            mode: ClearanceMode::Adaptive,
+            sweep_fraction: 0.25,
+            min_points: 1,
+            max_points: 24,
+            refine_rounds: 4,
+            dense_samples: 64,
+            tolerance: 1e-6,
+        }
+    }
+}
+
+/// Check-point fractions s ∈ (0, 1) per interval (sorted).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct CheckPlan {
+    pub fractions: Vec<Vec<f64>>,
+}
+
+impl CheckPlan {
+    /// No check points between nodes.
+    pub fn nodes_only(intervals: usize) -> Self {
+        CheckPlan { fractions: vec![Vec::new(); intervals] }
+    }
+    /// `m` evenly spaced points in every interval.
+    pub fn uniform(intervals: usize, m: usize) -> Self {
+        CheckPlan { fractions: vec![even(m); intervals] }
+    }
+    /// Total number of check points.
+    pub fn total(&self) -> usize {
+        self.fractions.iter().map(Vec::len).sum()
+    }
+    /// Raises interval k to at least m evenly spaced points (keeping extra
+    /// refinement points); returns whether anything changed.
+    pub fn ensure(&mut self, k: usize, m: usize) -> bool {
+        let cur = &mut self.fractions[k];
+        let even_now = cur.len();
+        if m <= even_now {
+            return false;
+        }
+        let mut v = even(m);
+        // Keep points not close to the new even grid.
+        for &s in cur.iter() {
+            if v.iter().all(|&e| (e - s).abs() > 0.25 / (m + 1) as f64) {
+                v.push(s);
+            }
+        }
+        v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        *cur = v;
+        true
+    }
+    /// Adds the point s to interval k unless one is already within `eps`.
+    pub fn add(&mut self, k: usize, s: f64, eps: f64) -> bool {
+        let cur = &mut self.fractions[k];
+        if cur.iter().any(|&e| (e - s).abs() < eps) || s <= 0.0 || s >= 1.0 {
+            return false;
+        }
+        cur.push(s);
+        cur.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        true
+    }
+}
+
+fn even(m: usize) -> Vec<f64> {
+    (1..=m).map(|j| j as f64 / (m + 1) as f64).collect()
+}
+
+/// Whether link L can touch obstacle j at some time in [t0, t1] (problem time).
+pub fn link_active(ocp: &Ocp, link: usize, j: usize, t0: f64, t1: f64) -> bool {
+    let pts = ocp.obstacle_polyline(j, t0, t1);
+    let r = ocp.obstacles[j].radius;
+    pts.windows(2).any(|w| ocp.arm.link_can_reach_segment(link, w[0], w[1], r))
+}
+
+/// Adds the clearance rows of `plan` (and of the nodes) to `tr`.
+pub(crate) fn add_rows(tr: &mut Transcription, ocp: &Ocp, plan: &CheckPlan, nodes: bool) {
+    let n = ocp.n();
+    let count = tr.layout.num_nodes();
+    let intervals = count - 1;
+    for j in 0..ocp.obstacles.len() {
+        for link in 0..n {
+            // Nodes.
+            if nodes {
+                for i in 0..count {
+                    let t = tr.layout.node(i).t;
+                    let (ta, tb) = if i == 0 { (t, tr.interval_span(0).1) } else { (tr.interval_span(i - 1).0, t) };
+                    if !link_active(ocp, link, j, ta.min(t), tb.max(t)) {
+                        continue;
+                    }
+                    let q = crate::layout::Combo::block(tr.layout.node(i).q);
+                    push_row(tr, ocp, q, link, j, t, i.min(intervals - 1), true);
+                }
+            }
+            // Between nodes.
+            for k in 0..intervals {
+                let (t0, t1) = tr.interval_span(k);
+                if plan.fractions[k].is_empty() || !link_active(ocp, link, j, t0, t1) {
+                    continue;
+                }
+                for &s in &plan.fractions[k] {
+                    let q = tr.q_combo(k, s);
+                    push_row(tr, ocp, q, link, j, t0 + s * (t1 - t0), k, false);
+                }
+            }
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn push_row(tr: &mut Transcription, ocp: &Ocp, q: crate::layout::Combo, link: usize, j: usize, t: f64, interval: usize, at_node: bool) {
+    // Drop rows whose relevant variables are all fixed.
+    let all_fixed = q.terms.iter().all(|&(o, _)| (0..=link).all(|i| tr.is_fixed(o + i)));
+    if all_fixed {
+        return;
+    }
+    let row = tr.add_rows(1, 0.0, f64::INFINITY);
+    tr.clearance.push(ClearanceRow { row, q, link, obstacle: ocp.obstacle_at(j, t), obstacle_index: j, t, interval, at_node });
+}
+
+/// R_{i,L}: a bound on the distance from joint i to any point of link L's ellipse.
+fn reach_bound(arm: &Arm, i: usize, link: usize, radius: f64) -> f64 {
+    let e = arm.link(link).ellipse;
+    let mut d = 0.0;
+    for m in i..link {
+        d += arm.link(m).length;
+    }
+    d + e.center.abs() + e.a.max(e.b) + radius
+}
+
+/// Adaptive check-point counts per interval from the trajectory x (its
+/// interpolant on `tr`): the largest over active (link, obstacle) pairs.
+pub(crate) fn adaptive_counts(tr: &Transcription, ocp: &Ocp, x: &[f64], opts: &ClearanceOptions) -> Vec<usize> {
+    let n = ocp.n();
+    let intervals = tr.num_intervals();
+    let sub = 16;
+    let mut out = vec![0; intervals];
+    for (k, o) in out.iter_mut().enumerate() {
+        let (t0, t1) = tr.interval_span(k);
+        let mut tv = [0.0; MAX_LINKS];
+        let mut prev = tr.interpolate(x, k, 0.0).0;
+        for s in 1..=sub {
+            let q = tr.interpolate(x, k, s as f64 / sub as f64).0;
+            for i in 0..n {
+                tv[i] += (q[i] - prev[i]).abs();
+            }
+            prev = q;
+        }
+        let mut m_max = 0;
+        for j in 0..ocp.obstacles.len() {
+            let pts = ocp.obstacle_polyline(j, t0, t1);
+            let travel: f64 = pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+            let r = ocp.obstacles[j].radius;
+            for link in 0..n {
+                if !link_active(ocp, link, j, t0, t1) {
+                    continue;
+                }
+                let sweep: f64 = (0..=link).map(|i| reach_bound(&ocp.arm, i, link, r) * tv[i]).sum::<f64>() + travel;
+                let b = ocp.arm.link(link).ellipse.b + r;
+                let m = (sweep / (opts.sweep_fraction * b)).ceil() as usize;
+                let m = m.saturating_sub(1).clamp(opts.min_points, opts.max_points);
+                m_max = m_max.max(m);
+            }
+        }
+        *o = m_max;
+    }
+    out
+}
+
+/// Minimum clearance over all links and obstacles for configuration q at time t.
+pub fn min_clearance(arm: &Arm, ocp: &Ocp, q: &Joints, t: f64) -> f64 {
+    let obs: Vec<Obstacle> = ocp.obstacles_at(t);
+    arm.clearance(q, &obs).value
+}
+
+/// Dense check of the interpolant: per interval, the local minima of the
+/// clearance below −`tol` as (interval, fraction, value), refined by golden
+/// section; and the overall minimum.
+pub(crate) fn dense_violations(tr: &Transcription, ocp: &Ocp, x: &[f64], samples: usize, tol: f64) -> (Vec<(usize, f64, f64)>, f64) {
+    let intervals = tr.num_intervals();
+    let mut out = Vec::new();
+    let mut overall = f64::INFINITY;
+    let h_at = |k: usize, s: f64| {
+        let (t0, t1) = tr.interval_span(k);
+        let q = tr.interpolate(x, k, s).0;
+        min_clearance(&ocp.arm, ocp, &q, t0 + s * (t1 - t0))
+    };
+    for k in 0..intervals {
+        let vals: Vec<f64> = (0..=samples).map(|j| h_at(k, j as f64 / samples as f64)).collect();
+        for (j, &v) in vals.iter().enumerate() {
+            overall = overall.min(v);
+            let left = if j > 0 { vals[j - 1] } else { f64::INFINITY };
+            let right = if j < samples { vals[j + 1] } else { f64::INFINITY };
+            if v < -tol && v <= left && v <= right && j > 0 && j < samples {
+                // Golden-section refine on [s_{j−1}, s_{j+1}].
+                let (mut a, mut b) = ((j - 1) as f64 / samples as f64, (j + 1) as f64 / samples as f64);
+                let g = 0.5 * (5f64.sqrt() - 1.0);
+                let mut c = b - g * (b - a);
+                let mut d = a + g * (b - a);
+                let (mut fc, mut fd) = (h_at(k, c), h_at(k, d));
+                for _ in 0..30 {
+                    if fc < fd {
+                        b = d;
+                        d = c;
+                        fd = fc;
+                        c = b - g * (b - a);
+                        fc = h_at(k, c);
+                    } else {
+                        a = c;
+                        c = d;
+                        fc = fd;
+                        d = a + g * (b - a);
+                        fd = h_at(k, d);
+                    }
+                }
+                let s = 0.5 * (a + b);
+                let v = h_at(k, s).min(v);
+                overall = overall.min(v);
+                out.push((k, s, v));
+            }
+        }
+    }
+    (out, overall)
+}

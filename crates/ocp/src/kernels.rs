@@ -1,0 +1,218 @@
+//! Pointwise model functions and their exact derivatives.
+//!
+//! Everything here runs the generic arm functions of `horizon-arm` on
+//! forward-mode dual numbers: first derivatives with `Dual64` (one pass per
+//! direction), second derivatives with `HyperDual64` (one pass per pair of
+//! directions), and — for DMOC only, whose constraints already contain first
+//! derivatives of the Lagrangian — directional third derivatives with
+//! `HyperHyperDual64` (one pass per pair, the third direction being the
+//! multiplier vector). Nothing here allocates: inputs are lifted into stack
+//! arrays of length at most [`ZMAX`].
+
+use horizon_arm::clearance::link_clearance_generic;
+use horizon_arm::dynamics::{inverse_dynamics_generic, kinetic_energy_generic};
+use horizon_arm::kinematics::{frames, Scalar};
+use horizon_arm::{Arm, Obstacle, MAX_LINKS};
+use num_dual::{Dual64, HyperDual64, HyperHyperDual64};
+
+/// Longest local argument vector: (q, q̇, q̈) of the largest arm.
+pub(crate) const ZMAX: usize = 3 * MAX_LINKS;
+
+/// A scalar function of a short vector, evaluable in any scalar type.
+pub(crate) trait ScalarFn {
+    fn eval<D: Scalar>(&self, y: &[D]) -> D;
+}
+
+fn lift<D: Scalar>(y: &[f64]) -> [D; ZMAX] {
+    let mut a = [D::from(0.0); ZMAX];
+    for (o, v) in a.iter_mut().zip(y) {
+        *o = D::from(*v);
+    }
+    a
+}
+
+/// f(y).
+#[inline]
+pub(crate) fn value<F: ScalarFn>(f: &F, y: &[f64]) -> f64 {
+    f.eval::<f64>(y)
+}
+
+/// ∂f/∂y_i.
+#[inline]
+pub(crate) fn first<F: ScalarFn>(f: &F, y: &[f64], i: usize) -> f64 {
+    let mut a: [Dual64; ZMAX] = lift(y);
+    a[i].eps = 1.0;
+    f.eval(&a[..y.len()]).eps
+}
+
+/// ∂²f/∂y_i∂y_j.
+#[inline]
+pub(crate) fn second<F: ScalarFn>(f: &F, y: &[f64], i: usize, j: usize) -> f64 {
+    let mut a: [HyperDual64; ZMAX] = lift(y);
+    a[i].eps1 = 1.0;
+    a[j].eps2 = 1.0;
+    f.eval(&a[..y.len()]).eps1eps2
+}
+
+/// Σ_m w_m ∂³f/∂y_m∂y_i∂y_j.
+#[inline]
+pub(crate) fn third<F: ScalarFn>(f: &F, y: &[f64], w: &[f64], i: usize, j: usize) -> f64 {
+    let mut a: [HyperHyperDual64; ZMAX] = lift(y);
+    for (o, wm) in a.iter_mut().zip(w) {
+        o.eps1 = *wm;
+    }
+    a[i].eps2 = 1.0;
+    a[j].eps3 = 1.0;
+    f.eval(&a[..y.len()]).eps1eps2eps3
+}
+
+/// ½‖p_tip(q) − r‖².
+pub(crate) struct TipError<'a> {
+    pub arm: &'a Arm,
+    pub r: [f64; 2],
+}
+
+impl ScalarFn for TipError<'_> {
+    fn eval<D: Scalar>(&self, q: &[D]) -> D {
+        let f = frames(self.arm, q);
+        let p = f.joint[self.arm.n()];
+        let dx = p[0] - self.r[0];
+        let dy = p[1] - self.r[1];
+        (dx * dx + dy * dy) * 0.5
+    }
+}
+
+/// Normalised clearance h_L(q, o) of one link.
+pub(crate) struct LinkClearance<'a> {
+    pub arm: &'a Arm,
+    pub link: usize,
+    pub obstacle: Obstacle,
+}
+
+impl ScalarFn for LinkClearance<'_> {
+    fn eval<D: Scalar>(&self, q: &[D]) -> D {
+        link_clearance_generic(self.arm, &frames(self.arm, q), self.link, &self.obstacle)
+    }
+}
+
+/// Potential energy Σ m g y_com in any scalar.
+pub(crate) fn potential_generic<D: Scalar>(arm: &Arm, q: &[D]) -> D {
+    let g = arm.gravity();
+    let mut v = D::from(0.0);
+    if g == 0.0 {
+        return v;
+    }
+    let f = frames(arm, q);
+    for (i, l) in arm.links().iter().enumerate() {
+        v += (f.joint[i][1] + f.u[i][1] * l.com) * (l.mass * g);
+    }
+    v
+}
+
+/// The midpoint discrete Lagrangian L_d(q0, q1) = h L((q0+q1)/2, (q1−q0)/h)
+/// over y = (q0, q1).
+pub(crate) struct DiscreteLagrangian<'a> {
+    pub arm: &'a Arm,
+    pub h: f64,
+}
+
+impl ScalarFn for DiscreteLagrangian<'_> {
+    fn eval<D: Scalar>(&self, y: &[D]) -> D {
+        let n = self.arm.n();
+        let zero = D::from(0.0);
+        let mut qm = [zero; MAX_LINKS];
+        let mut v = [zero; MAX_LINKS];
+        for i in 0..n {
+            qm[i] = (y[i] + y[n + i]) * 0.5;
+            v[i] = (y[n + i] - y[i]) * (1.0 / self.h);
+        }
+        (kinetic_energy_generic(self.arm, &qm[..n], &v[..n]) - potential_generic(self.arm, &qm[..n])) * self.h
+    }
+}
+
+/// Kinetic energy T(q, v) over y = (q, v); ∂T/∂v = M(q)v is the momentum.
+pub(crate) struct Kinetic<'a> {
+    pub arm: &'a Arm,
+}
+
+impl ScalarFn for Kinetic<'_> {
+    fn eval<D: Scalar>(&self, y: &[D]) -> D {
+        let n = self.arm.n();
+        kinetic_energy_generic(self.arm, &y[..n], &y[n..2 * n])
+    }
+}
+
+/// Inverse dynamics τ = ID(q, q̇, q̈) over z = (q, q̇, q̈), with the set of
+/// columns it depends on and the pairs of columns with a nonzero second
+/// derivative (ID is linear in q̈ and, without gravity, independent of q₁).
+#[derive(Clone, Debug)]
+pub(crate) struct IdKernel {
+    pub n: usize,
+    /// Local columns (indices into z) the torque depends on.
+    pub cols: Vec<usize>,
+    /// Pairs (r, c), r >= c, of local columns with nonzero ∂²τ/∂z_r∂z_c.
+    pub pairs: Vec<(usize, usize)>,
+}
+
+impl IdKernel {
+    pub fn new(arm: &Arm) -> Self {
+        let n = arm.n();
+        let q0 = if arm.gravity() == 0.0 { 1 } else { 0 };
+        let cols: Vec<usize> = (q0..3 * n).collect();
+        let mut pairs = Vec::new();
+        for &r in &cols {
+            for &c in &cols {
+                if r < c {
+                    continue;
+                }
+                let kind = |i: usize| i / n; // 0 q, 1 q̇, 2 q̈
+                let (kr, kc) = (kind(r), kind(c));
+                // q̈–q̈ and q̈–q̇ second derivatives vanish (ID = M(q)q̈ + b(q, q̇)).
+                if kr == 2 && kc >= 1 {
+                    continue;
+                }
+                pairs.push((r, c));
+            }
+        }
+        IdKernel { n, cols, pairs }
+    }
+
+    fn eval<D: Scalar>(arm: &Arm, z: &[D]) -> [D; MAX_LINKS] {
+        let n = arm.n();
+        inverse_dynamics_generic(arm, &z[..n], &z[n..2 * n], &z[2 * n..3 * n], arm.gravity())
+    }
+
+    /// τ = ID(z).
+    pub fn value(&self, arm: &Arm, z: &[f64]) -> [f64; MAX_LINKS] {
+        Self::eval::<f64>(arm, &z[..3 * self.n])
+    }
+
+    /// `jac[k][i] = ∂τ_i/∂z_{cols[k]}`.
+    pub fn jacobian(&self, arm: &Arm, z: &[f64], jac: &mut [[f64; MAX_LINKS]; ZMAX]) {
+        let base: [Dual64; ZMAX] = lift(&z[..3 * self.n]);
+        for (k, &c) in self.cols.iter().enumerate() {
+            let mut a = base;
+            a[c].eps = 1.0;
+            let t = Self::eval(arm, &a[..3 * self.n]);
+            for i in 0..self.n {
+                jac[k][i] = t[i].eps;
+            }
+        }
+    }
+
+    /// `out[p] = Σ_i λ_i ∂²τ_i/∂z_r∂z_c` for `(r, c) = pairs[p]`.
+    pub fn hessian(&self, arm: &Arm, z: &[f64], lambda: &[f64], out: &mut [f64]) {
+        let base: [HyperDual64; ZMAX] = lift(&z[..3 * self.n]);
+        for (p, &(r, c)) in self.pairs.iter().enumerate() {
+            let mut a = base;
+            a[r].eps1 = 1.0;
+            a[c].eps2 = 1.0;
+            let t = Self::eval(arm, &a[..3 * self.n]);
+            let mut s = 0.0;
+            for i in 0..self.n {
+                s += lambda[i] * t[i].eps1eps2;
+            }
+            out[p] = s;
+        }
+    }
+}

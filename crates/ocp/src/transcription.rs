@@ -1,0 +1,704 @@
+//! The sparse NLP every transcription produces.
+//!
+//! A [`Transcription`] is a list of *elements* — running-cost points, a
+//! terminal penalty, linear rows (collocation defects, DMOC velocity
+//! bounds), inverse-dynamics rows, clearance rows and DMOC's discrete
+//! Euler-Lagrange rows — over a [`Layout`]. Each element writes its Jacobian
+//! and Hessian entries through a *sink*, in a fixed order: at setup a
+//! structure sink records the (row, col) pairs, merges duplicates and keeps a
+//! map from entry to slot; later value sinks add the values into the slots.
+//! One code path produces structure and values, so they cannot disagree, and
+//! evaluation allocates nothing.
+
+use std::collections::HashMap;
+
+use horizon_arm::{Arm, Joints, Obstacle, MAX_LINKS};
+use horizon_nlp::NlpProblem;
+use horizon_scenario::Method;
+
+use crate::dmoc::DmocRows;
+use crate::kernels::{self, IdKernel, LinkClearance, TipError, ZMAX};
+use crate::layout::{Combo, Layout};
+use crate::problem::GoalPenalty;
+
+/// Receives Jacobian or Hessian entries.
+pub(crate) trait Sink {
+    fn push(&mut self, r: usize, c: usize, v: f64);
+}
+
+/// Records the structure.
+struct StructureSink<'a> {
+    entries: &'a mut Vec<(usize, usize)>,
+    lower: bool,
+}
+impl Sink for StructureSink<'_> {
+    #[inline]
+    fn push(&mut self, r: usize, c: usize, _v: f64) {
+        if self.lower && r < c {
+            self.entries.push((c, r));
+        } else {
+            self.entries.push((r, c));
+        }
+    }
+}
+
+/// Adds values into their merged slots.
+struct ValueSink<'a> {
+    map: &'a [usize],
+    vals: &'a mut [f64],
+    k: usize,
+}
+impl Sink for ValueSink<'_> {
+    #[inline]
+    fn push(&mut self, _r: usize, _c: usize, v: f64) {
+        self.vals[self.map[self.k]] += v;
+        self.k += 1;
+    }
+}
+
+/// A running-cost quadrature point: `w · ℓ(t, q, τ)`.
+#[derive(Clone, Debug)]
+pub(crate) struct CostPoint {
+    pub w: f64,
+    pub q: Combo,
+    pub tau: Option<usize>,
+    /// Reference tip position at the point's time (None: no tracking term).
+    pub r: Option<[f64; 2]>,
+}
+
+/// Terminal penalty: q and q̇ at the end as combinations of blocks.
+#[derive(Clone, Debug)]
+pub(crate) struct Terminal {
+    pub q: Combo,
+    pub qd: Combo,
+}
+
+/// n rows ID(q, q̇, q̈) − τ = 0 at one point.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct IdRows {
+    pub row: usize,
+    pub q: usize,
+    pub qd: usize,
+    pub a: usize,
+    pub tau: usize,
+}
+
+/// One clearance row h_L(q, o) >= 0 with q a combination of blocks.
+#[derive(Clone, Debug)]
+pub(crate) struct ClearanceRow {
+    pub row: usize,
+    pub q: Combo,
+    pub link: usize,
+    pub obstacle: Obstacle,
+    /// Index of the obstacle in the problem.
+    pub obstacle_index: usize,
+    /// Problem time of the check.
+    pub t: f64,
+    /// Interval it belongs to and whether it sits at a node.
+    pub interval: usize,
+    pub at_node: bool,
+}
+
+/// One sparse NLP, ready for `horizon_nlp`.
+#[derive(Clone, Debug)]
+pub struct Transcription {
+    pub method: Method,
+    pub layout: Layout,
+    pub(crate) arm: Arm,
+    pub(crate) w_u: f64,
+    pub(crate) w_e: f64,
+    pub(crate) penalty: Option<GoalPenalty>,
+    pub(crate) x_lo: Vec<f64>,
+    pub(crate) x_hi: Vec<f64>,
+    pub(crate) g_lo: Vec<f64>,
+    pub(crate) g_hi: Vec<f64>,
+    // Elements.
+    pub(crate) cost: Vec<CostPoint>,
+    pub(crate) terminal: Option<Terminal>,
+    pub(crate) lin_rows: Vec<usize>,
+    pub(crate) lin_start: Vec<usize>,
+    pub(crate) lin_terms: Vec<(usize, f64)>,
+    pub(crate) id: Vec<IdRows>,
+    pub(crate) id_kernel: IdKernel,
+    pub(crate) clearance: Vec<ClearanceRow>,
+    pub(crate) dmoc: Option<DmocRows>,
+    // Structures.
+    jac_struct: Vec<(usize, usize)>,
+    jac_map: Vec<usize>,
+    hess_struct: Vec<(usize, usize)>,
+    hess_map: Vec<usize>,
+    finalized: bool,
+}
+
+impl Transcription {
+    pub(crate) fn new(method: Method, layout: Layout, arm: &Arm, w_u: f64, w_e: f64, penalty: Option<GoalPenalty>) -> Self {
+        let nv = layout.num_vars;
+        Transcription {
+            method,
+            layout,
+            arm: arm.clone(),
+            w_u,
+            w_e,
+            penalty,
+            x_lo: vec![f64::NEG_INFINITY; nv],
+            x_hi: vec![f64::INFINITY; nv],
+            g_lo: Vec::new(),
+            g_hi: Vec::new(),
+            cost: Vec::new(),
+            terminal: None,
+            lin_rows: Vec::new(),
+            lin_start: vec![0],
+            lin_terms: Vec::new(),
+            id: Vec::new(),
+            id_kernel: IdKernel::new(arm),
+            clearance: Vec::new(),
+            dmoc: None,
+            jac_struct: Vec::new(),
+            jac_map: Vec::new(),
+            hess_struct: Vec::new(),
+            hess_map: Vec::new(),
+            finalized: false,
+        }
+    }
+
+    /// Number of links.
+    #[inline]
+    pub fn n(&self) -> usize {
+        self.layout.n
+    }
+
+    /// Appends `count` rows with bounds [lo, hi]; returns the first row.
+    pub(crate) fn add_rows(&mut self, count: usize, lo: f64, hi: f64) -> usize {
+        let r = self.g_lo.len();
+        self.g_lo.extend(std::iter::repeat_n(lo, count));
+        self.g_hi.extend(std::iter::repeat_n(hi, count));
+        r
+    }
+
+    /// Appends one linear row Σ coef·x[col] in [lo, hi].
+    pub(crate) fn add_linear(&mut self, terms: &[(usize, f64)], lo: f64, hi: f64) -> usize {
+        let r = self.add_rows(1, lo, hi);
+        self.lin_rows.push(r);
+        self.lin_terms.extend(terms.iter().copied().filter(|t| t.1 != 0.0));
+        self.lin_start.push(self.lin_terms.len());
+        r
+    }
+
+    /// Appends n ID rows at a collocation point.
+    pub(crate) fn add_id(&mut self, q: usize, qd: usize, a: usize, tau: usize) {
+        let row = self.add_rows(self.n(), 0.0, 0.0);
+        self.id.push(IdRows { row, q, qd, a, tau });
+    }
+
+    /// Sets bounds of the block at `offset` from per-joint limits.
+    pub(crate) fn bound_block(&mut self, offset: usize, lo: &Joints, hi: &Joints) {
+        for i in 0..self.n() {
+            self.x_lo[offset + i] = lo[i];
+            self.x_hi[offset + i] = hi[i];
+        }
+    }
+
+    /// Fixes the block at `offset` to `v`.
+    pub(crate) fn fix_block(&mut self, offset: usize, v: &Joints) {
+        self.bound_block(offset, v, v);
+    }
+
+    /// Collocation bounds: q, q̇, τ within the arm's limits at every point
+    /// (q̈ free), the start state fixed at the first point and the goal parts
+    /// given fixed at the last.
+    pub(crate) fn set_collocation_bounds(&mut self, ocp: &crate::problem::Ocp) {
+        let (ql, qh, vl, vh, tl, th) = crate::dmoc::limits(&ocp.arm);
+        let pts = self.layout.points.clone();
+        for p in &pts {
+            self.bound_block(p.q, &ql, &qh);
+            self.bound_block(p.qd.expect("q̇ block"), &vl, &vh);
+            self.bound_block(p.tau.expect("τ block"), &tl, &th);
+        }
+        let first = pts[0];
+        let last = pts[pts.len() - 1];
+        self.fix_block(first.q, &ocp.start.q);
+        self.fix_block(first.qd.expect("q̇ block"), &ocp.start.qd);
+        if let Some(q) = ocp.goal.q {
+            self.fix_block(last.q, &q);
+        }
+        if let Some(qd) = ocp.goal.qd {
+            self.fix_block(last.qd.expect("q̇ block"), &qd);
+        }
+    }
+
+    /// A terminal-penalty element on the last point's q and q̇ (collocation).
+    pub(crate) fn set_collocation_terminal(&mut self) {
+        if self.penalty.is_some() {
+            let last = self.layout.points[self.layout.points.len() - 1];
+            self.terminal = Some(Terminal { q: Combo::block(last.q), qd: Combo::block(last.qd.expect("q̇ block")) });
+        }
+    }
+
+    /// Whether variable `i` is fixed by its bounds.
+    pub(crate) fn is_fixed(&self, i: usize) -> bool {
+        self.x_lo[i] == self.x_hi[i]
+    }
+
+    /// Builds the merged Jacobian and Hessian structures (call once, after
+    /// all elements are added).
+    pub(crate) fn finalize(&mut self) {
+        let x = vec![0.5; self.layout.num_vars];
+        let lambda = vec![1.0; self.g_lo.len()];
+        let mut raw = Vec::new();
+        self.visit_jacobian(&x, &mut StructureSink { entries: &mut raw, lower: false });
+        let (s, m) = merge(&raw);
+        self.jac_struct = s;
+        self.jac_map = m;
+        let mut raw = Vec::new();
+        self.visit_hessian(&x, 1.0, &lambda, &mut StructureSink { entries: &mut raw, lower: true });
+        let (s, m) = merge(&raw);
+        self.hess_struct = s;
+        self.hess_map = m;
+        self.finalized = true;
+    }
+
+    /// Nonzeros of the Jacobian.
+    pub fn jacobian_nnz(&self) -> usize {
+        self.jac_struct.len()
+    }
+    /// Nonzeros of the lower triangle of the Hessian.
+    pub fn hessian_nnz(&self) -> usize {
+        self.hess_struct.len()
+    }
+    /// Variable bounds.
+    pub fn variable_bounds(&self) -> (&[f64], &[f64]) {
+        (&self.x_lo, &self.x_hi)
+    }
+    /// Constraint bounds.
+    pub fn constraint_bounds(&self) -> (&[f64], &[f64]) {
+        (&self.g_lo, &self.g_hi)
+    }
+    /// Number of clearance rows (nodes and between nodes).
+    pub fn clearance_rows(&self) -> usize {
+        self.clearance.len()
+    }
+
+    /// Largest violation of the equality rows (the dynamics defects) at x.
+    pub fn max_defect(&mut self, x: &[f64]) -> f64 {
+        let mut g = vec![0.0; self.g_lo.len()];
+        self.constraints(x, &mut g);
+        let mut worst: f64 = 0.0;
+        for i in 0..g.len() {
+            if self.g_lo[i] == self.g_hi[i] {
+                worst = worst.max((g[i] - self.g_lo[i]).abs());
+            }
+        }
+        worst
+    }
+
+    /// Largest violation of any constraint or variable bound at x.
+    pub fn max_violation(&mut self, x: &[f64]) -> f64 {
+        let mut g = vec![0.0; self.g_lo.len()];
+        self.constraints(x, &mut g);
+        let mut worst: f64 = 0.0;
+        for i in 0..g.len() {
+            worst = worst.max(self.g_lo[i] - g[i]).max(g[i] - self.g_hi[i]);
+        }
+        for i in 0..x.len() {
+            worst = worst.max(self.x_lo[i] - x[i]).max(x[i] - self.x_hi[i]);
+        }
+        worst
+    }
+
+    // ------------------------------------------------------------------
+    // Element visitors.
+
+    fn gather_z(&self, x: &[f64], r: &IdRows) -> [f64; ZMAX] {
+        let n = self.n();
+        let mut z = [0.0; ZMAX];
+        z[..n].copy_from_slice(&x[r.q..r.q + n]);
+        z[n..2 * n].copy_from_slice(&x[r.qd..r.qd + n]);
+        z[2 * n..3 * n].copy_from_slice(&x[r.a..r.a + n]);
+        z
+    }
+
+    #[inline]
+    fn id_var(&self, r: &IdRows, local: usize) -> usize {
+        let n = self.n();
+        match local / n {
+            0 => r.q + local,
+            1 => r.qd + local - n,
+            _ => r.a + local - 2 * n,
+        }
+    }
+
+    fn cost_q_grad_hess(&self, p: &CostPoint, y: &[f64], grad: &mut [f64], hess: Option<&mut [[f64; MAX_LINKS]; MAX_LINKS]>) {
+        let n = self.n();
+        grad[..n].iter_mut().for_each(|g| *g = 0.0);
+        let tip = p.r.map(|r| TipError { arm: &self.arm, r });
+        if let Some(f) = &tip {
+            for j in 0..n {
+                grad[j] += self.w_e * kernels::first(f, y, j);
+            }
+        }
+        if let Some(pen) = &self.penalty {
+            for j in 0..n {
+                grad[j] += pen.w_path * (y[j] - pen.q[j]);
+            }
+        }
+        if let Some(h) = hess {
+            for j in 0..n {
+                for k in 0..=j {
+                    let mut v = 0.0;
+                    if let Some(f) = &tip {
+                        v += self.w_e * kernels::second(f, y, j, k);
+                    }
+                    if let Some(pen) = &self.penalty {
+                        if j == k {
+                            v += pen.w_path;
+                        }
+                    }
+                    h[j][k] = v;
+                    h[k][j] = v;
+                }
+            }
+        }
+    }
+
+    fn visit_jacobian<S: Sink>(&self, x: &[f64], sink: &mut S) {
+        let n = self.n();
+        // Linear rows.
+        for (k, &r) in self.lin_rows.iter().enumerate() {
+            for &(c, v) in &self.lin_terms[self.lin_start[k]..self.lin_start[k + 1]] {
+                sink.push(r, c, v);
+            }
+        }
+        // Inverse dynamics rows.
+        let mut jac = [[0.0; MAX_LINKS]; ZMAX];
+        for r in &self.id {
+            let z = self.gather_z(x, r);
+            self.id_kernel.jacobian(&self.arm, &z, &mut jac);
+            for (k, &c) in self.id_kernel.cols.iter().enumerate() {
+                let var = self.id_var(r, c);
+                for i in 0..n {
+                    sink.push(r.row + i, var, jac[k][i]);
+                }
+            }
+            for i in 0..n {
+                sink.push(r.row + i, r.tau + i, -1.0);
+            }
+        }
+        // Clearance rows.
+        let mut y = [0.0; MAX_LINKS];
+        for c in &self.clearance {
+            c.q.eval(x, n, &mut y);
+            let f = LinkClearance { arm: &self.arm, link: c.link, obstacle: c.obstacle };
+            let mut g = [0.0; MAX_LINKS];
+            for (j, gj) in g.iter_mut().enumerate().take(c.link + 1) {
+                *gj = kernels::first(&f, &y[..n], j);
+            }
+            for &(o, coef) in &c.q.terms {
+                for (j, gj) in g.iter().enumerate().take(c.link + 1) {
+                    sink.push(c.row, o + j, coef * gj);
+                }
+            }
+        }
+        if let Some(d) = &self.dmoc {
+            d.visit_jacobian(&self.arm, x, sink);
+        }
+    }
+
+    fn visit_hessian<S: Sink>(&self, x: &[f64], sigma: f64, lambda: &[f64], sink: &mut S) {
+        let n = self.n();
+        let mut y = [0.0; MAX_LINKS];
+        let mut g = [0.0; MAX_LINKS];
+        let mut h = [[0.0; MAX_LINKS]; MAX_LINKS];
+        // Running cost.
+        for p in &self.cost {
+            if let Some(t) = p.tau {
+                for i in 0..n {
+                    sink.push(t + i, t + i, sigma * p.w * self.w_u);
+                }
+            }
+            if p.r.is_some() || self.penalty.is_some_and(|pen| pen.w_path != 0.0) {
+                p.q.eval(x, n, &mut y);
+                self.cost_q_grad_hess(p, &y[..n], &mut g, Some(&mut h));
+                push_combo_hessian(sink, &p.q, &p.q, n, n, |j, k| sigma * p.w * h[j][k]);
+            }
+        }
+        // Terminal penalty (constant Hessian).
+        if let (Some(tm), Some(pen)) = (&self.terminal, &self.penalty) {
+            push_combo_hessian(sink, &tm.q, &tm.q, n, n, |j, k| if j == k { sigma * pen.w_terminal } else { 0.0 });
+            push_combo_hessian(sink, &tm.qd, &tm.qd, n, n, |j, k| if j == k { sigma * pen.w_terminal_qd } else { 0.0 });
+        }
+        // Inverse dynamics.
+        let mut out = [0.0; ZMAX * ZMAX];
+        for r in &self.id {
+            let z = self.gather_z(x, r);
+            self.id_kernel.hessian(&self.arm, &z, &lambda[r.row..r.row + n], &mut out);
+            for (p, &(a, b)) in self.id_kernel.pairs.iter().enumerate() {
+                sink.push(self.id_var(r, a), self.id_var(r, b), out[p]);
+            }
+        }
+        // Clearance.
+        for c in &self.clearance {
+            c.q.eval(x, n, &mut y);
+            let f = LinkClearance { arm: &self.arm, link: c.link, obstacle: c.obstacle };
+            let m = c.link + 1;
+            for j in 0..m {
+                for k in 0..=j {
+                    let v = kernels::second(&f, &y[..n], j, k);
+                    h[j][k] = v;
+                    h[k][j] = v;
+                }
+            }
+            let l = lambda[c.row];
+            push_combo_hessian(sink, &c.q, &c.q, m, m, |j, k| l * h[j][k]);
+        }
+        if let Some(d) = &self.dmoc {
+            d.visit_hessian(&self.arm, x, lambda, sink);
+        }
+    }
+}
+
+/// Pushes the lower triangle of Σ_{a,b} c_a c_b H placed at blocks (o_a, o_b),
+/// for H of size `m1`×`m2` given entry-wise by `hv(j, k)`.
+fn push_combo_hessian<S: Sink>(sink: &mut S, ca: &Combo, cb: &Combo, m1: usize, m2: usize, hv: impl Fn(usize, usize) -> f64) {
+    for &(oa, wa) in &ca.terms {
+        for &(ob, wb) in &cb.terms {
+            for j in 0..m1 {
+                for k in 0..m2 {
+                    let (r, c) = (oa + j, ob + k);
+                    if r >= c {
+                        sink.push(r, c, wa * wb * hv(j, k));
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn merge(raw: &[(usize, usize)]) -> (Vec<(usize, usize)>, Vec<usize>) {
+    let mut index: HashMap<(usize, usize), usize> = HashMap::with_capacity(raw.len());
+    let mut unique = Vec::new();
+    let mut map = Vec::with_capacity(raw.len());
+    for &e in raw {
+        let k = *index.entry(e).or_insert_with(|| {
+            unique.push(e);
+            unique.len() - 1
+        });
+        map.push(k);
+    }
+    (unique, map)
+}
+
+impl NlpProblem for Transcription {
+    fn num_vars(&self) -> usize {
+        self.layout.num_vars
+    }
+    fn num_cons(&self) -> usize {
+        self.g_lo.len()
+    }
+    fn bounds(&self, x_lo: &mut [f64], x_hi: &mut [f64], g_lo: &mut [f64], g_hi: &mut [f64]) {
+        x_lo.copy_from_slice(&self.x_lo);
+        x_hi.copy_from_slice(&self.x_hi);
+        g_lo.copy_from_slice(&self.g_lo);
+        g_hi.copy_from_slice(&self.g_hi);
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        assert!(self.finalized, "transcription not finalized");
+        self.jac_struct.clone()
+    }
+    fn hessian_structure(&self) -> Vec<(usize, usize)> {
+        assert!(self.finalized, "transcription not finalized");
+        self.hess_struct.clone()
+    }
+
+    fn objective(&mut self, x: &[f64]) -> f64 {
+        let n = self.n();
+        let mut f = 0.0;
+        let mut y = [0.0; MAX_LINKS];
+        for p in &self.cost {
+            let mut l = 0.0;
+            if let Some(t) = p.tau {
+                let tau = &x[t..t + n];
+                l += 0.5 * self.w_u * tau.iter().map(|v| v * v).sum::<f64>();
+            }
+            if p.r.is_some() || self.penalty.is_some() {
+                p.q.eval(x, n, &mut y);
+                if let Some(r) = p.r {
+                    l += self.w_e * kernels::value(&TipError { arm: &self.arm, r }, &y[..n]);
+                }
+                if let Some(pen) = &self.penalty {
+                    l += 0.5 * pen.w_path * (0..n).map(|i| (y[i] - pen.q[i]).powi(2)).sum::<f64>();
+                }
+            }
+            f += p.w * l;
+        }
+        if let (Some(tm), Some(pen)) = (&self.terminal, &self.penalty) {
+            tm.q.eval(x, n, &mut y);
+            f += 0.5 * pen.w_terminal * (0..n).map(|i| (y[i] - pen.q[i]).powi(2)).sum::<f64>();
+            tm.qd.eval(x, n, &mut y);
+            f += 0.5 * pen.w_terminal_qd * (0..n).map(|i| (y[i] - pen.qd[i]).powi(2)).sum::<f64>();
+        }
+        f
+    }
+
+    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
+        let n = self.n();
+        grad.iter_mut().for_each(|g| *g = 0.0);
+        let mut y = [0.0; MAX_LINKS];
+        let mut g = [0.0; MAX_LINKS];
+        for p in &self.cost {
+            if let Some(t) = p.tau {
+                for i in 0..n {
+                    grad[t + i] += p.w * self.w_u * x[t + i];
+                }
+            }
+            if p.r.is_some() || self.penalty.is_some() {
+                p.q.eval(x, n, &mut y);
+                self.cost_q_grad_hess(p, &y[..n], &mut g, None);
+                for &(o, c) in &p.q.terms {
+                    for i in 0..n {
+                        grad[o + i] += p.w * c * g[i];
+                    }
+                }
+            }
+        }
+        if let (Some(tm), Some(pen)) = (&self.terminal, &self.penalty) {
+            tm.q.eval(x, n, &mut y);
+            for &(o, c) in &tm.q.terms {
+                for i in 0..n {
+                    grad[o + i] += c * pen.w_terminal * (y[i] - pen.q[i]);
+                }
+            }
+            tm.qd.eval(x, n, &mut y);
+            for &(o, c) in &tm.qd.terms {
+                for i in 0..n {
+                    grad[o + i] += c * pen.w_terminal_qd * (y[i] - pen.qd[i]);
+                }
+            }
+        }
+    }
+
+    fn constraints(&mut self, x: &[f64], g: &mut [f64]) {
+        let n = self.n();
+        for (k, &r) in self.lin_rows.iter().enumerate() {
+            g[r] = self.lin_terms[self.lin_start[k]..self.lin_start[k + 1]].iter().map(|&(c, v)| v * x[c]).sum();
+        }
+        for r in &self.id {
+            let z = self.gather_z(x, r);
+            let tau = self.id_kernel.value(&self.arm, &z);
+            for i in 0..n {
+                g[r.row + i] = tau[i] - x[r.tau + i];
+            }
+        }
+        let mut y = [0.0; MAX_LINKS];
+        for c in &self.clearance {
+            c.q.eval(x, n, &mut y);
+            let f = LinkClearance { arm: &self.arm, link: c.link, obstacle: c.obstacle };
+            g[c.row] = kernels::value(&f, &y[..n]);
+        }
+        if let Some(d) = &self.dmoc {
+            d.constraints(&self.arm, x, g);
+        }
+    }
+
+    fn jacobian_values(&mut self, x: &[f64], vals: &mut [f64]) {
+        vals.iter_mut().for_each(|v| *v = 0.0);
+        let mut sink = ValueSink { map: &self.jac_map, vals, k: 0 };
+        self.visit_jacobian(x, &mut sink);
+        debug_assert_eq!(sink.k, self.jac_map.len());
+    }
+
+    fn hessian_values(&mut self, x: &[f64], obj_factor: f64, lambda: &[f64], vals: &mut [f64]) {
+        vals.iter_mut().for_each(|v| *v = 0.0);
+        let mut sink = ValueSink { map: &self.hess_map, vals, k: 0 };
+        self.visit_hessian(x, obj_factor, lambda, &mut sink);
+        debug_assert_eq!(sink.k, self.hess_map.len());
+    }
+}
+
+impl Transcription {
+    /// Number of intervals between nodes.
+    pub fn num_intervals(&self) -> usize {
+        self.layout.num_nodes() - 1
+    }
+    /// Start and end time of interval k.
+    pub fn interval_span(&self, k: usize) -> (f64, f64) {
+        (self.layout.node(k).t, self.layout.node(k + 1).t)
+    }
+    /// q at fraction s ∈ [0, 1] of interval k on the method's own
+    /// interpolant, as a linear combination of variable blocks.
+    pub fn q_combo(&self, k: usize, s: f64) -> Combo {
+        match self.method {
+            Method::Trapezoidal => crate::trapezoidal::q_combo(&self.layout, k, s),
+            Method::HermiteSimpson => crate::hermite_simpson::q_combo(&self.layout, k, s),
+            Method::Lgl => crate::lgl::q_combo(&self.layout, k, s),
+            Method::Dmoc => crate::dmoc::q_combo(&self.layout, k, s),
+        }
+    }
+    /// (q, q̇, τ) at fraction s of interval k on the method's interpolant.
+    /// (DMOC: q linear, q̇ the interval's constant velocity, τ held.)
+    pub fn interpolate(&self, x: &[f64], k: usize, s: f64) -> (Joints, Joints, Joints) {
+        match self.method {
+            Method::Trapezoidal => crate::trapezoidal::interpolate(&self.layout, x, k, s),
+            Method::HermiteSimpson => crate::hermite_simpson::interpolate(&self.layout, x, k, s),
+            Method::Lgl => crate::lgl::interpolate(&self.layout, x, k, s),
+            Method::Dmoc => {
+                let n = self.n();
+                let (a, b) = (&self.layout.points[k], &self.layout.points[k + 1]);
+                let h = b.t - a.t;
+                let mut q = Joints::zeros();
+                let mut qd = Joints::zeros();
+                let mut tau = Joints::zeros();
+                for i in 0..n {
+                    q[i] = (1.0 - s) * x[a.q + i] + s * x[b.q + i];
+                    qd[i] = (x[b.q + i] - x[a.q + i]) / h;
+                    tau[i] = x[a.tau.unwrap() + i];
+                }
+                (q, qd, tau)
+            }
+        }
+    }
+    /// The interval containing problem time t and the fraction within it.
+    pub fn locate(&self, t: f64) -> (usize, f64) {
+        let m = self.num_intervals();
+        let mut k = 0;
+        while k + 1 < m && t >= self.layout.node(k + 1).t {
+            k += 1;
+        }
+        let (t0, t1) = self.interval_span(k);
+        (k, ((t - t0) / (t1 - t0)).clamp(0.0, 1.0))
+    }
+    /// Planned torque at problem time t (the method's control interpolant).
+    pub fn torque_at(&self, x: &[f64], t: f64) -> Joints {
+        let (k, s) = self.locate(t);
+        self.interpolate(x, k, s).2
+    }
+    /// Node states (q, q̇, τ) of the solution x. DMOC: q̇ from the discrete
+    /// Legendre transforms, τ the torque of the following interval (the last
+    /// node repeats the last interval's).
+    pub fn node_states(&self, x: &[f64]) -> Vec<(f64, Joints, Joints, Joints)> {
+        let n = self.n();
+        let get = |o: usize| {
+            let mut v = Joints::zeros();
+            v.as_mut_slice()[..n].copy_from_slice(&x[o..o + n]);
+            v
+        };
+        let count = self.layout.num_nodes();
+        match self.method {
+            Method::Dmoc => {
+                let qd = crate::dmoc::node_velocities(self, x);
+                (0..count)
+                    .map(|k| {
+                        let p = self.layout.node(k);
+                        let tau = p.tau.unwrap_or_else(|| self.layout.node(k - 1).tau.unwrap());
+                        (p.t, get(p.q), qd[k], get(tau))
+                    })
+                    .collect()
+            }
+            _ => (0..count)
+                .map(|k| {
+                    let p = self.layout.node(k);
+                    (p.t, get(p.q), get(p.qd.unwrap()), get(p.tau.unwrap()))
+                })
+                .collect(),
+        }
+    }
+}

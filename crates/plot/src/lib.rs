@@ -1,0 +1,59 @@
+//! # horizon-plot — pictures of a motion
+//!
+//! SVG plots (plotters' SVG backend: no fonts or system libraries needed)
+//! of a trajectory — joint states, torques against their limits, and the
+//! workspace path with the obstacles and the link ellipses drawn at several
+//! instants (the thesis's Figures 5.2 and 5.3) — and of latency
+//! distributions (percentile curves of an HdrHistogram-style record).
+//!
+//! Plots are written to a temporary file and renamed into place, so a
+//! failed plot never leaves a half-written file behind.
+
+mod motion;
+mod latency;
+
+pub use latency::{latency_plot, LatencySeries};
+pub use motion::{joint_plot, torque_plot, workspace_plot, Motion, ObstacleTrack};
+
+/// Why a plot could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    #[error("{path}: {message}")]
+    Draw { path: String, message: String },
+    #[error("{path}: {source}")]
+    Io { path: String, source: std::io::Error },
+    #[error("nothing to plot: {0}")]
+    Empty(&'static str),
+}
+
+pub(crate) fn draw_err(path: &std::path::Path, e: impl std::fmt::Display) -> PlotError {
+    PlotError::Draw { path: path.display().to_string(), message: e.to_string() }
+}
+
+/// Renders into `path.tmp`, then renames to `path`.
+pub(crate) fn write_atomically(
+    path: &std::path::Path,
+    draw: impl FnOnce(&std::path::Path) -> Result<(), PlotError>,
+) -> Result<(), PlotError> {
+    let tmp = path.with_extension("svg.tmp");
+    let result = draw(&tmp);
+    match result {
+        Ok(()) => std::fs::rename(&tmp, path).map_err(|source| PlotError::Io { path: path.display().to_string(), source }),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
+}
+
+/// Distinct colours for up to 8 joints.
+pub(crate) const PALETTE: [plotters::style::RGBColor; 8] = [
+    plotters::style::RGBColor(31, 119, 180),
+    plotters::style::RGBColor(255, 127, 14),
+    plotters::style::RGBColor(44, 160, 44),
+    plotters::style::RGBColor(214, 39, 40),
+    plotters::style::RGBColor(148, 103, 189),
+    plotters::style::RGBColor(140, 86, 75),
+    plotters::style::RGBColor(227, 119, 194),
+    plotters::style::RGBColor(127, 127, 127),
+];

@@ -1,0 +1,503 @@
+//! Loading scenario, experiment and arm files (TOML, DESIGN.md §5).
+//!
+//! Two stages: serde (with `serde_path_to_error`, so type errors carry the
+//! key path) into the raw structs of `raw.rs`, then semantic validation into
+//! the types of [`crate::task`]. Nothing here panics on any input.
+
+use std::path::{Path, PathBuf};
+
+use horizon_arm::{Arm, ArmError, ArmState, Ellipse, Joints, Limits, Link, Point, MAX_LINKS};
+use serde::de::DeserializeOwned;
+
+use crate::error::{line_column, reword_serde_message, LoadError};
+use crate::raw::*;
+use crate::task::*;
+
+/// A loaded scenario with what the file said about its arm.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    pub scenario: Scenario,
+    /// The arm's `name` (or a stand-in if the file gives none).
+    pub arm_name: String,
+    /// The arm file, when `arm` is a path (`None` for an inline `[arm]`).
+    pub arm_file: Option<PathBuf>,
+}
+
+/// What a TOML file is, judging by its top-level keys.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileKind {
+    /// Has `[task]` but no `[rhc]`/`[run]`.
+    Scenario,
+    /// Has `[task]` and `[rhc]` or `[run]`.
+    Experiment,
+    /// Has `[[link]]` and no `[task]`.
+    Arm,
+}
+
+/// Loads a scenario or experiment file (an experiment is a scenario with
+/// `[rhc]` and `[run]`). The arm path is relative to the file.
+pub fn load(path: impl AsRef<Path>) -> Result<Scenario, LoadError> {
+    load_full(path).map(|l| l.scenario)
+}
+
+/// [`load`], also returning the arm's name and file.
+pub fn load_full(path: impl AsRef<Path>) -> Result<Loaded, LoadError> {
+    let file = path.as_ref();
+    let text = read(file)?;
+    load_str_full(&text, file)
+}
+
+/// Loads a scenario from text; `file` is used for messages and to resolve a
+/// relative arm path.
+pub fn load_str(text: &str, file: impl AsRef<Path>) -> Result<Scenario, LoadError> {
+    load_str_full(text, file.as_ref()).map(|l| l.scenario)
+}
+
+/// Loads an arm file.
+pub fn load_arm(path: impl AsRef<Path>) -> Result<Arm, LoadError> {
+    load_arm_named(path).map(|(_, arm)| arm)
+}
+
+/// Loads an arm file, returning its `name` too.
+pub fn load_arm_named(path: impl AsRef<Path>) -> Result<(String, Arm), LoadError> {
+    let file = path.as_ref();
+    let text = read(file)?;
+    let raw: RawArm = parse(&text, file)?;
+    build_arm(file, "", raw, file)
+}
+
+/// Guesses what a file is from its top-level keys (`None`: unreadable or not TOML).
+pub fn sniff(path: impl AsRef<Path>) -> Option<FileKind> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let table: toml::Table = text.parse().ok()?;
+    if table.contains_key("task") {
+        if table.contains_key("rhc") || table.contains_key("run") {
+            Some(FileKind::Experiment)
+        } else {
+            Some(FileKind::Scenario)
+        }
+    } else if table.contains_key("link") {
+        Some(FileKind::Arm)
+    } else {
+        Some(FileKind::Scenario)
+    }
+}
+
+fn read(file: &Path) -> Result<String, LoadError> {
+    std::fs::read_to_string(file).map_err(|source| LoadError::Read { file: file.to_path_buf(), source })
+}
+
+/// TOML → raw struct, with key paths on every error.
+fn parse<T: DeserializeOwned>(text: &str, file: &Path) -> Result<T, LoadError> {
+    let de = toml::Deserializer::parse(text).map_err(|e| {
+        let (line, column) = e.span().map(|s| line_column(text, s.start)).unwrap_or((1, 1));
+        LoadError::Syntax { file: file.to_path_buf(), line, column, message: one_line(e.message()) }
+    })?;
+    serde_path_to_error::deserialize::<_, T>(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.inner();
+        let line = inner.span().map(|s| line_column(text, s.start).0);
+        let (key, message) = describe_serde_error(&path, inner.message());
+        LoadError::Invalid { file: file.to_path_buf(), key, message, line }
+    })
+}
+
+fn one_line(s: &str) -> String {
+    s.split('\n').map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ")
+}
+
+fn join_key(parent: &str, child: &str) -> String {
+    if parent.is_empty() || parent == "." {
+        child.to_string()
+    } else {
+        format!("{parent}.{child}")
+    }
+}
+
+/// (key path, message) for a serde error at `path`.
+fn describe_serde_error(path: &str, msg: &str) -> (String, String) {
+    let msg = one_line(msg);
+    let path = if path == "." { "" } else { path };
+    if let Some(rest) = msg.strip_prefix("unknown field `") {
+        if let Some((field, tail)) = rest.split_once('`') {
+            let tail = tail.trim_start_matches(',').trim();
+            let expected = if let Some(list) = tail.strip_prefix("expected one of ") {
+                format!("unknown key; expected one of {list}")
+            } else if let Some(one) = tail.strip_prefix("expected ") {
+                format!("unknown key; expected {one}")
+            } else {
+                "unknown key; this table takes no keys".to_string()
+            };
+            return (join_key(path, field), expected);
+        }
+    }
+    if let Some(rest) = msg.strip_prefix("missing field `") {
+        if let Some((field, _)) = rest.split_once('`') {
+            return (join_key(path, field), "missing; this key is required".to_string());
+        }
+    }
+    let key = if path.is_empty() { "(top level)".to_string() } else { path.to_string() };
+    (key, reword_serde_message(&msg))
+}
+
+// ---------------------------------------------------------------- helpers
+
+/// Semantic checks with the file for messages.
+struct Check<'a> {
+    file: &'a Path,
+}
+
+type R<T> = Result<T, LoadError>;
+
+fn fmt_num(x: f64) -> String {
+    format!("{x}")
+}
+
+fn fmt_list(v: &[f64]) -> String {
+    let items: Vec<String> = v.iter().map(|x| fmt_num(*x)).collect();
+    format!("[{}]", items.join(", "))
+}
+
+impl<'a> Check<'a> {
+    fn err<T>(&self, key: impl Into<String>, message: impl Into<String>) -> R<T> {
+        Err(LoadError::invalid(self.file, key, message))
+    }
+    fn finite(&self, key: &str, x: f64) -> R<f64> {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            self.err(key, format!("expected a finite number, got {}", fmt_num(x)))
+        }
+    }
+    fn positive(&self, key: &str, x: f64) -> R<f64> {
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            self.err(key, format!("expected a finite number > 0, got {}", fmt_num(x)))
+        }
+    }
+    fn non_negative(&self, key: &str, x: f64) -> R<f64> {
+        if x.is_finite() && x >= 0.0 {
+            Ok(x)
+        } else {
+            self.err(key, format!("expected a finite number >= 0, got {}", fmt_num(x)))
+        }
+    }
+    fn joints(&self, key: &str, v: &[f64], n: usize) -> R<Joints> {
+        if v.len() != n {
+            let s = if n == 1 { "" } else { "s" };
+            return self.err(key, format!("expected {n} number{s} (one per link), got {}", v.len()));
+        }
+        let mut out = Joints::zeros();
+        for (i, &x) in v.iter().enumerate() {
+            out[i] = self.finite(&format!("{key}[{i}]"), x)?;
+        }
+        Ok(out)
+    }
+    fn point(&self, key: &str, v: &[f64]) -> R<Point> {
+        if v.len() != 2 {
+            return self.err(key, format!("expected a point [x, y] (2 numbers), got {} numbers", v.len()));
+        }
+        Ok(Point::new(self.finite(&format!("{key}[0]"), v[0])?, self.finite(&format!("{key}[1]"), v[1])?))
+    }
+    fn limits(&self, key: &str, v: &[f64]) -> R<Limits> {
+        if v.len() != 2 {
+            return self.err(key, format!("expected limits [lo, hi] (2 numbers), got {} numbers", v.len()));
+        }
+        if v[0].is_nan() || v[1].is_nan() || v[0] > v[1] {
+            return self.err(key, format!("expected limits [lo, hi] with lo <= hi (±inf allowed), got {}", fmt_list(v)));
+        }
+        Ok(Limits::new(v[0], v[1]))
+    }
+    fn count_at_least(&self, key: &str, x: usize, min: usize) -> R<usize> {
+        if x >= min {
+            Ok(x)
+        } else {
+            self.err(key, format!("expected a whole number >= {min}, got {x}"))
+        }
+    }
+}
+
+// ---------------------------------------------------------------- arm
+
+/// Raw arm → `Arm`; `prefix` is "" for an arm file and "arm." inline.
+fn build_arm(file: &Path, prefix: &str, raw: RawArm, name_fallback: &Path) -> R<(String, Arm)> {
+    let c = Check { file };
+    let k = |s: &str| format!("{prefix}{s}");
+    let gravity = c.finite(&k("gravity"), raw.gravity.unwrap_or(0.0))?;
+    if raw.link.is_empty() || raw.link.len() > MAX_LINKS {
+        return c.err(
+            k("link"),
+            format!("expected between 1 and {MAX_LINKS} [[link]] tables, got {}", raw.link.len()),
+        );
+    }
+    let mut links = Vec::with_capacity(raw.link.len());
+    for (i, l) in raw.link.iter().enumerate() {
+        let lk = |s: &str| k(&format!("link[{i}].{s}"));
+        links.push(Link {
+            length: l.length,
+            mass: l.mass,
+            inertia: l.inertia,
+            com: l.com,
+            ellipse: Ellipse { center: l.ellipse.center, a: l.ellipse.a, b: l.ellipse.b },
+            q: c.limits(&lk("q"), &l.q)?,
+            qd: c.limits(&lk("qd"), &l.qd)?,
+            tau: c.limits(&lk("tau"), &l.tau)?,
+        });
+    }
+    let arm = Arm::new(&links, gravity).map_err(|e| match e {
+        ArmError::LinkCount { got, max } => {
+            LoadError::invalid(file, k("link"), format!("expected between 1 and {max} [[link]] tables, got {got}"))
+        }
+        ArmError::BadParameter { link, key, expected, value } => LoadError::invalid(
+            file,
+            k(&format!("link[{}].{key}", link.saturating_sub(1))),
+            format!("expected {expected}, got {} (link {link})", fmt_num(value)),
+        ),
+        ArmError::BadGravity(g) => {
+            LoadError::invalid(file, k("gravity"), format!("expected a finite number, got {}", fmt_num(g)))
+        }
+    })?;
+    let name = match raw.name {
+        Some(n) if !n.trim().is_empty() => n,
+        Some(_) => return c.err(k("name"), "expected a non-empty string"),
+        None => name_fallback.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "arm".into()),
+    };
+    Ok((name, arm))
+}
+
+// ---------------------------------------------------------------- scenario
+
+fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
+    let raw: RawScenario = match parse(text, file) {
+        Ok(r) => r,
+        Err(e) => {
+            // A common slip: an arm file given where a scenario is expected.
+            if let (Some("link" | "task"), Ok(table)) = (e.key(), text.parse::<toml::Table>()) {
+                if table.contains_key("link") && !table.contains_key("task") {
+                    return Err(LoadError::invalid(
+                        file,
+                        "link",
+                        "unknown key; this looks like an arm file, but a scenario or experiment file \
+                         (with `name`, `arm` and [task]) was expected; refer to the arm file from a \
+                         scenario's `arm` key",
+                    ));
+                }
+            }
+            return Err(e);
+        }
+    };
+    let c = Check { file };
+
+    if raw.name.trim().is_empty() {
+        return c.err("name", "expected a non-empty string");
+    }
+
+    // The arm.
+    let (arm_name, arm, arm_file) = match raw.arm {
+        RawArmRef::Path(p) => {
+            if p.trim().is_empty() {
+                return c.err("arm", "expected a path to an arm file or an inline [arm] table, got an empty string");
+            }
+            let base = file.parent().unwrap_or_else(|| Path::new(""));
+            let arm_path_raw = base.join(&p);
+            let arm_path = normalize(&arm_path_raw); // for messages only
+
+            let (name, arm) = match std::fs::read_to_string(&arm_path_raw) {
+                Ok(t) => {
+                    let raw_arm: RawArm = parse(&t, &arm_path)
+                        .map_err(|e| LoadError::Arm { file: file.to_path_buf(), error: Box::new(e) })?;
+                    build_arm(&arm_path, "", raw_arm, &arm_path)
+                        .map_err(|e| LoadError::Arm { file: file.to_path_buf(), error: Box::new(e) })?
+                }
+                Err(err) => {
+                    return c.err(
+                        "arm",
+                        format!(
+                            "expected a readable arm file (path relative to this file), but `{p}` \
+                             (resolved to {}) cannot be read: {err}",
+                            arm_path.display()
+                        ),
+                    )
+                }
+            };
+            (name, arm, Some(arm_path_raw))
+        }
+        RawArmRef::Inline(raw_arm) => {
+            let (name, arm) = build_arm(file, "arm.", *raw_arm, file)?;
+            (name, arm, None)
+        }
+    };
+    let n = arm.n();
+
+    // [task]
+    let t = &raw.task;
+    let duration = c.positive("task.duration", t.duration)?;
+    let start_q = c.joints("task.start.q", &t.start.q, n)?;
+    let start_qd = match &t.start.qd {
+        Some(v) => c.joints("task.start.qd", v, n)?,
+        None => Joints::zeros(),
+    };
+    let goal = Goal {
+        q: t.goal.q.as_deref().map(|v| c.joints("task.goal.q", v, n)).transpose()?,
+        qd: t.goal.qd.as_deref().map(|v| c.joints("task.goal.qd", v, n)).transpose()?,
+    };
+    let w_u = c.non_negative("task.w_u", t.w_u.unwrap_or(1.0))?;
+    let w_e = c.non_negative("task.w_e", t.w_e.unwrap_or(0.0))?;
+    let reference = match &t.reference {
+        None => None,
+        Some(r) => {
+            let from = c.point("task.reference.from", &r.from)?;
+            let to = c.point("task.reference.to", &r.to)?;
+            let profile = match r.profile.as_str() {
+                "linear" => Profile::Linear,
+                "cosine" => Profile::Cosine,
+                other => return c.err("task.reference.profile", format!("expected \"linear\" or \"cosine\", got {other:?}")),
+            };
+            Some(Reference { from, to, profile })
+        }
+    };
+    let task = Task { duration, start: ArmState::new(start_q, start_qd), goal, w_u, w_e, reference };
+
+    // [[obstacle]]
+    let mut obstacles = Vec::with_capacity(raw.obstacle.len());
+    for (i, o) in raw.obstacle.iter().enumerate() {
+        let key = |s: &str| format!("obstacle[{i}].{s}");
+        let at = c.point(&key("at"), &o.at)?;
+        let radius = c.non_negative(&key("radius"), o.radius.unwrap_or(0.0))?;
+        let mut path = Vec::with_capacity(o.path.len());
+        let mut t_prev: Option<f64> = None;
+        for (j, wp) in o.path.iter().enumerate() {
+            let pk = format!("obstacle[{i}].path[{j}]");
+            if wp.len() != 3 {
+                return c.err(&pk, format!("expected a waypoint [t, x, y] (3 numbers), got {} numbers", wp.len()));
+            }
+            if !wp.iter().all(|x| x.is_finite()) {
+                return c.err(&pk, format!("expected finite numbers [t, x, y], got {}", fmt_list(wp)));
+            }
+            let tj = wp[0];
+            if tj < 0.0 {
+                return c.err(&pk, format!("expected a time t >= 0 (first entry), got {}", fmt_num(tj)));
+            }
+            if let Some(tp) = t_prev {
+                if tj <= tp {
+                    return c.err(
+                        &pk,
+                        format!(
+                            "expected times strictly increasing along the path: t = {} follows t = {}",
+                            fmt_num(tj),
+                            fmt_num(tp)
+                        ),
+                    );
+                }
+            }
+            t_prev = Some(tj);
+            path.push((tj, Point::new(wp[1], wp[2])));
+        }
+        obstacles.push(MovingObstacle { at, radius, path });
+    }
+
+    // [solver]
+    let mut solver = SolverSection::default();
+    if let Some(s) = &raw.solver {
+        if let Some(m) = &s.method {
+            solver.method = match Method::from_name(m) {
+                Some(m) => m,
+                None => {
+                    let names: Vec<String> = Method::ALL.iter().map(|m| format!("\"{}\"", m.name())).collect();
+                    return c.err("solver.method", format!("expected one of {}, got {m:?}", names.join(", ")));
+                }
+            }
+        }
+        if let Some(nodes) = s.nodes {
+            solver.nodes = c.count_at_least("solver.nodes", nodes, 2)?;
+        }
+        if let Some(tol) = s.tolerance {
+            solver.tolerance = c.positive("solver.tolerance", tol)?;
+        }
+        if let Some(it) = s.max_iterations {
+            solver.max_iterations = c.count_at_least("solver.max_iterations", it, 1)?;
+        }
+        solver.clearance_points = s.clearance_points;
+        solver.nodes_only = s.nodes_only.unwrap_or(false);
+        if let (true, Some(p)) = (solver.nodes_only, s.clearance_points) {
+            if p > 0 {
+                return c.err(
+                    "solver.nodes_only",
+                    format!("expected false when solver.clearance_points is set ({p} extra points per interval): the two contradict"),
+                );
+            }
+        }
+    }
+
+    // [rhc] and [run]
+    let rhc = match &raw.rhc {
+        None => None,
+        Some(r) => {
+            let prediction = c.positive("rhc.prediction", r.prediction)?;
+            let control = c.positive("rhc.control", r.control)?;
+            if control > prediction {
+                return c.err(
+                    "rhc.control",
+                    format!(
+                        "expected a control horizon <= the prediction horizon ({} s), got {} s",
+                        fmt_num(prediction),
+                        fmt_num(control)
+                    ),
+                );
+            }
+            let nodes = c.count_at_least("rhc.nodes", r.nodes, 2)?;
+            Some(Rhc { prediction, control, nodes })
+        }
+    };
+    let run = match &raw.run {
+        None => None,
+        Some(r) => Some(Run { duration: c.positive("run.duration", r.duration)? }),
+    };
+    match (&rhc, &run) {
+        (Some(_), None) => return c.err("run", "missing; an experiment file with [rhc] also needs [run] (duration = …)"),
+        (None, Some(_)) => {
+            return c.err("rhc", "missing; an experiment file with [run] also needs [rhc] (prediction, control, nodes)")
+        }
+        _ => {}
+    }
+
+    Ok(Loaded {
+        scenario: Scenario {
+            name: raw.name,
+            source: file.to_path_buf(),
+            arm,
+            task,
+            obstacles,
+            solver,
+            rhc,
+            run,
+        },
+        arm_name,
+        arm_file,
+    })
+}
+
+/// `a/b/../c` → `a/c` (lexically; for readable messages).
+fn normalize(p: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out: Vec<Component> = Vec::new();
+    for c in p.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => match out.last() {
+                Some(Component::Normal(_)) => {
+                    out.pop();
+                }
+                Some(Component::RootDir | Component::Prefix(_)) => {}
+                _ => out.push(c),
+            },
+            _ => out.push(c),
+        }
+    }
+    if out.is_empty() {
+        PathBuf::from(".")
+    } else {
+        out.iter().collect()
+    }
+}

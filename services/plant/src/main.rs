@@ -1,0 +1,174 @@
+//! `horizon-plant`: the simulated arm as a service.
+//!
+//! Every tick (1 kHz by default, absolute deadlines from the run's epoch) it
+//! takes the newest [`TorqueCommand`] without blocking, applies it if it is
+//! fresh (published less than `--torque-timeout-ms` ago; otherwise zero
+//! torque), integrates one step (more after skipped ticks, so that simulated
+//! time stays locked to the wall clock), publishes the [`JointState`] and
+//! tracks the true clearance against the experiment's obstacles. At the end
+//! of the run or on SIGINT/SIGTERM it prints one JSON line of counters and,
+//! with `--out`, writes `trajectory.csv`, `plant.hlog` and `plant.json`.
+
+use clap::Parser;
+use horizon_arm::{ArmState, Joints};
+use horizon_messages::{self as msg, Header, JointState, Qos, ServiceNames, TorqueCommand, MAX_JOINTS};
+use horizon_obstacles::{experiment, ObstacleScript};
+use horizon_plant::{Plant, PlantConfig};
+use horizon_rt::{cli, monotonic_ns, shutdown, DeadlineLoop, Latency, US};
+use serde_json::json;
+
+#[derive(Parser, Debug)]
+#[command(name = "horizon-plant", about = "horizon's simulated arm: integrate, publish joint state, count collisions")]
+struct Args {
+    #[command(flatten)]
+    common: cli::CommonArgs,
+    /// Step period (µs).
+    #[arg(long, default_value_t = 1000)]
+    period_us: u64,
+    /// RK4 substeps per step.
+    #[arg(long, default_value_t = 4)]
+    substeps: usize,
+    /// A torque command older than this is not applied (zero torque instead).
+    #[arg(long, default_value_t = 5.0)]
+    torque_timeout_ms: f64,
+    /// Extra scripted obstacles (circle:…, walk:…, point:…), also given to the obstacle service.
+    #[arg(long = "obstacle")]
+    obstacles: Vec<String>,
+    /// Start state override: q1,q2,… (rad).
+    #[arg(long, value_delimiter = ',')]
+    start_q: Option<Vec<f64>>,
+}
+
+fn main() {
+    let start_ns = monotonic_ns();
+    shutdown::install();
+    let args = Args::parse();
+    let c = &args.common;
+    let fail = |m: String| cli::fail("plant", m);
+    let policy = c.policy().unwrap_or_else(|e| fail(e));
+    let names = ServiceNames::new(&c.run_id).unwrap_or_else(|e| fail(e.to_string()));
+    let scenario = experiment::load(&c.experiment).unwrap_or_else(|e| fail(e));
+    let mut script = ObstacleScript::from_scenario(&scenario);
+    for spec in &args.obstacles {
+        script.add_spec(spec).unwrap_or_else(|e| fail(e.to_string()));
+    }
+    let arm = scenario.arm.clone();
+    let n = arm.n();
+    let duration = c.run_duration(scenario.run.map(|r| r.duration), scenario.task.duration + 1.0);
+    let period_ns = args.period_us.max(10) * US;
+    let dt = period_ns as f64 * 1e-9;
+    let mut start = scenario.task.start;
+    if let Some(q) = &args.start_q {
+        if q.len() != n {
+            fail(format!("--start-q: expected {n} values, got {}", q.len()));
+        }
+        start = ArmState::new(Joints::from_fn(|i, _| q.get(i).copied().unwrap_or(0.0)), Joints::zeros());
+    }
+    let steps = (duration / dt).ceil() as usize + 16;
+    let cfg = PlantConfig { dt, substeps: args.substeps.max(1), record_capacity: steps.min(2_000_000), record_every: 1 };
+    let mut plant = Plant::new(arm, script, start, cfg);
+
+    let node = msg::node("horizon-plant").unwrap_or_else(|e| fail(e.to_string()));
+    let state_svc = msg::open_service::<JointState>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
+    let torque_svc = msg::open_service::<TorqueCommand>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
+    let state_pub = msg::publisher(&state_svc).unwrap_or_else(|e| fail(e.to_string()));
+    let torque_sub = msg::subscriber(&torque_svc, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
+
+    let report = horizon_rt::apply(&c.rt_config());
+    let epoch = c.epoch(start_ns);
+    let end_ns = epoch + (duration * 1e9) as u64;
+    let timeout_ns = (args.torque_timeout_ms * 1e6) as u64;
+
+    let mut hop_torque = Latency::new("hop_torque");
+    let mut e2e = Latency::new("e2e_state_to_torque");
+    let mut seq = 0u64;
+    let state_msg = |plant: &Plant, seq: u64, applied_seq: u64| {
+        let s = plant.state();
+        let mut m = JointState { header: Header::source(seq), n: n as u32, t: plant.time(), applied_torque_seq: applied_seq, ..Default::default() };
+        for i in 0..n.min(MAX_JOINTS) {
+            m.q[i] = s.q[i];
+            m.qd[i] = s.qd[i];
+            m.tau[i] = plant.applied_torque()[i];
+        }
+        m
+    };
+    // The state at run time 0, so that subscribers have one before the first tick.
+    seq += 1;
+    msg::publish(&state_pub, state_msg(&plant, seq, 0));
+
+    let mut latest: Option<TorqueCommand> = None;
+    let mut torque_received = 0u64;
+    let mut lp = DeadlineLoop::new(period_ns, c.spin_us * US, policy, epoch.max(monotonic_ns()) + period_ns);
+    let mut pending_skipped = 0u64;
+    let mut exit = "duration";
+    loop {
+        let tick = lp.wait();
+        if shutdown::requested() {
+            exit = "signal";
+            break;
+        }
+        if tick.deadline_ns > end_ns {
+            break;
+        }
+        let (sample, count) = msg::drain_latest(&torque_sub);
+        let now = monotonic_ns();
+        if let Some(s) = sample {
+            torque_received += count as u64;
+            hop_torque.record_since(s.header.publish_ns, now);
+            e2e.record_since(s.header.origin_ns, now);
+            latest = Some(*s);
+        }
+        let fresh = latest.as_ref().filter(|t| now.saturating_sub(t.header.publish_ns) <= timeout_ns && t.n as usize == n);
+        let (tau, applied_seq) = match fresh {
+            Some(t) => (Some(Joints::from_fn(|i, _| if i < n { t.tau[i] } else { 0.0 })), t.header.seq),
+            None => (None, 0),
+        };
+        plant.step(tau.as_ref(), dt * (1 + pending_skipped) as f64);
+        seq += 1;
+        msg::publish(&state_pub, state_msg(&plant, seq, applied_seq));
+        pending_skipped = lp.finish(&tick);
+    }
+    let run_s = (monotonic_ns().saturating_sub(epoch)) as f64 * 1e-9;
+
+    let st = plant.stats;
+    let fin = |x: f64| if x.is_finite() { json!(x) } else { json!(null) };
+    let summary = json!({
+        "service": "plant",
+        "run_id": c.run_id,
+        "exit": exit,
+        "sim_time": plant.time(),
+        "loop": lp.stats.to_json(),
+        "states_published": seq,
+        "torque_received": torque_received,
+        "commanded_steps": st.commanded_steps,
+        "zero_torque_steps": st.zero_torque_steps,
+        "over_limit_commands": st.over_limit_commands,
+        "max_torque_ratio": st.max_torque_ratio,
+        "collisions": st.collisions,
+        "collision_samples": st.collision_samples,
+        "min_clearance": fin(st.min_clearance),
+        "min_clearance_t": st.min_clearance_t,
+        "limit_violations": st.limit_violations,
+        "diverged": st.diverged,
+        "final_q": plant.state().q.as_slice()[..n].to_vec(),
+        "final_qd": plant.state().qd.as_slice()[..n].to_vec(),
+        "hop_torque_us": hop_torque.summary_us(),
+        "e2e_state_to_torque_us": e2e.summary_us(),
+        "rt": report.to_json(),
+    });
+    if let Some(dir) = &c.out {
+        let _ = std::fs::create_dir_all(dir);
+        if let Err(e) = plant.write_csv(&dir.join("trajectory.csv")) {
+            eprintln!("horizon-plant: trajectory.csv: {e}");
+        }
+        let _ = horizon_rt::write_hlog(&dir.join("plant.hlog"), run_s, &[&lp.stats.lateness, &lp.stats.compute, &hop_torque, &e2e]);
+    }
+    // Ports and node go before the summary, so a collector that waits for the
+    // line finds the run's services already gone.
+    drop(torque_sub);
+    drop(state_pub);
+    drop(torque_svc);
+    drop(state_svc);
+    drop(node);
+    cli::emit_summary("plant", c.out.as_deref(), &summary);
+}
