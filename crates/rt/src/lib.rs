@@ -296,6 +296,8 @@ impl DeadlineLoop {
 /// wake-up lateness: the floor this machine, kernel and load allow.
 pub fn floor_loop(period_ns: u64, spin_margin_ns: u64, ticks: u64) -> LoopStats {
     let mut lp = DeadlineLoop::new(period_ns, spin_margin_ns, OverrunPolicy::SkipMissed, monotonic_ns() + period_ns);
+    lp.stats.lateness.name = "floor_lateness";
+    lp.stats.compute.name = "floor_compute";
     for _ in 0..ticks {
         let t = lp.wait();
         if shutdown::requested() {

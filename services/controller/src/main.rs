@@ -1,0 +1,265 @@
+//! `horizon-controller`: the 1 kHz horizon-tracking controller as a service.
+//!
+//! Setup: load the experiment (for the arm), open the services, apply the
+//! real-time settings (`--core`, `--priority`, `--lock-memory`: each reported,
+//! none required), run the bare floor loop (`--floor-ticks`) to measure the
+//! machine's own wake-up lateness, then the deadline loop. Each tick:
+//!
+//! 1. take the newest [`JointState`] and the newest [`Horizon`] without
+//!    blocking (latest-value QoS, drained to the newest sample), recording
+//!    each hop's receive − publish latency;
+//! 2. offer a new horizon to the control law, which validates it (counting
+//!    each rejection reason) against the measured state;
+//! 3. compute the torque (tracking, braking or holding; gravity compensation
+//!    only if no fresh state) and publish it as a [`TorqueCommand`].
+//!
+//! A counting global allocator is armed for the ticks after the first ten:
+//! the summary's `tick_allocations` counts heap allocations on the critical
+//! path (expected: 0). At the end of the run or on SIGINT/SIGTERM the service
+//! prints one JSON line of counters and percentiles.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use clap::Parser;
+use horizon_arm::Joints;
+use horizon_controller::{Controller, ControllerConfig, Law, Reject};
+use horizon_messages::{self as msg, Header, Horizon, JointState, Qos, ServiceNames, TorqueCommand};
+use horizon_obstacles::experiment;
+use horizon_rt::{cli, floor_loop, monotonic_ns, shutdown, DeadlineLoop, Latency, US};
+use serde_json::{json, Map, Value};
+
+struct CountingAlloc;
+static COUNT_ALLOCS: AtomicBool = AtomicBool::new(false);
+static ALLOCS: AtomicU64 = AtomicU64::new(0);
+
+unsafe impl GlobalAlloc for CountingAlloc {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        if COUNT_ALLOCS.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
+        if COUNT_ALLOCS.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc_zeroed(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        if COUNT_ALLOCS.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+#[global_allocator]
+static GLOBAL: CountingAlloc = CountingAlloc;
+
+#[derive(Parser, Debug)]
+#[command(name = "horizon-controller", about = "horizon's 1 kHz controller: track the newest valid horizon, else brake")]
+struct Args {
+    #[command(flatten)]
+    common: cli::CommonArgs,
+    /// Tick period (µs).
+    #[arg(long, default_value_t = 1000)]
+    period_us: u64,
+    /// Tracking law: joint | workspace (thesis eq. 5.3).
+    #[arg(long, default_value = "joint")]
+    law: String,
+    /// Joint-space PD gains (1/s², 1/s).
+    #[arg(long, default_value_t = 400.0)]
+    kp: f64,
+    #[arg(long, default_value_t = 40.0)]
+    kd: f64,
+    /// Validity of a horizon without `valid_until` (ms); default: the experiment's control horizon.
+    #[arg(long)]
+    validity_ms: Option<f64>,
+    /// Far-state thresholds: max |q_plan(now) − q| (rad) and |q̇_plan(now) − q̇| (rad/s).
+    #[arg(long, default_value_t = 0.15)]
+    max_q_error: f64,
+    #[arg(long, default_value_t = 1.5)]
+    max_qd_error: f64,
+    /// Braking rate (1/s).
+    #[arg(long, default_value_t = 10.0)]
+    brake_rate: f64,
+    /// A joint state older than this counts as missing (ms).
+    #[arg(long, default_value_t = 5.0)]
+    state_timeout_ms: f64,
+    /// Ticks of the bare floor loop before the run (0: none).
+    #[arg(long, default_value_t = 1000)]
+    floor_ticks: u64,
+}
+
+fn main() {
+    let start_ns = monotonic_ns();
+    shutdown::install();
+    let args = Args::parse();
+    let c = &args.common;
+    let fail = |m: String| cli::fail("controller", m);
+    let policy = c.policy().unwrap_or_else(|e| fail(e));
+    let names = ServiceNames::new(&c.run_id).unwrap_or_else(|e| fail(e.to_string()));
+    let scenario = experiment::load(&c.experiment).unwrap_or_else(|e| fail(e));
+    let law = Law::from_name(&args.law).unwrap_or_else(|| fail(format!("--law: expected joint or workspace, got {:?}", args.law)));
+    let arm = scenario.arm.clone();
+    let n = arm.n();
+    let validity_s = args.validity_ms.map(|m| m * 1e-3).or(scenario.rhc.map(|r| r.control)).unwrap_or(0.3);
+    let cfg = ControllerConfig {
+        law,
+        kp: args.kp,
+        kd: args.kd,
+        default_validity_ns: (validity_s * 1e9) as u64,
+        max_q_error: args.max_q_error,
+        max_qd_error: args.max_qd_error,
+        brake_rate: args.brake_rate,
+        ..ControllerConfig::default()
+    };
+    let mut ctl = Controller::new(arm, cfg);
+    let duration = c.run_duration(scenario.run.map(|r| r.duration), scenario.task.duration + 1.0);
+    let period_ns = args.period_us.max(10) * US;
+    let state_timeout_ns = (args.state_timeout_ms * 1e6) as u64;
+
+    let node = msg::node("horizon-controller").unwrap_or_else(|e| fail(e.to_string()));
+    let state_svc = msg::open_service::<JointState>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
+    let horizon_svc = msg::open_service::<Horizon>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
+    let torque_svc = msg::open_service::<TorqueCommand>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
+    let state_sub = msg::subscriber(&state_svc, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
+    let horizon_sub = msg::subscriber(&horizon_svc, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
+    let torque_pub = msg::publisher(&torque_svc).unwrap_or_else(|e| fail(e.to_string()));
+
+    let report = horizon_rt::apply(&c.rt_config());
+    let floor = if args.floor_ticks > 0 { Some(floor_loop(period_ns, c.spin_us * US, args.floor_ticks)) } else { None };
+
+    let epoch = c.epoch(start_ns);
+    let end_ns = epoch + (duration * 1e9) as u64;
+    let mut hop_state = Latency::new("hop_state");
+    let mut hop_horizon = Latency::new("hop_horizon");
+    let mut e2e_horizon = Latency::new("e2e_horizon");
+    let mut state: Option<JointState> = None;
+    let mut horizons_without_state = 0u64;
+    let mut seq = 0u64;
+    let mut send_failures = 0u64;
+    let mut lp = DeadlineLoop::new(period_ns, c.spin_us * US, policy, epoch.max(monotonic_ns() + period_ns));
+    let mut exit = "duration";
+    loop {
+        let tick = lp.wait();
+        if shutdown::requested() {
+            exit = "signal";
+            break;
+        }
+        if tick.deadline_ns > end_ns {
+            break;
+        }
+        if lp.stats.ticks == 10 {
+            COUNT_ALLOCS.store(true, Ordering::Relaxed);
+        }
+        let (s, _) = msg::drain_latest(&state_sub);
+        let now = monotonic_ns();
+        if let Some(s) = s {
+            hop_state.record_since(s.header.publish_ns, now);
+            state = Some(*s);
+        }
+        let fresh = state.as_ref().filter(|s| now.saturating_sub(s.header.publish_ns) <= state_timeout_ns && s.n as usize == n);
+        let (q, qd) = match fresh {
+            Some(s) => (Joints::from_fn(|i, _| s.q[i]), Joints::from_fn(|i, _| s.qd[i])),
+            None => (Joints::zeros(), Joints::zeros()),
+        };
+        let (h, _) = msg::drain_latest(&horizon_sub);
+        if let Some(h) = h {
+            hop_horizon.record_since(h.header.publish_ns, now);
+            e2e_horizon.record_since(h.header.origin_ns, now);
+            if fresh.is_some() {
+                let _ = ctl.offer(&h, &q, &qd, now);
+            } else {
+                horizons_without_state += 1;
+            }
+        }
+        let out = if fresh.is_some() {
+            ctl.tick(&q, &qd, now)
+        } else {
+            let last_q = state.as_ref().map(|s| Joints::from_fn(|i, _| s.q[i]));
+            ctl.no_state(last_q.as_ref())
+        };
+        seq += 1;
+        let (state_seq, origin) = match fresh {
+            Some(s) => (s.header.seq, s.header.origin_ns),
+            None => (0, now),
+        };
+        let mut cmd = TorqueCommand {
+            header: Header::default(),
+            n: n as u32,
+            mode: out.mode,
+            state_seq,
+            horizon_seq: out.horizon_seq,
+            seen_horizon_seq: ctl.seen_seq(),
+            tau: [0.0; msg::MAX_JOINTS],
+        };
+        for i in 0..n {
+            cmd.tau[i] = out.tau[i];
+        }
+        cmd.header = Header::derived(seq, origin);
+        if !msg::publish(&torque_pub, cmd) {
+            send_failures += 1;
+        }
+        lp.finish(&tick);
+    }
+    COUNT_ALLOCS.store(false, Ordering::Relaxed);
+    let tick_allocations = ALLOCS.load(Ordering::Relaxed);
+    let run_s = monotonic_ns().saturating_sub(epoch) as f64 * 1e-9;
+
+    let k = ctl.counters;
+    let mut rejected = Map::new();
+    for r in Reject::ALL {
+        rejected.insert(r.name().into(), json!(k.rejected(r)));
+    }
+    let summary = json!({
+        "service": "controller",
+        "run_id": c.run_id,
+        "exit": exit,
+        "law": law.name(),
+        "overrun_policy": policy.name(),
+        "loop": lp.stats.to_json(),
+        "floor": floor.as_ref().map(|f| f.to_json()).unwrap_or(Value::Null),
+        "tick_allocations": tick_allocations,
+        "torque_published": seq,
+        "send_failures": send_failures,
+        "horizons": {
+            "offered": k.offered,
+            "accepted": k.accepted,
+            "expired": k.expired,
+            "rejected_total": k.rejected_total(),
+            "rejected": rejected,
+            "without_state": horizons_without_state,
+        },
+        "modes": {
+            "tracking": k.tracking_ticks,
+            "braking": k.braking_ticks,
+            "holding": k.holding_ticks,
+            "no_state": k.no_state_ticks,
+            "saturated": k.saturated_ticks,
+        },
+        "hop_state_us": hop_state.summary_us(),
+        "hop_horizon_us": hop_horizon.summary_us(),
+        "e2e_horizon_us": e2e_horizon.summary_us(),
+        "rt": report.to_json(),
+    });
+    if let Some(dir) = &c.out {
+        let _ = std::fs::create_dir_all(dir);
+        let mut hists: Vec<&Latency> = vec![&lp.stats.lateness, &lp.stats.compute, &hop_state, &hop_horizon, &e2e_horizon];
+        if let Some(f) = &floor {
+            hists.push(&f.lateness);
+        }
+        let _ = horizon_rt::write_hlog(&dir.join("controller.hlog"), run_s, &hists);
+    }
+    drop(torque_pub);
+    drop(horizon_sub);
+    drop(state_sub);
+    drop(torque_svc);
+    drop(horizon_svc);
+    drop(state_svc);
+    drop(node);
+    cli::emit_summary("controller", c.out.as_deref(), &summary);
+}
