@@ -137,9 +137,33 @@ impl Arm {
         to_joints(&inverse_dynamics_generic(self, &q[..n], &qd[..n], &qdd[..n], self.gravity()))
     }
     /// M(q), symmetric positive definite (n×n block; the rest is zero).
+    ///
+    /// Computed from one forward-kinematics pass with the composite form
+    /// M_ij = Σ_{k ≥ max(i,j)} m_k (c_k − p_i)·(c_k − p_j) + I_k (c_k the centre
+    /// of mass of link k, p_i joint i): ∂c_k/∂q_i = ⊥(c_k − p_i). It equals
+    /// [`mass_matrix_generic`] (tested) at a fraction of the cost of n RNEA passes.
     pub fn mass_matrix(&self, q: &Joints) -> JointMatrix {
-        let m = mass_matrix_generic(self, &self.q(q)[..self.n()]);
-        JointMatrix::from_fn(|i, j| m[i][j])
+        let n = self.n();
+        let f = crate::kinematics::frames(self, &self.q(q)[..n]);
+        let mut com = [[0.0; 2]; MAX_LINKS];
+        for (k, l) in self.links().iter().enumerate() {
+            com[k] = [f.joint[k][0] + f.u[k][0] * l.com, f.joint[k][1] + f.u[k][1] * l.com];
+        }
+        let mut m = JointMatrix::zeros();
+        for i in 0..n {
+            for j in i..n {
+                let mut s = 0.0;
+                for k in j..n {
+                    let l = self.link(k);
+                    let a = [com[k][0] - f.joint[i][0], com[k][1] - f.joint[i][1]];
+                    let b = [com[k][0] - f.joint[j][0], com[k][1] - f.joint[j][1]];
+                    s += l.mass * (a[0] * b[0] + a[1] * b[1]) + l.inertia;
+                }
+                m[(i, j)] = s;
+                m[(j, i)] = s;
+            }
+        }
+        m
     }
     /// ∂M/∂q_k.
     pub fn mass_matrix_partial(&self, q: &Joints, k: usize) -> JointMatrix {

@@ -201,3 +201,19 @@ fn an_arm_without_torque_or_gravity_at_rest_stays_at_rest() {
     let s = Integrator::new(4).step(&arm, &s0, &Joints::zeros(), 1.0);
     assert_eq!(s, s0);
 }
+
+#[test]
+fn composite_mass_matrix_equals_rnea_mass_matrix() {
+    let mut r = rng(8);
+    for n in 1..=8 {
+        let arm = random_arm(n, 9.81, &mut r);
+        let q = random_joints(n, 3.0, &mut r);
+        let fast = arm.mass_matrix(&q);
+        let slow = horizon_arm::dynamics::mass_matrix_generic(&arm, &q.as_slice()[..n]);
+        for i in 0..n {
+            for j in 0..n {
+                assert!((fast[(i, j)] - slow[i][j]).abs() < 1e-12, "n={n} M[{i},{j}]");
+            }
+        }
+    }
+}

@@ -396,7 +396,7 @@ impl Qos {
         max_publishers: 2,
         max_subscribers: 8,
         max_nodes: 12,
-        max_borrowed: 2,
+        max_borrowed: 4,
     };
 }
 
@@ -445,10 +445,11 @@ fn err(what: &str, e: impl Debug) -> IpcError {
     IpcError(format!("{what}: {e:?}"))
 }
 
-/// Creates a node for one process. Signal handling is left to the caller
-/// (`horizon_rt::shutdown`), so the node installs no handler of its own.
-pub fn node(name: &str) -> Result<Node<Ipc>, IpcError> {
-    let node_name = NodeName::new(name).map_err(|e| err("node name", e))?;
+/// Creates the node of one process of run `names`, named `<service>@<run id>`
+/// (so that [`leftover_nodes`] can find it). Signal handling is left to the
+/// caller (`horizon_rt::shutdown`), so the node installs no handler of its own.
+pub fn node(service: &str, names: &ServiceNames) -> Result<Node<Ipc>, IpcError> {
+    let node_name = NodeName::new(&format!("{service}@{}", names.run_id())).map_err(|e| err("node name", e))?;
     NodeBuilder::new()
         .name(&node_name)
         .signal_handling_mode(SignalHandlingMode::Disabled)
@@ -540,14 +541,44 @@ pub fn leftover_services(names: &ServiceNames) -> Vec<String> {
     found
 }
 
-/// Removes resources of dead nodes (e.g. a process killed with SIGKILL).
-pub fn cleanup_dead_nodes() {
+/// The nodes of run `names` that still exist, alive or dead, as
+/// `(name, alive)`. Empty after a clean run.
+pub fn leftover_nodes(names: &ServiceNames) -> Vec<(String, bool)> {
+    use iceoryx2::node::NodeView;
+    let suffix = format!("@{}", names.run_id());
+    let mut found = Vec::new();
     let _ = Node::<Ipc>::list(Config::global_config(), |state| {
-        if let NodeState::Dead(view) = state {
-            let _ = view.remove_stale_resources();
+        let (details, alive) = match &state {
+            NodeState::Alive(v) => (v.details().clone(), true),
+            NodeState::Dead(v) => (v.details().clone(), false),
+            _ => (None, false),
+        };
+        if let Some(d) = details {
+            let name = d.name().as_str().to_owned();
+            if name.ends_with(&suffix) {
+                found.push((name, alive));
+            }
         }
         CallbackProgression::Continue
     });
+    found
+}
+
+/// Removes the resources of dead nodes (e.g. of a process killed with
+/// SIGKILL), so that their services can be recreated. Returns how many.
+pub fn cleanup_dead_nodes() -> usize {
+    let mut dead = Vec::new();
+    let _ = Node::<Ipc>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = state {
+            dead.push(view);
+        }
+        CallbackProgression::Continue
+    });
+    let count = dead.len();
+    for view in dead {
+        let _ = view.try_remove_stale_resources();
+    }
+    count
 }
 
 /// Sleeps without iceoryx2 (setup helper for tests and tools).
@@ -616,7 +647,7 @@ mod tests {
     fn in_process_round_trip_and_cleanup() {
         let names = ServiceNames::new(&ServiceNames::unique_run_id("msgtest")).unwrap();
         {
-            let node = node("msgtest").unwrap();
+            let node = node("msgtest", &names).unwrap();
             let svc = open_service::<Horizon>(&node, &names, Qos::LATEST_VALUE).unwrap();
             let publ = publisher(&svc).unwrap();
             let sub = subscriber(&svc, Qos::LATEST_VALUE).unwrap();
@@ -633,7 +664,9 @@ mod tests {
             assert_eq!(newest.header.seq, 3, "latest value wins");
             assert_eq!(newest.q[1][0], 3.0);
             assert_eq!(leftover_services(&names).len(), 1);
+            assert_eq!(leftover_nodes(&names).len(), 1);
         }
         assert!(leftover_services(&names).is_empty(), "service removed with its last node");
+        assert!(leftover_nodes(&names).is_empty());
     }
 }

@@ -122,7 +122,7 @@ fn main() {
     let period_ns = args.period_us.max(10) * US;
     let state_timeout_ns = (args.state_timeout_ms * 1e6) as u64;
 
-    let node = msg::node("horizon-controller").unwrap_or_else(|e| fail(e.to_string()));
+    let node = msg::node("controller", &names).unwrap_or_else(|e| fail(e.to_string()));
     let state_svc = msg::open_service::<JointState>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
     let horizon_svc = msg::open_service::<Horizon>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
     let torque_svc = msg::open_service::<TorqueCommand>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
@@ -140,6 +140,7 @@ fn main() {
     let mut e2e_horizon = Latency::new("e2e_horizon");
     let mut state: Option<JointState> = None;
     let mut horizons_without_state = 0u64;
+    let mut pending = None;
     let mut seq = 0u64;
     let mut send_failures = 0u64;
     let mut lp = DeadlineLoop::new(period_ns, c.spin_us * US, policy, epoch.max(monotonic_ns() + period_ns));
@@ -171,11 +172,16 @@ fn main() {
         if let Some(h) = h {
             hop_horizon.record_since(h.header.publish_ns, now);
             e2e_horizon.record_since(h.header.origin_ns, now);
-            if fresh.is_some() {
+            // Kept (zero-copy) until it can be checked against a fresh state;
+            // a newer horizon replaces it.
+            pending = Some(h);
+        }
+        if fresh.is_some() {
+            if let Some(h) = pending.take() {
                 let _ = ctl.offer(&h, &q, &qd, now);
-            } else {
-                horizons_without_state += 1;
             }
+        } else if pending.is_some() {
+            horizons_without_state += 1;
         }
         let out = if fresh.is_some() {
             ctl.tick(&q, &qd, now)
@@ -232,7 +238,7 @@ fn main() {
             "expired": k.expired,
             "rejected_total": k.rejected_total(),
             "rejected": rejected,
-            "without_state": horizons_without_state,
+            "ticks_waiting_for_state": horizons_without_state,
         },
         "modes": {
             "tracking": k.tracking_ticks,
@@ -254,6 +260,7 @@ fn main() {
         }
         let _ = horizon_rt::write_hlog(&dir.join("controller.hlog"), run_s, &hists);
     }
+    drop(pending);
     drop(torque_pub);
     drop(horizon_sub);
     drop(state_sub);

@@ -45,7 +45,7 @@ fn main() {
     let duration = c.run_duration(scenario.run.map(|r| r.duration), scenario.task.duration + 1.0);
     let period_ns = (1e9 / args.rate) as u64;
 
-    let node = msg::node("horizon-obstacles").unwrap_or_else(|e| fail(e.to_string()));
+    let node = msg::node("obstacles", &names).unwrap_or_else(|e| fail(e.to_string()));
     let svc = msg::open_service::<ObstacleSet>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
     let publ = msg::publisher(&svc).unwrap_or_else(|e| fail(e.to_string()));
     let report = horizon_rt::apply(&c.rt_config());

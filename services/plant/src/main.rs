@@ -68,7 +68,7 @@ fn main() {
     let cfg = PlantConfig { dt, substeps: args.substeps.max(1), record_capacity: steps.min(2_000_000), record_every: 1 };
     let mut plant = Plant::new(arm, script, start, cfg);
 
-    let node = msg::node("horizon-plant").unwrap_or_else(|e| fail(e.to_string()));
+    let node = msg::node("plant", &names).unwrap_or_else(|e| fail(e.to_string()));
     let state_svc = msg::open_service::<JointState>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
     let torque_svc = msg::open_service::<TorqueCommand>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
     let state_pub = msg::publisher(&state_svc).unwrap_or_else(|e| fail(e.to_string()));
