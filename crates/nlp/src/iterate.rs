@@ -41,20 +41,6 @@ impl Iterate {
         }
     }
 
-    /// Copies `other` into `self` without allocating.
-    pub fn copy_from(&mut self, other: &Iterate) {
-        self.x.copy_from_slice(&other.x);
-        self.zl.copy_from_slice(&other.zl);
-        self.zu.copy_from_slice(&other.zu);
-        self.s.copy_from_slice(&other.s);
-        self.vl.copy_from_slice(&other.vl);
-        self.vu.copy_from_slice(&other.vu);
-        self.lam.copy_from_slice(&other.lam);
-        self.p.copy_from_slice(&other.p);
-        self.nn.copy_from_slice(&other.nn);
-        self.zp.copy_from_slice(&other.zp);
-        self.zn.copy_from_slice(&other.zn);
-    }
 }
 
 /// `y = a + alpha * d`, element-wise.

@@ -387,7 +387,7 @@ impl Kkt {
                 break;
             }
             rel = new_rel;
-            if rel <= 1e-14 || it == refine {
+            if rel <= 1e-10 || it == refine {
                 break;
             }
             corr.copy_from_slice(&res);

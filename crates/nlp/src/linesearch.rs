@@ -260,7 +260,7 @@ impl Solver {
                 break;
             }
         }
-        if tiny && theta <= 1e-4 * self.theta_max.max(1.0) {
+        if tiny && theta <= 1e-4 {
             if self.make_trial(prob, alpha_max, false) {
                 self.tiny_steps += 1;
                 self.force_mu_update = true;

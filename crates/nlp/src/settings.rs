@@ -112,7 +112,7 @@ impl Default for Settings {
             barrier_tol_factor: 10.0,
             second_order_correction: true,
             max_soc: 4,
-            static_regularization: 1e-9,
+            static_regularization: 1e-7,
             refinement_steps: 3,
             elastic: false,
             elastic_equalities: false,

@@ -993,7 +993,10 @@ impl Solver {
         self.update_residuals();
         let mut status = status;
         let viol = self.violation_total_inf();
-        if status == Status::Solved && self.settings.elastic && viol > self.settings.constr_viol_tol {
+        if matches!(status, Status::Solved | Status::AlmostSolved)
+            && self.settings.elastic
+            && viol > self.settings.constr_viol_tol
+        {
             status = Status::SolvedElastic;
         }
         let sol = &mut self.solution;

@@ -7,6 +7,8 @@ pub(crate) mod kernels;
 pub mod layout;
 pub mod lgl;
 pub mod problem;
+pub mod report;
+pub mod solve;
 pub(crate) mod trapezoidal;
 pub mod transcription;
 
@@ -14,6 +16,8 @@ pub use clearance::{CheckPlan, ClearanceMode, ClearanceOptions};
 pub use horizon_scenario::Method;
 pub use layout::{Combo, Layout, PointVars};
 pub use problem::{GoalPenalty, Ocp};
+pub use report::{Replay, Report, Sample};
+pub use solve::{solve_ocp, solve_scenario, SolveOptions};
 pub use transcription::Transcription;
 
 /// Errors of this crate.

@@ -84,26 +84,46 @@ pub fn sniff(path: impl AsRef<Path>) -> Option<FileKind> {
 }
 
 fn read(file: &Path) -> Result<String, LoadError> {
-    std::fs::read_to_string(file).map_err(|source| LoadError::Read { file: file.to_path_buf(), source })
+    std::fs::read_to_string(file).map_err(|source| LoadError::Read {
+        file: file.to_path_buf(),
+        source,
+    })
 }
 
 /// TOML → raw struct, with key paths on every error.
 fn parse<T: DeserializeOwned>(text: &str, file: &Path) -> Result<T, LoadError> {
     let de = toml::Deserializer::parse(text).map_err(|e| {
-        let (line, column) = e.span().map(|s| line_column(text, s.start)).unwrap_or((1, 1));
-        LoadError::Syntax { file: file.to_path_buf(), line, column, message: one_line(e.message()) }
+        let (line, column) = e
+            .span()
+            .map(|s| line_column(text, s.start))
+            .unwrap_or((1, 1));
+        LoadError::Syntax {
+            file: file.to_path_buf(),
+            line,
+            column,
+            message: one_line(e.message()),
+        }
     })?;
     serde_path_to_error::deserialize::<_, T>(de).map_err(|e| {
         let path = e.path().to_string();
         let inner = e.inner();
         let line = inner.span().map(|s| line_column(text, s.start).0);
         let (key, message) = describe_serde_error(&path, inner.message());
-        LoadError::Invalid { file: file.to_path_buf(), key, message, line }
+        LoadError::Invalid {
+            file: file.to_path_buf(),
+            key,
+            message,
+            line,
+        }
     })
 }
 
 fn one_line(s: &str) -> String {
-    s.split('\n').map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ")
+    s.split('\n')
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 fn join_key(parent: &str, child: &str) -> String {
@@ -111,6 +131,16 @@ fn join_key(parent: &str, child: &str) -> String {
         child.to_string()
     } else {
         format!("{parent}.{child}")
+    }
+}
+
+/// `path` ending in `field` (serde_path_to_error sometimes includes it already).
+fn key_with_field(path: &str, field: &str) -> String {
+    let last = path.rsplit('.').next().unwrap_or("");
+    if last == field {
+        path.to_string()
+    } else {
+        join_key(path, field)
     }
 }
 
@@ -128,15 +158,22 @@ fn describe_serde_error(path: &str, msg: &str) -> (String, String) {
             } else {
                 "unknown key; this table takes no keys".to_string()
             };
-            return (join_key(path, field), expected);
+            return (key_with_field(path, field), expected);
         }
     }
     if let Some(rest) = msg.strip_prefix("missing field `") {
         if let Some((field, _)) = rest.split_once('`') {
-            return (join_key(path, field), "missing; this key is required".to_string());
+            return (
+                key_with_field(path, field),
+                "missing; this key is required".to_string(),
+            );
         }
     }
-    let key = if path.is_empty() { "(top level)".to_string() } else { path.to_string() };
+    let key = if path.is_empty() {
+        "(top level)".to_string()
+    } else {
+        path.to_string()
+    };
     (key, reword_serde_message(&msg))
 }
 
@@ -173,20 +210,29 @@ impl<'a> Check<'a> {
         if x.is_finite() && x > 0.0 {
             Ok(x)
         } else {
-            self.err(key, format!("expected a finite number > 0, got {}", fmt_num(x)))
+            self.err(
+                key,
+                format!("expected a finite number > 0, got {}", fmt_num(x)),
+            )
         }
     }
     fn non_negative(&self, key: &str, x: f64) -> R<f64> {
         if x.is_finite() && x >= 0.0 {
             Ok(x)
         } else {
-            self.err(key, format!("expected a finite number >= 0, got {}", fmt_num(x)))
+            self.err(
+                key,
+                format!("expected a finite number >= 0, got {}", fmt_num(x)),
+            )
         }
     }
     fn joints(&self, key: &str, v: &[f64], n: usize) -> R<Joints> {
         if v.len() != n {
             let s = if n == 1 { "" } else { "s" };
-            return self.err(key, format!("expected {n} number{s} (one per link), got {}", v.len()));
+            return self.err(
+                key,
+                format!("expected {n} number{s} (one per link), got {}", v.len()),
+            );
         }
         let mut out = Joints::zeros();
         for (i, &x) in v.iter().enumerate() {
@@ -196,16 +242,37 @@ impl<'a> Check<'a> {
     }
     fn point(&self, key: &str, v: &[f64]) -> R<Point> {
         if v.len() != 2 {
-            return self.err(key, format!("expected a point [x, y] (2 numbers), got {} numbers", v.len()));
+            return self.err(
+                key,
+                format!(
+                    "expected a point [x, y] (2 numbers), got {} numbers",
+                    v.len()
+                ),
+            );
         }
-        Ok(Point::new(self.finite(&format!("{key}[0]"), v[0])?, self.finite(&format!("{key}[1]"), v[1])?))
+        Ok(Point::new(
+            self.finite(&format!("{key}[0]"), v[0])?,
+            self.finite(&format!("{key}[1]"), v[1])?,
+        ))
     }
     fn limits(&self, key: &str, v: &[f64]) -> R<Limits> {
         if v.len() != 2 {
-            return self.err(key, format!("expected limits [lo, hi] (2 numbers), got {} numbers", v.len()));
+            return self.err(
+                key,
+                format!(
+                    "expected limits [lo, hi] (2 numbers), got {} numbers",
+                    v.len()
+                ),
+            );
         }
         if v[0].is_nan() || v[1].is_nan() || v[0] > v[1] {
-            return self.err(key, format!("expected limits [lo, hi] with lo <= hi (±inf allowed), got {}", fmt_list(v)));
+            return self.err(
+                key,
+                format!(
+                    "expected limits [lo, hi] with lo <= hi (±inf allowed), got {}",
+                    fmt_list(v)
+                ),
+            );
         }
         Ok(Limits::new(v[0], v[1]))
     }
@@ -228,7 +295,10 @@ fn build_arm(file: &Path, prefix: &str, raw: RawArm, name_fallback: &Path) -> R<
     if raw.link.is_empty() || raw.link.len() > MAX_LINKS {
         return c.err(
             k("link"),
-            format!("expected between 1 and {MAX_LINKS} [[link]] tables, got {}", raw.link.len()),
+            format!(
+                "expected between 1 and {MAX_LINKS} [[link]] tables, got {}",
+                raw.link.len()
+            ),
         );
     }
     let mut links = Vec::with_capacity(raw.link.len());
@@ -239,29 +309,45 @@ fn build_arm(file: &Path, prefix: &str, raw: RawArm, name_fallback: &Path) -> R<
             mass: l.mass,
             inertia: l.inertia,
             com: l.com,
-            ellipse: Ellipse { center: l.ellipse.center, a: l.ellipse.a, b: l.ellipse.b },
+            ellipse: Ellipse {
+                center: l.ellipse.center,
+                a: l.ellipse.a,
+                b: l.ellipse.b,
+            },
             q: c.limits(&lk("q"), &l.q)?,
             qd: c.limits(&lk("qd"), &l.qd)?,
             tau: c.limits(&lk("tau"), &l.tau)?,
         });
     }
     let arm = Arm::new(&links, gravity).map_err(|e| match e {
-        ArmError::LinkCount { got, max } => {
-            LoadError::invalid(file, k("link"), format!("expected between 1 and {max} [[link]] tables, got {got}"))
-        }
-        ArmError::BadParameter { link, key, expected, value } => LoadError::invalid(
+        ArmError::LinkCount { got, max } => LoadError::invalid(
+            file,
+            k("link"),
+            format!("expected between 1 and {max} [[link]] tables, got {got}"),
+        ),
+        ArmError::BadParameter {
+            link,
+            key,
+            expected,
+            value,
+        } => LoadError::invalid(
             file,
             k(&format!("link[{}].{key}", link.saturating_sub(1))),
             format!("expected {expected}, got {} (link {link})", fmt_num(value)),
         ),
-        ArmError::BadGravity(g) => {
-            LoadError::invalid(file, k("gravity"), format!("expected a finite number, got {}", fmt_num(g)))
-        }
+        ArmError::BadGravity(g) => LoadError::invalid(
+            file,
+            k("gravity"),
+            format!("expected a finite number, got {}", fmt_num(g)),
+        ),
     })?;
     let name = match raw.name {
         Some(n) if !n.trim().is_empty() => n,
         Some(_) => return c.err(k("name"), "expected a non-empty string"),
-        None => name_fallback.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "arm".into()),
+        None => name_fallback
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "arm".into()),
     };
     Ok((name, arm))
 }
@@ -273,7 +359,7 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
         Ok(r) => r,
         Err(e) => {
             // A common slip: an arm file given where a scenario is expected.
-            if let (Some("link" | "task"), Ok(table)) = (e.key(), text.parse::<toml::Table>()) {
+            if let Ok(table) = text.parse::<toml::Table>() {
                 if table.contains_key("link") && !table.contains_key("task") {
                     return Err(LoadError::invalid(
                         file,
@@ -297,7 +383,10 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
     let (arm_name, arm, arm_file) = match raw.arm {
         RawArmRef::Path(p) => {
             if p.trim().is_empty() {
-                return c.err("arm", "expected a path to an arm file or an inline [arm] table, got an empty string");
+                return c.err(
+                    "arm",
+                    "expected a path to an arm file or an inline [arm] table, got an empty string",
+                );
             }
             let base = file.parent().unwrap_or_else(|| Path::new(""));
             let arm_path_raw = base.join(&p);
@@ -305,21 +394,27 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
 
             let (name, arm) = match std::fs::read_to_string(&arm_path_raw) {
                 Ok(t) => {
-                    let raw_arm: RawArm = parse(&t, &arm_path)
-                        .map_err(|e| LoadError::Arm { file: file.to_path_buf(), error: Box::new(e) })?;
-                    build_arm(&arm_path, "", raw_arm, &arm_path)
-                        .map_err(|e| LoadError::Arm { file: file.to_path_buf(), error: Box::new(e) })?
+                    let raw_arm: RawArm = parse(&t, &arm_path).map_err(|e| LoadError::Arm {
+                        file: file.to_path_buf(),
+                        error: Box::new(e),
+                    })?;
+                    build_arm(&arm_path, "", raw_arm, &arm_path).map_err(|e| LoadError::Arm {
+                        file: file.to_path_buf(),
+                        error: Box::new(e),
+                    })?
                 }
-                Err(err) => {
-                    return c.err(
-                        "arm",
-                        format!(
-                            "expected a readable arm file (path relative to this file), but `{p}` \
-                             (resolved to {}) cannot be read: {err}",
-                            arm_path.display()
-                        ),
-                    )
-                }
+                Err(err) => return c.err(
+                    "arm",
+                    format!(
+                        "expected a readable arm file (path relative to this file), but `{p}`{} \
+                             cannot be read: {err}",
+                        if arm_path == Path::new(&p) {
+                            String::new()
+                        } else {
+                            format!(" (resolved to {})", arm_path.display())
+                        }
+                    ),
+                ),
             };
             (name, arm, Some(arm_path_raw))
         }
@@ -339,8 +434,17 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
         None => Joints::zeros(),
     };
     let goal = Goal {
-        q: t.goal.q.as_deref().map(|v| c.joints("task.goal.q", v, n)).transpose()?,
-        qd: t.goal.qd.as_deref().map(|v| c.joints("task.goal.qd", v, n)).transpose()?,
+        q: t.goal
+            .q
+            .as_deref()
+            .map(|v| c.joints("task.goal.q", v, n))
+            .transpose()?,
+        qd: t
+            .goal
+            .qd
+            .as_deref()
+            .map(|v| c.joints("task.goal.qd", v, n))
+            .transpose()?,
     };
     let w_u = c.non_negative("task.w_u", t.w_u.unwrap_or(1.0))?;
     let w_e = c.non_negative("task.w_e", t.w_e.unwrap_or(0.0))?;
@@ -352,12 +456,24 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
             let profile = match r.profile.as_str() {
                 "linear" => Profile::Linear,
                 "cosine" => Profile::Cosine,
-                other => return c.err("task.reference.profile", format!("expected \"linear\" or \"cosine\", got {other:?}")),
+                other => {
+                    return c.err(
+                        "task.reference.profile",
+                        format!("expected \"linear\" or \"cosine\", got {other:?}"),
+                    )
+                }
             };
             Some(Reference { from, to, profile })
         }
     };
-    let task = Task { duration, start: ArmState::new(start_q, start_qd), goal, w_u, w_e, reference };
+    let task = Task {
+        duration,
+        start: ArmState::new(start_q, start_qd),
+        goal,
+        w_u,
+        w_e,
+        reference,
+    };
 
     // [[obstacle]]
     let mut obstacles = Vec::with_capacity(raw.obstacle.len());
@@ -370,14 +486,26 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
         for (j, wp) in o.path.iter().enumerate() {
             let pk = format!("obstacle[{i}].path[{j}]");
             if wp.len() != 3 {
-                return c.err(&pk, format!("expected a waypoint [t, x, y] (3 numbers), got {} numbers", wp.len()));
+                return c.err(
+                    &pk,
+                    format!(
+                        "expected a waypoint [t, x, y] (3 numbers), got {} numbers",
+                        wp.len()
+                    ),
+                );
             }
             if !wp.iter().all(|x| x.is_finite()) {
-                return c.err(&pk, format!("expected finite numbers [t, x, y], got {}", fmt_list(wp)));
+                return c.err(
+                    &pk,
+                    format!("expected finite numbers [t, x, y], got {}", fmt_list(wp)),
+                );
             }
             let tj = wp[0];
             if tj < 0.0 {
-                return c.err(&pk, format!("expected a time t >= 0 (first entry), got {}", fmt_num(tj)));
+                return c.err(
+                    &pk,
+                    format!("expected a time t >= 0 (first entry), got {}", fmt_num(tj)),
+                );
             }
             if let Some(tp) = t_prev {
                 if tj <= tp {
@@ -404,8 +532,14 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
             solver.method = match Method::from_name(m) {
                 Some(m) => m,
                 None => {
-                    let names: Vec<String> = Method::ALL.iter().map(|m| format!("\"{}\"", m.name())).collect();
-                    return c.err("solver.method", format!("expected one of {}, got {m:?}", names.join(", ")));
+                    let names: Vec<String> = Method::ALL
+                        .iter()
+                        .map(|m| format!("\"{}\"", m.name()))
+                        .collect();
+                    return c.err(
+                        "solver.method",
+                        format!("expected one of {}, got {m:?}", names.join(", ")),
+                    );
                 }
             }
         }
@@ -447,18 +581,30 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
                 );
             }
             let nodes = c.count_at_least("rhc.nodes", r.nodes, 2)?;
-            Some(Rhc { prediction, control, nodes })
+            Some(Rhc {
+                prediction,
+                control,
+                nodes,
+            })
         }
     };
     let run = match &raw.run {
         None => None,
-        Some(r) => Some(Run { duration: c.positive("run.duration", r.duration)? }),
+        Some(r) => Some(Run {
+            duration: c.positive("run.duration", r.duration)?,
+        }),
     };
     match (&rhc, &run) {
-        (Some(_), None) => return c.err("run", "missing; an experiment file with [rhc] also needs [run] (duration = …)"),
-        (None, Some(_)) => {
-            return c.err("rhc", "missing; an experiment file with [run] also needs [rhc] (prediction, control, nodes)")
+        (Some(_), None) => {
+            return c.err(
+                "run",
+                "missing; an experiment file with [rhc] also needs [run] (duration = …)",
+            )
         }
+        (None, Some(_)) => return c.err(
+            "rhc",
+            "missing; an experiment file with [run] also needs [rhc] (prediction, control, nodes)",
+        ),
         _ => {}
     }
 

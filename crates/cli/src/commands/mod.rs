@@ -1,0 +1,2 @@
+//! One module per `horizon` subcommand.
+pub mod check;

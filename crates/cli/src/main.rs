@@ -1,0 +1,40 @@
+//! `horizon`: real-time collision-free motion planning for planar arms.
+//! A thin dispatcher: parsing here, the work in `horizon_cli::commands`.
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use horizon_cli::commands;
+
+#[derive(Parser)]
+#[command(
+    name = "horizon",
+    version,
+    about = "Real-time collision-free motion planning for planar robot arms",
+    long_about = "Real-time collision-free motion planning for planar robot arms.\n\n\
+horizon plans optimal, collision-free motions for serial-link planar arms among \
+moving obstacles (a receding-horizon optimal control problem) and executes them in \
+real time. Problems are described in TOML files: arms in data/arms/, one-shot \
+scenarios in data/scenarios/, receding-horizon experiments in data/experiments/.\n\n\
+Examples:\n  \
+horizon check data/scenarios/s1.toml\n  \
+horizon check data/scenarios/*.toml data/experiments/*.toml --json\n\n\
+Exit status: 0 success; 1 a problem is impossible or a task failed; 2 a file or \
+the command line is invalid. Reasons go to stderr."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    Check(commands::check::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let status = match cli.command {
+        Command::Check(args) => commands::check::run(&args),
+    };
+    ExitCode::from(status)
+}

@@ -1,0 +1,112 @@
+//! `Solver::solve` must not touch the heap: everything is allocated in
+//! `Solver::new`. A counting global allocator (per thread, so the parallel
+//! test harness does not interfere) proves it — for cold and warm solves,
+//! problems with and without restoration / inertia correction, and for
+//! different iteration counts.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::AtomicBool;
+
+use common::*;
+use horizon_nlp::{NlpProblem, Settings, Solver, Start, Status};
+
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocs() -> usize {
+    ALLOCS.with(|c| c.get())
+}
+
+/// Allocations during one `solve` call, and its iteration count.
+fn count_solve<P: NlpProblem>(solver: &mut Solver, p: &mut P, start: &Start<'_>) -> (usize, usize, Status) {
+    let flag = AtomicBool::new(false);
+    let before = allocs();
+    let info = solver.solve(p, start, &flag);
+    let after = allocs();
+    (after - before, info.iterations, info.status)
+}
+
+#[test]
+fn solve_does_not_allocate() {
+    // HS071: cold, then warm.
+    let mut p = Hs071;
+    let mut solver = Solver::new(&p, Settings::default()).unwrap();
+    let x0 = [1.0, 5.0, 5.0, 1.0];
+    let (a, it, st) = count_solve(&mut solver, &mut p, &Start::Cold(&x0));
+    assert_eq!(st, Status::Solved);
+    assert_eq!(a, 0, "cold HS071 solve ({it} iterations) allocated {a} times");
+    let sol = solver.solution().clone();
+    let (a, _, st) = count_solve(&mut solver, &mut p, &Start::Warm(&sol));
+    assert_eq!(st, Status::Solved);
+    assert_eq!(a, 0, "warm HS071 solve allocated {a} times");
+
+    // Different iteration counts: must all be zero (not growing).
+    let mut chain = Chain { links: 300, length: 2.0 };
+    let x0 = chain.sagging_line(0.05);
+    for max_iter in [1, 5, 20, 500] {
+        let settings = Settings { max_iter, ..Default::default() };
+        let mut solver = Solver::new(&chain, settings).unwrap();
+        let (a, it, _) = count_solve(&mut solver, &mut chain, &Start::Cold(&x0));
+        assert_eq!(a, 0, "chain solve with {it} iterations allocated {a} times");
+    }
+
+    // Trajectory with obstacles (inertia correction, SOC, maybe restoration)
+    // and the elastic mode on an infeasible start.
+    let mut pm = PointMass {
+        nodes: 31,
+        h: 0.05,
+        start: [0.0, 0.0, 0.0, 0.0],
+        goal: [1.0, 0.0, 0.0, 0.0],
+        amax: 10.0,
+        drag: 0.1,
+        obstacles: vec![([0.5, 0.02], 0.2)],
+    };
+    let x0 = pm.straight_line();
+    let mut solver = Solver::new(&pm, Settings::default()).unwrap();
+    let (a, it, st) = count_solve(&mut solver, &mut pm, &Start::Cold(&x0));
+    assert_eq!(st, Status::Solved);
+    assert_eq!(a, 0, "trajectory solve ({it} iterations) allocated {a} times");
+    let sol = solver.solution().clone();
+    pm.start = [0.01, 0.0, 0.1, 0.0];
+    let (a, _, _) = count_solve(&mut solver, &mut pm, &Start::Warm(&sol));
+    assert_eq!(a, 0, "warm re-solve allocated {a} times");
+
+    pm.obstacles = vec![([0.05, 0.0], 0.2)];
+    let settings = Settings { elastic: true, ..Default::default() };
+    let mut solver = Solver::new(&pm, settings).unwrap();
+    let (a, it, st) = count_solve(&mut solver, &mut pm, &Start::Cold(&x0));
+    assert_eq!(st, Status::SolvedElastic);
+    assert_eq!(a, 0, "elastic solve ({it} iterations) allocated {a} times");
+    // Infeasible without elastic mode: exercises the restoration phase.
+    let mut solver = Solver::new(&pm, Settings::default()).unwrap();
+    let (a, it, st) = count_solve(&mut solver, &mut pm, &Start::Cold(&x0));
+    assert!(!st.is_success());
+    assert_eq!(a, 0, "restoration solve ({it} iterations, {st:?}) allocated {a} times");
+}

@@ -1,0 +1,161 @@
+//! What a solve returns: trajectory, defects, clearance at the nodes and
+//! along the continuous trajectory, and the replay of the planned torques
+//! through the plant integrator.
+
+use std::time::Duration;
+
+use horizon_arm::{ArmState, Integrator, Joints};
+use horizon_nlp::{Evaluations, Status};
+use horizon_scenario::Method;
+
+use crate::clearance::min_clearance;
+use crate::problem::Ocp;
+use crate::transcription::Transcription;
+
+/// One sample of a trajectory.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Problem time (s).
+    pub t: f64,
+    pub q: Joints,
+    pub qd: Joints,
+    pub tau: Joints,
+}
+
+/// The planned torques integrated by the plant integrator.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Replay {
+    /// Max |q_integrated − q_planned| over the nodes (rad).
+    pub q_error: f64,
+    /// Max |q̇_integrated − q̇_planned| over the nodes (rad/s).
+    pub qd_error: f64,
+    /// Min clearance along the integrated trajectory (dense).
+    pub clearance: f64,
+    /// Integrated state at every node.
+    pub states: Vec<ArmState>,
+}
+
+/// The result of [`crate::solve_scenario`] / [`crate::solve_ocp`].
+#[derive(Clone, Debug)]
+pub struct Report {
+    pub method: Method,
+    /// Number of nodes.
+    pub nodes: usize,
+    pub status: Status,
+    /// Objective of the last solve.
+    pub objective: f64,
+    /// Iterations, summed over refinement rounds.
+    pub iterations: usize,
+    /// Evaluations, summed over refinement rounds.
+    pub evaluations: Evaluations,
+    /// NLP size (of the last round).
+    pub num_vars: usize,
+    pub num_cons: usize,
+    pub jacobian_nnz: usize,
+    pub hessian_nnz: usize,
+    /// Clearance rows (nodes and check points) of the last round.
+    pub clearance_rows: usize,
+    /// Check points between nodes of the last round.
+    pub check_points: usize,
+    /// Solves run (1 + refinement rounds that changed the check points).
+    pub rounds: usize,
+    /// Largest dynamics defect (equality rows).
+    pub max_defect: f64,
+    /// Largest violation of any constraint or bound.
+    pub max_violation: f64,
+    /// Min clearance over the nodes (all links, passive ones included).
+    pub node_clearance: f64,
+    /// Min clearance along the method's interpolant, densely sampled.
+    pub continuous_clearance: f64,
+    /// Planned torques replayed through the plant integrator.
+    pub replay: Replay,
+    /// Wall-clock time of all solver calls.
+    pub solve_time: Duration,
+    /// Node trajectory (t, q, q̇, τ).
+    pub trajectory: Vec<Sample>,
+    /// Dense trajectory on the method's interpolant.
+    pub dense: Vec<Sample>,
+    /// The raw solution vector (for warm starts).
+    pub x: Vec<f64>,
+}
+
+impl Report {
+    /// Whether the solver succeeded.
+    pub fn is_success(&self) -> bool {
+        self.status.is_success()
+    }
+    /// The method's name.
+    pub fn method_name(&self) -> &'static str {
+        self.method.name()
+    }
+}
+
+/// Node trajectory of x.
+pub fn node_trajectory(tr: &Transcription, x: &[f64]) -> Vec<Sample> {
+    tr.node_states(x).into_iter().map(|(t, q, qd, tau)| Sample { t, q, qd, tau }).collect()
+}
+
+/// Dense trajectory: `per_interval` samples per interval (plus the end).
+pub fn dense_trajectory(tr: &Transcription, x: &[f64], per_interval: usize) -> Vec<Sample> {
+    let m = tr.num_intervals();
+    let mut out = Vec::with_capacity(m * per_interval + 1);
+    for k in 0..m {
+        let (t0, t1) = tr.interval_span(k);
+        let last = if k + 1 == m { per_interval } else { per_interval - 1 };
+        for j in 0..=last {
+            let s = j as f64 / per_interval as f64;
+            let (q, qd, tau) = tr.interpolate(x, k, s);
+            out.push(Sample { t: t0 + s * (t1 - t0), q, qd, tau });
+        }
+    }
+    out
+}
+
+/// Min clearance at the nodes.
+pub fn node_clearance(tr: &Transcription, ocp: &Ocp, x: &[f64]) -> f64 {
+    node_trajectory(tr, x).iter().map(|s| min_clearance(&ocp.arm, ocp, &s.q, s.t)).fold(f64::INFINITY, f64::min)
+}
+
+/// Min clearance along the densely sampled interpolant.
+pub fn continuous_clearance(tr: &Transcription, ocp: &Ocp, x: &[f64], per_interval: usize) -> f64 {
+    dense_trajectory(tr, x, per_interval).iter().map(|s| min_clearance(&ocp.arm, ocp, &s.q, s.t)).fold(f64::INFINITY, f64::min)
+}
+
+/// Integrates the planned torque profile with the plant integrator (RK4,
+/// steps of at most `max_step` s) from the start state; compares with the
+/// plan at the nodes and samples clearance `per_interval` times per interval.
+pub fn replay(tr: &Transcription, ocp: &Ocp, x: &[f64], per_interval: usize, max_step: f64) -> Replay {
+    let nodes = node_trajectory(tr, x);
+    let mut state = ocp.start;
+    let mut states = vec![state];
+    let (mut q_err, mut qd_err) = (0.0f64, 0.0f64);
+    let mut clear = min_clearance(&ocp.arm, ocp, &state.q, 0.0);
+    let n = ocp.n();
+    for k in 0..tr.num_intervals() {
+        let (t0, t1) = tr.interval_span(k);
+        let dt = (t1 - t0) / per_interval as f64;
+        let sub = ((dt / max_step).ceil() as usize).max(1);
+        let integ = Integrator::new(sub);
+        for j in 0..per_interval {
+            let ta = t0 + j as f64 * dt;
+            // Torque of this interval only (the control is discontinuous at nodes for DMOC).
+            let torque = |t: f64| {
+                let s = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+                tr.interpolate(x, k, s).2
+            };
+            state = integ.step_with(&ocp.arm, &state, ta, dt, torque);
+            clear = clear.min(min_clearance(&ocp.arm, ocp, &state.q, ta + dt));
+        }
+        let plan = &nodes[k + 1];
+        for i in 0..n {
+            q_err = q_err.max((state.q[i] - plan.q[i]).abs());
+            qd_err = qd_err.max((state.qd[i] - plan.qd[i]).abs());
+        }
+        if !state.is_finite() {
+            q_err = f64::INFINITY;
+            qd_err = f64::INFINITY;
+        }
+        states.push(state);
+    }
+    Replay { q_error: q_err, qd_error: qd_err, clearance: clear, states }
+}

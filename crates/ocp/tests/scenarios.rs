@@ -1,0 +1,90 @@
+//! S1 and S4 solved by every method: converged, dynamics satisfied, clear at
+//! the nodes and between them, and the planned torques reproduce the plan
+//! when integrated by the plant integrator.
+
+mod common;
+
+use common::*;
+use horizon_ocp::{solve_scenario, Method, Report, SolveOptions};
+
+fn solve(s: &horizon_scenario::Scenario) -> Report {
+    let opts = SolveOptions::from_section(&s.solver);
+    let r = solve_scenario(s, &opts).unwrap();
+    eprintln!(
+        "{} {:>15} N={:>2}: {:?} J={:.6} iters={} rounds={} checks={} defect={:.1e} node_h={:.4} cont_h={:.4} replay: dq={:.2e} dqd={:.2e} h={:.4} vars={} cons={} jnnz={} hnnz={} t={:?}",
+        s.name,
+        r.method_name(),
+        r.nodes,
+        r.status,
+        r.objective,
+        r.iterations,
+        r.rounds,
+        r.check_points,
+        r.max_defect,
+        r.node_clearance,
+        r.continuous_clearance,
+        r.replay.q_error,
+        r.replay.qd_error,
+        r.replay.clearance,
+        r.num_vars,
+        r.num_cons,
+        r.jacobian_nnz,
+        r.hessian_nnz,
+        r.solve_time
+    );
+    r
+}
+
+/// Per-method bound on the replay error in q (rad) — the transcription's own
+/// discretisation error, not the solver's.
+fn replay_bound(m: Method) -> f64 {
+    match m {
+        Method::Trapezoidal => 0.05,
+        Method::HermiteSimpson => 5e-3,
+        Method::Lgl => 5e-3,
+        Method::Dmoc => 0.05,
+    }
+}
+
+fn check(r: &Report, reference: f64) {
+    assert!(r.is_success(), "{:?}", r.status);
+    assert!(r.max_defect <= 1e-6, "defect {}", r.max_defect);
+    assert!(r.node_clearance >= -1e-6, "node clearance {}", r.node_clearance);
+    assert!(r.continuous_clearance >= -1e-4, "continuous clearance {}", r.continuous_clearance);
+    assert!(r.replay.q_error <= replay_bound(r.method), "replay error {} > {}", r.replay.q_error, replay_bound(r.method));
+    // A local optimum of the same problem should not be far above CasADi's.
+    assert!(r.objective <= 1.25 * reference, "objective {} vs reference {}", r.objective, reference);
+}
+
+#[test]
+fn s1_trapezoidal() {
+    check(&solve(&s1(Method::Trapezoidal, 12)), 0.487);
+}
+#[test]
+fn s1_hermite_simpson() {
+    check(&solve(&s1(Method::HermiteSimpson, 12)), 0.464);
+}
+#[test]
+fn s1_lgl() {
+    check(&solve(&s1(Method::Lgl, 12)), 0.464);
+}
+#[test]
+fn s1_dmoc() {
+    check(&solve(&s1(Method::Dmoc, 12)), 0.487);
+}
+#[test]
+fn s4_trapezoidal() {
+    check(&solve(&s4(Method::Trapezoidal, 24)), 0.0198);
+}
+#[test]
+fn s4_hermite_simpson() {
+    check(&solve(&s4(Method::HermiteSimpson, 24)), 0.0197);
+}
+#[test]
+fn s4_lgl() {
+    check(&solve(&s4(Method::Lgl, 24)), 0.0197);
+}
+#[test]
+fn s4_dmoc() {
+    check(&solve(&s4(Method::Dmoc, 24)), 0.0198);
+}
