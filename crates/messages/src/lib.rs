@@ -449,6 +449,8 @@ fn err(what: &str, e: impl Debug) -> IpcError {
 /// (so that [`leftover_nodes`] can find it). Signal handling is left to the
 /// caller (`horizon_rt::shutdown`), so the node installs no handler of its own.
 pub fn node(service: &str, names: &ServiceNames) -> Result<Node<Ipc>, IpcError> {
+    // iceoryx2 logs to the console; keep it to errors unless IOX2_LOG_LEVEL says otherwise.
+    set_log_level_from_env_or(LogLevel::Error);
     let node_name = NodeName::new(&format!("{service}@{}", names.run_id())).map_err(|e| err("node name", e))?;
     NodeBuilder::new()
         .name(&node_name)

@@ -402,3 +402,46 @@ impl Kkt {
         rel
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// K = [[h, 0, 1], [0, h, 1], [1, 1, 0]] (n = 2, m = 1).
+    fn small(h: f64) -> Kkt {
+        let hess = [(0, 0), (1, 1)];
+        let jac = [(0, 0), (0, 1)];
+        let mut k = Kkt::new(2, 1, &hess, &jac).unwrap();
+        k.assemble(Some(&[h, h]), &[1.0, 1.0], &[0.0, 0.0], &[0.0]);
+        k
+    }
+
+    #[test]
+    fn inertia_and_solve() {
+        let mut k = small(2.0);
+        assert_eq!(k.factorize(0.0, 1e-8, 1e-8), Inertia::Correct);
+        // Exact solution of K v = b for b = (1, 3, 1): v = (0, 1, 1).
+        let mut b = [1.0, 3.0, 1.0];
+        k.solve(&mut b, 5);
+        let want = [0.0, 1.0, 1.0];
+        for i in 0..3 {
+            assert!((b[i] - want[i]).abs() < 1e-9, "{b:?}");
+        }
+    }
+
+    #[test]
+    fn wrong_inertia_detected_and_fixed_by_delta_w() {
+        // Reduced Hessian on the null space of J = [1 1] is h < 0.
+        let mut k = small(-1.0);
+        assert_eq!(k.factorize(0.0, 1e-8, 1e-8), Inertia::Wrong);
+        assert_eq!(k.factorize(2.0, 1e-8, 1e-8), Inertia::Correct);
+    }
+
+    #[test]
+    fn structurally_zero_diagonal_is_fine() {
+        // Zero Hessian: the pattern still has the diagonal; a positive δw
+        // makes the matrix quasi-definite.
+        let mut k = small(0.0);
+        assert_eq!(k.factorize(1e-4, 1e-8, 1e-8), Inertia::Correct);
+    }
+}

@@ -75,7 +75,7 @@
 //! ## Regularisation and inertia
 //!
 //! The constraint block always carries a static regularisation
-//! `δc = static_regularization` (1e-9), which makes the no-pivoting LDLᵀ
+//! `δc = static_regularization` (1e-7), which makes the no-pivoting LDLᵀ
 //! well defined for any ordering; iterative refinement against the
 //! unregularised matrix removes its effect on the step. The inertia is read
 //! from the signs of D: the step is accepted only with exactly `n` positive
@@ -108,7 +108,7 @@
 //! derived from λ, and the barrier parameter starts at `warm_start_mu`
 //! (default 1e-4) instead of `mu_init` (0.1), so a good guess is not
 //! destroyed by re-centring. From an exact solution the solver stops after
-//! 0–2 iterations.
+//! at most a few iterations (tested: <= 3).
 //!
 //! ## Elastic mode
 //!
@@ -133,6 +133,10 @@
 //!   current iterate); `max_iter` gives [`Status::MaxIterations`];
 //! * [`Info`] reports iterations, evaluation counts, factorisations and the
 //!   time spent in evaluation, factorisation and triangular solves.
+
+// Numerical kernels index several parallel arrays; `!(a < b)` comparisons are
+// deliberate (they are true for NaN, which must be rejected).
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 mod elastic;
 mod eval;

@@ -128,9 +128,6 @@ impl<P: NlpProblem> NlpProblem for CancelAfter<P> {
         if self.grads > self.after {
             self.flag.store(true, Ordering::Relaxed);
         }
-        if let Some(d) = SLEEP.with(|s| s.get()) {
-            std::thread::sleep(d);
-        }
         self.inner.gradient(x, g)
     }
     fn constraints(&mut self, x: &[f64], g: &mut [f64]) {
@@ -142,6 +139,9 @@ impl<P: NlpProblem> NlpProblem for CancelAfter<P> {
     fn hessian_values(&mut self, x: &[f64], s: f64, l: &[f64], v: &mut [f64]) {
         if self.flag.load(Ordering::Relaxed) {
             self.hessians_after_flag += 1;
+        }
+        if let Some(d) = SLEEP.with(|s| s.get()) {
+            std::thread::sleep(d);
         }
         self.inner.hessian_values(x, s, l, v)
     }
@@ -180,8 +180,8 @@ fn zero_time_budget() {
 
 #[test]
 fn time_budget_overrun_at_most_one_iteration() {
-    // Every iteration sleeps 5 ms in the gradient callback, so after k
-    // iterations at least 5k ms have passed. With a 12 ms budget the solver
+    // Every iteration sleeps 5 ms in the Hessian callback (called exactly
+    // once per iteration), so after k iterations at least 5k ms have passed. With a 12 ms budget the solver
     // may start iteration k+1 only while 5k < 12, i.e. k <= 2: it must stop
     // after at most 3 iterations (budget + one iteration), whatever the load.
     SLEEP.with(|s| s.set(Some(Duration::from_millis(5))));
@@ -229,4 +229,12 @@ fn info_reports_counts_and_timings() {
     assert!(info.timings.total >= info.timings.factorization + info.timings.kkt_solve);
     assert!(info.primal_infeasibility < 1e-6 && info.dual_infeasibility < 1e-6);
     assert!(info.mu > 0.0 && info.mu < 1e-8);
+}
+
+#[test]
+fn solver_is_send() {
+    // The real-time thread owns the solver; it must be movable across threads.
+    fn assert_send<T: Send>() {}
+    assert_send::<Solver>();
+    assert_send::<horizon_nlp::Solution>();
 }

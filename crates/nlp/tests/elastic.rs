@@ -62,7 +62,10 @@ impl NlpProblem for FixedInside {
 
 /// min x₀² + x₁² s.t. x₀ + x₁ >= 4 and x₀ + x₁ <= 2: inconsistent.
 /// ℓ1-least-violating with minimal f: x = (1, 1), first row violated by 2.
-struct Inconsistent;
+struct Inconsistent {
+    /// Pose both rows as equalities (x₀ + x₁ = 4 and x₀ + x₁ = 2).
+    equalities: bool,
+}
 
 impl NlpProblem for Inconsistent {
     fn num_vars(&self) -> usize {
@@ -78,6 +81,10 @@ impl NlpProblem for Inconsistent {
         gu[0] = INF;
         gl[1] = -INF;
         gu[1] = 2.0;
+        if self.equalities {
+            gu[0] = 4.0;
+            gl[1] = 2.0;
+        }
     }
     fn jacobian_structure(&self) -> Vec<(usize, usize)> {
         vec![(0, 0), (0, 1), (1, 0), (1, 1)]
@@ -135,9 +142,10 @@ fn fixed_state_inside_constraint_elastic() {
 
 #[test]
 fn inconsistent_constraints() {
-    let (_, info) = run(&mut Inconsistent, &[0.0, 0.0], false);
+    let mut p = Inconsistent { equalities: false };
+    let (_, info) = run(&mut p, &[0.0, 0.0], false);
     assert!(!info.status.is_success(), "{info:?}");
-    let (solver, info) = run(&mut Inconsistent, &[0.0, 0.0], true);
+    let (solver, info) = run(&mut p, &[0.0, 0.0], true);
     assert_eq!(info.status, Status::SolvedElastic, "{info:?}");
     assert!((info.primal_infeasibility - 2.0).abs() < 1e-5, "{info:?}");
     let x = &solver.solution().x;
@@ -192,4 +200,18 @@ fn robot_starts_inside_obstacle_elastic() {
     for (k, v) in d.iter().enumerate().skip(20) {
         assert!(*v >= r2 - 1e-6, "node {k}");
     }
+}
+
+#[test]
+fn inconsistent_equalities_elastic() {
+    let mut p = Inconsistent { equalities: true };
+    let settings = Settings { elastic: true, elastic_equalities: true, ..Default::default() };
+    let mut solver = Solver::new(&p, settings).unwrap();
+    let info = solver.solve(&mut p, &Start::Cold(&[0.0, 0.0]), &AtomicBool::new(false));
+    assert_eq!(info.status, Status::SolvedElastic, "{info:?}");
+    // Any t = x₀ + x₁ in [2, 4] violates by 2 in total; f prefers t = 2.
+    assert!((info.primal_infeasibility - 2.0).abs() < 1e-5, "{info:?}");
+    assert!((info.elastic_violation - 2.0).abs() < 1e-4, "{info:?}");
+    let x = &solver.solution().x;
+    assert!((x[0] - 1.0).abs() < 1e-4 && (x[1] - 1.0).abs() < 1e-4, "x = {x:?}");
 }

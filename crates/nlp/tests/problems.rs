@@ -1,4 +1,5 @@
 //! Correctness on standard test problems.
+#![allow(clippy::needless_range_loop)]
 
 mod common;
 

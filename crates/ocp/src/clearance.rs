@@ -68,6 +68,10 @@ pub struct ClearanceOptions {
     pub dense_samples: usize,
     /// Dense-check clearance below −`tolerance` triggers a refinement point.
     pub tolerance: f64,
+    /// Adaptive mode: solve the nodes-only problem first and place the check
+    /// points from its solution (a homotopy: the first solve is not pushed to
+    /// one side of an obstacle by check points of the straight-line guess).
+    pub nodes_first: bool,
 }
 
 impl Default for ClearanceOptions {
@@ -80,6 +84,7 @@ impl Default for ClearanceOptions {
             refine_rounds: 4,
             dense_samples: 64,
             tolerance: 1e-6,
+            nodes_first: true,
         }
     }
 }
@@ -150,6 +155,17 @@ pub(crate) fn add_rows(tr: &mut Transcription, ocp: &Ocp, plan: &CheckPlan, node
     let n = ocp.n();
     let count = tr.layout.num_nodes();
     let intervals = count - 1;
+    tr.goal_shape = (ocp.goal.q.is_some(), ocp.goal.qd.is_some());
+    for j in 0..ocp.obstacles.len() {
+        for link in 0..n {
+            for k in 0..intervals {
+                let (t0, t1) = tr.interval_span(k);
+                if link_active(ocp, link, j, t0, t1) {
+                    tr.active.push((link, j, k));
+                }
+            }
+        }
+    }
     for j in 0..ocp.obstacles.len() {
         for link in 0..n {
             // Nodes.

@@ -199,20 +199,9 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
     let times: Vec<f64> = (0..nodes).map(|k| k as f64 * h).collect();
     let layout = Layout::dmoc(n, &times);
     let mut tr = Transcription::new(horizon_scenario::Method::Dmoc, layout.clone(), &ocp.arm, ocp.w_u, ocp.w_e, ocp.penalty);
-    let (ql, qh, vl, vh, tl, th) = limits(&ocp.arm);
-    for (k, p) in layout.points.iter().enumerate() {
-        tr.bound_block(p.q, &ql, &qh);
-        if let Some(t) = p.tau {
-            tr.bound_block(t, &tl, &th);
-        }
-        if k == 0 {
-            tr.fix_block(p.q, &ocp.start.q);
-        }
-    }
+    set_bounds(&mut tr, ocp);
+    let (_, _, vl, vh, _, _) = limits(&ocp.arm);
     let last = layout.points[nodes - 1].q;
-    if let Some(q) = ocp.goal.q {
-        tr.fix_block(last, &q);
-    }
     // Rows: start Legendre, DEL k = 1 … N−2, end Legendre.
     let has_end = ocp.goal.qd.is_some();
     let count = n * (nodes - 1) + if has_end { n } else { 0 };
@@ -255,6 +244,7 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
     for k in 0..intervals {
         let tm = times[k] + 0.5 * h;
         tr.cost.push(CostPoint {
+            t: tm,
             w: h,
             q: Combo::new([(layout.points[k].q, 0.5), (layout.points[k + 1].q, 0.5)]),
             tau: layout.points[k].tau,
@@ -268,6 +258,34 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
         });
     }
     tr
+}
+
+/// Variable bounds: q and τ within limits, q₀ fixed, the goal q fixed if given.
+pub(crate) fn set_bounds(tr: &mut Transcription, ocp: &Ocp) {
+    let (ql, qh, _, _, tl, th) = limits(&ocp.arm);
+    let pts = tr.layout.points.clone();
+    for (k, p) in pts.iter().enumerate() {
+        tr.bound_block(p.q, &ql, &qh);
+        if let Some(t) = p.tau {
+            tr.bound_block(t, &tl, &th);
+        }
+        if k == 0 {
+            tr.fix_block(p.q, &ocp.start.q);
+        }
+    }
+    if let Some(q) = ocp.goal.q {
+        tr.fix_block(pts[pts.len() - 1].q, &q);
+    }
+}
+
+impl DmocRows {
+    /// New boundary velocities for the Legendre rows.
+    pub(crate) fn set_velocities(&mut self, start: Joints, goal: Option<Joints>) {
+        self.momenta[0].v = start;
+        if let (Some(m), Some(v)) = (self.momenta.get_mut(1), goal) {
+            m.v = v;
+        }
+    }
 }
 
 /// Joint, velocity and torque limits as vectors.

@@ -68,7 +68,7 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
         } else {
             2.0 * h / 6.0
         };
-        tr.cost.push(CostPoint { w, q: Combo::block(pt.q), tau: pt.tau, r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]) });
+        tr.cost.push(CostPoint { t: pt.t, w, q: Combo::block(pt.q), tau: pt.tau, r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]) });
     }
     tr.set_collocation_terminal();
     tr

@@ -149,7 +149,7 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
         }
     }
     for (i, pt) in p.iter().enumerate() {
-        tr.cost.push(CostPoint { w: 0.5 * tf * ws[i], q: Combo::block(pt.q), tau: pt.tau, r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]) });
+        tr.cost.push(CostPoint { t: pt.t, w: 0.5 * tf * ws[i], q: Combo::block(pt.q), tau: pt.tau, r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]) });
     }
     tr.set_collocation_terminal();
     tr

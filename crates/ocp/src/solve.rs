@@ -122,6 +122,7 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
     let mut plan = match copts.mode {
         ClearanceMode::NodesOnly => CheckPlan::nodes_only(intervals),
         ClearanceMode::Fixed(m) => CheckPlan::uniform(intervals, m),
+        ClearanceMode::Adaptive if copts.nodes_first => CheckPlan::nodes_only(intervals),
         ClearanceMode::Adaptive => {
             let mut p = CheckPlan::nodes_only(intervals);
             for (k, m) in clearance::adaptive_counts(&base, ocp, &x0, &copts).into_iter().enumerate() {
@@ -160,7 +161,8 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
         // Refinement: recompute adaptive counts from the solution and add
         // points at dense-check minima below zero.
         let mut changed = false;
-        if copts.mode != ClearanceMode::NodesOnly && rounds <= copts.refine_rounds && info.status.is_success() {
+        let first_of_homotopy = rounds == 1 && copts.mode == ClearanceMode::Adaptive && copts.nodes_first;
+        if copts.mode != ClearanceMode::NodesOnly && (rounds <= copts.refine_rounds || first_of_homotopy) && info.status.is_success() {
             if copts.mode == ClearanceMode::Adaptive {
                 for (k, m) in clearance::adaptive_counts(&tr, ocp, &x, &copts).into_iter().enumerate() {
                     changed |= plan.ensure(k, m);

@@ -59,6 +59,8 @@ impl Sink for ValueSink<'_> {
 /// A running-cost quadrature point: `w · ℓ(t, q, τ)`.
 #[derive(Clone, Debug)]
 pub(crate) struct CostPoint {
+    /// Problem time of the point.
+    pub t: f64,
     pub w: f64,
     pub q: Combo,
     pub tau: Option<usize>,
@@ -95,7 +97,9 @@ pub(crate) struct ClearanceRow {
     /// Problem time of the check.
     pub t: f64,
     /// Interval it belongs to and whether it sits at a node.
+    #[allow(dead_code)]
     pub interval: usize,
+    #[allow(dead_code)]
     pub at_node: bool,
 }
 
@@ -122,6 +126,11 @@ pub struct Transcription {
     pub(crate) id_kernel: IdKernel,
     pub(crate) clearance: Vec<ClearanceRow>,
     pub(crate) dmoc: Option<DmocRows>,
+    /// (link, obstacle, interval) triples that have clearance rows between nodes
+    /// or at the interval's nodes (for structure checks in `update`).
+    pub(crate) active: Vec<(usize, usize, usize)>,
+    /// Whether the goal parts were given at build time (q, q̇).
+    pub(crate) goal_shape: (bool, bool),
     // Structures.
     jac_struct: Vec<(usize, usize)>,
     jac_map: Vec<usize>,
@@ -153,6 +162,8 @@ impl Transcription {
             id_kernel: IdKernel::new(arm),
             clearance: Vec::new(),
             dmoc: None,
+            active: Vec::new(),
+            goal_shape: (false, false),
             jac_struct: Vec::new(),
             jac_map: Vec::new(),
             hess_struct: Vec::new(),
@@ -700,5 +711,89 @@ impl Transcription {
                 })
                 .collect(),
         }
+    }
+}
+
+impl Transcription {
+    /// Refreshes the data of the problem without changing its structure, for
+    /// receding-horizon re-solves: start state, goal values, weights, penalty,
+    /// time offset (reference and obstacle positions at every row's time).
+    /// The method, node count, number of links, durations and the *presence*
+    /// of the goal parts must be as at build time. Fails with
+    /// [`crate::OcpError::StructureChanged`] if an obstacle moved into reach of
+    /// a link that had no rows (the passive set changed): rebuild then.
+    pub fn update(&mut self, ocp: &crate::problem::Ocp) -> Result<(), crate::OcpError> {
+        use crate::OcpError;
+        if ocp.n() != self.n() || (ocp.goal.q.is_some(), ocp.goal.qd.is_some()) != self.goal_shape {
+            return Err(OcpError::StructureChanged("links or goal parts differ".into()));
+        }
+        let (_, t_end) = self.interval_span(self.num_intervals() - 1);
+        if (t_end - ocp.duration).abs() > 1e-12 * ocp.duration.max(1.0) {
+            return Err(OcpError::StructureChanged("duration differs".into()));
+        }
+        // Passive set: every (link, obstacle, interval) now in reach must have rows.
+        for j in 0..ocp.obstacles.len() {
+            for link in 0..ocp.n() {
+                for k in 0..self.num_intervals() {
+                    let (t0, t1) = self.interval_span(k);
+                    if crate::clearance::link_active(ocp, link, j, t0, t1) && !self.active.contains(&(link, j, k)) {
+                        return Err(OcpError::StructureChanged(format!(
+                            "obstacle {} came into reach of link {} in interval {k}",
+                            j + 1,
+                            link + 1
+                        )));
+                    }
+                }
+            }
+        }
+        self.w_u = ocp.w_u;
+        self.w_e = ocp.w_e;
+        self.penalty = ocp.penalty;
+        match self.method {
+            Method::Dmoc => crate::dmoc::set_bounds(self, ocp),
+            _ => self.set_collocation_bounds(ocp),
+        }
+        for i in 0..self.cost.len() {
+            let t = self.cost[i].t;
+            self.cost[i].r = ocp.reference_at(t).map(|p| [p.x, p.y]);
+        }
+        for c in self.clearance.iter_mut() {
+            c.obstacle = ocp.obstacle_at(c.obstacle_index, c.t);
+        }
+        if let Some(d) = self.dmoc.as_mut() {
+            d.set_velocities(ocp.start.qd, ocp.goal.qd);
+        }
+        Ok(())
+    }
+}
+
+impl Transcription {
+    /// The solution x shifted forward in time by `dt` (for a receding-horizon
+    /// warm start): every point takes the interpolated trajectory at t + dt;
+    /// past the end the final state is held. q̈ is interpolated linearly
+    /// between the nodes' values.
+    pub fn shifted(&self, x: &[f64], dt: f64) -> Vec<f64> {
+        let n = self.n();
+        let (_, tf) = self.interval_span(self.num_intervals() - 1);
+        let mut out = x.to_vec();
+        for p in &self.layout.points {
+            let t = (p.t + dt).min(tf);
+            let (k, s) = self.locate(t);
+            let (q, qd, tau) = self.interpolate(x, k, s);
+            out[p.q..p.q + n].copy_from_slice(&q.as_slice()[..n]);
+            if let Some(o) = p.qd {
+                out[o..o + n].copy_from_slice(&qd.as_slice()[..n]);
+            }
+            if let Some(o) = p.tau {
+                out[o..o + n].copy_from_slice(&tau.as_slice()[..n]);
+            }
+            if let Some(o) = p.a {
+                let (a0, a1) = (self.layout.node(k).a.unwrap(), self.layout.node(k + 1).a.unwrap());
+                for i in 0..n {
+                    out[o + i] = (1.0 - s) * x[a0 + i] + s * x[a1 + i];
+                }
+            }
+        }
+        out
     }
 }

@@ -44,7 +44,7 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
     }
     for (k, pt) in p.iter().enumerate() {
         let w = if k == 0 || k == nodes - 1 { 0.5 * h } else { h };
-        tr.cost.push(CostPoint { w, q: Combo::block(pt.q), tau: pt.tau, r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]) });
+        tr.cost.push(CostPoint { t: pt.t, w, q: Combo::block(pt.q), tau: pt.tau, r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]) });
     }
     tr.set_collocation_terminal();
     tr

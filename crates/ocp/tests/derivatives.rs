@@ -47,7 +47,7 @@ fn check(mut tr: Transcription, seed: u64, label: &str) {
     let x: Vec<f64> = (0..nv).map(|_| rng.random_range(-1.0..1.0)).collect();
     let lambda: Vec<f64> = (0..m).map(|_| rng.random_range(-1.0..1.0)).collect();
     let sigma = 0.7;
-    let eps = 1e-6;
+    let eps: f64 = std::env::var("FD_EPS").ok().and_then(|v| v.parse().ok()).unwrap_or(1e-5);
     let tol = 1e-6;
 
     // Structure sanity.
