@@ -208,14 +208,6 @@ pub struct Output {
     pub horizon_seq: u64,
 }
 
-fn row(a: &[f64; MAX_JOINTS], n: usize) -> Joints {
-    let mut j = Joints::zeros();
-    for i in 0..n {
-        j[i] = a[i];
-    }
-    j
-}
-
 /// Finds the segment k with t[k] ≤ s ≤ t[k+1] starting from `cursor`
 /// (monotone in time, so amortised O(1)), and clamps s into the plan.
 fn segment(h: &Horizon, s: f64, cursor: &mut usize) -> (usize, f64) {
@@ -380,7 +372,7 @@ impl Controller {
     pub fn tick(&mut self, q: &Joints, qd: &Joints, now_ns: u64) -> Output {
         self.counters.ticks += 1;
         let n = self.arm.n();
-        if !q[..n].iter().chain(qd[..n].iter()).all(|x| x.is_finite()) {
+        if !q.as_slice()[..n].iter().chain(qd.as_slice()[..n].iter()).all(|x| x.is_finite()) {
             self.counters.no_state_ticks += 1;
             return Output { tau: Joints::zeros(), mode: mode::NO_STATE, horizon_seq: 0 };
         }

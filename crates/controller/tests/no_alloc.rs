@@ -39,7 +39,7 @@ unsafe impl GlobalAlloc for Counting {
 static A: Counting = Counting;
 
 fn arm() -> Arm {
-    let l = |length, mass, inertia, com, tau| Link {
+    let l = |length: f64, mass: f64, inertia: f64, com: f64, tau: f64| Link {
         length,
         mass,
         inertia,
