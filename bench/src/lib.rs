@@ -51,3 +51,147 @@ pub fn joints(n: usize, seed: f64) -> Joints {
     }
     v
 }
+
+// ---------------------------------------------------------------------------
+// Solver fixtures shared by the solve benchmarks and the profiling examples.
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+use horizon_arm::{ArmState, Integrator};
+use horizon_nlp::{Info, Settings, Solution, Solver, Start};
+use horizon_ocp::{guess, transcribe, CheckPlan, GoalPenalty, Method, Ocp, Transcription};
+use horizon_scenario::{Goal, Scenario};
+
+/// The workspace's `data/` directory.
+pub fn data_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("data")
+}
+
+/// Loads `data/scenarios/<name>.toml`.
+pub fn scenario(name: &str) -> Scenario {
+    let p = data_dir().join("scenarios").join(format!("{name}.toml"));
+    horizon_scenario::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// Loads `data/experiments/exp2.toml`.
+pub fn experiment2() -> Scenario {
+    let p = data_dir().join("experiments").join("exp2.toml");
+    horizon_scenario::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// Solver settings of the receding-horizon benchmark (tolerance 1e-6).
+pub fn rh_settings() -> Settings {
+    Settings { tolerance: 1e-6, ..Default::default() }
+}
+
+/// A receding-horizon run on Experiment 2: N = 16 trapezoidal, 0.6 s
+/// horizon, soft goal penalty (like `crates/ocp/tests/realtime.rs`), the
+/// experiment's moving obstacle, 2 clearance checks per interval; every step
+/// advances the plant by `dt` along the plan, updates the transcription
+/// (`Transcription::update`, rebuilding if the passive set changed) and
+/// re-solves warm from the shifted solution.
+pub struct RecedingHorizon {
+    pub scenario: Scenario,
+    pub nodes: usize,
+    pub horizon: f64,
+    pub dt: f64,
+    pub checks: usize,
+    pub tr: Transcription,
+    pub solver: Solver,
+    pub state: ArmState,
+    pub time: f64,
+    pub rebuilds: usize,
+    cancel: AtomicBool,
+}
+
+impl RecedingHorizon {
+    pub fn ocp(scenario: &Scenario, start: ArmState, time: f64, horizon: f64) -> Ocp {
+        let goal = scenario.task.goal.q.expect("exp2 has a goal q");
+        let penalty = GoalPenalty { q: goal, qd: horizon_arm::Joints::zeros(), w_path: 50.0, w_terminal: 200.0, w_terminal_qd: 10.0 };
+        Ocp::from_parts(
+            scenario.arm.clone(),
+            start,
+            Goal::default(),
+            Some(penalty),
+            scenario.task.w_u,
+            0.0,
+            None,
+            scenario.obstacles.clone(),
+            time,
+            horizon,
+        )
+    }
+
+    /// Builds the problem at t = 0 and solves it cold.
+    pub fn new(settings: Settings, dt: f64) -> Self {
+        let scenario = experiment2();
+        let (nodes, horizon, checks) = (16, 0.6, 2);
+        let state = scenario.task.start;
+        let ocp = Self::ocp(&scenario, state, 0.0, horizon);
+        let mut tr = transcribe(&ocp, Method::Trapezoidal, nodes, &CheckPlan::uniform(nodes - 1, checks), true).unwrap();
+        let mut solver = Solver::new(&tr, settings).unwrap();
+        let cancel = AtomicBool::new(false);
+        let x0 = guess::straight_line(&tr, &ocp);
+        let info = solver.solve(&mut tr, &Start::Cold(&x0), &cancel);
+        assert!(info.status.is_success(), "cold solve: {:?}", info.status);
+        RecedingHorizon { scenario, nodes, horizon, dt, checks, tr, solver, state, time: 0.0, rebuilds: 0, cancel }
+    }
+
+    /// Advances the plant by dt and prepares the shifted warm start (not timed).
+    pub fn advance(&mut self) -> Solution {
+        let sol = self.solver.solution().clone();
+        let arm = &self.scenario.arm;
+        let tr = &self.tr;
+        self.state = Integrator::new(20).step_with(arm, &self.state, 0.0, self.dt, |t| tr.torque_at(&sol.x, t));
+        self.time += self.dt;
+        let ocp = Self::ocp(&self.scenario, self.state, self.time, self.horizon);
+        if self.tr.update(&ocp).is_err() {
+            // Passive set changed: rebuild (structure and symbolic analysis).
+            self.rebuilds += 1;
+            let plan = CheckPlan::uniform(self.nodes - 1, self.checks);
+            self.tr = transcribe(&ocp, Method::Trapezoidal, self.nodes, &plan, true).unwrap();
+            let settings = self.solver.settings().clone();
+            self.solver = Solver::new(&self.tr, settings).unwrap();
+            let mut warm = Solution::zeros(self.tr.layout.num_vars, self.tr.g_lo.len());
+            warm.x = self.tr.shifted(&sol.x, self.dt);
+            return warm;
+        }
+        let mut warm = sol;
+        warm.x = self.tr.shifted(&warm.x, self.dt);
+        warm
+    }
+
+    /// The timed part: one warm re-solve.
+    pub fn resolve(&mut self, warm: &Solution) -> (Duration, Info) {
+        let t = Instant::now();
+        let info = self.solver.solve(&mut self.tr, &Start::Warm(warm), &self.cancel);
+        (t.elapsed(), info)
+    }
+
+    /// advance + resolve.
+    pub fn step(&mut self) -> (Duration, Info) {
+        let warm = self.advance();
+        self.resolve(&warm)
+    }
+}
+
+/// p-th percentile (0..=100) of a sorted slice (nearest rank).
+pub fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let k = ((p / 100.0) * sorted.len() as f64).ceil() as usize;
+    sorted[k.clamp(1, sorted.len()) - 1]
+}
+
+/// A 2-link trapezoidal problem for the scaling benchmark: S4's task (point
+/// to point past an obstacle) with `nodes` nodes, nodes-only clearance.
+pub fn scaling_problem_2link(nodes: usize) -> (Ocp, Transcription, Vec<f64>) {
+    let s = scenario("s4");
+    let ocp = Ocp::from_scenario(&s);
+    let tr = transcribe(&ocp, Method::Trapezoidal, nodes, &CheckPlan::nodes_only(nodes - 1), true).unwrap();
+    let x0 = guess::straight_line(&tr, &ocp);
+    (ocp, tr, x0)
+}

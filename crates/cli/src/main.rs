@@ -17,9 +17,11 @@ real time. Problems are described in TOML files: arms in data/arms/, one-shot \
 scenarios in data/scenarios/, receding-horizon experiments in data/experiments/.\n\n\
 Examples:\n  \
 horizon check data/scenarios/s1.toml\n  \
-horizon check data/scenarios/*.toml data/experiments/*.toml --json\n\n\
+horizon check data/scenarios/*.toml data/experiments/*.toml --json\n  \
+horizon solve data/scenarios/s1.toml --method hermite-simpson --nodes 24 --out out/s1\n  \
+horizon compare data/scenarios/s1.toml data/scenarios/s4.toml --out out/compare\n\n\
 Exit status: 0 success; 1 a problem is impossible or a task failed; 2 a file or \
-the command line is invalid. Reasons go to stderr."
+the command line is invalid; 3 the solver did not succeed. Reasons go to stderr."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -29,12 +31,16 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     Check(commands::check::Args),
+    Solve(commands::solve::Args),
+    Compare(commands::compare::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let status = match cli.command {
         Command::Check(args) => commands::check::run(&args),
+        Command::Solve(args) => commands::solve::run(&args),
+        Command::Compare(args) => commands::compare::run(&args),
     };
     ExitCode::from(status)
 }

@@ -319,7 +319,7 @@ impl Controller {
         {
             return Err(Reject::NonFinite);
         }
-        if h.t[..m].windows(2).any(|w| !(w[1] > w[0])) {
+        if h.t[..m].windows(2).any(|w| w[1].partial_cmp(&w[0]) != Some(core::cmp::Ordering::Greater)) {
             return Err(Reject::BadNodes);
         }
         if !status::is_success(h.status) {
@@ -562,13 +562,13 @@ mod tests {
     use horizon_arm::{ArmState, Ellipse, Integrator, Limits, Link};
 
     pub fn two_link() -> Arm {
-        let l = |length, mass, inertia, com, c, a, b, tau| Link {
+        let l = |length: f64, mass: f64, inertia: f64, com: f64, c: f64, a: f64, b: f64, tau: f64| Link {
             length,
             mass,
             inertia,
             com,
             ellipse: Ellipse { center: c, a, b },
-            q: Limits::new(-3.1416, 3.1416),
+            q: Limits::new(-3.2, 3.2),
             qd: Limits::new(-10.0, 10.0),
             tau: Limits::new(-tau, tau),
         };
@@ -675,8 +675,8 @@ mod tests {
         assert_eq!(k.rejected(Reject::Stale), 2);
         assert_eq!(k.rejected(Reject::FarState), 1);
         assert_eq!(k.rejected(Reject::NonFinite), 1);
-        assert_eq!(k.rejected(Reject::BadNodes), 3); // nodes = 1, equal times, zeroed
-        assert_eq!(k.rejected(Reject::WrongJoints), 1);
+        assert_eq!(k.rejected(Reject::BadNodes), 2); // nodes = 1, equal times
+        assert_eq!(k.rejected(Reject::WrongJoints), 2); // n = 3, zeroed (n = 0)
         assert_eq!(k.accepted, 1);
         assert_eq!(k.offered, 10);
     }
@@ -711,7 +711,7 @@ mod tests {
         for law in [Law::Joint, Law::Workspace] {
             let arm = two_link();
             let mut c = Controller::new(arm.clone(), ControllerConfig { law, ..Default::default() });
-            let from = Joints::from_column_slice(&[0.0, 1.0472, 0., 0., 0., 0., 0., 0.]);
+            let from = Joints::from_column_slice(&[0.0, std::f64::consts::FRAC_PI_3, 0., 0., 0., 0., 0., 0.]);
             let to = Joints::from_column_slice(&[0.785, 0.785, 0., 0., 0., 0., 0., 0.]);
             let t0 = 10 * S;
             let mut s = ArmState::new(from, Joints::zeros());
@@ -719,7 +719,7 @@ mod tests {
             let mut seq = 0;
             let mut h = Horizon::boxed_zeroed();
             let (ratio, modes) = simulate(&mut c, &mut s, t0, 2500, |c, st, now| {
-                if (now - t0) % (100 * 1_000_000) == 0 {
+                if (now - t0).is_multiple_of(100 * 1_000_000) {
                     seq += 1;
                     let offset = (now - t0) as f64 * 1e-9;
                     plan::fill_move(&mut h, c.arm(), seq, t0, offset, &from, &to, 1.5, 0.6, 16);

@@ -34,7 +34,7 @@
 //!   [`ObstacleSet`]) are built on the stack and moved in with
 //!   `publisher.loan_uninit()?.write_payload(msg).send()?` — the move is a
 //!   memcpy straight into the shared-memory slot;
-//! * the [`Horizon`] (~27 KiB) is never built on the stack: [`loan_horizon`]
+//! * the [`Horizon`] (25 816 bytes) is never built on the stack: [`loan_horizon`]
 //!   loans an uninitialised sample, zeroes it in place (all-zero is a valid
 //!   `Horizon`) and hands out `&mut Horizon` to fill before `send()`.
 //!
@@ -261,7 +261,7 @@ pub struct Horizon {
 }
 
 impl Horizon {
-    /// An all-zero horizon (status UNSOLVED, no nodes), boxed: ~27 KiB is too
+    /// An all-zero horizon (status UNSOLVED, no nodes), boxed: ~25 KiB is too
     /// big to pass around on the stack. Setup-time only (it allocates).
     pub fn boxed_zeroed() -> Box<Horizon> {
         // SAFETY: every field is an integer, a float or an array of them, for
@@ -606,6 +606,10 @@ mod tests {
         assert_eq!(offset_of!(Horizon, t), 88 + 128);
         assert_eq!(offset_of!(Horizon, q), 88 + 128 + 8 * MAX_NODES);
         assert_eq!(size_of::<Horizon>(), 88 + 128 + 8 * MAX_NODES + 3 * 64 * MAX_NODES);
+        assert_eq!(size_of::<Horizon>(), 25_816);
+        assert_eq!(size_of::<JointState>(), 240);
+        assert_eq!(size_of::<TorqueCommand>(), 120);
+        assert_eq!(size_of::<ObstacleSet>(), 680);
         for a in [align_of::<JointState>(), align_of::<Horizon>(), align_of::<ObstacleSet>()] {
             assert_eq!(a, 8);
         }

@@ -190,7 +190,7 @@ impl Plant {
     }
 
     fn push_row(&mut self) {
-        if self.stats.steps % self.cfg.record_every.max(1) as u64 != 0 {
+        if !self.stats.steps.is_multiple_of(self.cfg.record_every.max(1) as u64) {
             return;
         }
         if self.record.len() < self.record.capacity() {

@@ -292,6 +292,17 @@ impl DeadlineLoop {
     }
 }
 
+/// The first deadline on the grid `origin + k·period` (k ≥ 0) that is not
+/// before `not_before`: services of one run share the epoch as grid origin
+/// (plus a per-service phase), so their ticks keep a fixed phase relation.
+pub fn first_deadline_on_grid(origin_ns: u64, period_ns: u64, not_before_ns: u64) -> u64 {
+    if not_before_ns <= origin_ns {
+        return origin_ns;
+    }
+    let k = (not_before_ns - origin_ns).div_ceil(period_ns);
+    origin_ns + k * period_ns
+}
+
 /// Runs the bare deadline loop (no work) for `ticks` ticks and returns its
 /// wake-up lateness: the floor this machine, kernel and load allow.
 pub fn floor_loop(period_ns: u64, spin_margin_ns: u64, ticks: u64) -> LoopStats {
@@ -442,6 +453,14 @@ pub fn apply(cfg: &RtConfig) -> RtReport {
         }
     };
 
+    // A normal thread's sleeps may be deferred by up to its timer slack
+    // (50 µs by default): ask for 1 ns (a SCHED_FIFO thread then has 0).
+    let timer_slack = {
+        let rc = unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) };
+        let now = unsafe { libc::prctl(libc::PR_GET_TIMERSLACK, 0, 0, 0, 0) };
+        Grant { requested: json!(1), granted: rc == 0 && now <= 1, detail: format!("timer slack {now} ns") }
+    };
+
     let sched_fifo = match cfg.priority {
         None => {
             let (p, prio) = current_scheduler();
@@ -472,14 +491,6 @@ pub fn apply(cfg: &RtConfig) -> RtReport {
         }
     } else {
         Grant::not_requested()
-    };
-
-    // A normal thread's sleeps may be deferred by up to its timer slack
-    // (50 µs by default); SCHED_FIFO threads have none, others ask for 1 ns.
-    let timer_slack = {
-        let rc = unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) };
-        let now = unsafe { libc::prctl(libc::PR_GET_TIMERSLACK, 0, 0, 0, 0) };
-        Grant { requested: json!(1), granted: rc == 0 && now == 1, detail: format!("timer slack {now} ns") }
     };
 
     let prefault_stack = if cfg.prefault_stack > 0 {
@@ -569,6 +580,14 @@ mod tests {
         let s = floor_loop(MS, 50 * US, 50);
         assert!(s.ticks >= 1 && s.ticks <= 50);
         assert_eq!(s.lateness.count(), s.ticks);
+    }
+
+    #[test]
+    fn grid_deadlines() {
+        assert_eq!(first_deadline_on_grid(1000, 10, 500), 1000);
+        assert_eq!(first_deadline_on_grid(1000, 10, 1000), 1000);
+        assert_eq!(first_deadline_on_grid(1000, 10, 1001), 1010);
+        assert_eq!(first_deadline_on_grid(1000, 10, 1010), 1010);
     }
 
     #[test]

@@ -13,46 +13,60 @@
 //! 3. compute the torque (tracking, braking or holding; gravity compensation
 //!    only if no fresh state) and publish it as a [`TorqueCommand`].
 //!
-//! A counting global allocator is armed for the ticks after the first ten:
-//! the summary's `tick_allocations` counts heap allocations on the critical
-//! path (expected: 0). At the end of the run or on SIGINT/SIGTERM the service
-//! prints one JSON line of counters and percentiles.
+//! A counting global allocator is armed for the ticks after the first ten,
+//! by phase: `law_allocations` counts heap allocations of the control law
+//! (validation, interpolation, computed torque: expected 0) and
+//! `ipc_allocations` those of the iceoryx2 calls (receive: none; iceoryx2
+//! 0.10 boxes one small reference count per loaned sample, so expect one
+//! per published command — a lock-free thread-cache malloc, but reported
+//! rather than hidden). At the end of the run or on SIGINT/SIGTERM the
+//! service prints one JSON line of counters and percentiles.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 use clap::Parser;
 use horizon_arm::Joints;
 use horizon_controller::{Controller, ControllerConfig, Law, Reject};
 use horizon_messages::{self as msg, Header, Horizon, JointState, Qos, ServiceNames, TorqueCommand};
 use horizon_obstacles::experiment;
-use horizon_rt::{cli, floor_loop, monotonic_ns, shutdown, DeadlineLoop, Latency, US};
+use horizon_rt::{cli, first_deadline_on_grid, floor_loop, monotonic_ns, shutdown, DeadlineLoop, Latency, US};
 use serde_json::{json, Map, Value};
 
+/// Counts heap allocations by phase of the tick: 0 = not counted,
+/// [`PHASE_IPC`] = iceoryx2 receive/publish, [`PHASE_LAW`] = the control law.
 struct CountingAlloc;
-static COUNT_ALLOCS: AtomicBool = AtomicBool::new(false);
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
+static PHASE: AtomicUsize = AtomicUsize::new(0);
+static ALLOCS: [AtomicU64; 3] = [AtomicU64::new(0), AtomicU64::new(0), AtomicU64::new(0)];
+const PHASE_IPC: usize = 1;
+const PHASE_LAW: usize = 2;
+
+#[inline]
+fn count_alloc() {
+    let p = PHASE.load(Ordering::Relaxed);
+    if p != 0 {
+        ALLOCS[p].fetch_add(1, Ordering::Relaxed);
+    }
+}
+#[inline]
+fn phase(p: usize) {
+    PHASE.store(p, Ordering::Relaxed);
+}
 
 unsafe impl GlobalAlloc for CountingAlloc {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if COUNT_ALLOCS.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
+        count_alloc();
         unsafe { System.alloc(l) }
     }
     unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
-        if COUNT_ALLOCS.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
+        count_alloc();
         unsafe { System.alloc_zeroed(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if COUNT_ALLOCS.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
+        count_alloc();
         unsafe { System.realloc(p, l, n) }
     }
 }
@@ -89,9 +103,17 @@ struct Args {
     /// A joint state older than this counts as missing (ms).
     #[arg(long, default_value_t = 5.0)]
     state_timeout_ms: f64,
+    /// Phase of the ticks after the plant's (µs): the controller reads the
+    /// state this long after the plant published it on the same grid.
+    #[arg(long, default_value_t = 250)]
+    phase_us: u64,
     /// Ticks of the bare floor loop before the run (0: none).
     #[arg(long, default_value_t = 1000)]
     floor_ticks: u64,
+}
+
+fn fail(m: String) -> ! {
+    cli::fail("controller", m)
 }
 
 fn main() {
@@ -99,7 +121,6 @@ fn main() {
     shutdown::install();
     let args = Args::parse();
     let c = &args.common;
-    let fail = |m: String| cli::fail("controller", m);
     let policy = c.policy().unwrap_or_else(|e| fail(e));
     let names = ServiceNames::new(&c.run_id).unwrap_or_else(|e| fail(e.to_string()));
     let scenario = experiment::load(&c.experiment).unwrap_or_else(|e| fail(e));
@@ -143,7 +164,8 @@ fn main() {
     let mut pending = None;
     let mut seq = 0u64;
     let mut send_failures = 0u64;
-    let mut lp = DeadlineLoop::new(period_ns, c.spin_us * US, policy, epoch.max(monotonic_ns() + period_ns));
+    let first = first_deadline_on_grid(epoch + args.phase_us * US, period_ns, monotonic_ns() + period_ns);
+    let mut lp = DeadlineLoop::new(period_ns, c.spin_us * US, policy, first);
     let mut exit = "duration";
     loop {
         let tick = lp.wait();
@@ -154,8 +176,9 @@ fn main() {
         if tick.deadline_ns > end_ns {
             break;
         }
-        if lp.stats.ticks == 10 {
-            COUNT_ALLOCS.store(true, Ordering::Relaxed);
+        let counting = lp.stats.ticks >= 10;
+        if counting {
+            phase(PHASE_IPC);
         }
         let (s, _) = msg::drain_latest(&state_sub);
         let now = monotonic_ns();
@@ -176,6 +199,9 @@ fn main() {
             // a newer horizon replaces it.
             pending = Some(h);
         }
+        if counting {
+            phase(PHASE_LAW);
+        }
         if fresh.is_some() {
             if let Some(h) = pending.take() {
                 let _ = ctl.offer(&h, &q, &qd, now);
@@ -189,6 +215,9 @@ fn main() {
             let last_q = state.as_ref().map(|s| Joints::from_fn(|i, _| s.q[i]));
             ctl.no_state(last_q.as_ref())
         };
+        if counting {
+            phase(PHASE_IPC);
+        }
         seq += 1;
         let (state_seq, origin) = match fresh {
             Some(s) => (s.header.seq, s.header.origin_ns),
@@ -210,10 +239,13 @@ fn main() {
         if !msg::publish(&torque_pub, cmd) {
             send_failures += 1;
         }
+        phase(0);
         lp.finish(&tick);
     }
-    COUNT_ALLOCS.store(false, Ordering::Relaxed);
-    let tick_allocations = ALLOCS.load(Ordering::Relaxed);
+    phase(0);
+    let law_allocations = ALLOCS[PHASE_LAW].load(Ordering::Relaxed);
+    let ipc_allocations = ALLOCS[PHASE_IPC].load(Ordering::Relaxed);
+    let counted_ticks = lp.stats.ticks.saturating_sub(10);
     let run_s = monotonic_ns().saturating_sub(epoch) as f64 * 1e-9;
 
     let k = ctl.counters;
@@ -229,7 +261,9 @@ fn main() {
         "overrun_policy": policy.name(),
         "loop": lp.stats.to_json(),
         "floor": floor.as_ref().map(|f| f.to_json()).unwrap_or(Value::Null),
-        "tick_allocations": tick_allocations,
+        "law_allocations": law_allocations,
+        "ipc_allocations": ipc_allocations,
+        "counted_ticks": counted_ticks,
         "torque_published": seq,
         "send_failures": send_failures,
         "horizons": {

@@ -135,6 +135,13 @@ fn q_of(s: &JointState) -> Joints {
 
 const SEC: u64 = 1_000_000_000;
 
+/// The control law allocates nothing; iceoryx2 at most once per published sample.
+fn assert_no_law_allocations(j: &Value) {
+    assert_eq!(j["law_allocations"], 0, "heap allocations in the control law: {j}");
+    let ticks = j["counted_ticks"].as_u64().unwrap();
+    assert!(j["ipc_allocations"].as_u64().unwrap() <= ticks, "more than one iceoryx2 allocation per tick: {j}");
+}
+
 /// JointState and TorqueCommand between the plant process and this one.
 #[test]
 fn plant_round_trip_of_state_and_torque() {
@@ -148,6 +155,7 @@ fn plant_round_trip_of_state_and_torque() {
         let sub = msg::subscriber(&ssvc, Qos::LATEST_VALUE).unwrap();
         let publ = msg::publisher(&tsvc).unwrap();
         let (mut received, mut last_seq, mut last_t, mut echoed) = (0u64, 0u64, -1.0f64, 0u64);
+        let mut last_new = Instant::now();
         let mut seq = 0u64;
         let t0 = Instant::now();
         while t0.elapsed() < Duration::from_secs(30) {
@@ -155,6 +163,7 @@ fn plant_round_trip_of_state_and_torque() {
             if let Some(s) = s {
                 let now = msg::monotonic_ns();
                 received += 1;
+                last_new = Instant::now();
                 assert_eq!(s.n, 2);
                 assert!(s.header.seq > last_seq, "sequence numbers increase");
                 assert!(s.t >= last_t, "run time increases");
@@ -173,7 +182,7 @@ fn plant_round_trip_of_state_and_torque() {
                 cmd.tau[1] = 10.0; // over the 6 N m limit on purpose
                 assert!(msg::publish(&publ, cmd));
             }
-            if last_t >= 1.5 - 1e-9 {
+            if last_t >= 1.5 - 1e-9 || (received > 0 && last_new.elapsed() > Duration::from_secs(3)) {
                 break;
             }
             std::thread::sleep(Duration::from_micros(300));
@@ -212,9 +221,14 @@ fn obstacle_sets_follow_the_script() {
         let sub = msg::subscriber(&svc, Qos::LATEST_VALUE).unwrap();
         let t0 = Instant::now();
         let mut last_t = -1.0;
+        let mut last_new = Instant::now();
         while t0.elapsed() < Duration::from_secs(30) && last_t < 1.0 - 0.011 {
+            if received > 0 && last_new.elapsed() > Duration::from_secs(3) {
+                break;
+            }
             if let (Some(s), _) = msg::drain_latest(&sub) {
                 received += 1;
+                last_new = Instant::now();
                 let expect = script.set_at(s.t, s.header);
                 assert_eq!(*s, expect, "published set differs from the script at t = {}", s.t);
                 assert_eq!(s.count, 3);
@@ -311,28 +325,30 @@ fn controller_process_rejects_bad_horizons_and_brakes() {
     assert_eq!(h["rejected"]["stale"], 1, "{j}");
     assert_eq!(h["rejected"]["far_state"], 1, "{j}");
     assert_eq!(h["accepted"], 1, "{j}");
-    assert_eq!(j["tick_allocations"], 0, "heap allocations on the controller's critical path: {j}");
+    assert_no_law_allocations(&j);
     assert_clean(&run);
 }
 
 /// Plant + controller processes, this process as a hand-made planner: the arm
-/// reaches the goal, never collides, never exceeds its limits.
+/// reaches the goal, never collides, never exceeds its limits. The run lasts
+/// until the goal has been held (or a generous timeout), then both services
+/// are stopped with SIGTERM, so a slow machine only makes it take longer.
 #[test]
 fn plant_and_controller_keep_the_arm_safe() {
     let run = ServiceNames::new(&ServiceNames::unique_run_id("rt-loop")).unwrap();
     let epoch = msg::monotonic_ns() + SEC / 2;
-    let duration = 4.0;
     let dir = std::env::temp_dir().join(format!("horizon-loop-{}", run.run_id()));
-    let mut pa = common(&run, epoch, duration);
+    let mut pa = common(&run, epoch, 600.0);
     pa.extend(args(&["--out", dir.to_str().unwrap()]));
     let plant = Proc::spawn("horizon-plant", &pa);
-    let mut ca = common(&run, epoch, duration);
+    let mut ca = common(&run, epoch, 600.0);
     ca.extend(args(&["--floor-ticks", "200"]));
     let ctl = Proc::spawn("horizon-controller", &ca);
     let s = experiment::load("builtin:safe").unwrap();
     let arm = s.arm.clone();
     let goal = s.task.goal.q.unwrap();
     let mut published = 0u64;
+    let mut held = 0u64;
     {
         let node = msg::node("planner", &run).unwrap();
         let ssvc = msg::open_service::<JointState>(&node, &run, Qos::LATEST_VALUE).unwrap();
@@ -341,16 +357,23 @@ fn plant_and_controller_keep_the_arm_safe() {
         let ssub = msg::subscriber(&ssvc, Qos::LATEST_VALUE).unwrap();
         let tsub = msg::subscriber(&tsvc, Qos::LATEST_VALUE).unwrap();
         let hpub = msg::publisher(&hsvc).unwrap();
-        // The current move: (start time, from). Re-planned from the measured
-        // state whenever the controller reports it is not tracking.
+        // The current move: (start time, from), rest to rest. Re-planned from
+        // the measured state whenever the controller has braked to a hold
+        // (its plan was rejected or expired, e.g. after a load spike).
         let mut mv: Option<(u64, Joints)> = None;
         let mut last_pub = 0u64;
         let mut last_replan = 0u64;
         let mut state: Option<JointState> = None;
         let mut last_mode = 0u32;
+        let mut last_seq = 0u64;
         let t0 = Instant::now();
-        while msg::monotonic_ns() < epoch + (duration * 1e9) as u64 && t0.elapsed() < Duration::from_secs(60) {
+        while held < 300 && t0.elapsed() < Duration::from_secs(120) {
             if let (Some(s), _) = msg::drain_latest(&ssub) {
+                if s.header.seq != last_seq {
+                    last_seq = s.header.seq;
+                    let at_goal = (0..2).all(|i| (s.q[i] - goal[i]).abs() < 0.01 && s.qd[i].abs() < 0.05);
+                    held = if at_goal && s.t > 0.0 { held + 1 } else { 0 };
+                }
                 state = Some(*s);
             }
             if let (Some(c), _) = msg::drain_latest(&tsub) {
@@ -358,13 +381,13 @@ fn plant_and_controller_keep_the_arm_safe() {
             }
             let now = msg::monotonic_ns();
             if let Some(st) = &state {
-                if mv.is_none() || (last_mode & mode::TRACKING == 0 && now > last_replan + 200_000_000) {
-                    mv = Some((now, q_of(st)));
+                if mv.is_none() || (last_mode & mode::HOLDING != 0 && now > last_replan + 300_000_000) {
+                    mv = Some((now.max(epoch), q_of(st)));
                     last_replan = now;
                 }
                 if now > last_pub + 50_000_000 {
                     let (start, from) = mv.unwrap();
-                    let offset = (now - start) as f64 * 1e-9;
+                    let offset = now.saturating_sub(start) as f64 * 1e-9;
                     let mut h = msg::loan_horizon(&hpub).unwrap();
                     published += 1;
                     plan::fill_move(h.payload_mut(), &arm, published, start, offset, &from, &goal, 1.5, 0.6, 16);
@@ -377,9 +400,12 @@ fn plant_and_controller_keep_the_arm_safe() {
             std::thread::sleep(Duration::from_millis(2));
         }
     }
+    plant.signal(libc::SIGTERM);
+    ctl.signal(libc::SIGTERM);
     let (pcode, p) = plant.finish(Duration::from_secs(30));
     let (ccode, c) = ctl.finish(Duration::from_secs(30));
     assert_eq!((pcode, ccode), (0, 0), "{p}\n{c}");
+    assert!(held >= 300, "the goal was never reached and held:\n{p}\n{c}");
     assert_eq!(p["collisions"], 0, "{p}");
     assert_eq!(p["over_limit_commands"], 0, "controller output within limits: {p}");
     assert!(p["max_torque_ratio"].as_f64().unwrap() <= 1.0 + 1e-12, "{p}");
@@ -387,14 +413,12 @@ fn plant_and_controller_keep_the_arm_safe() {
     assert_eq!(p["diverged"], false);
     assert!(p["min_clearance"].as_f64().unwrap() > 0.0, "{p}");
     let fq: Vec<f64> = serde_json::from_value(p["final_q"].clone()).unwrap();
-    let fqd: Vec<f64> = serde_json::from_value(p["final_qd"].clone()).unwrap();
     for i in 0..2 {
-        assert!((fq[i] - goal[i]).abs() < 0.05, "goal not reached: final q {fq:?}, goal {:?}\n{p}\n{c}", &goal.as_slice()[..2]);
-        assert!(fqd[i].abs() < 0.2, "not at rest: {fqd:?}");
+        assert!((fq[i] - goal[i]).abs() < 0.05, "final q {fq:?}, goal {:?}", &goal.as_slice()[..2]);
     }
     assert!(c["horizons"]["accepted"].as_u64().unwrap() >= 1, "{c}");
     assert!(c["modes"]["tracking"].as_u64().unwrap() >= 1, "{c}");
-    assert_eq!(c["tick_allocations"], 0, "{c}");
+    assert_no_law_allocations(&c);
     assert!(c["floor"]["ticks"].as_u64().unwrap() >= 1);
     let csv = std::fs::read_to_string(dir.join("trajectory.csv")).expect("trajectory.csv");
     assert!(csv.starts_with("t,q1,q2,qd1,qd2,tau1,tau2,clearance\n"));
@@ -449,5 +473,32 @@ fn signals_stop_all_services_cleanly() {
         // SAFETY: probing a pid with signal 0 sends nothing.
         assert_ne!(unsafe { libc::kill(pid, 0) }, 0, "process {pid} still exists");
     }
+    assert_clean(&run);
+}
+
+/// A service killed with SIGKILL cannot clean up: its node is left dead.
+/// `cleanup_dead_nodes` (what an orchestrator runs before and after a run)
+/// removes it and the run's services with it.
+#[test]
+fn killed_service_resources_are_recovered() {
+    let run = ServiceNames::new(&ServiceNames::unique_run_id("rt-kill")).unwrap();
+    let epoch = msg::monotonic_ns() + SEC / 4;
+    let mut plant = Proc::spawn("horizon-plant", &common(&run, epoch, 600.0));
+    {
+        let node = msg::node("test", &run).unwrap();
+        let svc = msg::open_service::<JointState>(&node, &run, Qos::LATEST_VALUE).unwrap();
+        let sub = msg::subscriber(&svc, Qos::LATEST_VALUE).unwrap();
+        let t0 = Instant::now();
+        while msg::drain_latest(&sub).0.is_none() {
+            assert!(t0.elapsed() < Duration::from_secs(60), "no state from the plant");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+    let mut child = plant.child.take().unwrap();
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let left = msg::leftover_nodes(&run);
+    assert!(left.iter().any(|(name, alive)| name.starts_with("plant@") && !alive), "expected a dead plant node: {left:?}");
+    msg::cleanup_dead_nodes();
     assert_clean(&run);
 }

@@ -10,7 +10,7 @@
 use clap::Parser;
 use horizon_messages::{self as msg, Header, ObstacleSet, Qos, ServiceNames};
 use horizon_obstacles::{experiment, ObstacleScript};
-use horizon_rt::{cli, monotonic_ns, shutdown, DeadlineLoop, US};
+use horizon_rt::{cli, first_deadline_on_grid, monotonic_ns, shutdown, DeadlineLoop, US};
 use serde_json::json;
 
 #[derive(Parser, Debug)]
@@ -26,12 +26,15 @@ struct Args {
     obstacles: Vec<String>,
 }
 
+fn fail(m: String) -> ! {
+    cli::fail("obstacles", m)
+}
+
 fn main() {
     let start_ns = monotonic_ns();
     shutdown::install();
     let args = Args::parse();
     let c = &args.common;
-    let fail = |m: String| cli::fail("obstacles", m);
     let policy = c.policy().unwrap_or_else(|e| fail(e));
     let names = ServiceNames::new(&c.run_id).unwrap_or_else(|e| fail(e.to_string()));
     let scenario = experiment::load(&c.experiment).unwrap_or_else(|e| fail(e));
@@ -55,7 +58,8 @@ fn main() {
     let mut seq = 0u64;
     let mut send_failures = 0u64;
     // Publish the set at run time 0 at once, then on the deadline grid.
-    let mut lp = DeadlineLoop::new(period_ns, c.spin_us.min(period_ns / 2000) * US, policy, epoch.max(monotonic_ns()));
+    let first = first_deadline_on_grid(epoch, period_ns, monotonic_ns());
+    let mut lp = DeadlineLoop::new(period_ns, c.spin_us.min(period_ns / 2000) * US, policy, first);
     let mut exit = "duration";
     loop {
         let tick = lp.wait();

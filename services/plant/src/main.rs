@@ -3,8 +3,9 @@
 //! Every tick (1 kHz by default, absolute deadlines from the run's epoch) it
 //! takes the newest [`TorqueCommand`] without blocking, applies it if it is
 //! fresh (published less than `--torque-timeout-ms` ago; otherwise zero
-//! torque), integrates one step (more after skipped ticks, so that simulated
-//! time stays locked to the wall clock), publishes the [`JointState`] and
+//! torque), integrates one step (one more per skipped tick, so that simulated
+//! time stays locked to the wall clock: run time t is published at about
+//! epoch + t), publishes the [`JointState`] and
 //! tracks the true clearance against the experiment's obstacles. At the end
 //! of the run or on SIGINT/SIGTERM it prints one JSON line of counters and,
 //! with `--out`, writes `trajectory.csv`, `plant.hlog` and `plant.json`.
@@ -14,7 +15,7 @@ use horizon_arm::{ArmState, Joints};
 use horizon_messages::{self as msg, Header, JointState, Qos, ServiceNames, TorqueCommand, MAX_JOINTS};
 use horizon_obstacles::{experiment, ObstacleScript};
 use horizon_plant::{Plant, PlantConfig};
-use horizon_rt::{cli, monotonic_ns, shutdown, DeadlineLoop, Latency, US};
+use horizon_rt::{cli, first_deadline_on_grid, monotonic_ns, shutdown, DeadlineLoop, Latency, US};
 use serde_json::json;
 
 #[derive(Parser, Debug)]
@@ -39,12 +40,15 @@ struct Args {
     start_q: Option<Vec<f64>>,
 }
 
+fn fail(m: String) -> ! {
+    cli::fail("plant", m)
+}
+
 fn main() {
     let start_ns = monotonic_ns();
     shutdown::install();
     let args = Args::parse();
     let c = &args.common;
-    let fail = |m: String| cli::fail("plant", m);
     let policy = c.policy().unwrap_or_else(|e| fail(e));
     let names = ServiceNames::new(&c.run_id).unwrap_or_else(|e| fail(e.to_string()));
     let scenario = experiment::load(&c.experiment).unwrap_or_else(|e| fail(e));
@@ -98,8 +102,12 @@ fn main() {
 
     let mut latest: Option<TorqueCommand> = None;
     let mut torque_received = 0u64;
-    let mut lp = DeadlineLoop::new(period_ns, c.spin_us * US, policy, epoch.max(monotonic_ns()) + period_ns);
-    let mut pending_skipped = 0u64;
+    // Tick k (k ≥ 1) at epoch + k·period integrates to run time k·period, so
+    // the published run time matches the wall clock since the epoch.
+    let first = first_deadline_on_grid(epoch + period_ns, period_ns, monotonic_ns());
+    let mut lp = DeadlineLoop::new(period_ns, c.spin_us * US, policy, first);
+    // Joining late (first tick after the epoch + period): catch the simulation up.
+    let mut pending_skipped = (first - (epoch + period_ns)) / period_ns;
     let mut exit = "duration";
     loop {
         let tick = lp.wait();
@@ -123,7 +131,11 @@ fn main() {
             Some(t) => (Some(Joints::from_fn(|i, _| if i < n { t.tau[i] } else { 0.0 })), t.header.seq),
             None => (None, 0),
         };
-        plant.step(tau.as_ref(), dt * (1 + pending_skipped) as f64);
+        // Skipped ticks are integrated too (same held torque, same step), so
+        // simulated time stays locked to the wall clock.
+        for _ in 0..=pending_skipped {
+            plant.step(tau.as_ref(), dt);
+        }
         seq += 1;
         msg::publish(&state_pub, state_msg(&plant, seq, applied_seq));
         pending_skipped = lp.finish(&tick);

@@ -1,2 +1,4 @@
 //! One module per `horizon` subcommand.
 pub mod check;
+pub mod compare;
+pub mod solve;

@@ -1,0 +1,82 @@
+//! Heap use of the iceoryx2 plumbing once the ports exist: draining a
+//! subscriber to the newest sample must not allocate at all; publishing
+//! (loan_uninit + write_payload + send) costs iceoryx2 0.10 exactly one small
+//! allocation per loan (the reference-counted `ChunkMutSharedState` it boxes
+//! for every loaned sample, freed again at `send`) and nothing else. This test
+//! pins both, so an iceoryx2 upgrade that changes either is noticed.
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use horizon_messages::*;
+
+struct Counting;
+static ARMED: AtomicBool = AtomicBool::new(false);
+static ALLOCS: AtomicU64 = AtomicU64::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        if ARMED.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        if ARMED.load(Ordering::Relaxed) {
+            ALLOCS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+#[global_allocator]
+static A: Counting = Counting;
+
+fn count<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    ALLOCS.store(0, Ordering::SeqCst);
+    ARMED.store(true, Ordering::SeqCst);
+    let r = f();
+    ARMED.store(false, Ordering::SeqCst);
+    (r, ALLOCS.load(Ordering::SeqCst))
+}
+
+#[test]
+fn drain_never_allocates_and_publish_at_most_once() {
+    let names = ServiceNames::new(&ServiceNames::unique_run_id("noalloc")).unwrap();
+    let node = node("noalloc", &names).unwrap();
+    let svc = open_service::<JointState>(&node, &names, Qos::LATEST_VALUE).unwrap();
+    let publ = publisher(&svc).unwrap();
+    let sub = subscriber(&svc, Qos::LATEST_VALUE).unwrap();
+    // Warm up: first connections are set up lazily.
+    for k in 1..=3 {
+        publish(&publ, JointState { header: Header::source(k), ..Default::default() });
+        let _ = drain_latest(&sub);
+    }
+    let (sample, a_loan) = count(|| publ.loan_uninit().unwrap());
+    let sample = sample.write_payload(JointState::default());
+    let (_, a_send) = count(|| sample.send().unwrap());
+    assert!(a_loan <= 1, "loan_uninit allocated {a_loan} times");
+    assert_eq!(a_send, 0, "send allocated");
+    let (_, a_pub) = count(|| {
+        for k in 4..1004 {
+            assert!(publish(&publ, JointState { header: Header::source(k), ..Default::default() }));
+        }
+    });
+    let (_, a_recv) = count(|| {
+        for k in 1004..2004 {
+            publish(&publ, JointState { header: Header::source(k), ..Default::default() });
+            let (s, _) = drain_latest(&sub);
+            assert_eq!(s.map(|s| s.header.seq), Some(k));
+        }
+    });
+    let (_, a_empty) = count(|| {
+        for _ in 0..1000 {
+            assert!(drain_latest(&sub).0.is_none());
+        }
+    });
+    eprintln!("allocations: publish {a_pub}, publish+drain {a_recv}, empty drain {a_empty}");
+    assert!(a_pub <= 1000, "more than one allocation per publish: {a_pub}");
+    assert!(a_recv <= 1000, "receiving allocated: {a_recv} for 1000 publish+drain");
+    assert_eq!(a_empty, 0, "draining an empty subscriber allocated");
+}

@@ -1,0 +1,36 @@
+//! # horizon-planner — receding-horizon planning
+//!
+//! The planner turns the newest measured state and the newest obstacle
+//! estimates into a [`Plan`]: the solution of the optimal control problem of
+//! DESIGN §2 over the prediction horizon, starting from that state.
+//!
+//! * **Problem shape is fixed** for a run (method, nodes, horizon length,
+//!   obstacle count), so the transcription and the solver — with its symbolic
+//!   KKT analysis — are built once and re-used by every replan
+//!   ([`horizon_ocp::Transcription::update`]). If an obstacle comes into reach
+//!   of a link that had no clearance rows, the transcription is rebuilt (counted).
+//! * **Prediction**: obstacles move at constant velocity over the horizon
+//!   ([`ObstacleEstimate::predict`]).
+//! * **Warm start**: the previous solution, primal and dual, shifted in time by
+//!   the time elapsed since it was planned.
+//! * **Goal**: the experiment's goal enters as soft running and terminal terms
+//!   ([`horizon_ocp::GoalPenalty`]); the horizon is shorter than the motion.
+//! * **Preemption**: [`RecedingHorizon::plan`] takes a cancellation flag that
+//!   the solver checks every iteration; the caller raises it when new obstacle
+//!   data differs from what the solve started with by more than
+//!   [`PlannerSettings::preempt_distance`] ([`is_stale`]).
+//! * **Escape**: when an obstacle is already inside a link's ellipse at the
+//!   start state the problem is infeasible as posed; the planner then solves
+//!   in the solver's elastic mode and marks the plan as an escape plan
+//!   (least-violating motion) rather than giving up.
+//!
+//! This crate does no I/O: the planner service wraps it with iceoryx2 ports,
+//! and the tests drive it on simulated time.
+
+mod plan;
+mod prediction;
+mod receding;
+
+pub use plan::{Plan, PlanOutcome, PlanStats};
+pub use prediction::{is_stale, ObstacleEstimate};
+pub use receding::{PlannerError, PlannerSettings, RecedingHorizon};

@@ -1,0 +1,269 @@
+//! The receding-horizon planner.
+
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+use horizon_arm::{Arm, ArmState, Joints};
+use horizon_nlp::{Settings, Solution, Solver, Start, Status};
+use horizon_ocp::{guess, transcribe, CheckPlan, GoalPenalty, Method, Ocp, OcpError, Transcription};
+use horizon_scenario::{Goal, Scenario};
+
+use crate::plan::{Plan, PlanOutcome, PlanStats};
+use crate::prediction::ObstacleEstimate;
+
+/// How the planner plans.
+#[derive(Clone, Debug)]
+pub struct PlannerSettings {
+    pub method: Method,
+    /// Nodes over the prediction horizon (both ends included).
+    pub nodes: usize,
+    /// Prediction horizon (s).
+    pub prediction: f64,
+    /// Extra clearance check points per interval (fixed: the shape must not
+    /// change between replans).
+    pub clearance_points: usize,
+    pub tolerance: f64,
+    pub max_iterations: usize,
+    /// Wall-clock budget of one solve.
+    pub budget: Duration,
+    /// Soft goal weights: running, terminal position, terminal velocity.
+    pub w_goal_path: f64,
+    pub w_goal_terminal: f64,
+    pub w_goal_terminal_qd: f64,
+    /// Obstacle data that moves a predicted obstacle by more than this (m)
+    /// makes a solve in flight stale.
+    pub preempt_distance: f64,
+}
+
+impl PlannerSettings {
+    /// Settings from an experiment's `[rhc]` and `[solver]` sections.
+    pub fn from_scenario(s: &Scenario) -> Result<Self, PlannerError> {
+        let rhc = s.rhc.ok_or_else(|| {
+            PlannerError::Config(format!("{}: an experiment needs an [rhc] table", s.source.display()))
+        })?;
+        Ok(PlannerSettings {
+            method: s.solver.method,
+            nodes: rhc.nodes,
+            prediction: rhc.prediction,
+            clearance_points: s.solver.clearance_points.unwrap_or(2),
+            tolerance: s.solver.tolerance.max(1e-6),
+            max_iterations: s.solver.max_iterations.min(200),
+            budget: Duration::from_millis(50),
+            w_goal_path: 50.0,
+            w_goal_terminal: 200.0,
+            w_goal_terminal_qd: 10.0,
+            preempt_distance: 0.01,
+        })
+    }
+}
+
+/// Why a planner could not be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum PlannerError {
+    #[error("planner configuration: {0}")]
+    Config(String),
+    #[error(transparent)]
+    Ocp(#[from] OcpError),
+    #[error("solver setup: {0}")]
+    Solver(#[from] horizon_nlp::SetupError),
+}
+
+/// A receding-horizon planner for one experiment.
+pub struct RecedingHorizon {
+    settings: PlannerSettings,
+    arm: Arm,
+    goal: Joints,
+    goal_qd: Joints,
+    w_u: f64,
+    tr: Transcription,
+    solver: Solver,
+    /// The last successful solution and the absolute time of its first node.
+    previous: Option<(Solution, f64)>,
+    stats: PlanStats,
+}
+
+impl RecedingHorizon {
+    /// Builds the planner (transcription and solver, symbolic analysis
+    /// included) for an experiment, shaped around its start state.
+    pub fn new(scenario: &Scenario, settings: PlannerSettings) -> Result<Self, PlannerError> {
+        let goal = scenario.task.goal.q.ok_or_else(|| {
+            PlannerError::Config(format!("{}: task.goal.q is needed to plan towards a goal", scenario.source.display()))
+        })?;
+        let goal_qd = scenario.task.goal.qd.unwrap_or_else(Joints::zeros);
+        let estimates: Vec<ObstacleEstimate> = scenario
+            .obstacles
+            .iter()
+            .map(|o| ObstacleEstimate::fixed(o.position(0.0), o.radius))
+            .collect();
+        let mut me_ocp = Self::ocp_for(
+            &scenario.arm,
+            &settings,
+            goal,
+            goal_qd,
+            scenario.task.w_u,
+            &scenario.task.start,
+            0.0,
+            &estimates,
+        );
+        me_ocp.time_offset = 0.0;
+        let tr = Self::build(&me_ocp, &settings)?;
+        let solver = Solver::new(&tr, Self::solver_settings(&settings))?;
+        Ok(RecedingHorizon {
+            arm: scenario.arm.clone(),
+            goal,
+            goal_qd,
+            w_u: scenario.task.w_u,
+            tr,
+            solver,
+            previous: None,
+            stats: PlanStats::default(),
+            settings,
+        })
+    }
+
+    fn solver_settings(s: &PlannerSettings) -> Settings {
+        Settings { tolerance: s.tolerance, max_iter: s.max_iterations, max_time: Some(s.budget), ..Default::default() }
+    }
+
+    fn build(ocp: &Ocp, s: &PlannerSettings) -> Result<Transcription, OcpError> {
+        let intervals = match s.method {
+            Method::Lgl => s.nodes - 1,
+            _ => s.nodes - 1,
+        };
+        transcribe(ocp, s.method, s.nodes, &CheckPlan::uniform(intervals, s.clearance_points), true)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn ocp_for(
+        arm: &Arm,
+        s: &PlannerSettings,
+        goal: Joints,
+        goal_qd: Joints,
+        w_u: f64,
+        state: &ArmState,
+        t_now: f64,
+        obstacles: &[ObstacleEstimate],
+    ) -> Ocp {
+        let mut start = *state;
+        // The measured state may sit a hair outside a limit; the OCP's start
+        // is a fixed variable and must lie within its bounds.
+        for i in 0..arm.n() {
+            let l = arm.link(i);
+            start.q[i] = l.q.clamp(start.q[i]);
+            start.qd[i] = l.qd.clamp(start.qd[i]);
+        }
+        Ocp::from_parts(
+            arm.clone(),
+            start,
+            Goal::default(),
+            Some(GoalPenalty {
+                q: goal,
+                qd: goal_qd,
+                w_path: s.w_goal_path,
+                w_terminal: s.w_goal_terminal,
+                w_terminal_qd: s.w_goal_terminal_qd,
+            }),
+            w_u,
+            0.0,
+            None,
+            obstacles.iter().map(|o| o.predict(t_now, s.prediction)).collect(),
+            t_now,
+            s.prediction,
+        )
+    }
+
+    /// Counters so far.
+    pub fn stats(&self) -> PlanStats {
+        self.stats
+    }
+
+    pub fn settings(&self) -> &PlannerSettings {
+        &self.settings
+    }
+
+    /// NLP size (variables, constraints).
+    pub fn size(&self) -> (usize, usize) {
+        (self.solver.num_vars(), self.solver.num_cons())
+    }
+
+    /// Plans from `state` measured at absolute time `t_now` with the given
+    /// obstacle estimates. `cancel` preempts the solve (checked every iteration).
+    pub fn plan(&mut self, t_now: f64, state: &ArmState, obstacles: &[ObstacleEstimate], cancel: &AtomicBool) -> PlanOutcome {
+        self.stats.replans += 1;
+        let started = Instant::now();
+        let ocp = Self::ocp_for(&self.arm, &self.settings, self.goal, self.goal_qd, self.w_u, state, t_now, obstacles);
+        match self.tr.update(&ocp) {
+            Ok(()) => {}
+            Err(_) => {
+                // The passive set changed (or the shape): rebuild once, cold.
+                match Self::build(&ocp, &self.settings)
+                    .map_err(PlannerError::from)
+                    .and_then(|tr| Ok((Solver::new(&tr, Self::solver_settings(&self.settings))?, tr)))
+                {
+                    Ok((solver, tr)) => {
+                        self.tr = tr;
+                        self.solver = solver;
+                        self.previous = None;
+                        self.stats.rebuilds += 1;
+                    }
+                    Err(_) => {
+                        self.stats.failed += 1;
+                        return PlanOutcome::Failed { status: Status::NumericalError, iterations: 0 };
+                    }
+                }
+            }
+        }
+        // An obstacle already inside an ellipse makes the problem infeasible
+        // as posed: solve the elastic problem to get the least-violating escape.
+        let invaded = self.arm.clearance(&ocp.start.q, &ocp.obstacles_at(0.0)).value < 0.0;
+        self.solver.settings_mut().elastic = invaded;
+
+        let warm = self.previous.as_ref().and_then(|(sol, t_prev)| {
+            let dt = t_now - t_prev;
+            (dt >= 0.0 && dt < self.settings.prediction).then(|| {
+                let mut w = sol.clone();
+                w.x = self.tr.shifted(&sol.x, dt);
+                w
+            })
+        });
+        let info = match &warm {
+            Some(w) => self.solver.solve(&mut self.tr, &Start::Warm(w), cancel),
+            None => {
+                self.stats.cold_starts += 1;
+                let x0 = guess::straight_line(&self.tr, &ocp);
+                self.solver.solve(&mut self.tr, &Start::Cold(&x0), cancel)
+            }
+        };
+        let usable = info.status.is_success() || (invaded && info.status == Status::SolvedElastic);
+        if info.status == Status::Cancelled {
+            self.stats.preempted += 1;
+            return PlanOutcome::Preempted { iterations: info.iterations };
+        }
+        if !usable {
+            self.stats.failed += 1;
+            // A failed warm start must not poison the next one.
+            self.previous = None;
+            return PlanOutcome::Failed { status: info.status, iterations: info.iterations };
+        }
+        let x = self.solver.solution().x.clone();
+        let nodes = self.tr.node_states(&x);
+        self.previous = Some((self.solver.solution().clone(), t_now));
+        self.stats.planned += 1;
+        if invaded {
+            self.stats.escapes += 1;
+        }
+        PlanOutcome::Planned(Plan {
+            t0: t_now,
+            t: nodes.iter().map(|n| n.0).collect(),
+            q: nodes.iter().map(|n| n.1).collect(),
+            qd: nodes.iter().map(|n| n.2).collect(),
+            tau: nodes.iter().map(|n| n.3).collect(),
+            from: *state,
+            status: info.status,
+            escape: invaded,
+            objective: info.objective,
+            iterations: info.iterations,
+            solve_time: started.elapsed().as_secs_f64(),
+        })
+    }
+}
