@@ -60,7 +60,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use horizon_arm::{ArmState, Integrator};
-use horizon_nlp::{Info, Settings, Solution, Solver, Start};
+use horizon_nlp::{Info, NlpProblem, Settings, Solution, Solver, Start};
 use horizon_ocp::{guess, transcribe, CheckPlan, GoalPenalty, Method, Ocp, Transcription};
 use horizon_scenario::{Goal, Scenario};
 
@@ -154,7 +154,7 @@ impl RecedingHorizon {
             self.tr = transcribe(&ocp, Method::Trapezoidal, self.nodes, &plan, true).unwrap();
             let settings = self.solver.settings().clone();
             self.solver = Solver::new(&self.tr, settings).unwrap();
-            let mut warm = Solution::zeros(self.tr.layout.num_vars, self.tr.g_lo.len());
+            let mut warm = Solution::zeros(self.tr.num_vars(), self.tr.num_cons());
             warm.x = self.tr.shifted(&sol.x, self.dt);
             return warm;
         }

@@ -2,19 +2,23 @@
 //! allocator is armed while the controller ticks with horizons arriving,
 //! being accepted, rejected for every reason, expiring and braking.
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use horizon_arm::{Arm, ArmState, Ellipse, Integrator, Joints, Limits, Link};
 use horizon_controller::{plan, Controller, ControllerConfig, Law, Reject};
 use horizon_messages::{status, Horizon};
 
 struct Counting;
-static ARMED: AtomicBool = AtomicBool::new(false);
+thread_local! {
+    // Only the armed thread counts: libtest's own threads may allocate meanwhile.
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+}
 static ALLOCS: AtomicU64 = AtomicU64::new(0);
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if ARMED.load(Ordering::Relaxed) {
+        if ARMED.with(|a| a.get()) {
             ALLOCS.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { System.alloc(l) }
@@ -23,13 +27,13 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
-        if ARMED.load(Ordering::Relaxed) {
+        if ARMED.with(|a| a.get()) {
             ALLOCS.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { System.alloc_zeroed(l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if ARMED.load(Ordering::Relaxed) {
+        if ARMED.with(|a| a.get()) {
             ALLOCS.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { System.realloc(p, l, n) }
@@ -67,7 +71,7 @@ fn control_law_ticks_without_allocating() {
         let mut h = Horizon::boxed_zeroed();
         let mut bad = Horizon::boxed_zeroed();
         ALLOCS.store(0, Ordering::SeqCst);
-        ARMED.store(true, Ordering::SeqCst);
+        ARMED.with(|a| a.set(true));
         for k in 0..4000u64 {
             let now = t0 + k * MS;
             if k % 50 == 0 && k < 1500 {
@@ -91,7 +95,7 @@ fn control_law_ticks_without_allocating() {
             s = integ.step(&arm, &s, &out.tau, 1e-3);
         }
         let _ = c.no_state(Some(&s.q));
-        ARMED.store(false, Ordering::SeqCst);
+        ARMED.with(|a| a.set(false));
         assert_eq!(ALLOCS.load(Ordering::SeqCst), 0, "{law:?}: heap allocations in the control loop");
         let k = c.counters;
         assert!(k.accepted > 10, "{k:?}");

@@ -23,7 +23,8 @@
 //! service prints one JSON line of counters and percentiles.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use clap::Parser;
 use horizon_arm::Joints;
@@ -36,21 +37,24 @@ use serde_json::{json, Map, Value};
 /// Counts heap allocations by phase of the tick: 0 = not counted,
 /// [`PHASE_IPC`] = iceoryx2 receive/publish, [`PHASE_LAW`] = the control law.
 struct CountingAlloc;
-static PHASE: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // Per thread: only the loop thread ever sets a phase.
+    static PHASE: Cell<usize> = const { Cell::new(0) };
+}
 static ALLOCS: [AtomicU64; 3] = [AtomicU64::new(0), AtomicU64::new(0), AtomicU64::new(0)];
 const PHASE_IPC: usize = 1;
 const PHASE_LAW: usize = 2;
 
 #[inline]
 fn count_alloc() {
-    let p = PHASE.load(Ordering::Relaxed);
+    let p = PHASE.with(|p| p.get());
     if p != 0 {
         ALLOCS[p].fetch_add(1, Ordering::Relaxed);
     }
 }
 #[inline]
 fn phase(p: usize) {
-    PHASE.store(p, Ordering::Relaxed);
+    PHASE.with(|c| c.set(p));
 }
 
 unsafe impl GlobalAlloc for CountingAlloc {

@@ -335,14 +335,24 @@ fn controller_process_rejects_bad_horizons_and_brakes() {
 /// are stopped with SIGTERM, so a slow machine only makes it take longer.
 #[test]
 fn plant_and_controller_keep_the_arm_safe() {
-    let run = ServiceNames::new(&ServiceNames::unique_run_id("rt-loop")).unwrap();
+    closed_loop_reaches_goal_safely("joint");
+}
+
+/// The same with the workspace (thesis eq. 5.3) tracking law.
+#[test]
+fn plant_and_controller_workspace_law() {
+    closed_loop_reaches_goal_safely("workspace");
+}
+
+fn closed_loop_reaches_goal_safely(law: &str) {
+    let run = ServiceNames::new(&ServiceNames::unique_run_id(&format!("rt-loop-{law}"))).unwrap();
     let epoch = msg::monotonic_ns() + SEC / 2;
     let dir = std::env::temp_dir().join(format!("horizon-loop-{}", run.run_id()));
     let mut pa = common(&run, epoch, 600.0);
     pa.extend(args(&["--out", dir.to_str().unwrap()]));
     let plant = Proc::spawn("horizon-plant", &pa);
     let mut ca = common(&run, epoch, 600.0);
-    ca.extend(args(&["--floor-ticks", "200"]));
+    ca.extend(args(&["--floor-ticks", "200", "--law", law]));
     let ctl = Proc::spawn("horizon-controller", &ca);
     let s = experiment::load("builtin:safe").unwrap();
     let arm = s.arm.clone();
@@ -418,6 +428,7 @@ fn plant_and_controller_keep_the_arm_safe() {
     }
     assert!(c["horizons"]["accepted"].as_u64().unwrap() >= 1, "{c}");
     assert!(c["modes"]["tracking"].as_u64().unwrap() >= 1, "{c}");
+    assert_eq!(c["law"], law);
     assert_no_law_allocations(&c);
     assert!(c["floor"]["ticks"].as_u64().unwrap() >= 1);
     let csv = std::fs::read_to_string(dir.join("trajectory.csv")).expect("trajectory.csv");
