@@ -82,8 +82,13 @@ pub fn experiment2() -> Scenario {
 }
 
 /// Solver settings of the receding-horizon benchmark (tolerance 1e-6).
+/// `HORIZON_WARM_MU` overrides `warm_start_mu` (for experiments).
 pub fn rh_settings() -> Settings {
-    Settings { tolerance: 1e-6, ..Default::default() }
+    let mut s = Settings { tolerance: 1e-6, ..Default::default() };
+    if let Some(mu) = std::env::var("HORIZON_WARM_MU").ok().and_then(|v| v.parse().ok()) {
+        s.warm_start_mu = mu;
+    }
+    s
 }
 
 /// A receding-horizon run on Experiment 2: N = 16 trapezoidal, 0.6 s

@@ -106,7 +106,7 @@
 //! is pushed into the bounds only by `warm_start_bound_push`, bound
 //! multipliers are floored at `warm_start_mult_push`, slack multipliers are
 //! derived from λ, and the barrier parameter starts at `warm_start_mu`
-//! (default 1e-4) instead of `mu_init` (0.1), so a good guess is not
+//! (default 1e-5) instead of `mu_init` (0.1), so a good guess is not
 //! destroyed by re-centring. From an exact solution the solver stops after
 //! at most a few iterations (tested: <= 3).
 //!

@@ -98,7 +98,7 @@ impl Default for Settings {
             max_iter: 3000,
             max_time: None,
             mu_init: 0.1,
-            warm_start_mu: 1e-4,
+            warm_start_mu: 1e-5,
             warm_start_bound_push: 1e-6,
             warm_start_mult_push: 1e-6,
             bound_push: 1e-2,

@@ -313,6 +313,34 @@ mod tests {
     }
 
     #[test]
+    fn shipped_experiments_load_and_script_cleanly() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/experiments");
+        let mut count = 0;
+        for entry in std::fs::read_dir(&dir).expect("data/experiments") {
+            let path = entry.unwrap().path();
+            if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+                continue;
+            }
+            let s = experiment::load(path.to_str().unwrap()).unwrap_or_else(|e| panic!("{e}"));
+            assert!(s.run.is_some() && s.rhc.is_some(), "{}: an experiment has [rhc] and [run]", path.display());
+            let script = ObstacleScript::from_scenario(&s);
+            for k in 0..=60 {
+                let set = script.set_at(k as f64 * 0.1, Header::default());
+                assert_eq!(set.count as usize, s.obstacles.len().min(MAX_OBSTACLES));
+                for o in set.active() {
+                    assert!([o.x, o.y, o.vx, o.vy, o.radius].iter().all(|v| v.is_finite()), "{}", path.display());
+                }
+                // The published positions are the loader's own MovingObstacle::position.
+                for (o, m) in set.active().iter().zip(&s.obstacles) {
+                    assert_eq!(Point::new(o.x, o.y), m.position(k as f64 * 0.1));
+                }
+            }
+            count += 1;
+        }
+        assert!(count >= 1, "no experiment files in {}", dir.display());
+    }
+
+    #[test]
     fn paths_circles_and_walks() {
         let s = experiment::load("builtin:safe").unwrap();
         let mut script = ObstacleScript::from_scenario(&s);

@@ -13,7 +13,7 @@ use horizon_arm::clearance::link_clearance_generic;
 use horizon_arm::dynamics::{inverse_dynamics_generic, kinetic_energy_generic};
 use horizon_arm::kinematics::{frames, Scalar};
 use horizon_arm::{Arm, Obstacle, MAX_LINKS};
-use num_dual::{Dual64, HyperDual64, HyperHyperDual64};
+use num_dual::{Dual64, DualSVec64, HyperDual64, HyperDualSVec64, HyperHyperDual64};
 
 /// Longest local argument vector: (q, q̇, q̈) of the largest arm.
 pub(crate) const ZMAX: usize = 3 * MAX_LINKS;
@@ -64,6 +64,88 @@ pub(crate) fn third<F: ScalarFn>(f: &F, y: &[f64], w: &[f64], i: usize, j: usize
     a[i].eps2 = 1.0;
     a[j].eps3 = 1.0;
     f.eval(&a[..y.len()]).eps1eps2eps3
+}
+
+/// Gradient of f over its first K arguments in one pass (`DualSVec64<K>`);
+/// the remaining `y.len() − K` arguments are held constant.
+#[inline]
+fn gradient_k<F: ScalarFn, const K: usize>(f: &F, y: &[f64], out: &mut [f64]) {
+    let mut a = [DualSVec64::<K>::from_re(0.0); ZMAX];
+    for (i, (o, v)) in a.iter_mut().zip(y).enumerate() {
+        *o = DualSVec64::<K>::from_re(*v);
+        if i < K {
+            *o = o.derivative(i);
+        }
+    }
+    let r = f.eval(&a[..y.len()]);
+    match r.eps.0 {
+        Some(m) => out[..K].copy_from_slice(m.as_slice()),
+        None => out[..K].iter_mut().for_each(|v| *v = 0.0),
+    }
+}
+
+/// Hessian of f over its first K arguments in one pass (`HyperDualSVec64<K, K>`).
+#[inline]
+fn hessian_k<F: ScalarFn, const K: usize>(f: &F, y: &[f64], h: &mut [[f64; MAX_LINKS]; MAX_LINKS]) {
+    let mut a = [HyperDualSVec64::<K, K>::from_re(0.0); MAX_LINKS];
+    for (i, (o, v)) in a.iter_mut().zip(y).enumerate() {
+        *o = HyperDualSVec64::<K, K>::from_re(*v);
+        if i < K {
+            *o = o.derivative1(i).derivative2(i);
+        }
+    }
+    let r = f.eval(&a[..y.len()]);
+    for j in 0..K {
+        for k in 0..K {
+            h[j][k] = r.eps1eps2.0.as_ref().map_or(0.0, |m| m[(j, k)]);
+        }
+    }
+}
+
+/// ∂f/∂y_j for j < m into `out[..m]`, in one vector-dual pass (m <= 8;
+/// `y.len() <= MAX_LINKS` for m > 0).
+pub(crate) fn gradient<F: ScalarFn>(f: &F, y: &[f64], m: usize, out: &mut [f64]) {
+    match m {
+        0 => {}
+        1 => gradient_k::<F, 1>(f, y, out),
+        2 => gradient_k::<F, 2>(f, y, out),
+        3 => gradient_k::<F, 3>(f, y, out),
+        4 => gradient_k::<F, 4>(f, y, out),
+        5 => gradient_k::<F, 5>(f, y, out),
+        6 => gradient_k::<F, 6>(f, y, out),
+        7 => gradient_k::<F, 7>(f, y, out),
+        8 => gradient_k::<F, 8>(f, y, out),
+        _ => {
+            for (j, o) in out.iter_mut().enumerate().take(m) {
+                *o = first(f, y, j);
+            }
+        }
+    }
+}
+
+/// ∂²f/∂y_j∂y_k for j, k < m into `h` (full square), in one hyper-dual-vector
+/// pass (m <= MAX_LINKS; y of length <= MAX_LINKS).
+pub(crate) fn hessian<F: ScalarFn>(f: &F, y: &[f64], m: usize, h: &mut [[f64; MAX_LINKS]; MAX_LINKS]) {
+    match m {
+        0 => {}
+        1 => hessian_k::<F, 1>(f, y, h),
+        2 => hessian_k::<F, 2>(f, y, h),
+        3 => hessian_k::<F, 3>(f, y, h),
+        4 => hessian_k::<F, 4>(f, y, h),
+        5 => hessian_k::<F, 5>(f, y, h),
+        6 => hessian_k::<F, 6>(f, y, h),
+        7 => hessian_k::<F, 7>(f, y, h),
+        8 => hessian_k::<F, 8>(f, y, h),
+        _ => {
+            for j in 0..m {
+                for k in 0..=j {
+                    let v = second(f, y, j, k);
+                    h[j][k] = v;
+                    h[k][j] = v;
+                }
+            }
+        }
+    }
 }
 
 /// ½‖p_tip(q) − r‖².
@@ -187,8 +269,44 @@ impl IdKernel {
         Self::eval::<f64>(arm, &z[..3 * self.n])
     }
 
-    /// `jac[k][i] = ∂τ_i/∂z_{cols[k]}`.
+    /// `jac[k][i] = ∂τ_i/∂z_{cols[k]}`: one `DualSVec64<3n>` pass for n <= 4,
+    /// one `Dual64` pass per column otherwise.
     pub fn jacobian(&self, arm: &Arm, z: &[f64], jac: &mut [[f64; MAX_LINKS]; ZMAX]) {
+        match self.n {
+            1 => return self.jacobian_vec::<3>(arm, z, jac),
+            2 => return self.jacobian_vec::<6>(arm, z, jac),
+            3 => return self.jacobian_vec::<9>(arm, z, jac),
+            4 => return self.jacobian_vec::<12>(arm, z, jac),
+            _ => {}
+        }
+        self.jacobian_passes(arm, z, jac)
+    }
+
+    fn jacobian_vec<const M: usize>(&self, arm: &Arm, z: &[f64], jac: &mut [[f64; MAX_LINKS]; ZMAX]) {
+        debug_assert_eq!(M, 3 * self.n);
+        let mut a = [DualSVec64::<M>::from_re(0.0); M];
+        for i in 0..M {
+            a[i] = DualSVec64::<M>::from_re(z[i]).derivative(i);
+        }
+        let t = Self::eval(arm, &a);
+        for i in 0..self.n {
+            match &t[i].eps.0 {
+                Some(m) => {
+                    for (k, &c) in self.cols.iter().enumerate() {
+                        jac[k][i] = m[c];
+                    }
+                }
+                None => {
+                    for k in 0..self.cols.len() {
+                        jac[k][i] = 0.0;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The Jacobian by one `Dual64` pass per column (reference implementation).
+    pub fn jacobian_passes(&self, arm: &Arm, z: &[f64], jac: &mut [[f64; MAX_LINKS]; ZMAX]) {
         let base: [Dual64; ZMAX] = lift(&z[..3 * self.n]);
         for (k, &c) in self.cols.iter().enumerate() {
             let mut a = base;
@@ -200,7 +318,10 @@ impl IdKernel {
         }
     }
 
-    /// `out[p] = Σ_i λ_i ∂²τ_i/∂z_r∂z_c` for `(r, c) = pairs[p]`.
+    /// `out[p] = Σ_i λ_i ∂²τ_i/∂z_r∂z_c` for `(r, c) = pairs[p]`: one
+    /// `HyperDual64` pass per pair. (A single `HyperDualSVec64<3n, 2n>` pass
+    /// was measured 2x slower for n = 2: nalgebra's small-matrix products in
+    /// every operation cost more than the repeated scalar passes.)
     pub fn hessian(&self, arm: &Arm, z: &[f64], lambda: &[f64], out: &mut [f64]) {
         let base: [HyperDual64; ZMAX] = lift(&z[..3 * self.n]);
         for (p, &(r, c)) in self.pairs.iter().enumerate() {

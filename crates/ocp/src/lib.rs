@@ -58,13 +58,17 @@
 //!
 //! ## Derivatives and the Hessian choice
 //!
-//! All first derivatives are exact: forward-mode dual numbers (`Dual64`)
-//! through the same generic arm functions (RNEA, kinematics, clearance,
-//! kinetic energy) that the plant uses. The Hessian of the Lagrangian is
-//! **exact** too, not Gauss-Newton: hyper-dual numbers (`HyperDual64`, one
-//! pass per pair of directions, skipping the pairs that vanish structurally —
-//! ID is linear in q̈ and, without gravity, independent of q₁) for ID rows,
-//! the tracking cost and clearance rows; and for DMOC, whose rows already
+//! All first derivatives are exact: forward-mode dual numbers through the
+//! same generic arm functions (RNEA, kinematics, clearance, kinetic energy)
+//! that the plant uses — vector duals (`DualSVec64`, one pass per gradient)
+//! for ID rows (n <= 4), clearance rows and the tracking cost, `Dual64` (one
+//! pass per direction) elsewhere. The Hessian of the Lagrangian is
+//! **exact** too, not Gauss-Newton: hyper-dual vectors (`HyperDualSVec64`,
+//! one pass per Hessian) for the clearance rows and the tracking cost;
+//! hyper-dual numbers (`HyperDual64`, one pass per pair of directions,
+//! skipping the pairs that vanish structurally — ID is linear in q̈ and,
+//! without gravity, independent of q₁) for ID rows (a single
+//! `HyperDualSVec64` pass was measured slower there); and for DMOC, whose rows already
 //! contain ∇L_d, hyper-hyper-dual numbers (`HyperHyperDual64`) with the first
 //! direction set to the multipliers of the rows an interval feeds, giving
 //! ∂³L_d[λ, ·, ·] in one pass per pair. Why exact: the clearance rows are

@@ -343,8 +343,10 @@ impl Transcription {
         grad[..n].iter_mut().for_each(|g| *g = 0.0);
         let tip = p.r.map(|r| TipError { arm: &self.arm, r });
         if let Some(f) = &tip {
+            let mut gt = [0.0; MAX_LINKS];
+            kernels::gradient(f, y, n, &mut gt);
             for j in 0..n {
-                grad[j] += self.w_e * kernels::first(f, y, j);
+                grad[j] += self.w_e * gt[j];
             }
         }
         if let Some(pen) = &self.penalty {
@@ -353,11 +355,15 @@ impl Transcription {
             }
         }
         if let Some(h) = hess {
+            let mut ht = [[0.0; MAX_LINKS]; MAX_LINKS];
+            if let Some(f) = &tip {
+                kernels::hessian(f, y, n, &mut ht);
+            }
             for j in 0..n {
                 for k in 0..=j {
                     let mut v = 0.0;
-                    if let Some(f) = &tip {
-                        v += self.w_e * kernels::second(f, y, j, k);
+                    if tip.is_some() {
+                        v += self.w_e * ht[j][k];
                     }
                     if let Some(pen) = &self.penalty {
                         if j == k {
@@ -400,9 +406,7 @@ impl Transcription {
             c.q.eval(x, n, &mut y);
             let f = LinkClearance { arm: &self.arm, link: c.link, obstacle: c.obstacle };
             let mut g = [0.0; MAX_LINKS];
-            for (j, gj) in g.iter_mut().enumerate().take(c.link + 1) {
-                *gj = kernels::first(&f, &y[..n], j);
-            }
+            kernels::gradient(&f, &y[..n], c.link + 1, &mut g);
             for &(o, coef) in &c.q.terms {
                 for (j, gj) in g.iter().enumerate().take(c.link + 1) {
                     sink.push(c.row, o + j, coef * gj);
@@ -451,14 +455,8 @@ impl Transcription {
             c.q.eval(x, n, &mut y);
             let f = LinkClearance { arm: &self.arm, link: c.link, obstacle: c.obstacle };
             let m = c.link + 1;
-            for j in 0..m {
-                for k in 0..=j {
-                    let v = kernels::second(&f, &y[..n], j, k);
-                    h[j][k] = v;
-                    h[k][j] = v;
-                }
-            }
             let l = lambda[c.row];
+            kernels::hessian(&f, &y[..n], m, &mut h);
             push_combo_hessian(sink, &c.q, &c.q, m, m, |j, k| l * h[j][k]);
         }
         if let Some(d) = &self.dmoc {

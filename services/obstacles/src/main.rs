@@ -21,8 +21,10 @@ struct Args {
     /// Publish rate (Hz).
     #[arg(long, default_value_t = 100.0)]
     rate: f64,
-    /// Extra scripted obstacles (circle:CX,CY,ORBIT,PERIOD[,R[,PHASE]] | walk:SEED,X,Y,STEP[,R[,KNOT_DT[,DURATION]]] | point:X,Y[,R]).
-    #[arg(long = "obstacle")]
+    #[arg(
+        long = "obstacle",
+        help = "Extra scripted obstacles (circle:CX,CY,ORBIT,PERIOD[,R[,PHASE]] | walk:SEED,X,Y,STEP[,R[,KNOT_DT[,DURATION]]] | point:X,Y[,R])"
+    )]
     obstacles: Vec<String>,
 }
 

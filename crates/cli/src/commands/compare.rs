@@ -301,7 +301,7 @@ fn num(x: f64) -> Value {
 fn reference_line(res: &ScenarioResult, m: Method, n: usize) -> String {
     let r = &res.reference;
     format!(
-        "Reference: {} on {} nodes ({}): objective {}, replay error {} rad, continuous clearance {} m, {:.0} ms.",
+        "Reference: {} on {} nodes ({}): objective {}, replay error {} rad, continuous clearance {}, {:.0} ms.",
         m.name(),
         n,
         status_name(r),
@@ -324,7 +324,7 @@ pub fn markdown(results: &[ScenarioResult], m: Method, n: usize, nodes_only: boo
         let _ = writeln!(o);
         let _ = writeln!(
             o,
-            "| method | N | status | objective | objective error | q error vs ref (rad) | replay q error (rad) | replay qd error (rad/s) | node clearance (m) | continuous clearance (m) | iterations | solve (ms) |"
+            "| method | N | status | objective | objective error | q error vs ref (rad) | replay q error (rad) | replay qd error (rad/s) | node clearance | continuous clearance | iterations | solve (ms) |"
         );
         let _ = writeln!(o, "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
         for r in &res.rows {

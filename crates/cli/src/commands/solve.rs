@@ -58,7 +58,9 @@ goal out of reach, boundary conditions outside the limits) is reported before an
 included; the command line overrides the file's [solver] section), solved from the \
 straight-line guess by the interior-point solver, and checked:\n\n  \
 - max defect: the largest dynamics residual of the transcription;\n  \
-- node clearance: the smallest clearance at the nodes (what the thesis checked);\n  \
+- node clearance: the smallest clearance at the nodes (what the thesis checked); \
+clearance is the normalised ellipse function h (0 on a link's ellipse, -1 at its centre, \
+negative: the obstacle is inside);\n  \
 - continuous clearance: the smallest clearance along the method's own interpolant, \
 densely sampled (between the nodes too);\n  \
 - replay: the planned torques integrated by the plant's RK4 integrator from the start \
@@ -372,11 +374,11 @@ pub fn table(s: &Scenario, file: &Path, o: &SolveOptions, r: &Report, out: Optio
     row("max defect", sci(r.max_defect));
     row("max violation", sci(r.max_violation));
     row("clearance mode", mode);
-    row("node clearance", format!("{} m (min over the nodes)", fixed(r.node_clearance, 6)));
+    row("node clearance", format!("{} (min over the nodes; normalised h: 0 on a link's ellipse, -1 at its centre)", fixed(r.node_clearance, 6)));
     row(
         "continuous clearance",
         format!(
-            "{} m (min over the interpolant){}",
+            "{} (min over the interpolant, densely sampled){}",
             fixed(r.continuous_clearance, 6),
             if r.continuous_clearance < -1e-4 { "  PASSES THROUGH AN OBSTACLE" } else { "" }
         ),
@@ -389,7 +391,7 @@ pub fn table(s: &Scenario, file: &Path, o: &SolveOptions, r: &Report, out: Optio
             sci(r.replay.qd_error)
         ),
     );
-    row("replay clearance", format!("{} m", fixed(r.replay.clearance, 6)));
+    row("replay clearance", format!("{} (min along the replayed motion)", fixed(r.replay.clearance, 6)));
     row("solve time", format!("{:.1} ms", ms(r)));
     if let Some(dir) = out {
         row("output", format!("{}/ (trajectory.csv, dense.csv, report.json, joints.svg, torques.svg, workspace.svg)", dir.display()));

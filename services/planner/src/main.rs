@@ -1,0 +1,276 @@
+//! `horizon-planner`: the receding-horizon planner service.
+//!
+//! Best effort, not pinned. It replans every `--period-ms` (default 10 ms)
+//! and whenever a new obstacle set arrives, from the newest joint state and
+//! the newest obstacles (constant-velocity prediction), warm-started from the
+//! previous horizon, and publishes a [`Horizon`] stamped with the state and
+//! obstacle sequence numbers it was planned from.
+//!
+//! Preemption: a watcher thread (its own iceoryx2 node) follows the obstacle
+//! topic every millisecond; when the newest set makes the solve in flight
+//! stale ([`horizon_planner::is_stale`]), it raises the solver's cancellation
+//! flag and the main thread restarts from the fresh data. Counted.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use clap::Parser;
+use horizon_arm::{ArmState, Joints, Point};
+use horizon_messages::{self as msg, status, Header, Horizon, JointState, ObstacleSet, Qos, ServiceNames};
+use horizon_nlp::Status;
+use horizon_obstacles::experiment;
+use horizon_planner::{is_stale, ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon};
+use horizon_rt::{cli, monotonic_ns, shutdown, Latency, MS};
+use serde_json::json;
+
+#[derive(Parser, Debug)]
+#[command(name = "horizon-planner", about = "horizon's receding-horizon planner: newest state + obstacles → horizon")]
+struct Args {
+    #[command(flatten)]
+    common: cli::CommonArgs,
+    /// Replan period (ms); new obstacle data also triggers a replan.
+    #[arg(long, default_value_t = 10.0)]
+    period_ms: f64,
+    /// Wall-clock budget of one solve (ms).
+    #[arg(long, default_value_t = 50.0)]
+    budget_ms: f64,
+    /// Obstacle change (m) that makes a solve in flight stale.
+    #[arg(long, default_value_t = 0.01)]
+    preempt_m: f64,
+}
+
+fn fail(m: impl std::fmt::Display) -> ! {
+    cli::fail("planner", m)
+}
+
+fn status_code(s: Status) -> i32 {
+    match s {
+        Status::Unsolved => status::UNSOLVED,
+        Status::Solved => status::SOLVED,
+        Status::AlmostSolved => status::ALMOST_SOLVED,
+        Status::SolvedElastic => status::SOLVED_ELASTIC,
+        Status::Infeasible => status::INFEASIBLE,
+        Status::RestorationFailed => status::RESTORATION_FAILED,
+        Status::MaxIterations => status::MAX_ITERATIONS,
+        Status::MaxTime => status::MAX_TIME,
+        Status::Cancelled => status::CANCELLED,
+        Status::NumericalError => status::NUMERICAL_ERROR,
+    }
+}
+
+fn estimates(set: &ObstacleSet) -> Vec<ObstacleEstimate> {
+    set.active()
+        .iter()
+        .map(|o| ObstacleEstimate { at: Point::new(o.x, o.y), velocity: Point::new(o.vx, o.vy), radius: o.radius })
+        .collect()
+}
+
+/// What the watcher shares with the planning thread.
+struct Shared {
+    newest: Mutex<Option<ObstacleSet>>,
+    /// The obstacle data (and its run time) the solve in flight started from.
+    in_flight: Mutex<Option<(f64, Vec<ObstacleEstimate>)>>,
+    cancel: AtomicBool,
+    stop: AtomicBool,
+    received: AtomicU64,
+    hop_ns: Mutex<Latency>,
+}
+
+fn watcher(shared: Arc<Shared>, names: ServiceNames, prediction: f64, preempt_m: f64) {
+    let node = msg::node("planner-watch", &names).unwrap_or_else(|e| fail(e));
+    let svc = msg::open_service::<ObstacleSet>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e));
+    let sub = msg::subscriber(&svc, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e));
+    while !shared.stop.load(Ordering::Relaxed) && !shutdown::requested() {
+        let (s, _) = msg::drain_latest(&sub);
+        if let Some(s) = s {
+            shared.hop_ns.lock().unwrap().record_since(s.header.publish_ns, monotonic_ns());
+            let set = *s;
+            shared.received.fetch_add(1, Ordering::Relaxed);
+            if let Some((t_planned, planned)) = shared.in_flight.lock().unwrap().as_ref() {
+                if is_stale(planned, &estimates(&set), set.t - t_planned, prediction, preempt_m) {
+                    shared.cancel.store(true, Ordering::Relaxed);
+                }
+            }
+            *shared.newest.lock().unwrap() = Some(set);
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+fn publish(publ: &msg::iceoryx2::port::publisher::Publisher<msg::Ipc, Horizon, ()>, plan: &Plan, epoch: u64, control: f64, seq: u64, state: &JointState, obstacle_seq: u64) -> bool {
+    let Ok(mut sample) = msg::loan_horizon(publ) else { return false };
+    let h: &mut Horizon = sample.payload_mut();
+    let nodes = plan.t.len().min(msg::MAX_NODES);
+    let n = state.n as usize;
+    h.header = Header::derived(seq, state.header.origin_ns);
+    h.n = state.n;
+    h.nodes = nodes as u32;
+    h.status = if plan.escape && plan.status == Status::SolvedElastic { status::SOLVED_ELASTIC } else { status_code(plan.status) };
+    h.flags = msg::horizon_flags::HAS_TORQUE;
+    h.state_seq = state.header.seq;
+    h.obstacle_seq = obstacle_seq;
+    h.t0_ns = epoch + (plan.t0 * 1e9) as u64;
+    h.valid_until_ns = h.t0_ns + (control * 1e9) as u64;
+    h.solve_ns = (plan.solve_time * 1e9) as u64;
+    h.iterations = plan.iterations as u32;
+    for i in 0..n {
+        h.q0[i] = plan.from.q[i];
+        h.qd0[i] = plan.from.qd[i];
+    }
+    for k in 0..nodes {
+        h.t[k] = plan.t[k];
+        for i in 0..n {
+            h.q[k][i] = plan.q[k][i];
+            h.qd[k][i] = plan.qd[k][i];
+            h.tau[k][i] = plan.tau[k][i];
+        }
+    }
+    sample.send().is_ok()
+}
+
+fn main() {
+    let start_ns = monotonic_ns();
+    shutdown::install();
+    let args = Args::parse();
+    let c = &args.common;
+    let names = ServiceNames::new(&c.run_id).unwrap_or_else(|e| fail(e));
+    let scenario = experiment::load(&c.experiment).unwrap_or_else(|e| fail(e));
+    let mut settings = PlannerSettings::from_scenario(&scenario).unwrap_or_else(|e| fail(e));
+    if !(args.budget_ms > 0.0 && args.period_ms > 0.0) {
+        fail(format!("--budget-ms and --period-ms must be > 0, got {} and {}", args.budget_ms, args.period_ms));
+    }
+    settings.budget = Duration::from_secs_f64(args.budget_ms * 1e-3);
+    settings.preempt_distance = args.preempt_m;
+    let control = scenario.rhc.map(|r| r.control).unwrap_or(settings.prediction / 2.0);
+    let prediction = settings.prediction;
+    let mut planner = RecedingHorizon::new(&scenario, settings).unwrap_or_else(|e| fail(e));
+    let n = scenario.arm.n();
+    let duration = c.run_duration(scenario.run.map(|r| r.duration), scenario.task.duration + 1.0);
+
+    let node = msg::node("planner", &names).unwrap_or_else(|e| fail(e));
+    let state_svc = msg::open_service::<JointState>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e));
+    let horizon_svc = msg::open_service::<Horizon>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e));
+    let state_sub = msg::subscriber(&state_svc, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e));
+    let horizon_pub = msg::publisher(&horizon_svc).unwrap_or_else(|e| fail(e));
+    let report = horizon_rt::apply(&c.rt_config());
+
+    let shared = Arc::new(Shared {
+        newest: Mutex::new(None),
+        in_flight: Mutex::new(None),
+        cancel: AtomicBool::new(false),
+        stop: AtomicBool::new(false),
+        received: AtomicU64::new(0),
+        hop_ns: Mutex::new(Latency::new("hop_obstacles")),
+    });
+    let watch = {
+        let (shared, names) = (shared.clone(), names.clone());
+        std::thread::spawn(move || watcher(shared, names, prediction, args.preempt_m))
+    };
+
+    let epoch = c.epoch(start_ns);
+    let end_ns = epoch + (duration * 1e9) as u64;
+    let period_ns = (args.period_ms * 1e6) as u64;
+    let mut hop_state = Latency::new("hop_state");
+    let mut solve = Latency::new("solve");
+    let mut state: Option<JointState> = None;
+    let mut seq = 0u64;
+    let mut published = 0u64;
+    let mut send_failures = 0u64;
+    let mut last_obstacle_seq = 0u64;
+    let mut next_ns = epoch;
+    let mut exit = "duration";
+    loop {
+        if shutdown::requested() {
+            exit = "signal";
+            break;
+        }
+        let now = monotonic_ns();
+        if now > end_ns {
+            break;
+        }
+        let (s, _) = msg::drain_latest(&state_sub);
+        if let Some(s) = s {
+            hop_state.record_since(s.header.publish_ns, now);
+            state = Some(*s);
+        }
+        let obstacles = *shared.newest.lock().unwrap();
+        let new_obstacles = obstacles.map(|o| o.header.seq != last_obstacle_seq).unwrap_or(false);
+        let (Some(st), Some(obs)) = (state, obstacles) else {
+            std::thread::sleep(Duration::from_millis(1));
+            continue;
+        };
+        if now < next_ns && !new_obstacles {
+            std::thread::sleep(Duration::from_micros(500));
+            continue;
+        }
+        if st.n as usize != n {
+            fail(format!("joint state has {} joints, the experiment's arm {}", st.n, n));
+        }
+        next_ns = now + period_ns;
+        last_obstacle_seq = obs.header.seq;
+        let est = estimates(&obs);
+        let arm_state = ArmState::new(Joints::from_fn(|i, _| if i < n { st.q[i] } else { 0.0 }), Joints::from_fn(|i, _| if i < n { st.qd[i] } else { 0.0 }));
+        // Obstacles were observed at obs.t; move the estimate to the state's time.
+        let lag = st.t - obs.t;
+        let est_now: Vec<ObstacleEstimate> =
+            est.iter().map(|o| ObstacleEstimate { at: o.at + o.velocity * lag, ..*o }).collect();
+        shared.cancel.store(false, Ordering::Relaxed);
+        *shared.in_flight.lock().unwrap() = Some((st.t, est_now.clone()));
+        let t_solve = monotonic_ns();
+        let outcome = planner.plan(st.t, &arm_state, &est_now, &shared.cancel);
+        *shared.in_flight.lock().unwrap() = None;
+        solve.record(monotonic_ns() - t_solve);
+        match outcome {
+            PlanOutcome::Planned(plan) => {
+                seq += 1;
+                if publish(&horizon_pub, &plan, epoch, control, seq, &st, obs.header.seq) {
+                    published += 1;
+                } else {
+                    send_failures += 1;
+                }
+            }
+            // Restart at once from the fresh data.
+            PlanOutcome::Preempted { .. } => next_ns = now,
+            PlanOutcome::Failed { .. } => {}
+        }
+    }
+    shared.stop.store(true, Ordering::Relaxed);
+    let _ = watch.join();
+    let stats = planner.stats();
+    let (vars, cons) = planner.size();
+    let run_s = monotonic_ns().saturating_sub(epoch) as f64 * 1e-9;
+    let hop_obstacles = shared.hop_ns.lock().unwrap();
+    let summary = json!({
+        "service": "planner",
+        "run_id": c.run_id,
+        "exit": exit,
+        "nlp": { "variables": vars, "constraints": cons },
+        "replans": stats.replans,
+        "planned": stats.planned,
+        "published": published,
+        "preemptions": stats.preempted,
+        "failed": stats.failed,
+        "escapes": stats.escapes,
+        "cold_starts": stats.cold_starts,
+        "rebuilds": stats.rebuilds,
+        "send_failures": send_failures,
+        "obstacle_sets_received": shared.received.load(Ordering::Relaxed),
+        "replan_rate_hz": if run_s > 0.0 { stats.replans as f64 / run_s } else { 0.0 },
+        "solve_us": solve.summary_us(),
+        "hops": { "state_to_planner": hop_state.summary_us(), "obstacles_to_planner": hop_obstacles.summary_us() },
+        "rt": report.to_json(),
+    });
+    if let Some(dir) = &c.out {
+        let _ = std::fs::create_dir_all(dir);
+        let _ = horizon_rt::write_hlog(&dir.join("planner.hlog"), run_s, &[&solve, &hop_state, &hop_obstacles]);
+    }
+    drop(hop_obstacles);
+    drop(horizon_pub);
+    drop(state_sub);
+    drop(horizon_svc);
+    drop(state_svc);
+    drop(node);
+    let _ = MS;
+    cli::emit_summary("planner", c.out.as_deref(), &summary);
+}
