@@ -19,7 +19,8 @@ Examples:\n  \
 horizon check data/scenarios/s1.toml\n  \
 horizon check data/scenarios/*.toml data/experiments/*.toml --json\n  \
 horizon solve data/scenarios/s1.toml --method hermite-simpson --nodes 24 --out out/s1\n  \
-horizon compare data/scenarios/s1.toml data/scenarios/s4.toml --out out/compare\n\n\
+horizon compare data/scenarios/s1.toml data/scenarios/s4.toml --out out/compare\n  \
+horizon run data/experiments/default.toml --out out/run\n\n\
 Exit status: 0 success; 1 a problem is impossible or a task failed; 2 a file or \
 the command line is invalid; 3 the solver did not succeed. Reasons go to stderr."
 )]
@@ -33,6 +34,7 @@ enum Command {
     Check(commands::check::Args),
     Solve(commands::solve::Args),
     Compare(commands::compare::Args),
+    Run(commands::run::Args),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +43,7 @@ fn main() -> ExitCode {
         Command::Check(args) => commands::check::run(&args),
         Command::Solve(args) => commands::solve::run(&args),
         Command::Compare(args) => commands::compare::run(&args),
+        Command::Run(args) => commands::run::run(&args),
     };
     ExitCode::from(status)
 }

@@ -3,7 +3,10 @@
 //! every method at every node count against one fine reference solution.
 //!
 //! For each scenario a reference is solved first (by default Hermite-Simpson
-//! on 128 nodes). Then each method at each N is solved from the straight-line
+//! on 128, 96 and 72 nodes, keeping the finest in the lowest optimum: from the
+//! straight-line guess a fine grid can end in a worse local optimum — S1
+//! with Hermite-Simpson on 80 or more nodes goes around the obstacle the
+//! expensive way, J ≈ 1.66–1.72 instead of 0.4645). Then each method at each N is solved from the straight-line
 //! guess and compared with it: the relative objective error, the largest
 //! joint-angle difference from the reference along the method's own
 //! interpolant, and the replay error (the planned torques integrated by the
@@ -29,8 +32,11 @@ use crate::exit;
     long_about = "Compare the transcription methods over node counts against a fine reference solution.\n\n\
 For each scenario (default: S1 and S4, paths relative to the repository root), a \
 reference is solved first — by default Hermite-Simpson on 128 nodes (or twice the \
-largest --nodes value, if that is more), whose discretisation error is far below every \
-compared solve's. Then every method is solved at every node count, from the straight-line \
+largest --nodes value, if that is more) and on up to two successive 3/4 fractions above the \
+largest --nodes (96 and 72), keeping the finest of those in the optimum of the lowest \
+objective: from the straight-line guess \
+a fine grid can end in a worse local optimum (S1 on 80 or more nodes goes around the \
+obstacle the expensive way). --reference-nodes N solves on N nodes only. Then every method is solved at every node count, from the straight-line \
 guess with the scenario's clearance settings, and reported with:\n\n  \
 - objective and its relative error |J − J_ref| / |J_ref|;\n  \
 - q error vs ref: max |q(t) − q_ref(t)| along the method's own interpolant (rad);\n  \
@@ -38,6 +44,9 @@ guess with the scenario's clearance settings, and reported with:\n\n  \
 start state, max |q − q_plan| over the nodes (rad) — what a robot following the plan \
 open-loop would see, independent of each method's cost quadrature;\n  \
 - node and continuous clearance, iterations and solve time.\n\n\
+A solve more than 0.5 rad away from the reference went around the obstacle differently: \
+it is marked \"other optimum\" (its errors measure that, not the discretisation) and left \
+out of the plot.\n\n\
 Output: a Markdown table per scenario on stdout (or one JSON object with --json). With \
 --out DIR: compare.csv (one row per scenario x method x N) and, per scenario, \
 <stem>.svg with the objective error, the q error vs the reference and the replay error \
@@ -64,7 +73,8 @@ pub struct Args {
     /// Method of the reference solution.
     #[arg(long, value_enum, default_value = "hermite-simpson")]
     pub reference_method: MethodArg,
-    /// Nodes of the reference solution [default: max(128, 2 x the largest --nodes)].
+    /// Nodes of the reference solution [default: the best of max(128, 2 x the largest --nodes)
+    /// and its successive 3/4 fractions above the largest --nodes].
     #[arg(long, value_name = "N")]
     pub reference_nodes: Option<usize>,
     /// Check clearance at the nodes only (the thesis's formulation) in every solve.
@@ -106,8 +116,16 @@ pub struct ScenarioResult {
     pub file: PathBuf,
     pub scenario: Scenario,
     pub reference: Report,
+    /// Every reference candidate tried: (nodes, status, objective).
+    pub candidates: Vec<(usize, String, f64)>,
     pub rows: Vec<Row>,
 }
+
+/// A compared solve further than this from the reference (max |q − q_ref|,
+/// rad) went around the obstacle differently: another local optimum.
+/// (Coarse grids of the same optimum stay well below: S4 with LGL on 8 nodes
+/// is 0.26 rad off; S1's other optimum is 2.5 rad off.)
+pub const OTHER_OPTIMUM: f64 = 0.5;
 
 /// Runs the command; returns the exit status.
 pub fn run(args: &Args) -> u8 {
@@ -145,8 +163,10 @@ fn run_inner(args: &Args) -> Result<u8, (u8, Vec<String>)> {
         check_nodes(m, nodes[0], "--nodes").map_err(bad)?;
     }
     let ref_method: Method = args.reference_method.into();
-    let ref_nodes = args.reference_nodes.unwrap_or_else(|| 128.max(2 * nodes[nodes.len() - 1]));
-    check_nodes(ref_method, ref_nodes, "--reference-nodes").map_err(bad)?;
+    let candidates = reference_candidates(args.reference_nodes, nodes[nodes.len() - 1]);
+    for &c in &candidates {
+        check_nodes(ref_method, c, "--reference-nodes").map_err(bad)?;
+    }
 
     // Load and pre-check every file before any solve.
     let mut scenarios = Vec::new();
@@ -161,11 +181,22 @@ fn run_inner(args: &Args) -> Result<u8, (u8, Vec<String>)> {
     let mut status = exit::OK;
     let mut results = Vec::new();
     for (file, s) in scenarios {
-        let ro = options_for(&s, ref_method, ref_nodes, args.nodes_only);
-        let reference = solve_cmd::solve(&s, &ro).map_err(|e| (e.status, e.messages))?;
-        if args.verbose {
-            eprintln!("{}: reference {} N={}: {}", file.display(), ref_method.name(), ref_nodes, status_name(&reference));
+        // The reference: the finest candidate in the optimum of the lowest
+        // objective (from the straight-line guess a fine grid can land in a
+        // worse local optimum; within one optimum the candidates differ by
+        // their discretisation error only, far below 1 %).
+        let mut refs = Vec::new();
+        let mut tried = Vec::new();
+        for &c in &candidates {
+            let r = solve_cmd::solve(&s, &options_for(&s, ref_method, c, args.nodes_only)).map_err(|e| (e.status, e.messages))?;
+            if args.verbose {
+                eprintln!("{}: reference {} N={}: {} J={:.8}", file.display(), ref_method.name(), c, status_name(&r), r.objective);
+            }
+            tried.push((c, status_name(&r), r.objective));
+            refs.push(r);
         }
+        let reference = pick_reference(refs);
+        let ref_nodes = reference.nodes;
         if !reference.is_success() {
             eprintln!(
                 "error: {}: the reference solve ({}, N = {}) did not succeed: status {}; errors against it are meaningless",
@@ -199,18 +230,57 @@ fn run_inner(args: &Args) -> Result<u8, (u8, Vec<String>)> {
                 rows.push(row);
             }
         }
-        results.push(ScenarioResult { file, scenario: s, reference, rows });
+        let others = rows.iter().filter(|r| r.success && r.q_error > OTHER_OPTIMUM).count();
+        if others > 0 {
+            eprintln!(
+                "warning: {}: {others} solve(s) ended in another local optimum than the reference (max |q - q_ref| > {OTHER_OPTIMUM} rad); \
+                 they are marked and left out of the plot",
+                file.display()
+            );
+        }
+        results.push(ScenarioResult { file, scenario: s, reference, candidates: tried, rows });
     }
 
     if let Some(dir) = &args.out {
         write_outputs(dir, &results).map_err(|e| (exit::FAILED, vec![e]))?;
     }
     if args.json {
-        println!("{}", to_json(&results, ref_method, ref_nodes, args.nodes_only));
+        println!("{}", to_json(&results, ref_method, args.nodes_only));
     } else {
-        print!("{}", markdown(&results, ref_method, ref_nodes, args.nodes_only, args.out.as_deref()));
+        print!("{}", markdown(&results, ref_method, args.nodes_only, args.out.as_deref()));
     }
     Ok(status)
+}
+
+/// Reference node counts to try: the given one, or max(128, 2 × largest)
+/// and up to two successive ¾ fractions while above the largest compared N.
+pub fn reference_candidates(given: Option<usize>, largest: usize) -> Vec<usize> {
+    if let Some(n) = given {
+        return vec![n];
+    }
+    let mut c = 128.max(2 * largest);
+    let mut out = vec![c];
+    while out.len() < 3 {
+        c = c * 3 / 4;
+        if c <= largest {
+            break;
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// The finest successful report whose objective is within 1 % of the lowest
+/// successful one (or the first report if none succeeded).
+pub fn pick_reference(mut refs: Vec<Report>) -> Report {
+    let best = refs.iter().filter(|r| r.is_success()).map(|r| r.objective).fold(f64::INFINITY, f64::min);
+    let pick = refs
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.is_success() && r.objective <= best + 1e-2 * best.abs())
+        .max_by_key(|(_, r)| r.nodes)
+        .map_or(0, |(i, _)| i);
+    refs.swap_remove(pick)
 }
 
 fn dedup(v: Vec<Method>) -> Vec<Method> {
@@ -298,26 +368,37 @@ fn num(x: f64) -> Value {
     }
 }
 
-fn reference_line(res: &ScenarioResult, m: Method, n: usize) -> String {
+fn reference_line(res: &ScenarioResult, m: Method) -> String {
     let r = &res.reference;
-    format!(
+    let mut line = format!(
         "Reference: {} on {} nodes ({}): objective {}, replay error {} rad, continuous clearance {}, {:.0} ms.",
         m.name(),
-        n,
+        r.nodes,
         status_name(r),
         fixed(r.objective, 8),
         sci(r.replay.q_error),
         fixed(r.continuous_clearance, 5),
         r.solve_time.as_secs_f64() * 1e3
-    )
+    );
+    if res.candidates.len() > 1 {
+        let tried: Vec<String> =
+            res.candidates.iter().map(|(n, st, j)| format!("N = {n}: {} ({st})", fixed(*j, 6))).collect();
+        let _ = write!(
+            line,
+            " Tried {}; kept the finest in the optimum of the lowest objective (from the straight-line guess a fine grid \
+             can end in a worse local optimum).",
+            tried.join(", ")
+        );
+    }
+    line
 }
 
 /// The Markdown report.
-pub fn markdown(results: &[ScenarioResult], m: Method, n: usize, nodes_only: bool, out: Option<&Path>) -> String {
+pub fn markdown(results: &[ScenarioResult], m: Method, nodes_only: bool, out: Option<&Path>) -> String {
     let mut o = String::new();
     for res in results {
         let _ = writeln!(o, "## {} ({})\n", res.scenario.name, res.file.display());
-        let _ = writeln!(o, "{}", reference_line(res, m, n));
+        let _ = writeln!(o, "{}", reference_line(res, m));
         if nodes_only {
             let _ = writeln!(o, "Clearance at the nodes only (--nodes-only) in every solve.");
         }
@@ -333,7 +414,11 @@ pub fn markdown(results: &[ScenarioResult], m: Method, n: usize, nodes_only: boo
                 "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.0} |",
                 r.method.name(),
                 r.nodes,
-                if r.success { r.status.clone() } else { format!("**{}**", r.status) },
+                match (r.success, r.q_error > OTHER_OPTIMUM) {
+                    (false, _) => format!("**{}**", r.status),
+                    (true, true) => format!("{} (other optimum)", r.status),
+                    (true, false) => r.status.clone(),
+                },
                 fixed(r.objective, 6),
                 sci(r.objective_error),
                 sci(r.q_error),
@@ -350,7 +435,9 @@ pub fn markdown(results: &[ScenarioResult], m: Method, n: usize, nodes_only: boo
     let _ = writeln!(
         o,
         "Objective error: |J - J_ref| / |J_ref|. q error vs ref: max |q(t) - q_ref(t)| along the method's interpolant. \
-         Replay error: planned torques integrated by the plant's RK4, max |q - q_plan| over the nodes."
+         Replay error: planned torques integrated by the plant's RK4, max |q - q_plan| over the nodes. \
+         Other optimum: max |q - q_ref| > {OTHER_OPTIMUM} rad, the solve went around the obstacle differently \
+         (its errors measure that, not the discretisation)."
     );
     if let Some(dir) = out {
         let _ = writeln!(o, "\nWritten: {}/compare.csv and one SVG per scenario.", dir.display());
@@ -367,6 +454,7 @@ fn row_json(r: &Row) -> Value {
         "objective": num(r.objective),
         "objective_error": num(r.objective_error),
         "q_error": num(r.q_error),
+        "other_optimum": r.success && r.q_error > OTHER_OPTIMUM,
         "replay_q_error": num(r.replay_q_error),
         "replay_qd_error": num(r.replay_qd_error),
         "node_clearance": num(r.node_clearance),
@@ -377,17 +465,17 @@ fn row_json(r: &Row) -> Value {
 }
 
 /// The JSON report (`--json`).
-pub fn to_json(results: &[ScenarioResult], m: Method, n: usize, nodes_only: bool) -> Value {
+pub fn to_json(results: &[ScenarioResult], m: Method, nodes_only: bool) -> Value {
     json!({
         "reference_method": m.name(),
-        "reference_nodes": n,
         "clearance_mode": if nodes_only { "nodes-only" } else { "file" },
         "scenarios": results.iter().map(|res| json!({
             "scenario": res.scenario.name,
             "file": res.file.display().to_string(),
             "reference": {
                 "method": m.name(),
-                "nodes": n,
+                "nodes": res.reference.nodes,
+                "candidates": res.candidates.iter().map(|(n, st, j)| json!({"nodes": n, "status": st, "objective": num(*j)})).collect::<Vec<_>>(),
                 "status": status_name(&res.reference),
                 "success": res.reference.is_success(),
                 "objective": num(res.reference.objective),
@@ -402,19 +490,20 @@ pub fn to_json(results: &[ScenarioResult], m: Method, n: usize, nodes_only: bool
 
 fn csv_text(results: &[ScenarioResult]) -> String {
     let mut o = String::from(
-        "scenario,file,method,nodes,status,success,objective,objective_error,q_error,replay_q_error,replay_qd_error,node_clearance,continuous_clearance,iterations,solve_ms\n",
+        "scenario,file,method,nodes,status,success,other_optimum,objective,objective_error,q_error,replay_q_error,replay_qd_error,node_clearance,continuous_clearance,iterations,solve_ms\n",
     );
     for res in results {
         let name = solve_cmd::short_name(&res.scenario.name).replace(',', ";");
         for r in &res.rows {
             let _ = writeln!(
                 o,
-                "{name},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3}",
+                "{name},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3}",
                 res.file.display().to_string().replace(',', ";"),
                 r.method.name(),
                 r.nodes,
                 r.status,
                 r.success,
+                r.success && r.q_error > OTHER_OPTIMUM,
                 r.objective,
                 r.objective_error,
                 r.q_error,
@@ -470,10 +559,15 @@ fn chart(path: &Path, res: &ScenarioResult) -> Result<(), String> {
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let root = SVGBackend::new(path, (1500, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
-    let title = format!("{} — methods vs N (successful solves)", res.scenario.name);
+    let title = format!(
+        "{} — vs N (reference {} N = {}; solves in its optimum)",
+        solve_cmd::short_name(&res.scenario.name),
+        res.reference.method_name(),
+        res.reference.nodes
+    );
     let root = root.titled(&title, ("sans-serif", 20)).map_err(|x| e(&x))?;
     let areas = root.split_evenly((1, 3));
-    let ok: Vec<&Row> = res.rows.iter().filter(|r| r.success).collect();
+    let ok: Vec<&Row> = res.rows.iter().filter(|r| r.success && r.q_error <= OTHER_OPTIMUM).collect();
     let n_lo = res.rows.iter().map(|r| r.nodes).min().unwrap_or(2) as f64;
     let n_hi = res.rows.iter().map(|r| r.nodes).max().unwrap_or(4) as f64;
     let (n_lo, n_hi) = (n_lo * 0.9, (n_hi * 1.1).max(n_lo * 1.5));
@@ -525,4 +619,18 @@ fn chart(path: &Path, res: &ScenarioResult) -> Result<(), String> {
     }
     root.present().map_err(|x| e(&x))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reference_candidates_stay_above_the_compared_nodes() {
+        assert_eq!(reference_candidates(None, 64), vec![128, 96, 72]);
+        assert_eq!(reference_candidates(None, 12), vec![128, 96, 72]);
+        assert_eq!(reference_candidates(None, 100), vec![200, 150, 112]);
+        assert_eq!(reference_candidates(None, 90), vec![180, 135]);
+        assert_eq!(reference_candidates(Some(40), 64), vec![40]);
+    }
 }

@@ -2,3 +2,5 @@
 pub mod check;
 pub mod compare;
 pub mod solve;
+pub mod run;
+mod run_plots;

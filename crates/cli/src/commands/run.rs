@@ -1,0 +1,500 @@
+//! `horizon run`: start the four services of an experiment, watch them,
+//! stop them all, and report.
+//!
+//! The services are separate processes (`horizon-plant`, `horizon-obstacles`,
+//! `horizon-planner`, `horizon-controller`, found next to this binary or in
+//! `--bin-dir`) sharing one run id (their iceoryx2 namespace) and one epoch
+//! (CLOCK_MONOTONIC time of run time 0). Placement and priorities come from a
+//! graph file (`ops/graph.toml` by default). Every process started is stopped:
+//! at the end of the run, once the goal is held, on Ctrl-C, or as soon as any
+//! service fails; the run's iceoryx2 resources are then checked and cleaned.
+
+use std::collections::BTreeMap;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use horizon_messages::{self as msg, JointState, Qos, ServiceNames};
+use horizon_rt::{monotonic_ns, shutdown};
+use serde::Deserialize;
+use serde_json::{json, Value};
+
+use crate::exit;
+
+#[derive(clap::Args, Debug)]
+#[command(
+    about = "Run an experiment: plant, obstacles, planner and controller as real processes",
+    long_about = "Run an experiment: start the plant, obstacle, planner and controller services \
+as separate processes talking over iceoryx2, show live progress on stderr, stop them all \
+(at the end, once the goal is held, on Ctrl-C, or when any of them fails), and report \
+collisions, clearance, goal, per-hop latencies, controller lateness and deadline misses, \
+planner solve times, replans, preemptions and rejected horizons.\n\n\
+The service binaries must be built: `cargo build --release --workspace`.\n\n\
+Examples:\n  \
+horizon run                                   # data/experiments/default.toml\n  \
+horizon run data/experiments/exp2.toml --json\n  \
+horizon run data/experiments/default.toml --duration 4 --out out/run1"
+)]
+pub struct Args {
+    /// Experiment file (TOML with [rhc] and [run]).
+    #[arg(value_name = "EXPERIMENT", default_value = "data/experiments/default.toml")]
+    pub experiment: PathBuf,
+    /// Run length (s); default: the file's [run] duration.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Write HdrHistogram logs, the executed trajectory (CSV), plots and report.json here.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print exactly one JSON object on stdout instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Where the service binaries are (default: next to this program).
+    #[arg(long, value_name = "DIR")]
+    pub bin_dir: Option<PathBuf>,
+    /// Placement and priorities of the services.
+    #[arg(long, value_name = "FILE", default_value = "ops/graph.toml")]
+    pub graph: PathBuf,
+    /// Keep running to the end even once the goal is held.
+    #[arg(long)]
+    pub no_early_stop: bool,
+}
+
+#[derive(Deserialize, Default, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct Placement {
+    core: Option<usize>,
+    priority: Option<i32>,
+    #[serde(default)]
+    lock_memory: bool,
+    #[serde(default)]
+    args: Vec<String>,
+}
+
+#[derive(Deserialize, Default, Debug)]
+#[serde(deny_unknown_fields)]
+struct Graph {
+    #[serde(default)]
+    plant: Placement,
+    #[serde(default)]
+    obstacles: Placement,
+    #[serde(default)]
+    planner: Placement,
+    #[serde(default)]
+    controller: Placement,
+}
+
+/// The services, in start order (sources first, so no one waits on an empty topic long).
+const SERVICES: [&str; 4] = ["plant", "obstacles", "planner", "controller"];
+
+struct Running {
+    name: &'static str,
+    child: Child,
+    status: Option<std::process::ExitStatus>,
+}
+
+fn fail(code: u8, m: impl std::fmt::Display) -> u8 {
+    eprintln!("horizon run: {m}");
+    code
+}
+
+fn load_graph(path: &Path) -> Result<Graph, String> {
+    if !path.exists() {
+        // No graph file: no pinning, no priorities (a plain default).
+        return Ok(Graph::default());
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn bin_dir(args: &Args) -> Result<PathBuf, String> {
+    let dir = match &args.bin_dir {
+        Some(d) => d.clone(),
+        None => std::env::current_exe()
+            .map_err(|e| format!("cannot locate this program: {e}"))?
+            .parent()
+            .map(Path::to_path_buf)
+            .ok_or("cannot locate this program's folder")?,
+    };
+    for s in SERVICES {
+        let p = dir.join(format!("horizon-{s}"));
+        if !p.is_file() {
+            return Err(format!(
+                "service binary {} not found; build them with `cargo build --release --workspace` \
+                 (or pass --bin-dir)",
+                p.display()
+            ));
+        }
+    }
+    Ok(dir)
+}
+
+fn signal_all(running: &mut [Running], sig: i32) {
+    for r in running.iter_mut() {
+        if r.status.is_none() {
+            // SAFETY: plain kill(2) on a child we started and have not reaped.
+            unsafe {
+                libc::kill(r.child.id() as i32, sig);
+            }
+        }
+    }
+}
+
+fn reap(running: &mut [Running]) {
+    for r in running.iter_mut() {
+        if r.status.is_none() {
+            if let Ok(Some(s)) = r.child.try_wait() {
+                r.status = Some(s);
+            }
+        }
+    }
+}
+
+/// Stops every child: SIGTERM, then SIGKILL after a grace period.
+fn stop_all(running: &mut [Running], grace: Duration) {
+    signal_all(running, libc::SIGTERM);
+    let until = Instant::now() + grace;
+    while Instant::now() < until {
+        reap(running);
+        if running.iter().all(|r| r.status.is_some()) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    signal_all(running, libc::SIGKILL);
+    for r in running.iter_mut() {
+        if r.status.is_none() {
+            r.status = r.child.wait().ok();
+        }
+    }
+}
+
+fn last_json_line(text: &str) -> Option<Value> {
+    text.lines().rev().find_map(|l| serde_json::from_str::<Value>(l.trim()).ok())
+}
+
+fn pick(v: &Value, path: &[&str]) -> Value {
+    let mut cur = v;
+    for p in path {
+        cur = match cur.get(p) {
+            Some(x) => x,
+            None => return Value::Null,
+        };
+    }
+    cur.clone()
+}
+
+fn percentiles(v: &Value) -> Value {
+    json!({ "p50": v.get("p50"), "p99": v.get("p99"), "p999": v.get("p999"), "max": v.get("max"), "count": v.get("count") })
+}
+
+/// Reads the plant's trajectory CSV: (t, q, qd) rows.
+fn read_trajectory(path: &Path, n: usize) -> Vec<(f64, Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Vec::new() };
+    text.lines()
+        .skip(1)
+        .filter_map(|l| {
+            let v: Vec<f64> = l.split(',').filter_map(|x| x.trim().parse().ok()).collect();
+            (v.len() > 3 * n).then(|| (v[0], v[1..1 + n].to_vec(), v[1 + n..1 + 2 * n].to_vec(), v[1 + 2 * n..1 + 3 * n].to_vec()))
+        })
+        .collect()
+}
+
+/// First time the goal is reached (within 0.02 rad, at rest within 0.05
+/// rad/s) after which it is held (within 0.05 rad) to the end.
+fn goal_time(traj: &[(f64, Vec<f64>, Vec<f64>, Vec<f64>)], goal: &[f64]) -> Option<f64> {
+    let err = |q: &[f64]| q.iter().zip(goal).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let mut reached = None;
+    for (t, q, qd, _) in traj {
+        let e = err(q);
+        match reached {
+            None if e < 0.02 && qd.iter().all(|v| v.abs() < 0.05) => reached = Some(*t),
+            Some(_) if e > 0.05 => reached = None,
+            _ => {}
+        }
+    }
+    reached
+}
+
+pub fn run(args: &Args) -> u8 {
+    let scenario = match horizon_scenario::load(&args.experiment) {
+        Ok(s) => s,
+        Err(e) => return fail(exit::BAD_INPUT, e),
+    };
+    if scenario.rhc.is_none() || scenario.run.is_none() {
+        return fail(
+            exit::BAD_INPUT,
+            format!("{}: an experiment needs [rhc] and [run] tables (this is a one-shot scenario: use `horizon solve`)", args.experiment.display()),
+        );
+    }
+    if let Err(problems) = horizon_scenario::precheck(&scenario) {
+        for p in problems {
+            eprintln!("horizon run: {}: {p}", args.experiment.display());
+        }
+        return exit::FAILED;
+    }
+    let Some(goal) = scenario.task.goal.q else {
+        return fail(exit::BAD_INPUT, format!("{}: task.goal.q: an experiment needs a goal to reach", args.experiment.display()));
+    };
+    let n = scenario.arm.n();
+    let goal: Vec<f64> = goal.as_slice()[..n].to_vec();
+    let duration = args.duration.unwrap_or(scenario.run.unwrap().duration);
+    if !(duration.is_finite() && duration > 0.0) {
+        return fail(exit::BAD_INPUT, format!("--duration: expected a positive number of seconds, got {duration}"));
+    }
+    let graph = match load_graph(&args.graph) {
+        Ok(g) => g,
+        Err(e) => return fail(exit::BAD_INPUT, e),
+    };
+    let bins = match bin_dir(args) {
+        Ok(d) => d,
+        Err(e) => return fail(exit::FAILED, e),
+    };
+    // Our own outputs go to --out, or to a scratch folder removed afterwards.
+    let scratch = args.out.is_none();
+    let out = args.out.clone().unwrap_or_else(|| std::env::temp_dir().join(format!("horizon-run-{}", std::process::id())));
+    if let Err(e) = std::fs::create_dir_all(&out) {
+        return fail(exit::FAILED, format!("{}: {e}", out.display()));
+    }
+
+    shutdown::install();
+    msg::cleanup_dead_nodes();
+    let run_id = ServiceNames::unique_run_id("run");
+    let names = match ServiceNames::new(&run_id) {
+        Ok(n) => n,
+        Err(e) => return fail(exit::FAILED, e),
+    };
+    // Start-up (the planner builds its transcription and symbolic analysis)
+    // happens before run time 0.
+    let epoch = monotonic_ns() + 2_000_000_000;
+    let mut running: Vec<Running> = Vec::new();
+    for name in SERVICES {
+        let p = match name {
+            "plant" => &graph.plant,
+            "obstacles" => &graph.obstacles,
+            "planner" => &graph.planner,
+            _ => &graph.controller,
+        };
+        let mut cmd = Command::new(bins.join(format!("horizon-{name}")));
+        cmd.arg("--experiment")
+            .arg(&args.experiment)
+            .args(["--run-id", &run_id, "--epoch-ns", &epoch.to_string(), "--duration", &duration.to_string()])
+            .arg("--out")
+            .arg(out.join(name));
+        if let Some(core) = p.core {
+            cmd.args(["--core", &core.to_string()]);
+        }
+        if let Some(prio) = p.priority {
+            cmd.args(["--priority", &prio.to_string()]);
+        }
+        if p.lock_memory {
+            cmd.arg("--lock-memory");
+        }
+        cmd.args(&p.args);
+        let log = match std::fs::File::create(out.join(format!("{name}.stderr.log"))) {
+            Ok(f) => f,
+            Err(e) => {
+                stop_all(&mut running, Duration::from_secs(3));
+                return fail(exit::FAILED, format!("{}: {e}", out.display()));
+            }
+        };
+        cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::from(log));
+        match cmd.spawn() {
+            Ok(child) => running.push(Running { name, child, status: None }),
+            Err(e) => {
+                stop_all(&mut running, Duration::from_secs(3));
+                return fail(exit::FAILED, format!("cannot start horizon-{name}: {e}"));
+            }
+        }
+    }
+
+    // Watch: progress from the joint state; stop on failure, signal, goal or time.
+    let watch = msg::node("run", &names)
+        .and_then(|node| {
+            let svc = msg::open_service::<JointState>(&node, &names, Qos::LATEST_VALUE)?;
+            let sub = msg::subscriber(&svc, Qos::LATEST_VALUE)?;
+            Ok((node, svc, sub))
+        })
+        .ok();
+    let end_ns = epoch + (duration * 1e9) as u64;
+    let mut failed: Option<String> = None;
+    let mut stop_reason = "duration";
+    let mut held_since: Option<f64> = None;
+    let mut last_print = Instant::now();
+    loop {
+        std::thread::sleep(Duration::from_millis(20));
+        reap(&mut running);
+        if let Some(r) = running.iter().find(|r| r.status.map(|s| !s.success()).unwrap_or(false)) {
+            failed = Some(format!("horizon-{} failed ({})", r.name, r.status.unwrap()));
+            stop_reason = "service failed";
+            break;
+        }
+        if running.iter().all(|r| r.status.is_some()) {
+            break;
+        }
+        if shutdown::requested() {
+            stop_reason = "interrupted";
+            break;
+        }
+        let now = monotonic_ns();
+        if now > end_ns + 3_000_000_000 {
+            stop_reason = "services overran the run";
+            break;
+        }
+        if let Some((_, _, sub)) = &watch {
+            if let (Some(s), _) = msg::drain_latest(sub) {
+                let e = (0..n).map(|i| (s.q[i] - goal[i]).abs()).fold(0.0, f64::max);
+                let rest = (0..n).all(|i| s.qd[i].abs() < 0.05);
+                if e < 0.02 && rest {
+                    let since = *held_since.get_or_insert(s.t);
+                    if !args.no_early_stop && s.t - since > 0.5 && s.t < duration - 0.05 {
+                        stop_reason = "goal held";
+                        break;
+                    }
+                } else if e > 0.05 {
+                    held_since = None;
+                }
+                if last_print.elapsed() > Duration::from_millis(500) {
+                    last_print = Instant::now();
+                    eprintln!("horizon run: t = {:5.2} s  goal error {:.3} rad{}", s.t, e, if held_since.is_some() { "  (at goal)" } else { "" });
+                }
+            }
+        }
+    }
+    drop(watch);
+    stop_all(&mut running, Duration::from_secs(5));
+
+    // Collect each service's one-line JSON summary.
+    let mut summaries: BTreeMap<&str, Value> = BTreeMap::new();
+    for r in running.iter_mut() {
+        let mut text = String::new();
+        if let Some(mut so) = r.child.stdout.take() {
+            let _ = so.read_to_string(&mut text);
+        }
+        if let Some(v) = last_json_line(&text) {
+            summaries.insert(r.name, v);
+        } else if failed.is_none() && stop_reason != "interrupted" {
+            failed = Some(format!("horizon-{} printed no summary (see {}/{}.stderr.log)", r.name, out.display(), r.name));
+        }
+    }
+    // The run must leave nothing behind in shared memory.
+    let leftover: Vec<String> = msg::leftover_services(&names).into_iter().chain(msg::leftover_nodes(&names).into_iter().map(|(n, _)| n)).collect();
+    if !leftover.is_empty() {
+        msg::cleanup_dead_nodes();
+    }
+
+    let traj = read_trajectory(&out.join("plant").join("trajectory.csv"), n);
+    let time_to_goal = goal_time(&traj, &goal);
+    let null = Value::Null;
+    let plant = summaries.get("plant").unwrap_or(&null);
+    let ctl = summaries.get("controller").unwrap_or(&null);
+    let planner = summaries.get("planner").unwrap_or(&null);
+    let obstacles = summaries.get("obstacles").unwrap_or(&null);
+    let report = json!({
+        "experiment": args.experiment.display().to_string(),
+        "run_id": run_id,
+        "stop": stop_reason,
+        "error": failed,
+        "duration_s": duration,
+        "collisions": plant.get("collisions"),
+        "collision_samples": plant.get("collision_samples"),
+        "min_clearance": plant.get("min_clearance"),
+        "goal_reached": time_to_goal.is_some(),
+        "time_to_goal": time_to_goal,
+        "goal_deadline": scenario.task.duration,
+        "goal_in_time": time_to_goal.map(|t| t <= scenario.task.duration),
+        "over_limit_commands": plant.get("over_limit_commands"),
+        "latency_us": {
+            "state_to_controller": percentiles(&pick(ctl, &["hop_state_us"])),
+            "torque_to_plant": percentiles(&pick(plant, &["hop_torque_us"])),
+            "horizon_to_controller": percentiles(&pick(ctl, &["hop_horizon_us"])),
+            "state_to_planner": percentiles(&pick(planner, &["hops", "state_to_planner"])),
+            "obstacles_to_planner": percentiles(&pick(planner, &["hops", "obstacles_to_planner"])),
+        },
+        "controller": {
+            "lateness_us": percentiles(&pick(ctl, &["loop", "lateness_us"])),
+            "compute_us": percentiles(&pick(ctl, &["loop", "compute_us"])),
+            "ticks": pick(ctl, &["loop", "ticks"]),
+            "deadline_misses": pick(ctl, &["loop", "deadline_misses"]),
+            "skipped_ticks": pick(ctl, &["loop", "skipped"]),
+            "floor_lateness_us": percentiles(&pick(ctl, &["floor", "lateness_us"])),
+            "modes": pick(ctl, &["modes"]),
+        },
+        "planner": {
+            "solve_us": percentiles(&pick(planner, &["solve_us"])),
+            "replans": planner.get("replans"),
+            "replan_rate_hz": planner.get("replan_rate_hz"),
+            "published": planner.get("published"),
+            "preemptions": planner.get("preemptions"),
+            "failed": planner.get("failed"),
+            "escapes": planner.get("escapes"),
+        },
+        "rejected_horizons": pick(ctl, &["horizons", "rejected_total"]),
+        "rejected_by_reason": pick(ctl, &["horizons", "rejected"]),
+        "obstacle_sets_published": obstacles.get("published"),
+        "rt": { "controller": pick(ctl, &["rt"]), "plant": pick(plant, &["rt"]) },
+        "leftover_iceoryx2": leftover,
+    });
+
+    if !scratch {
+        let _ = std::fs::write(out.join("report.json"), format!("{report:#}\n"));
+        if let Err(e) = super::run_plots::write(&out, &scenario, &traj, &report) {
+            eprintln!("horizon run: plots: {e}");
+        }
+    } else {
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    if args.json {
+        println!("{report}");
+    } else {
+        print_table(&report);
+    }
+    if let Some(e) = failed {
+        return fail(exit::FAILED, e);
+    }
+    if !leftover.is_empty() {
+        return fail(exit::FAILED, format!("iceoryx2 resources left behind: {leftover:?}"));
+    }
+    if stop_reason == "interrupted" {
+        return fail(exit::FAILED, "interrupted");
+    }
+    exit::OK
+}
+
+fn print_table(r: &Value) {
+    let f = |v: &Value| match v {
+        Value::Null => "-".to_string(),
+        Value::Number(x) => {
+            let x = x.as_f64().unwrap_or(f64::NAN);
+            if x.fract() == 0.0 && x.abs() < 1e12 { format!("{x:.0}") } else { format!("{x:.3}") }
+        }
+        other => other.to_string(),
+    };
+    let p = |v: &Value| format!("p50 {:>9}  p99 {:>9}  p99.9 {:>9}  max {:>9}", f(&v["p50"]), f(&v["p99"]), f(&v["p999"]), f(&v["max"]));
+    println!("experiment        {}", r["experiment"].as_str().unwrap_or(""));
+    println!("stopped           {}", r["stop"].as_str().unwrap_or(""));
+    println!("collisions        {}", f(&r["collisions"]));
+    println!("min clearance     {}", f(&r["min_clearance"]));
+    println!("goal reached      {} (at {} s; due {} s)", r["goal_reached"], f(&r["time_to_goal"]), f(&r["goal_deadline"]));
+    println!("latency (µs)");
+    for k in ["state_to_controller", "torque_to_plant", "horizon_to_controller", "state_to_planner", "obstacles_to_planner"] {
+        println!("  {k:<22}{}", p(&r["latency_us"][k]));
+    }
+    println!("controller (µs)");
+    println!("  {:<22}{}", "wake-up lateness", p(&r["controller"]["lateness_us"]));
+    println!("  {:<22}{}", "bare-sleep floor", p(&r["controller"]["floor_lateness_us"]));
+    println!("  {:<22}{}", "compute", p(&r["controller"]["compute_us"]));
+    println!("  deadline misses     {} of {} ticks", f(&r["controller"]["deadline_misses"]), f(&r["controller"]["ticks"]));
+    println!("planner");
+    println!("  {:<22}{}", "solve (µs)", p(&r["planner"]["solve_us"]));
+    println!(
+        "  replans {} ({} Hz), published {}, preemptions {}, failed {}, escapes {}",
+        f(&r["planner"]["replans"]),
+        f(&r["planner"]["replan_rate_hz"]),
+        f(&r["planner"]["published"]),
+        f(&r["planner"]["preemptions"]),
+        f(&r["planner"]["failed"]),
+        f(&r["planner"]["escapes"])
+    );
+    println!("rejected horizons {} {}", f(&r["rejected_horizons"]), r["rejected_by_reason"]);
+}
