@@ -74,7 +74,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "hermite-simpson")]
     pub reference_method: MethodArg,
     /// Nodes of the reference solution [default: the best of max(128, 2 x the largest --nodes)
-    /// and its successive 3/4 fractions above the largest --nodes].
+    /// and up to two successive 3/4 fractions above the largest --nodes].
     #[arg(long, value_name = "N")]
     pub reference_nodes: Option<usize>,
     /// Check clearance at the nodes only (the thesis's formulation) in every solve.
@@ -315,9 +315,12 @@ pub fn q_error(r: &Report, reference: &Report, n: usize) -> f64 {
     let mut e = 0.0f64;
     for s in &r.dense {
         let qr = q_at(&reference.dense, s.t, n);
-        for j in 0..n {
-            let d = (s.q[j] - qr[j]).abs();
-            e = if d.is_nan() { f64::NAN } else { e.max(d) };
+        for (a, b) in s.q.iter().zip(&qr) {
+            let d = (a - b).abs();
+            if d.is_nan() {
+                return f64::NAN;
+            }
+            e = e.max(d);
         }
     }
     e
@@ -630,7 +633,7 @@ mod tests {
         assert_eq!(reference_candidates(None, 64), vec![128, 96, 72]);
         assert_eq!(reference_candidates(None, 12), vec![128, 96, 72]);
         assert_eq!(reference_candidates(None, 100), vec![200, 150, 112]);
-        assert_eq!(reference_candidates(None, 90), vec![180, 135]);
+        assert_eq!(reference_candidates(None, 90), vec![180, 135, 101]);
         assert_eq!(reference_candidates(Some(40), 64), vec![40]);
     }
 }

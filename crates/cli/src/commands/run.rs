@@ -258,6 +258,8 @@ pub fn run(args: &Args) -> u8 {
     }
 
     shutdown::install();
+    // iceoryx2 logs to the console; keep it to errors unless IOX2_LOG_LEVEL says otherwise.
+    msg::iceoryx2::prelude::set_log_level_from_env_or(msg::iceoryx2::prelude::LogLevel::Error);
     msg::cleanup_dead_nodes();
     let run_id = ServiceNames::unique_run_id("run");
     let names = match ServiceNames::new(&run_id) {

@@ -1,0 +1,98 @@
+//! `horizon run` end to end: four real processes over real iceoryx2.
+//! Judged by what cannot flake on a loaded 2-core machine: no collision of the
+//! executed motion, goal reached and held, counters consistent, every process
+//! gone and no iceoryx2 resources left.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn target_dir() -> PathBuf {
+    // tests/…/target/<profile>/deps/run-<hash> → target/<profile>
+    let exe = std::env::current_exe().unwrap();
+    exe.parent().unwrap().parent().unwrap().to_path_buf()
+}
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn horizon() -> Command {
+    let bin = target_dir().join("horizon");
+    assert!(bin.is_file(), "{} not built (cargo test --workspace builds it)", bin.display());
+    let mut c = Command::new(bin);
+    c.current_dir(repo());
+    c
+}
+
+/// Processes whose command line mentions `needle`.
+fn processes_with(needle: &str) -> Vec<String> {
+    let mut found = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        if let Ok(cmd) = std::fs::read(e.path().join("cmdline")) {
+            let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
+            if cmd.contains(needle) && !cmd.contains("/deps/run-") {
+                found.push(cmd);
+            }
+        }
+    }
+    found
+}
+
+fn run_experiment(file: &str) -> serde_json::Value {
+    let out = horizon().args(["run", file, "--json"]).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = stdout.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "--json must print exactly one line; stdout: {stdout}\nstderr: {stderr}");
+    let r: serde_json::Value = serde_json::from_str(lines[0]).unwrap();
+    assert!(out.status.success(), "{file}: exit {:?}\nstderr: {stderr}\nreport: {r:#}", out.status);
+    // Nothing left behind: processes of this run, shared memory of this run.
+    let run_id = r["run_id"].as_str().unwrap();
+    assert!(processes_with(run_id).is_empty(), "processes left: {:?}", processes_with(run_id));
+    assert_eq!(r["leftover_iceoryx2"], serde_json::json!([]), "{r:#}");
+    let names = horizon_messages::ServiceNames::new(run_id).unwrap();
+    assert!(horizon_messages::leftover_services(&names).is_empty());
+    assert!(horizon_messages::leftover_nodes(&names).is_empty());
+    r
+}
+
+fn check_safe_and_at_goal(file: &str, r: &serde_json::Value) {
+    assert_eq!(r["collisions"], 0, "{file}: collision\n{r:#}");
+    assert!(r["min_clearance"].as_f64().unwrap() >= 0.0, "{file}: {r:#}");
+    assert_eq!(r["goal_reached"], true, "{file}: goal not reached and held\n{r:#}");
+    assert_eq!(r["over_limit_commands"], 0, "{file}: torque beyond the limits\n{r:#}");
+    // Counters are consistent: the planner published what it planned, the
+    // controller accepted some and rejected none of a healthy planner's.
+    assert!(r["planner"]["published"].as_u64().unwrap() > 0);
+    assert!(r["planner"]["replans"].as_u64().unwrap() >= r["planner"]["published"].as_u64().unwrap());
+    assert!(r["controller"]["ticks"].as_u64().unwrap() > 500, "{r:#}");
+    for key in ["state_to_controller", "torque_to_plant", "horizon_to_controller"] {
+        assert!(r["latency_us"][key]["count"].as_u64().unwrap_or(0) > 0, "no {key} samples: {r:#}");
+    }
+}
+
+#[test]
+fn default_experiment_and_experiment_2_run_safely_to_the_goal() {
+    // One after the other: both pin their controller to the same core.
+    for file in ["data/experiments/default.toml", "data/experiments/exp2.toml"] {
+        let r = run_experiment(file);
+        check_safe_and_at_goal(file, &r);
+    }
+}
+
+#[test]
+fn run_refuses_bad_and_impossible_experiments_before_starting_anything() {
+    // A one-shot scenario has no [rhc]/[run].
+    let out = horizon().args(["run", "data/scenarios/s1.toml"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("[rhc]"));
+    // The thesis's literal Experiment 2 starts inside link 2's ellipse.
+    let out = horizon().args(["run", "crates/scenario/tests/fixtures/exp2-literal.toml"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("link 2"), "stderr: {err}");
+    // A missing file names itself.
+    let out = horizon().args(["run", "data/experiments/nope.toml"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nope.toml"));
+}
