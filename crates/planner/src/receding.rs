@@ -33,6 +33,10 @@ pub struct PlannerSettings {
     /// Obstacle data that moves a predicted obstacle by more than this (m)
     /// makes a solve in flight stale.
     pub preempt_distance: f64,
+    /// Safety margin (m) added to every obstacle's radius in the plan, so
+    /// that tracking error and prediction error do not turn a tangent plan
+    /// into a collision of the executed motion.
+    pub clearance_margin: f64,
 }
 
 impl PlannerSettings {
@@ -53,6 +57,7 @@ impl PlannerSettings {
             w_goal_terminal: 200.0,
             w_goal_terminal_qd: 10.0,
             preempt_distance: 0.01,
+            clearance_margin: 0.02,
         })
     }
 }
@@ -166,7 +171,10 @@ impl RecedingHorizon {
             w_u,
             0.0,
             None,
-            obstacles.iter().map(|o| o.predict(t_now, s.prediction)).collect(),
+            obstacles
+                .iter()
+                .map(|o| ObstacleEstimate { radius: o.radius + s.clearance_margin, ..*o }.predict(t_now, s.prediction))
+                .collect(),
             t_now,
             s.prediction,
         )
