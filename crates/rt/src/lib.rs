@@ -319,6 +319,26 @@ pub fn floor_loop(period_ns: u64, spin_margin_ns: u64, ticks: u64) -> LoopStats 
     lp.stats
 }
 
+/// Busy-polls `poll` until it returns `Some` or the clock reaches `until_ns`
+/// (or shutdown is requested): the bounded "spin for an expected arrival"
+/// that follows a [`DeadlineLoop::wait`]. `poll` is called at least once, so
+/// a value that is already there is always taken. Returns the value, if any,
+/// and the clock at the last poll. Never sleeps and never allocates (unless
+/// `poll` does); the caller bounds `until_ns` so that the thread still sleeps
+/// most of each period (a SCHED_FIFO thread that never sleeps is stopped by RT
+/// throttling).
+#[inline]
+pub fn spin_poll<T>(until_ns: u64, mut poll: impl FnMut() -> Option<T>) -> (Option<T>, u64) {
+    loop {
+        let got = poll();
+        let now = monotonic_ns();
+        if got.is_some() || now >= until_ns || shutdown::requested() {
+            return (got, now);
+        }
+        core::hint::spin_loop();
+    }
+}
+
 /// What a service asks of the OS for its real-time thread.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct RtConfig {
@@ -616,6 +636,22 @@ mod tests {
             .count();
         assert_eq!(n, 1);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+    #[test]
+    fn spin_poll_is_bounded_and_takes_early_values() {
+        let t0 = monotonic_ns();
+        let (v, now) = spin_poll::<u32>(t0 + 200 * US, || None);
+        assert!(v.is_none());
+        assert!(now >= t0 + 200 * US);
+        // A value already there is taken even with a deadline in the past.
+        let (v, _) = spin_poll(0, || Some(7));
+        assert_eq!(v, Some(7));
+        let mut calls = 0;
+        let (v, _) = spin_poll(monotonic_ns() + 50 * MS, || {
+            calls += 1;
+            if calls == 3 { Some(calls) } else { None }
+        });
+        assert_eq!(v, Some(3));
     }
 }
 

@@ -107,10 +107,22 @@ struct Args {
     /// A joint state older than this counts as missing (ms).
     #[arg(long, default_value_t = 5.0)]
     state_timeout_ms: f64,
-    /// Phase of the ticks after the plant's (µs): the controller reads the
-    /// state this long after the plant published it on the same grid.
-    #[arg(long, default_value_t = 250)]
-    phase_us: u64,
+    /// Tick schedule: `poll` (default): wake at the plant's publish time and
+    /// busy-poll (≤ `--state-wait-us`) for the new state, then compute and
+    /// publish at once; `legacy`: tick `--phase-us` after the plant and take
+    /// whatever state is there.
+    #[arg(long, default_value = "poll")]
+    schedule: String,
+    /// Phase of the ticks after the plant's (µs) on the same grid; default 0
+    /// with `poll` (the loop's spin margin already wakes it early), 250 with
+    /// `legacy` (the state is read this long after the plant published it).
+    #[arg(long)]
+    phase_us: Option<u64>,
+    /// `poll` schedule: the longest busy-poll for a new state after the
+    /// tick's deadline (µs; clamped to half the period). On timeout the tick
+    /// runs on the previous state (`state_wait_timeouts`).
+    #[arg(long, default_value_t = 200)]
+    state_wait_us: u64,
     /// Ticks of the bare floor loop before the run (0: none).
     #[arg(long, default_value_t = 1000)]
     floor_ticks: u64,
@@ -146,6 +158,13 @@ fn main() {
     let duration = c.run_duration(scenario.run.map(|r| r.duration), scenario.task.duration + 1.0);
     let period_ns = args.period_us.max(10) * US;
     let state_timeout_ns = (args.state_timeout_ms * 1e6) as u64;
+    let poll_schedule = match args.schedule.as_str() {
+        "poll" => true,
+        "legacy" => false,
+        other => fail(format!("--schedule: expected poll or legacy, got {other:?}")),
+    };
+    let phase_us = args.phase_us.unwrap_or(if poll_schedule { 0 } else { 250 });
+    let state_wait_ns = (args.state_wait_us * US).min(period_ns / 2);
 
     let node = msg::node("controller", &names).unwrap_or_else(|e| fail(e.to_string()));
     let state_svc = msg::open_service::<JointState>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
@@ -168,7 +187,10 @@ fn main() {
     let mut pending = None;
     let mut seq = 0u64;
     let mut send_failures = 0u64;
-    let first = first_deadline_on_grid(epoch + args.phase_us * US, period_ns, monotonic_ns() + period_ns);
+    let mut state_wait = Latency::new("state_wait");
+    let mut state_wait_timeouts = 0u64;
+    let mut last_state_seq = 0u64;
+    let first = first_deadline_on_grid(epoch + phase_us * US, period_ns, monotonic_ns() + period_ns);
     let mut lp = DeadlineLoop::new(period_ns, c.spin_us * US, policy, first);
     let mut exit = "duration";
     loop {
@@ -184,12 +206,33 @@ fn main() {
         if counting {
             phase(PHASE_IPC);
         }
-        let (s, _) = msg::drain_latest(&state_sub);
-        let now = monotonic_ns();
-        if let Some(s) = s {
-            hop_state.record_since(s.header.publish_ns, now);
-            state = Some(*s);
-        }
+        let now = if poll_schedule {
+            // Busy-poll (bounded) for the state the plant publishes at this
+            // deadline; on a timeout, tick on the previous state.
+            let (got, now) = horizon_rt::spin_poll(tick.woke_ns + state_wait_ns, || {
+                let (s, _) = msg::drain_latest(&state_sub);
+                let s = s?;
+                hop_state.record_since(s.header.publish_ns, monotonic_ns());
+                let new = s.header.seq > last_state_seq;
+                state = Some(*s);
+                new.then_some(s.header.seq)
+            });
+            state_wait.record(now.saturating_sub(tick.woke_ns));
+            match got {
+                Some(seq) => last_state_seq = seq,
+                None => state_wait_timeouts += 1,
+            }
+            now
+        } else {
+            let (s, _) = msg::drain_latest(&state_sub);
+            let now = monotonic_ns();
+            if let Some(s) = s {
+                hop_state.record_since(s.header.publish_ns, now);
+                last_state_seq = s.header.seq;
+                state = Some(*s);
+            }
+            now
+        };
         let fresh = state.as_ref().filter(|s| now.saturating_sub(s.header.publish_ns) <= state_timeout_ns && s.n as usize == n);
         let (q, qd) = match fresh {
             Some(s) => (Joints::from_fn(|i, _| s.q[i]), Joints::from_fn(|i, _| s.qd[i])),
@@ -286,13 +329,17 @@ fn main() {
             "saturated": k.saturated_ticks,
         },
         "hop_state_us": hop_state.summary_us(),
+        "schedule": args.schedule,
+        "phase_us": phase_us,
+        "state_wait_timeouts": state_wait_timeouts,
+        "state_wait_us": state_wait.summary_us(),
         "hop_horizon_us": hop_horizon.summary_us(),
         "e2e_horizon_us": e2e_horizon.summary_us(),
         "rt": report.to_json(),
     });
     if let Some(dir) = &c.out {
         let _ = std::fs::create_dir_all(dir);
-        let mut hists: Vec<&Latency> = vec![&lp.stats.lateness, &lp.stats.compute, &hop_state, &hop_horizon, &e2e_horizon];
+        let mut hists: Vec<&Latency> = vec![&lp.stats.lateness, &lp.stats.compute, &hop_state, &hop_horizon, &e2e_horizon, &state_wait];
         if let Some(f) = &floor {
             hists.push(&f.lateness);
         }

@@ -38,10 +38,32 @@ struct Args {
     /// Start state override: q1,q2,… (rad).
     #[arg(long, value_delimiter = ',')]
     start_q: Option<Vec<f64>>,
+    /// Tick schedule: `poll` (default): publish the state at the deadline,
+    /// busy-poll for the controller's answer to it (≤ `--torque-wait-us`),
+    /// then integrate the step with it; `legacy`: take the newest torque at
+    /// the deadline, integrate, publish (the torque is a tick old).
+    #[arg(long, default_value = "poll")]
+    schedule: String,
+    /// `poll` schedule: the longest busy-poll for the torque answering the
+    /// state just published (µs; clamped to half the period). On timeout the
+    /// newest fresh torque is used (`torque_wait_timeouts`).
+    #[arg(long, default_value_t = 300)]
+    torque_wait_us: u64,
 }
 
 fn fail(m: String) -> ! {
     cli::fail("plant", m)
+}
+
+/// The torque to integrate with: the newest command if it is fresh (published
+/// ≤ `timeout_ns` before `now`) and for this arm, else none (zero torque);
+/// with its seq (0: none).
+#[inline]
+fn held_torque(latest: &Option<TorqueCommand>, now: u64, timeout_ns: u64, n: usize) -> (Option<Joints>, u64) {
+    match latest.as_ref().filter(|t| now.saturating_sub(t.header.publish_ns) <= timeout_ns && t.n as usize == n) {
+        Some(t) => (Some(Joints::from_fn(|i, _| if i < n { t.tau[i] } else { 0.0 })), t.header.seq),
+        None => (None, 0),
+    }
 }
 
 fn main() {
@@ -68,6 +90,12 @@ fn main() {
         }
         start = ArmState::new(Joints::from_fn(|i, _| q.get(i).copied().unwrap_or(0.0)), Joints::zeros());
     }
+    let poll_schedule = match args.schedule.as_str() {
+        "poll" => true,
+        "legacy" => false,
+        other => fail(format!("--schedule: expected poll or legacy, got {other:?}")),
+    };
+    let torque_wait_ns = (args.torque_wait_us * US).min(period_ns / 2);
     let steps = (duration / dt).ceil() as usize + 16;
     let cfg = PlantConfig { dt, substeps: args.substeps.max(1), record_capacity: steps.min(2_000_000), record_every: 1 };
     let mut plant = Plant::new(arm, script, start, cfg);
@@ -102,6 +130,13 @@ fn main() {
 
     let mut latest: Option<TorqueCommand> = None;
     let mut torque_received = 0u64;
+    let mut torque_wait_timeouts = 0u64;
+    let mut torque_matched = 0u64;
+    let mut torque_wait = Latency::new("torque_wait");
+    let mut applied_seq = 0u64;
+    // Steps integrated so far (`poll` schedule): the state published at the
+    // deadline epoch + k·period must describe run time k·period.
+    let mut steps_done = 0u64;
     // Tick k (k ≥ 1) at epoch + k·period integrates to run time k·period, so
     // the published run time matches the wall clock since the epoch.
     let first = first_deadline_on_grid(epoch + period_ns, period_ns, monotonic_ns());
@@ -118,26 +153,67 @@ fn main() {
         if tick.deadline_ns > end_ns {
             break;
         }
-        let (sample, count) = msg::drain_latest(&torque_sub);
-        let now = monotonic_ns();
-        if let Some(s) = sample {
-            torque_received += count as u64;
-            hop_torque.record_since(s.header.publish_ns, now);
-            e2e.record_since(s.header.origin_ns, now);
-            latest = Some(*s);
-        }
-        let fresh = latest.as_ref().filter(|t| now.saturating_sub(t.header.publish_ns) <= timeout_ns && t.n as usize == n);
-        let (tau, applied_seq) = match fresh {
-            Some(t) => (Some(Joints::from_fn(|i, _| if i < n { t.tau[i] } else { 0.0 })), t.header.seq),
-            None => (None, 0),
-        };
-        // Skipped ticks are integrated too (same held torque, same step), so
-        // simulated time stays locked to the wall clock.
-        for _ in 0..=pending_skipped {
+        if poll_schedule {
+            // 1. Catch up to run time k·period (first tick, skipped ticks,
+            //    joining late) with the held torque, as the legacy schedule does.
+            let k = (tick.deadline_ns - epoch) / period_ns;
+            if steps_done < k {
+                let now = monotonic_ns();
+                let (tau, a) = held_torque(&latest, now, timeout_ns, n);
+                while steps_done < k {
+                    plant.step(tau.as_ref(), dt);
+                    steps_done += 1;
+                }
+                applied_seq = a;
+            }
+            // 2. Publish the state of run time k·period at its deadline.
+            seq += 1;
+            msg::publish(&state_pub, state_msg(&plant, seq, applied_seq));
+            let published_ns = monotonic_ns();
+            // 3. Busy-poll (bounded) for the torque computed from this state.
+            let want = seq;
+            let (hit, now) = horizon_rt::spin_poll(published_ns + torque_wait_ns, || {
+                let (sample, count) = msg::drain_latest(&torque_sub);
+                let s = sample?;
+                let now = monotonic_ns();
+                torque_received += count as u64;
+                hop_torque.record_since(s.header.publish_ns, now);
+                e2e.record_since(s.header.origin_ns, now);
+                let matched = s.state_seq == want;
+                latest = Some(*s);
+                matched.then_some(())
+            });
+            torque_wait.record(now.saturating_sub(published_ns));
+            if hit.is_some() {
+                torque_matched += 1;
+            } else {
+                torque_wait_timeouts += 1;
+            }
+            // 4. Integrate the step k·period → (k+1)·period with it (or with
+            //    the newest fresh torque on a timeout).
+            let (tau, a) = held_torque(&latest, now, timeout_ns, n);
             plant.step(tau.as_ref(), dt);
+            steps_done += 1;
+            applied_seq = a;
+        } else {
+            let (sample, count) = msg::drain_latest(&torque_sub);
+            let now = monotonic_ns();
+            if let Some(s) = sample {
+                torque_received += count as u64;
+                hop_torque.record_since(s.header.publish_ns, now);
+                e2e.record_since(s.header.origin_ns, now);
+                latest = Some(*s);
+            }
+            let (tau, a) = held_torque(&latest, now, timeout_ns, n);
+            applied_seq = a;
+            // Skipped ticks are integrated too (same held torque, same step), so
+            // simulated time stays locked to the wall clock.
+            for _ in 0..=pending_skipped {
+                plant.step(tau.as_ref(), dt);
+            }
+            seq += 1;
+            msg::publish(&state_pub, state_msg(&plant, seq, applied_seq));
         }
-        seq += 1;
-        msg::publish(&state_pub, state_msg(&plant, seq, applied_seq));
         pending_skipped = lp.finish(&tick);
     }
     let run_s = (monotonic_ns().saturating_sub(epoch)) as f64 * 1e-9;
@@ -165,6 +241,10 @@ fn main() {
         "final_q": plant.state().q.as_slice()[..n].to_vec(),
         "final_qd": plant.state().qd.as_slice()[..n].to_vec(),
         "hop_torque_us": hop_torque.summary_us(),
+        "schedule": args.schedule,
+        "torque_wait_timeouts": torque_wait_timeouts,
+        "torque_matched": torque_matched,
+        "torque_wait_us": torque_wait.summary_us(),
         "e2e_state_to_torque_us": e2e.summary_us(),
         "rt": report.to_json(),
     });
@@ -173,7 +253,7 @@ fn main() {
         if let Err(e) = plant.write_csv(&dir.join("trajectory.csv")) {
             eprintln!("horizon-plant: trajectory.csv: {e}");
         }
-        let _ = horizon_rt::write_hlog(&dir.join("plant.hlog"), run_s, &[&lp.stats.lateness, &lp.stats.compute, &hop_torque, &e2e]);
+        let _ = horizon_rt::write_hlog(&dir.join("plant.hlog"), run_s, &[&lp.stats.lateness, &lp.stats.compute, &hop_torque, &e2e, &torque_wait]);
     }
     // Ports and node go before the summary, so a collector that waits for the
     // line finds the run's services already gone.
