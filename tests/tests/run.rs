@@ -96,3 +96,21 @@ fn run_refuses_bad_and_impossible_experiments_before_starting_anything() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("nope.toml"));
 }
+
+#[test]
+fn thirty_ms_stalls_never_give_torque_beyond_limits_or_a_collision() {
+    // Freeze each real-time process for 30 ms mid-motion (SIGSTOP/SIGCONT):
+    // what a host that deschedules a vCPU does to us.
+    let file = "data/experiments/default.toml";
+    let out = horizon()
+        .args(["run", file, "--json", "--stall", "controller@0.6:30", "--stall", "plant@0.9:30", "--stall", "planner@1.2:30"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let r: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    assert!(out.status.success(), "stderr: {}\n{r:#}", String::from_utf8_lossy(&out.stderr));
+    let injected = r["stalls"].as_array().unwrap().iter().filter(|s| s["injected"] == true).count();
+    assert_eq!(injected, 3, "{r:#}");
+    check_safe_and_at_goal(file, &r);
+    assert_eq!(r["leftover_iceoryx2"], serde_json::json!([]));
+}

@@ -58,6 +58,32 @@ pub struct Args {
     /// Keep running to the end even once the goal is held.
     #[arg(long)]
     pub no_early_stop: bool,
+    /// Fault injection: freeze SERVICE (SIGSTOP) at run time AT seconds for MS
+    /// milliseconds, then resume it (SIGCONT) — a host stall of one vCPU.
+    /// Repeatable, e.g. `--stall controller@1.0:30 --stall plant@1.5:30`.
+    #[arg(long, value_name = "SERVICE@AT:MS")]
+    pub stall: Vec<String>,
+}
+
+/// One injected stall.
+#[derive(Debug, Clone)]
+struct Stall {
+    service: String,
+    at: f64,
+    ms: f64,
+    done: bool,
+}
+
+fn parse_stall(spec: &str) -> Result<Stall, String> {
+    let bad = || format!("--stall {spec:?}: expected SERVICE@AT:MS with SERVICE one of {SERVICES:?}, AT seconds >= 0, MS in (0, 10000]");
+    let (service, rest) = spec.split_once('@').ok_or_else(bad)?;
+    let (at, ms) = rest.split_once(':').ok_or_else(bad)?;
+    let at: f64 = at.parse().map_err(|_| bad())?;
+    let ms: f64 = ms.parse().map_err(|_| bad())?;
+    if !SERVICES.contains(&service) || !(at >= 0.0 && at.is_finite()) || !(ms > 0.0 && ms <= 10_000.0) {
+        return Err(bad());
+    }
+    Ok(Stall { service: service.to_string(), at, ms, done: false })
 }
 
 #[derive(Deserialize, Default, Debug, Clone)]
@@ -242,6 +268,13 @@ pub fn run(args: &Args) -> u8 {
     if !(duration.is_finite() && duration > 0.0) {
         return fail(exit::BAD_INPUT, format!("--duration: expected a positive number of seconds, got {duration}"));
     }
+    let mut stalls = Vec::new();
+    for spec in &args.stall {
+        match parse_stall(spec) {
+            Ok(st) => stalls.push(st),
+            Err(e) => return fail(exit::BAD_INPUT, e),
+        }
+    }
     let graph = match load_graph(&args.graph) {
         Ok(g) => g,
         Err(e) => return fail(exit::BAD_INPUT, e),
@@ -339,6 +372,18 @@ pub fn run(args: &Args) -> u8 {
             break;
         }
         let now = monotonic_ns();
+        let t_run = now.saturating_sub(epoch) as f64 * 1e-9;
+        for st in stalls.iter_mut().filter(|st| !st.done && now >= epoch && t_run >= st.at) {
+            st.done = true;
+            if let Some(r) = running.iter().find(|r| r.name == st.service && r.status.is_none()) {
+                let pid = r.child.id() as i32;
+                // SAFETY: kill(2) on a child we started and have not reaped.
+                unsafe { libc::kill(pid, libc::SIGSTOP) };
+                std::thread::sleep(Duration::from_secs_f64(st.ms * 1e-3));
+                unsafe { libc::kill(pid, libc::SIGCONT) };
+                eprintln!("horizon run: stalled {} at t = {:.2} s for {} ms", st.service, t_run, st.ms);
+            }
+        }
         if now > end_ns + 3_000_000_000 {
             stop_reason = "services overran the run";
             break;
@@ -436,6 +481,7 @@ pub fn run(args: &Args) -> u8 {
         "obstacle_sets_published": obstacles.get("published"),
         "rt": { "controller": pick(ctl, &["rt"]), "plant": pick(plant, &["rt"]) },
         "leftover_iceoryx2": leftover,
+        "stalls": stalls.iter().map(|s| json!({ "service": s.service, "at": s.at, "ms": s.ms, "injected": s.done })).collect::<Vec<_>>(),
     });
 
     if !scratch {
