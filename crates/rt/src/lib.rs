@@ -461,14 +461,11 @@ pub fn apply(cfg: &RtConfig) -> RtReport {
     let affinity = match cfg.core {
         None => Grant { detail: format!("not requested; allowed {:?}", current_affinity()), ..Grant::not_requested() },
         Some(core) => {
-            let rc = unsafe {
-                let mut set: libc::cpu_set_t = core::mem::zeroed();
-                libc::CPU_SET(core, &mut set);
-                libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set)
-            };
+            // Pin with core_affinity, then read the mask back from the kernel.
+            let ok = core_affinity::set_for_current(core_affinity::CoreId { id: core });
             let now = current_affinity();
-            let granted = rc == 0 && now == vec![core];
-            let detail = if rc == 0 { format!("allowed cpus {now:?}") } else { format!("{} (allowed {now:?})", errno_string()) };
+            let granted = ok && now == vec![core];
+            let detail = if ok { format!("allowed cpus {now:?}") } else { format!("{} (allowed {now:?})", errno_string()) };
             Grant { requested: json!(core), granted, detail }
         }
     };
@@ -487,11 +484,22 @@ pub fn apply(cfg: &RtConfig) -> RtReport {
             Grant { detail: format!("not requested; running {p} {prio}"), ..Grant::not_requested() }
         }
         Some(prio) => {
-            let rc = unsafe {
-                let p = libc::sched_param { sched_priority: prio };
-                libc::sched_setscheduler(0, libc::SCHED_FIFO, &p)
+            // SCHED_FIFO through thread-priority (a realtime policy takes the
+            // cross-platform value 1..=99 as the POSIX priority as is).
+            use thread_priority::{
+                set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy, ThreadPriority,
+                ThreadPriorityValue, ThreadSchedulePolicy,
             };
-            let err = if rc != 0 { Some(errno_string()) } else { None };
+            let err = match u8::try_from(prio).ok().and_then(|p| ThreadPriorityValue::try_from(p).ok()) {
+                None => Some(format!("priority {prio} outside 1..=99")),
+                Some(v) => set_thread_priority_and_policy(
+                    thread_native_id(),
+                    ThreadPriority::Crossplatform(v),
+                    ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+                )
+                .err()
+                .map(|e| format!("{e:?}")),
+            };
             let (p, got) = current_scheduler();
             let granted = p == "SCHED_FIFO" && got == prio;
             let detail = match err {
