@@ -212,7 +212,11 @@ fn main() {
             let (got, now) = horizon_rt::spin_poll(tick.woke_ns + state_wait_ns, || {
                 let (s, _) = msg::drain_latest(&state_sub);
                 let s = s?;
-                hop_state.record_since(s.header.publish_ns, monotonic_ns());
+                // The state published before the epoch (start-up, kept by the
+                // service's history) is not a hop of the running loop.
+                if s.header.publish_ns >= epoch {
+                    hop_state.record_since(s.header.publish_ns, monotonic_ns());
+                }
                 let new = s.header.seq > last_state_seq;
                 state = Some(*s);
                 new.then_some(s.header.seq)
@@ -227,7 +231,9 @@ fn main() {
             let (s, _) = msg::drain_latest(&state_sub);
             let now = monotonic_ns();
             if let Some(s) = s {
-                hop_state.record_since(s.header.publish_ns, now);
+                if s.header.publish_ns >= epoch {
+                    hop_state.record_since(s.header.publish_ns, now);
+                }
                 last_state_seq = s.header.seq;
                 state = Some(*s);
             }
