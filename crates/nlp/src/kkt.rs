@@ -74,6 +74,143 @@ pub(crate) struct Kkt {
     /// Number of (refined) solves done so far.
     pub solves: usize,
     factored: bool,
+    /// Precomputed permutation/pattern data for the simplicial numeric LDLᵀ
+    /// (None for a supernodal symbolic factorisation, which goes to faer).
+    fast: Option<FastLdl>,
+}
+
+/// Everything faer's simplicial numeric LDLᵀ recomputes on every call
+/// (the permuted matrix P A Pᵀ and, per row k, the elimination reach = the
+/// pattern of row k of L), computed once from the symbolic factorisation.
+/// The numeric factor is written in faer's layout (column k of L starts with
+/// D_k, then the strictly lower rows in ascending order), so faer's
+/// triangular solves are used unchanged.
+struct FastLdl {
+    /// Upper triangle of P A Pᵀ by column: row index and source position in
+    /// `Kkt::values`.
+    b_col_ptr: Vec<usize>,
+    b_row: Vec<usize>,
+    b_src: Vec<usize>,
+    /// L pattern (copy of the symbolic one).
+    l_col_ptr: Vec<usize>,
+    l_row: Vec<usize>,
+    /// Row patterns of L (strictly lower part), in faer's `ereach` order.
+    r_ptr: Vec<usize>,
+    r_col: Vec<usize>,
+    /// Scratch: dense work vector and per-column fill pointers.
+    x: Vec<f64>,
+    cur: Vec<usize>,
+}
+
+impl FastLdl {
+    fn new(symbolic: &SymbolicCholesky<usize>, dim: usize, col_ptr: &[usize], row_idx: &[usize]) -> Option<Self> {
+        let s = match symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => s,
+            SymbolicCholeskyRaw::Supernodal(_) => return None,
+        };
+        // old index r -> new index inv[r] (faer: new i is old fwd[i]).
+        let inv: Vec<usize> = match symbolic.perm() {
+            Some(p) => p.arrays().1.to_vec(),
+            None => (0..dim).collect(),
+        };
+        let mut cnt = vec![0usize; dim + 1];
+        let mut tmp = Vec::with_capacity(row_idx.len());
+        for c in 0..dim {
+            for p in col_ptr[c]..col_ptr[c + 1] {
+                let r = row_idx[p];
+                let (nr, nc) = (inv[r], inv[c]);
+                let (i, k) = (nr.min(nc), nr.max(nc));
+                tmp.push((k, i, p));
+                cnt[k + 1] += 1;
+            }
+        }
+        for k in 0..dim {
+            cnt[k + 1] += cnt[k];
+        }
+        let b_col_ptr = cnt.clone();
+        let mut b_row = vec![0usize; tmp.len()];
+        let mut b_src = vec![0usize; tmp.len()];
+        let mut next = cnt;
+        for &(k, i, p) in &tmp {
+            b_row[next[k]] = i;
+            b_src[next[k]] = p;
+            next[k] += 1;
+        }
+        let l_col_ptr: Vec<usize> = s.col_ptr().to_vec();
+        let l_row: Vec<usize> = s.row_idx().to_vec();
+        // Row patterns in faer's `ereach` order (so the numeric factor is
+        // bitwise identical to faer's): walk the elimination tree from every
+        // entry of column k of P A Pᵀ up to k; later paths come first.
+        let parent: Vec<usize> = (0..dim)
+            .map(|j| if l_col_ptr[j + 1] > l_col_ptr[j] + 1 { l_row[l_col_ptr[j] + 1] } else { usize::MAX })
+            .collect();
+        let mut r_ptr = vec![0usize; dim + 1];
+        let mut r_col = Vec::with_capacity(l_row.len().saturating_sub(dim));
+        let mut visited = vec![usize::MAX; dim];
+        let mut stack = vec![0usize; dim];
+        let mut path = Vec::with_capacity(dim);
+        for k in 0..dim {
+            let mut top = dim;
+            visited[k] = k;
+            for p in b_col_ptr[k]..b_col_ptr[k + 1] {
+                let mut i = b_row[p];
+                if i >= k {
+                    continue;
+                }
+                path.clear();
+                while visited[i] != k {
+                    path.push(i);
+                    visited[i] = k;
+                    i = parent[i];
+                }
+                stack[top - path.len()..top].copy_from_slice(&path);
+                top -= path.len();
+            }
+            r_col.extend_from_slice(&stack[top..]);
+            r_ptr[k + 1] = r_col.len();
+        }
+        if r_col.len() + dim != l_row.len() {
+            return None;
+        }
+        Some(FastLdl { b_col_ptr, b_row, b_src, l_col_ptr, l_row, r_ptr, r_col, x: vec![0.0; dim], cur: vec![0; dim] })
+    }
+
+    /// Up-looking numeric LDLᵀ of P A Pᵀ into `l` (faer's simplicial layout);
+    /// false on a zero or non-finite pivot (as faer's `ZeroPivot`).
+    fn factorize(&mut self, values: &[f64], l: &mut [f64]) -> bool {
+        let dim = self.cur.len();
+        self.cur.copy_from_slice(&self.l_col_ptr[..dim]);
+        let x = &mut self.x;
+        for k in 0..dim {
+            for p in self.b_col_ptr[k]..self.b_col_ptr[k + 1] {
+                x[self.b_row[p]] += values[self.b_src[p]];
+            }
+            let mut d = x[k];
+            x[k] = 0.0;
+            for &j in &self.r_col[self.r_ptr[k]..self.r_ptr[k + 1]] {
+                let js = self.l_col_ptr[j];
+                self.cur[j] += 1;
+                let pos = self.cur[j];
+                debug_assert_eq!(self.l_row[pos], k);
+                let xj = x[j];
+                x[j] = 0.0;
+                // As faer: multiply by the reciprocal pivot (bitwise-equal factor).
+                let lkj = xj * l[js].recip();
+                for q in js + 1..pos {
+                    x[self.l_row[q]] -= l[q] * xj;
+                }
+                d -= lkj * xj;
+                l[pos] = lkj;
+            }
+            if d == 0.0 || !d.is_finite() {
+                // Leave the work vector clean for the next call.
+                x.iter_mut().for_each(|v| *v = 0.0);
+                return false;
+            }
+            l[self.l_col_ptr[k]] = d;
+        }
+        true
+    }
 }
 
 impl Kkt {
@@ -142,6 +279,7 @@ impl Kkt {
         ]);
         let buf = MemBuffer::try_new(req)
             .map_err(|_| SetupError::Factorization("out of memory for scratch".into()))?;
+        let fast = FastLdl::new(&symbolic, dim, &col_ptr, &row_idx);
         Ok(Self {
             n,
             m,
@@ -167,6 +305,7 @@ impl Kkt {
             factorizations: 0,
             solves: 0,
             factored: false,
+            fast,
         })
     }
 
@@ -253,6 +392,13 @@ impl Kkt {
             self.factored = false;
             return Inertia::Singular;
         }
+        if let Some(f) = &mut self.fast {
+            if !f.factorize(&self.values, &mut self.l_values) {
+                self.factored = false;
+                return Inertia::Singular;
+            }
+            return self.finish_factorize();
+        }
         let a = SparseColMatRef::new(
             SymbolicSparseColMatRef::new_checked(
                 self.dim,
@@ -277,6 +423,10 @@ impl Kkt {
             self.factored = false;
             return Inertia::Singular;
         }
+        self.finish_factorize()
+    }
+
+    fn finish_factorize(&mut self) -> Inertia {
         self.factored = true;
         let (pos, neg, zero) = self.pivot_signs();
         if zero > 0 {
@@ -414,6 +564,55 @@ mod tests {
         let mut k = Kkt::new(2, 1, &hess, &jac).unwrap();
         k.assemble(Some(&[h, h]), &[1.0, 1.0], &[0.0, 0.0], &[0.0]);
         k
+    }
+
+    #[test]
+    fn precomputed_ldlt_matches_faer() {
+        // A banded, indefinite KKT-like system with some coupling.
+        let n = 30;
+        let m = 12;
+        let mut hess = Vec::new();
+        let mut hv = Vec::new();
+        for i in 0..n {
+            hess.push((i, i));
+            hv.push(2.0 + (i as f64 * 0.7).sin());
+            if i + 3 < n {
+                hess.push((i + 3, i));
+                hv.push(0.3 * (i as f64).cos());
+            }
+        }
+        let mut jac = Vec::new();
+        let mut jv = Vec::new();
+        for r in 0..m {
+            for c in [r, 2 * r + 1, (5 * r + 2) % n] {
+                jac.push((r, c));
+                jv.push(1.0 + 0.1 * (r + c) as f64);
+            }
+        }
+        jac.sort_unstable();
+        jac.dedup();
+        jv.truncate(jac.len());
+        let mut k = Kkt::new(n, m, &hess, &jac).unwrap();
+        assert!(k.fast.is_some());
+        k.assemble(Some(&hv), &jv, &vec![0.1; n], &vec![-1e-3; m]);
+        assert_eq!(k.factorize(0.0, 1e-8, 1e-8), Inertia::Correct);
+        let fast_l = k.l_values.clone();
+        let mut b: Vec<f64> = (0..n + m).map(|i| (i as f64).sin()).collect();
+        let mut b2 = b.clone();
+        k.solve(&mut b, 0);
+        let fast = k.fast.take();
+        assert_eq!(k.factorize(0.0, 1e-8, 1e-8), Inertia::Correct);
+        for (a, r) in fast_l.iter().zip(&k.l_values) {
+            assert_eq!(a.to_bits(), r.to_bits(), "{a} vs {r}");
+        }
+        k.solve(&mut b2, 0);
+        for (a, r) in b.iter().zip(&b2) {
+            assert!((a - r).abs() <= 1e-10 * (1.0 + r.abs()));
+        }
+        k.fast = fast;
+        // Wrong inertia is still detected.
+        k.assemble(Some(&hv.iter().map(|v| -v).collect::<Vec<_>>()), &jv, &vec![0.0; n], &vec![-1e-3; m]);
+        assert_eq!(k.factorize(0.0, 1e-8, 1e-8), Inertia::Wrong);
     }
 
     #[test]

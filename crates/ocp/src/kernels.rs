@@ -318,11 +318,140 @@ impl IdKernel {
         }
     }
 
-    /// `out[p] = Σ_i λ_i ∂²τ_i/∂z_r∂z_c` for `(r, c) = pairs[p]`: one
-    /// `HyperDual64` pass per pair. (A single `HyperDualSVec64<3n, 2n>` pass
-    /// was measured 2x slower for n = 2: nalgebra's small-matrix products in
-    /// every operation cost more than the repeated scalar passes.)
+    /// `out[p] = Σ_i λ_i ∂²τ_i/∂z_r∂z_c` for `(r, c) = pairs[p]`, exploiting
+    /// ID = M(q)q̈ + c(q, q̇) + g(q) with c homogeneous quadratic in q̇ (no
+    /// friction terms): with φ = λᵀID,
+    /// * q̈–q: ∂²φ/∂q̈∂q_j = ∂(M(q)λ)/∂q_j (M symmetric), i.e. one `Dual64`
+    ///   pass of ID(q, 0, λ; g = 0) seeded in q_j;
+    /// * q̇–q̇: H_v(q) = ∂²(λᵀc)/∂q̇² is constant in q̇ and is recovered exactly
+    ///   by polarisation, H_v,ik = Q(e_i + e_k) − Q(e_i) − Q(e_k), H_v,ii = 2Q(e_i),
+    ///   with Q(v) = λᵀID(q, v, 0; g = 0);
+    /// * q̇–q: ∂²φ/∂q̇∂q_j = (∂H_v/∂q_j) q̇, from the same polarisation passes
+    ///   run in `Dual64` seeded in q_j;
+    /// * q–q: one `HyperDual64` pass per pair (as in [`Self::hessian_passes`]).
+    ///
+    /// For n = 2 without gravity: 4 `Dual64` + 1 `HyperDual64` passes instead
+    /// of 8 `HyperDual64` passes.
     pub fn hessian(&self, arm: &Arm, z: &[f64], lambda: &[f64], out: &mut [f64]) {
+        let n = self.n;
+        // Blocks [row][col] (local indices within q, q̇, q̈); every entry read
+        // below is written first.
+        let mut h_aq = [[0.0f64; MAX_LINKS]; MAX_LINKS]; // q̈–q
+        let mut h_vq = [[0.0f64; MAX_LINKS]; MAX_LINKS]; // q̇–q
+        let mut h_vv = [[0.0f64; MAX_LINKS]; MAX_LINKS]; // q̇–q̇
+        // Columns of q the torque depends on.
+        let q0 = self.cols.first().copied().unwrap_or(0).min(n);
+        let zero = Dual64::from(0.0);
+        let mut hv_done = false;
+        for j in q0..n {
+            let mut q = [zero; MAX_LINKS];
+            for i in 0..n {
+                q[i] = Dual64::from(z[i]);
+            }
+            q[j].eps = 1.0;
+            let v0 = [zero; MAX_LINKS];
+            // q̈–q block.
+            let mut lam = [zero; MAX_LINKS];
+            for i in 0..n {
+                lam[i] = Dual64::from(lambda[i]);
+            }
+            let ml = inverse_dynamics_generic(arm, &q[..n], &v0[..n], &lam[..n], 0.0);
+            for k in 0..n {
+                h_aq[k][j] = ml[k].eps;
+            }
+            // Polarisation of Q(v) = λᵀ c(q, v).
+            let quad = |v: &[Dual64; MAX_LINKS]| -> Dual64 {
+                let t = inverse_dynamics_generic(arm, &q[..n], &v[..n], &v0[..n], 0.0);
+                let mut s = zero;
+                for i in 0..n {
+                    s += t[i] * lambda[i];
+                }
+                s
+            };
+            let mut p1 = [zero; MAX_LINKS];
+            for i in 0..n {
+                let mut v = v0;
+                v[i] = Dual64::from(1.0);
+                p1[i] = quad(&v);
+            }
+            let mut hv = [[zero; MAX_LINKS]; MAX_LINKS];
+            for i in 0..n {
+                hv[i][i] = p1[i] * 2.0;
+                for k in 0..i {
+                    let mut v = v0;
+                    v[i] = Dual64::from(1.0);
+                    v[k] = Dual64::from(1.0);
+                    let x = quad(&v) - p1[i] - p1[k];
+                    hv[i][k] = x;
+                    hv[k][i] = x;
+                }
+            }
+            for i in 0..n {
+                let mut s = 0.0;
+                for k in 0..n {
+                    s += hv[i][k].eps * z[n + k];
+                }
+                h_vq[i][j] = s;
+            }
+            if !hv_done {
+                for i in 0..n {
+                    for k in 0..=i {
+                        h_vv[i][k] = hv[i][k].re;
+                    }
+                }
+                hv_done = true;
+            }
+        }
+        if !hv_done {
+            // No q column (e.g. one link without gravity): H_v in f64.
+            let v0 = [0.0f64; MAX_LINKS];
+            let quad = |v: &[f64; MAX_LINKS]| -> f64 {
+                let t = inverse_dynamics_generic(arm, &z[..n], &v[..n], &v0[..n], 0.0);
+                (0..n).map(|i| t[i] * lambda[i]).sum()
+            };
+            let mut p1 = [0.0f64; MAX_LINKS];
+            for i in 0..n {
+                let mut v = v0;
+                v[i] = 1.0;
+                p1[i] = quad(&v);
+            }
+            for i in 0..n {
+                h_vv[i][i] = 2.0 * p1[i];
+                for k in 0..i {
+                    let mut v = v0;
+                    v[i] = 1.0;
+                    v[k] = 1.0;
+                    h_vv[i][k] = quad(&v) - p1[i] - p1[k];
+                }
+            }
+        }
+        // q–q block.
+        for (p, &(r, c)) in self.pairs.iter().enumerate() {
+            if r < n {
+                let mut a: [HyperDual64; ZMAX] = lift(&z[..3 * n]);
+                a[r].eps1 = 1.0;
+                a[c].eps2 = 1.0;
+                let t = Self::eval(arm, &a[..3 * n]);
+                let mut s = 0.0;
+                for i in 0..n {
+                    s += lambda[i] * t[i].eps1eps2;
+                }
+                out[p] = s;
+            } else if r < 2 * n {
+                out[p] = if c < n { h_vq[r - n][c] } else { h_vv[r - n][c - n] };
+            } else {
+                out[p] = h_aq[r - 2 * n][c];
+            }
+        }
+    }
+
+    /// `out[p] = Σ_i λ_i ∂²τ_i/∂z_r∂z_c` for `(r, c) = pairs[p]`: one
+    /// `HyperDual64` pass per pair (reference implementation). (A single
+    /// `HyperDualSVec64<3n, 2n>` pass was measured 2x slower for n = 2:
+    /// nalgebra's small-matrix products in every operation cost more than the
+    /// repeated scalar passes.)
+    #[allow(dead_code)]
+    pub fn hessian_passes(&self, arm: &Arm, z: &[f64], lambda: &[f64], out: &mut [f64]) {
         let base: [HyperDual64; ZMAX] = lift(&z[..3 * self.n]);
         for (p, &(r, c)) in self.pairs.iter().enumerate() {
             let mut a = base;
@@ -334,6 +463,47 @@ impl IdKernel {
                 s += lambda[i] * t[i].eps1eps2;
             }
             out[p] = s;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use horizon_arm::{Ellipse, Limits, Link};
+
+    fn arm(n: usize, gravity: f64) -> Arm {
+        let links: Vec<Link> = (0..n)
+            .map(|i| Link {
+                length: 0.5 - 0.1 * i as f64,
+                mass: 2.0 + i as f64,
+                inertia: 0.3 + 0.05 * i as f64,
+                com: 0.2 - 0.03 * i as f64,
+                ellipse: Ellipse { center: 0.2, a: 0.16, b: 0.01 },
+                q: Limits::new(-3.0, 3.0),
+                qd: Limits::new(-10.0, 10.0),
+                tau: Limits::new(-50.0, 50.0),
+            })
+            .collect();
+        Arm::new(&links, gravity).unwrap()
+    }
+
+    #[test]
+    fn structured_id_hessian_matches_hyperdual_passes() {
+        for n in 1..=4 {
+            for g in [0.0, 9.81] {
+                let a = arm(n, g);
+                let k = IdKernel::new(&a);
+                let z: Vec<f64> = (0..3 * n).map(|i| 0.3 + 0.7 * (i as f64 * 1.3).sin()).collect();
+                let lambda: Vec<f64> = (0..n).map(|i| 1.5 - 0.8 * i as f64).collect();
+                let mut fast = vec![0.0; k.pairs.len()];
+                let mut refr = vec![0.0; k.pairs.len()];
+                k.hessian(&a, &z, &lambda, &mut fast);
+                k.hessian_passes(&a, &z, &lambda, &mut refr);
+                for (p, (f, r)) in fast.iter().zip(&refr).enumerate() {
+                    assert!((f - r).abs() <= 1e-12 * (1.0 + r.abs()), "n {n} g {g} pair {:?}: {f} vs {r}", k.pairs[p]);
+                }
+            }
         }
     }
 }
