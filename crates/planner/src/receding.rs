@@ -100,7 +100,7 @@ impl RecedingHorizon {
             .iter()
             .map(|o| ObstacleEstimate::fixed(o.position(0.0), o.radius))
             .collect();
-        let mut me_ocp = Self::ocp_for(
+        let ocp = Self::ocp_for(
             &scenario.arm,
             &settings,
             goal,
@@ -110,8 +110,7 @@ impl RecedingHorizon {
             0.0,
             &estimates,
         );
-        me_ocp.time_offset = 0.0;
-        let tr = Self::build(&me_ocp, &settings)?;
+        let tr = Self::build(&ocp, &settings)?;
         let solver = Solver::new(&tr, Self::solver_settings(&settings))?;
         Ok(RecedingHorizon {
             arm: scenario.arm.clone(),
@@ -131,11 +130,8 @@ impl RecedingHorizon {
     }
 
     fn build(ocp: &Ocp, s: &PlannerSettings) -> Result<Transcription, OcpError> {
-        let intervals = match s.method {
-            Method::Lgl => s.nodes - 1,
-            _ => s.nodes - 1,
-        };
-        transcribe(ocp, s.method, s.nodes, &CheckPlan::uniform(intervals, s.clearance_points), true)
+        // Every method has nodes − 1 intervals (LGL: between its LGL points).
+        transcribe(ocp, s.method, s.nodes, &CheckPlan::uniform(s.nodes - 1, s.clearance_points), true)
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -21,7 +21,7 @@ use horizon_messages::{self as msg, status, Header, Horizon, JointState, Obstacl
 use horizon_nlp::Status;
 use horizon_obstacles::experiment;
 use horizon_planner::{is_stale, ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon};
-use horizon_rt::{cli, monotonic_ns, shutdown, Latency, MS};
+use horizon_rt::{cli, monotonic_ns, shutdown, Latency};
 use serde_json::json;
 
 #[derive(Parser, Debug)]
@@ -271,6 +271,5 @@ fn main() {
     drop(horizon_svc);
     drop(state_svc);
     drop(node);
-    let _ = MS;
     cli::emit_summary("planner", c.out.as_deref(), &summary);
 }
