@@ -1,46 +1,13 @@
 //! The control law must not touch the heap after setup: a counting global
 //! allocator is armed while the controller ticks with horizons arriving,
 //! being accepted, rejected for every reason, expiring and braking.
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use horizon_arm::{Arm, ArmState, Ellipse, Integrator, Joints, Limits, Link};
 use horizon_controller::{plan, Controller, ControllerConfig, Law, Reject};
 use horizon_messages::{status, Horizon};
 
-struct Counting;
-thread_local! {
-    // Only the armed thread counts: libtest's own threads may allocate meanwhile.
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-}
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if ARMED.with(|a| a.get()) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
-        if ARMED.with(|a| a.get()) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc_zeroed(l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if ARMED.with(|a| a.get()) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 #[global_allocator]
-static A: Counting = Counting;
+static ALLOC: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;
 
 fn arm() -> Arm {
     let l = |length: f64, mass: f64, inertia: f64, com: f64, tau: f64| Link {
@@ -70,8 +37,7 @@ fn control_law_ticks_without_allocating() {
         // Setup: every buffer is made here.
         let mut h = Horizon::boxed_zeroed();
         let mut bad = Horizon::boxed_zeroed();
-        ALLOCS.store(0, Ordering::SeqCst);
-        ARMED.with(|a| a.set(true));
+        let ((), allocations) = horizon_alloc_count::count(|| {
         for k in 0..4000u64 {
             let now = t0 + k * MS;
             if k % 50 == 0 && k < 1500 {
@@ -95,8 +61,8 @@ fn control_law_ticks_without_allocating() {
             s = integ.step(&arm, &s, &out.tau, 1e-3);
         }
         let _ = c.no_state(Some(&s.q));
-        ARMED.with(|a| a.set(false));
-        assert_eq!(ALLOCS.load(Ordering::SeqCst), 0, "{law:?}: heap allocations in the control loop");
+        });
+        assert_eq!(allocations, 0, "{law:?}: heap allocations in the control loop");
         let k = c.counters;
         assert!(k.accepted > 10, "{k:?}");
         for r in [Reject::Status, Reject::Stale, Reject::FarState, Reject::NonFinite, Reject::BadNodes] {

@@ -4,46 +4,13 @@
 //! allocation per loan (the reference-counted `ChunkMutSharedState` it boxes
 //! for every loaned sample, freed again at `send`) and nothing else. This test
 //! pins both, so an iceoryx2 upgrade that changes either is noticed.
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use horizon_messages::*;
 
-struct Counting;
-thread_local! {
-    // Only the armed thread counts: libtest's own threads may allocate meanwhile.
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-}
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if ARMED.with(|a| a.get()) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if ARMED.with(|a| a.get()) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 #[global_allocator]
-static A: Counting = Counting;
+static ALLOC: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;
 
-fn count<R>(f: impl FnOnce() -> R) -> (R, u64) {
-    ALLOCS.store(0, Ordering::SeqCst);
-    ARMED.with(|a| a.set(true));
-    let r = f();
-    ARMED.with(|a| a.set(false));
-    (r, ALLOCS.load(Ordering::SeqCst))
-}
+use horizon_alloc_count::count;
 
 #[test]
 fn drain_never_allocates_and_publish_at_most_once() {

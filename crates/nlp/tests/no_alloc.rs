@@ -6,51 +6,20 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::sync::atomic::AtomicBool;
 
 use common::*;
 use horizon_nlp::{NlpProblem, Settings, Solver, Start, Status};
 
-struct Counting;
-
-thread_local! {
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static ALLOC: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;
 
-fn allocs() -> usize {
-    ALLOCS.with(|c| c.get())
-}
 
 /// Allocations during one `solve` call, and its iteration count.
 fn count_solve<P: NlpProblem>(solver: &mut Solver, p: &mut P, start: &Start<'_>) -> (usize, usize, Status) {
     let flag = AtomicBool::new(false);
-    let before = allocs();
-    let info = solver.solve(p, start, &flag);
-    let after = allocs();
-    (after - before, info.iterations, info.status)
+    let (info, allocations) = horizon_alloc_count::count(|| solver.solve(p, start, &flag));
+    (allocations as usize, info.iterations, info.status)
 }
 
 #[test]

@@ -4,9 +4,7 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::f64::consts::PI;
-use std::cell::Cell;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -16,25 +14,8 @@ use horizon_nlp::{NlpProblem, Settings, Solver, Start};
 use horizon_ocp::{guess, transcribe, CheckPlan, GoalPenalty, Method, Ocp};
 use horizon_scenario::Goal;
 
-struct Counting;
-thread_local! {
-    // Per thread, so that tests running in parallel do not count each other.
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-fn allocations() -> usize {
-    ALLOCS.with(|c| c.get())
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-}
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static ALLOC: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;
 
 /// Experiment-2-like horizon: (0, π/3) towards (π/4, π/4), soft goal, 0.6 s, an obstacle.
 fn horizon_ocp(start: ArmState) -> Ocp {
@@ -65,15 +46,16 @@ fn evaluation_does_not_allocate() {
         let mut jac = vec![0.0; tr.jacobian_structure().len()];
         let mut hess = vec![0.0; tr.hessian_structure().len()];
         let lambda = vec![0.5; m];
-        let before = allocations();
-        let f = tr.objective(&x);
-        tr.gradient(&x, &mut grad);
-        tr.constraints(&x, &mut g);
-        tr.jacobian_values(&x, &mut jac);
-        tr.hessian_values(&x, 1.0, &lambda, &mut hess);
-        let after = allocations();
+        let (f, allocations) = horizon_alloc_count::count(|| {
+            let f = tr.objective(&x);
+            tr.gradient(&x, &mut grad);
+            tr.constraints(&x, &mut g);
+            tr.jacobian_values(&x, &mut jac);
+            tr.hessian_values(&x, 1.0, &lambda, &mut hess);
+            f
+        });
         assert!(f.is_finite());
-        assert_eq!(after, before, "{}: evaluation allocated {} times", method.name(), after - before);
+        assert_eq!(allocations, 0, "{}: evaluation allocated {allocations} times", method.name());
     }
 }
 

@@ -22,10 +22,6 @@
 //! rather than hidden). At the end of the run or on SIGINT/SIGTERM the
 //! service prints one JSON line of counters and percentiles.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
-
 use clap::Parser;
 use horizon_arm::Joints;
 use horizon_controller::{Controller, ControllerConfig, Law, Reject};
@@ -34,48 +30,13 @@ use horizon_obstacles::experiment;
 use horizon_rt::{cli, first_deadline_on_grid, floor_loop, monotonic_ns, shutdown, DeadlineLoop, Latency, US};
 use serde_json::{json, Map, Value};
 
-/// Counts heap allocations by phase of the tick: 0 = not counted,
-/// [`PHASE_IPC`] = iceoryx2 receive/publish, [`PHASE_LAW`] = the control law.
-struct CountingAlloc;
-thread_local! {
-    // Per thread: only the loop thread ever sets a phase.
-    static PHASE: Cell<usize> = const { Cell::new(0) };
-}
-static ALLOCS: [AtomicU64; 3] = [AtomicU64::new(0), AtomicU64::new(0), AtomicU64::new(0)];
+/// Counts heap allocations by phase of the tick: [`PHASE_IPC`] = iceoryx2
+/// receive/publish, [`PHASE_LAW`] = the control law (0 = not counted).
+#[global_allocator]
+static GLOBAL: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;
 const PHASE_IPC: usize = 1;
 const PHASE_LAW: usize = 2;
-
-#[inline]
-fn count_alloc() {
-    let p = PHASE.with(|p| p.get());
-    if p != 0 {
-        ALLOCS[p].fetch_add(1, Ordering::Relaxed);
-    }
-}
-#[inline]
-fn phase(p: usize) {
-    PHASE.with(|c| c.set(p));
-}
-
-unsafe impl GlobalAlloc for CountingAlloc {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        count_alloc();
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
-        count_alloc();
-        unsafe { System.alloc_zeroed(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        count_alloc();
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-#[global_allocator]
-static GLOBAL: CountingAlloc = CountingAlloc;
+use horizon_alloc_count::set_phase as phase;
 
 #[derive(Parser, Debug)]
 #[command(name = "horizon-controller", about = "horizon's 1 kHz controller: track the newest valid horizon, else brake")]
@@ -296,8 +257,8 @@ fn main() {
         lp.finish(&tick);
     }
     phase(0);
-    let law_allocations = ALLOCS[PHASE_LAW].load(Ordering::Relaxed);
-    let ipc_allocations = ALLOCS[PHASE_IPC].load(Ordering::Relaxed);
+    let law_allocations = horizon_alloc_count::phase_total(PHASE_LAW);
+    let ipc_allocations = horizon_alloc_count::phase_total(PHASE_IPC);
     let counted_ticks = lp.stats.ticks.saturating_sub(10);
     let run_s = monotonic_ns().saturating_sub(epoch) as f64 * 1e-9;
 
