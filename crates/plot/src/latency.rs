@@ -1,7 +1,7 @@
 //! Latency distributions as percentile curves (the HdrHistogram style: the
 //! x axis is "percentile" on a log scale of 1/(1 − p), so tails are visible).
 
-use crate::{draw_err, write_atomically, PlotError, PALETTE};
+use crate::{draw_err, legend, swatch, write_atomically, PlotError, PALETTE};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -30,6 +30,7 @@ pub fn latency_plot(path: &Path, title: &str, series: &[LatencySeries]) -> Resul
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..5.0, 0.0..y_max)
             .map_err(|e| draw_err(path, e))?;
+        // Not `crate::chart`: the percentile axis needs its own label formatter.
         chart
             .configure_mesh()
             .x_desc("percentile")
@@ -43,14 +44,9 @@ pub fn latency_plot(path: &Path, title: &str, series: &[LatencySeries]) -> Resul
                 .draw_series(LineSeries::new(s.points.iter().map(|&(p, v)| (x_of(p), v)), c.stroke_width(2)))
                 .map_err(|e| draw_err(path, e))?
                 .label(s.label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c));
+                .legend(swatch(c));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| draw_err(path, e))?;
+        legend(path, &mut chart)?;
         root.present().map_err(|e| draw_err(path, e))
     })
 }

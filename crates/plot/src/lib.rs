@@ -46,6 +46,56 @@ pub(crate) fn write_atomically(
     }
 }
 
+type Area<'b> = plotters::drawing::DrawingArea<plotters::backend::SVGBackend<'b>, plotters::coord::Shift>;
+type Chart<'a, 'b> = plotters::chart::ChartContext<
+    'a,
+    plotters::backend::SVGBackend<'b>,
+    plotters::coord::cartesian::Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A 2-D chart on `area` with the house margins and axis labels; `caption`
+/// only when the area is not already titled.
+pub(crate) fn chart<'a, 'b>(
+    path: &std::path::Path,
+    area: &'a Area<'b>,
+    caption: Option<&str>,
+    y_label_width: u32,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    (x_desc, y_desc): (&str, &str),
+) -> Result<Chart<'a, 'b>, PlotError> {
+    let mut builder = plotters::chart::ChartBuilder::on(area);
+    if let Some(c) = caption {
+        builder.caption(c, ("sans-serif", 20));
+    }
+    let mut chart = builder
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(y_label_width)
+        .build_cartesian_2d(x, y)
+        .map_err(|e| draw_err(path, e))?;
+    chart.configure_mesh().x_desc(x_desc).y_desc(y_desc).draw().map_err(|e| draw_err(path, e))?;
+    Ok(chart)
+}
+
+/// The legend box, drawn the same way on every chart.
+pub(crate) fn legend<'a, 'b: 'a>(path: &std::path::Path, chart: &mut Chart<'a, 'b>) -> Result<(), PlotError> {
+    use plotters::style::{Color, BLACK, WHITE};
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| draw_err(path, e))
+}
+
+/// A legend swatch: a short line in the series' colour.
+pub(crate) fn swatch<C: plotters::style::Color + Copy + 'static>(
+    c: C,
+) -> impl Fn((i32, i32)) -> plotters::element::PathElement<(i32, i32)> {
+    move |(x, y)| plotters::element::PathElement::new(vec![(x, y), (x + 16, y)], c)
+}
+
 /// Distinct colours for up to 8 joints.
 pub(crate) const PALETTE: [plotters::style::RGBColor; 8] = [
     plotters::style::RGBColor(31, 119, 180),

@@ -1,6 +1,6 @@
 //! Joint, torque and workspace plots of one motion.
 
-use crate::{draw_err, write_atomically, PlotError, PALETTE};
+use crate::{chart, draw_err, legend, swatch, write_atomically, PlotError, PALETTE};
 use horizon_arm::{Arm, Joints, Obstacle, Point};
 use plotters::prelude::*;
 use std::path::Path;
@@ -48,26 +48,15 @@ pub fn joint_plot(path: &Path, title: &str, arm: &Arm, m: &Motion) -> Result<(),
                 continue;
             }
             let (lo, hi) = range(data.iter().flat_map(|v| v.iter().take(n).copied()));
-            let mut chart = ChartBuilder::on(panel)
-                .margin(10)
-                .x_label_area_size(35)
-                .y_label_area_size(55)
-                .build_cartesian_2d(t_range.0..t_range.1, lo..hi)
-                .map_err(|e| draw_err(path, e))?;
-            chart.configure_mesh().x_desc("t (s)").y_desc(label).draw().map_err(|e| draw_err(path, e))?;
+            let mut chart = chart(path, panel, None, 55, t_range.0..t_range.1, lo..hi, ("t (s)", label))?;
             for j in 0..n {
                 chart
                     .draw_series(LineSeries::new(m.t.iter().zip(data).map(|(&t, v)| (t, v[j])), PALETTE[j].stroke_width(2)))
                     .map_err(|e| draw_err(path, e))?
                     .label(format!("joint {}", j + 1))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], PALETTE[j]));
+                    .legend(swatch(PALETTE[j]));
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| draw_err(path, e))?;
+            legend(path, &mut chart)?;
         }
         root.present().map_err(|e| draw_err(path, e))
     })
@@ -87,20 +76,13 @@ pub fn torque_plot(path: &Path, title: &str, arm: &Arm, m: &Motion) -> Result<()
             m.tau.iter().flat_map(|v| v.iter().take(n).copied()).chain(arm.links().iter().flat_map(|l| [l.tau.lo, l.tau.hi])),
         );
         let t_range = (m.t[0], *m.t.last().unwrap());
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 20))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(55)
-            .build_cartesian_2d(t_range.0..t_range.1, lo..hi)
-            .map_err(|e| draw_err(path, e))?;
-        chart.configure_mesh().x_desc("t (s)").y_desc("τ (N m)").draw().map_err(|e| draw_err(path, e))?;
+        let mut chart = chart(path, &root, Some(title), 55, t_range.0..t_range.1, lo..hi, ("t (s)", "τ (N m)"))?;
         for j in 0..n {
             chart
                 .draw_series(LineSeries::new(m.t.iter().zip(m.tau).map(|(&t, v)| (t, v[j])), PALETTE[j].stroke_width(2)))
                 .map_err(|e| draw_err(path, e))?
                 .label(format!("τ{}", j + 1))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], PALETTE[j]));
+                .legend(swatch(PALETTE[j]));
             for limit in [arm.link(j).tau.lo, arm.link(j).tau.hi] {
                 if limit.is_finite() && limit >= lo && limit <= hi {
                     chart
@@ -114,12 +96,7 @@ pub fn torque_plot(path: &Path, title: &str, arm: &Arm, m: &Motion) -> Result<()
                 }
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| draw_err(path, e))?;
+        legend(path, &mut chart)?;
         root.present().map_err(|e| draw_err(path, e))
     })
 }
@@ -151,27 +128,20 @@ pub fn workspace_plot(
     write_atomically(path, |tmp| {
         let root = SVGBackend::new(tmp, (800, 800)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 20))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(45)
-            .build_cartesian_2d(-reach..reach, -reach..reach)
-            .map_err(|e| draw_err(path, e))?;
-        chart.configure_mesh().x_desc("x (m)").y_desc("y (m)").draw().map_err(|e| draw_err(path, e))?;
+        let mut chart = chart(path, &root, Some(title), 45, -reach..reach, -reach..reach, ("x (m)", "y (m)"))?;
         if let Some(r) = reference {
             chart
                 .draw_series(DashedLineSeries::new(r.iter().map(|p| (p.x, p.y)), 5, 4, BLACK.mix(0.5).stroke_width(1)))
                 .map_err(|e| draw_err(path, e))?
                 .label("reference")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK.mix(0.5)));
+                .legend(swatch(BLACK.mix(0.5)));
         }
         let tips: Vec<(f64, f64)> = m.q.iter().map(|q| arm.tip(q)).map(|p| (p.x, p.y)).collect();
         chart
             .draw_series(LineSeries::new(tips, PALETTE[0].stroke_width(2)))
             .map_err(|e| draw_err(path, e))?
             .label("tip path")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], PALETTE[0]));
+            .legend(swatch(PALETTE[0]));
         let count = instants.len().max(1) as f64;
         for (k, &i) in instants.iter().enumerate() {
             let Some(q) = m.q.get(i) else { continue };
@@ -199,12 +169,7 @@ pub fn workspace_plot(
                 }
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| draw_err(path, e))?;
+        legend(path, &mut chart)?;
         root.present().map_err(|e| draw_err(path, e))
     })
 }
