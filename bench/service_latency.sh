@@ -3,7 +3,9 @@
 # the other core idle and once with it saturated by a busy loop (pinned to
 # core 0, where the plant and planner live; the controller owns core 1).
 # Prints hop latencies, controller lateness beside the bare-sleep floor
-# measured in the same run (the controller's --floor-ticks), and planner figures.
+# measured in the same run (the controller's --floor-ticks before the run, and
+# its floor companion thread beside the loop for the whole run), and planner
+# figures.
 # Usage: bench/service_latency.sh [EXPERIMENT]   (after cargo build --release --workspace)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,7 +22,8 @@ print("  collisions %s, min clearance %s, goal reached %s at %s s" % (r["collisi
 for k, v in r["latency_us"].items(): print("  hop %-22s %s" % (k, p(v)))
 c = r["controller"]
 print("  controller lateness      %s" % p(c["lateness_us"]))
-print("  bare-sleep floor         %s" % p(c["floor_lateness_us"]))
+print("  bare-sleep floor (start) %s" % p(c["floor_lateness_us"]))
+print("  floor beside the loop    %s" % p(c.get("floor_concurrent_lateness_us") or {}))
 print("  controller compute       %s" % p(c["compute_us"]))
 print("  deadline misses %s of %s ticks" % (c["deadline_misses"], c["ticks"]))
 pl = r["planner"]

@@ -29,7 +29,8 @@
 //!   Percentiles and HdrHistogram interval logs are produced at the end, off
 //!   the critical path.
 //! * [`floor_loop`]: the same deadline loop doing nothing, to measure the
-//!   machine's own wake-up lateness floor in the same run.
+//!   machine's own wake-up lateness floor in the same run; [`FloorCompanion`]
+//!   runs it on its own thread beside the real loop for the whole run.
 //! * [`shutdown`]: a SIGINT/SIGTERM flag (no `SA_RESTART`, so a sleeping loop
 //!   wakes up and sees it).
 
@@ -317,6 +318,46 @@ pub fn floor_loop(period_ns: u64, spin_margin_ns: u64, ticks: u64) -> LoopStats 
         lp.finish(&t);
     }
     lp.stats
+}
+
+/// A bare deadline loop on its own thread, running *beside* a service's loop
+/// for the whole run: the floor measured under the same host stalls, load
+/// and duration as the loop it is compared with (a floor measured before the
+/// run sees a shorter, quieter stretch of time and flatters or shames the
+/// real loop by chance). Same core and priority as asked for in `rt`, same
+/// period and spin margin, deadlines offset by half a period so the two
+/// loops never want the CPU at the same instant.
+pub struct FloorCompanion {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    handle: std::thread::JoinHandle<(LoopStats, RtReport)>,
+}
+
+impl FloorCompanion {
+    /// Starts the companion; its first deadline is `first_deadline_ns`.
+    /// Memory locking is left to the owning service (it is per process).
+    pub fn spawn(rt: RtConfig, period_ns: u64, spin_margin_ns: u64, first_deadline_ns: u64) -> std::io::Result<FloorCompanion> {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let flag = stop.clone();
+        let handle = std::thread::Builder::new().name("floor".into()).spawn(move || {
+            let report = apply(&RtConfig { lock_memory: false, ..rt });
+            let mut lp = DeadlineLoop::new(period_ns, spin_margin_ns, OverrunPolicy::SkipMissed, first_deadline_ns);
+            lp.stats.lateness.name = "floor_concurrent_lateness";
+            lp.stats.compute.name = "floor_concurrent_compute";
+            while !flag.load(std::sync::atomic::Ordering::Relaxed) && !shutdown::requested() {
+                let t = lp.wait();
+                lp.finish(&t);
+            }
+            (lp.stats, report)
+        })?;
+        Ok(FloorCompanion { stop, handle })
+    }
+
+    /// Stops the companion (within one period) and returns its figures and
+    /// what its thread was granted.
+    pub fn stop(self) -> Option<(LoopStats, RtReport)> {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        self.handle.join().ok()
+    }
 }
 
 /// Busy-polls `poll` until it returns `Some` or the clock reaches `until_ns`
@@ -607,6 +648,18 @@ mod tests {
     fn floor_loop_runs_every_tick() {
         let s = floor_loop(MS, 50 * US, 50);
         assert!(s.ticks >= 1 && s.ticks <= 50);
+        assert_eq!(s.lateness.count(), s.ticks);
+    }
+
+    #[test]
+    fn floor_companion_runs_beside_and_stops() {
+        let t0 = monotonic_ns();
+        let c = FloorCompanion::spawn(RtConfig::default(), MS, 50 * US, t0 + MS / 2).unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        let (s, _report) = c.stop().expect("companion thread panicked");
+        let elapsed_ms = (monotonic_ns() - t0) / MS;
+        assert!(s.ticks >= 1, "the companion never ticked in 200 ms");
+        assert!(s.ticks + s.skipped <= elapsed_ms + 2, "{} ticks + {} skipped in {elapsed_ms} ms", s.ticks, s.skipped);
         assert_eq!(s.lateness.count(), s.ticks);
     }
 

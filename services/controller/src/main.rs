@@ -87,6 +87,12 @@ struct Args {
     /// Ticks of the bare floor loop before the run (0: none).
     #[arg(long, default_value_t = 1000)]
     floor_ticks: u64,
+    /// Also run the bare floor loop beside the control loop for the whole run
+    /// (same core and priority, deadlines half a period apart): the fair
+    /// floor to compare the controller's lateness with. `--no-floor-companion`
+    /// to switch it off.
+    #[arg(long = "no-floor-companion", action = clap::ArgAction::SetFalse)]
+    floor_companion: bool,
 }
 
 fn fail(m: String) -> ! {
@@ -153,6 +159,17 @@ fn main() {
     let mut last_state_seq = 0u64;
     let first = first_deadline_on_grid(epoch + phase_us * US, period_ns, monotonic_ns() + period_ns);
     let mut lp = DeadlineLoop::new(period_ns, c.spin_us * US, policy, first);
+    let companion = if args.floor_companion {
+        match horizon_rt::FloorCompanion::spawn(c.rt_config(), period_ns, c.spin_us * US, first + period_ns / 2) {
+            Ok(f) => Some(f),
+            Err(e) => {
+                eprintln!("controller: floor companion not started: {e}");
+                None
+            }
+        }
+    } else {
+        None
+    };
     let mut exit = "duration";
     loop {
         let tick = lp.wait();
@@ -257,6 +274,7 @@ fn main() {
         lp.finish(&tick);
     }
     phase(0);
+    let floor_concurrent = companion.and_then(|f| f.stop());
     let law_allocations = horizon_alloc_count::phase_total(PHASE_LAW);
     let ipc_allocations = horizon_alloc_count::phase_total(PHASE_IPC);
     let counted_ticks = lp.stats.ticks.saturating_sub(10);
@@ -275,6 +293,11 @@ fn main() {
         "overrun_policy": policy.name(),
         "loop": lp.stats.to_json(),
         "floor": floor.as_ref().map(|f| f.to_json()).unwrap_or(Value::Null),
+        "floor_concurrent": floor_concurrent.as_ref().map(|(f, rt)| {
+            let mut j = f.to_json();
+            j["rt"] = rt.to_json();
+            j
+        }).unwrap_or(Value::Null),
         "law_allocations": law_allocations,
         "ipc_allocations": ipc_allocations,
         "counted_ticks": counted_ticks,
@@ -308,6 +331,9 @@ fn main() {
         let _ = std::fs::create_dir_all(dir);
         let mut hists: Vec<&Latency> = vec![&lp.stats.lateness, &lp.stats.compute, &hop_state, &hop_horizon, &e2e_horizon, &state_wait];
         if let Some(f) = &floor {
+            hists.push(&f.lateness);
+        }
+        if let Some((f, _)) = &floor_concurrent {
             hists.push(&f.lateness);
         }
         let _ = horizon_rt::write_hlog(&dir.join("controller.hlog"), run_s, &hists);

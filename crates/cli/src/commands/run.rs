@@ -465,6 +465,7 @@ pub fn run(args: &Args) -> u8 {
             "deadline_misses": pick(ctl, &["loop", "deadline_misses"]),
             "skipped_ticks": pick(ctl, &["loop", "skipped"]),
             "floor_lateness_us": percentiles(&pick(ctl, &["floor", "lateness_us"])),
+            "floor_concurrent_lateness_us": percentiles(&pick(ctl, &["floor_concurrent", "lateness_us"])),
             "modes": pick(ctl, &["modes"]),
         },
         "planner": {
@@ -531,6 +532,7 @@ fn print_table(r: &Value) {
     println!("controller (µs)");
     println!("  {:<22}{}", "wake-up lateness", p(&r["controller"]["lateness_us"]));
     println!("  {:<22}{}", "bare-sleep floor", p(&r["controller"]["floor_lateness_us"]));
+    println!("  {:<22}{}", "floor, whole run", p(&r["controller"]["floor_concurrent_lateness_us"]));
     println!("  {:<22}{}", "compute", p(&r["controller"]["compute_us"]));
     println!("  deadline misses     {} of {} ticks", f(&r["controller"]["deadline_misses"]), f(&r["controller"]["ticks"]));
     println!("planner");

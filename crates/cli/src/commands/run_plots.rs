@@ -41,6 +41,7 @@ pub fn write(out: &Path, s: &Scenario, traj: &[Row], report: &Value) -> Result<(
         ("state→planner", &report["latency_us"]["state_to_planner"]),
         ("controller lateness", &report["controller"]["lateness_us"]),
         ("bare-sleep floor", &report["controller"]["floor_lateness_us"]),
+        ("floor beside the loop", &report["controller"]["floor_concurrent_lateness_us"]),
     ]
     .into_iter()
     .filter_map(|(label, v)| {
