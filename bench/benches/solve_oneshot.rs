@@ -2,44 +2,77 @@
 //! scenario's own N (data/scenarios/*.toml via horizon_scenario::load), with
 //! the scenario's `[solver]` settings (tolerance 1e-6, adaptive clearance
 //! with its refinement rounds): the whole `solve_scenario` call, report
-//! included. After criterion's figures a table of the solver's own time per
-//! round (Report::solve_time / rounds) is printed.
+//! included (group `solve_scenario`).
+//!
+//! Group `baseline_set`: trapezoidal and Hermite-Simpson with exactly the
+//! CasADi + IPOPT baseline's constraint set (bench/baseline/casadi_ocp.py):
+//! 3 fixed check points per interval (s = ¼, ½, ¾), no refinement, one
+//! interior-point solve (report included). horizon still drops rows of
+//! passive links (the baseline keeps them; they are never active).
+//!
+//! After criterion's figures a table of rounds, iterations and the solver's
+//! own time (Report::solve_time) is printed.
 //! Run: cargo bench -p horizon-bench --bench solve_oneshot
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use horizon_bench::scenario;
-use horizon_ocp::{solve_scenario, Method, SolveOptions};
+use horizon_ocp::{solve_scenario, ClearanceMode, Method, SolveOptions};
 use std::hint::black_box;
 use std::time::Duration;
 
+const SCENARIOS: [&str; 6] = ["s1", "s2", "s3", "s4", "s5", "s6"];
+
+fn row(table: &mut Vec<String>, what: &str, name: &str, r: &horizon_ocp::Report) {
+    table.push(format!(
+        "{what:<14} {name} {:<15} N={:>2} {:?} iters={:>3} rounds={} checks={} vars={} cons={} J={:.5} cont_h={:.1e} solver={:>9.2?} per-round={:>9.2?}",
+        r.method_name(),
+        r.nodes,
+        r.status,
+        r.iterations,
+        r.rounds,
+        r.check_points,
+        r.num_vars,
+        r.num_cons,
+        r.objective,
+        r.continuous_clearance,
+        r.solve_time,
+        r.solve_time / r.rounds.max(1) as u32
+    ));
+}
+
 fn oneshot(c: &mut Criterion) {
-    let mut g = c.benchmark_group("solve_scenario");
     let mut table = Vec::new();
-    for name in ["s1", "s2", "s3", "s4", "s5", "s6"] {
+    let mut g = c.benchmark_group("solve_scenario");
+    for name in SCENARIOS {
         let s = scenario(name);
         for method in Method::ALL {
             let mut opts = SolveOptions::from_section(&s.solver);
             opts.method = method;
             let r = solve_scenario(&s, &opts).expect("solve");
-            table.push(format!(
-                "{name} {:<15} N={:>2} {:?} iters={:>3} rounds={} vars={} cons={} solver={:>9.2?} per-round={:>9.2?}",
-                method.name(),
-                r.nodes,
-                r.status,
-                r.iterations,
-                r.rounds,
-                r.num_vars,
-                r.num_cons,
-                r.solve_time,
-                r.solve_time / r.rounds as u32
-            ));
+            row(&mut table, "solve_scenario", name, &r);
             g.bench_with_input(BenchmarkId::new(name, method.name()), &opts, |b, o| {
                 b.iter(|| solve_scenario(black_box(&s), o).expect("solve"))
             });
         }
     }
     g.finish();
-    println!("\nsolver time per scenario x method (one run, Report::solve_time):");
+    let mut g = c.benchmark_group("baseline_set");
+    for name in SCENARIOS {
+        let s = scenario(name);
+        for method in [Method::Trapezoidal, Method::HermiteSimpson] {
+            let mut opts = SolveOptions::from_section(&s.solver);
+            opts.method = method;
+            opts.clearance.mode = ClearanceMode::Fixed(3);
+            opts.clearance.refine_rounds = 0;
+            let r = solve_scenario(&s, &opts).expect("solve");
+            row(&mut table, "baseline_set", name, &r);
+            g.bench_with_input(BenchmarkId::new(name, method.name()), &opts, |b, o| {
+                b.iter(|| solve_scenario(black_box(&s), o).expect("solve"))
+            });
+        }
+    }
+    g.finish();
+    println!("\nrounds, iterations and solver time per case (one run, Report::solve_time):");
     for l in table {
         println!("  {l}");
     }

@@ -1,8 +1,33 @@
-//! One run of solve_scenario per scenario x method with timing (not a benchmark).
+//! Runs of solve_scenario per scenario x method with timing (not a benchmark).
 //! Run: cargo run --release -p horizon-bench --example oneshot_profile [s1 s4 ...]
+//!
+//! Environment: METHOD=<name> (one method only); BASELINE=1 (the CasADi +
+//! IPOPT baseline's constraint set: 3 fixed checks per interval, no
+//! refinement, one solve); NODES=<N> (override
+//! the file's N); REPEAT=<k> (k timed runs, the median wall and CPU
+//! times are printed; default 1); VERBOSE=1 (solver iterations on stderr);
+//! HORIZON_DEBUG_ROUNDS=1 (one line per refinement round on stderr).
 use horizon_bench::scenario;
-use horizon_ocp::{solve_scenario, Method, SolveOptions};
-use std::time::Instant;
+use horizon_ocp::{solve_scenario, ClearanceMode, Method, SolveOptions};
+use std::time::{Duration, Instant};
+
+#[repr(C)]
+struct Timespec {
+    sec: i64,
+    nsec: i64,
+}
+extern "C" {
+    fn clock_gettime(clock: i32, ts: *mut Timespec) -> i32;
+}
+
+/// CPU time of this process (Linux CLOCK_PROCESS_CPUTIME_ID), comparable to
+/// the baseline's `solve_cpu_ms` when the machine is loaded.
+fn cpu_time() -> Duration {
+    let mut ts = Timespec { sec: 0, nsec: 0 };
+    // SAFETY: clock_gettime writes one timespec into the pointed-to struct.
+    unsafe { clock_gettime(2, &mut ts) };
+    Duration::new(ts.sec as u64, ts.nsec as u32)
+}
 
 fn main() {
     let mut names: Vec<String> = std::env::args().skip(1).collect();
@@ -13,18 +38,39 @@ fn main() {
         Ok(m) => vec![Method::from_name(&m).expect("method")],
         Err(_) => Method::ALL.to_vec(),
     };
+    let baseline = std::env::var_os("BASELINE").is_some();
+    let repeat: usize = std::env::var("REPEAT").ok().and_then(|v| v.parse().ok()).unwrap_or(1).max(1);
     for name in &names {
         let s = scenario(name);
         for &method in &methods {
             let mut opts = SolveOptions::from_section(&s.solver);
             opts.method = method;
-            let t = Instant::now();
-            let r = solve_scenario(&s, &opts).expect("solve");
-            let wall = t.elapsed();
+            opts.verbose = std::env::var_os("VERBOSE").is_some();
+            if let Some(n) = std::env::var("NODES").ok().and_then(|v| v.parse().ok()) {
+                opts.nodes = n;
+            }
+            if baseline {
+                opts.clearance.mode = ClearanceMode::Fixed(3);
+                opts.clearance.refine_rounds = 0;
+            }
+            let mut walls: Vec<Duration> = Vec::with_capacity(repeat);
+            let mut cpus: Vec<Duration> = Vec::with_capacity(repeat);
+            let mut r = None;
+            for _ in 0..repeat {
+                let (t, c) = (Instant::now(), cpu_time());
+                r = Some(solve_scenario(&s, &opts).expect("solve"));
+                walls.push(t.elapsed());
+                cpus.push(cpu_time() - c);
+            }
+            walls.sort();
+            cpus.sort();
+            let (wall, cpu) = (walls[walls.len() / 2], cpus[cpus.len() / 2]);
+            let r = r.unwrap();
             println!(
-                "{name} {:<15} N={:>2} {:?} iters={:>3} rounds={} checks={} vars={} cons={} J={:.5} wall={:>9.2?} solver={:>9.2?} per-round={:>9.2?}",
+                "{name} {:<15} N={:>2} {:?} iters={:>3} rounds={} checks={} vars={} cons={} J={:.5} cont_h={:.2e} replay_dq={:.3e} replay_h={:.4e} wall={:>9.2?} cpu={:>9.2?} solver={:>9.2?} per-round={:>9.2?}",
                 method.name(), r.nodes, r.status, r.iterations, r.rounds, r.check_points, r.num_vars, r.num_cons, r.objective,
-                wall, r.solve_time, r.solve_time / r.rounds as u32
+                r.continuous_clearance, r.replay.q_error, r.replay.clearance,
+                wall, cpu, r.solve_time, r.solve_time / r.rounds as u32
             );
         }
     }

@@ -21,9 +21,11 @@
 //! clamped to [`min_points`, `max_points`]. Between two clear checks the
 //! penetration is then bounded by ~κ/2·b_L; the **refinement loop** of
 //! [`crate::solve`] removes what is left: after each solve it recomputes the
-//! counts from the solution, samples the interpolant densely, adds a check
-//! point at every local minimum below zero, and re-solves from the previous
-//! solution, until the dense check is clean or the round limit is reached.
+//! counts from the solution, samples the interpolant densely, adds check
+//! points around every local minimum below −`tolerance` (the minimum and a
+//! cluster sized from its depth), and re-solves from the previous solution,
+//! until the dense check is clean or the round limit is reached; a round
+//! whose new rows all hold at the current solution needs no re-solve.
 //!
 //! **Passive links** (the thesis's inactive ellipses): a link gets no row in
 //! an interval if it cannot reach the obstacle anywhere in the interval's time

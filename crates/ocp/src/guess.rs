@@ -48,3 +48,42 @@ pub fn straight_line(tr: &Transcription, ocp: &Ocp) -> Vec<f64> {
     }
     x
 }
+
+/// A guess for `tr`'s layout from the trajectory `x` of another
+/// transcription `from` of the same problem (coarse-to-fine warm start):
+/// q, q̇ and τ are `from`'s interpolant at each point's time, q̈ the forward
+/// dynamics there; DMOC's τ_{k+½} is taken at the interval's midpoint.
+/// Everything is clamped into its bounds.
+pub fn from_trajectory(tr: &Transcription, ocp: &Ocp, from: &Transcription, x: &[f64]) -> Vec<f64> {
+    let n = ocp.n();
+    let m = from.num_intervals();
+    let tf = ocp.duration;
+    let at = |t: f64| {
+        let t = t.clamp(0.0, tf);
+        let k = (0..m).find(|&k| t <= from.interval_span(k).1).unwrap_or(m - 1);
+        let (t0, t1) = from.interval_span(k);
+        from.interpolate(x, k, ((t - t0) / (t1 - t0)).clamp(0.0, 1.0))
+    };
+    let mut out = vec![0.0; tr.layout.num_vars];
+    let pts = &tr.layout.points;
+    for (k, p) in pts.iter().enumerate() {
+        let (q, qd, tau) = at(p.t);
+        let mut put = |o: usize, v: &Joints| out[o..o + n].copy_from_slice(&v.as_slice()[..n]);
+        put(p.q, &q);
+        if let Some(o) = p.qd {
+            put(o, &qd);
+        }
+        if let Some(o) = p.a {
+            put(o, &ocp.arm.forward_dynamics(&q, &qd, &tau));
+        }
+        if let Some(o) = p.tau {
+            let tau = if p.qd.is_none() && k + 1 < pts.len() { at(0.5 * (p.t + pts[k + 1].t)).2 } else { tau };
+            put(o, &tau);
+        }
+    }
+    let (lo, hi) = tr.variable_bounds();
+    for i in 0..out.len() {
+        out[i] = out[i].max(lo[i]).min(hi[i]);
+    }
+    out
+}

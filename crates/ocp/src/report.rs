@@ -44,7 +44,7 @@ pub struct Report {
     pub status: Status,
     /// Objective of the last solve.
     pub objective: f64,
-    /// Iterations, summed over refinement rounds.
+    /// Iterations, summed over all solves (refinement rounds, coarse stage).
     pub iterations: usize,
     /// Evaluations, summed over refinement rounds.
     pub evaluations: Evaluations,
@@ -57,7 +57,9 @@ pub struct Report {
     pub clearance_rows: usize,
     /// Check points between nodes of the last round.
     pub check_points: usize,
-    /// Solves run (1 + refinement rounds that changed the check points).
+    /// Interior-point solves run: 1 + refinement rounds that changed the
+    /// check points and needed a re-solve (+ the coarse-grid stage's solves
+    /// above 40 nodes).
     pub rounds: usize,
     /// Largest dynamics defect (equality rows).
     pub max_defect: f64,

@@ -13,6 +13,16 @@ use crate::report::{self, Report};
 use crate::transcription::Transcription;
 use crate::{guess, transcribe, OcpError};
 
+/// Initial barrier parameter of the cold solve when it is a nodes-only
+/// problem (the `Adaptive` homotopy's first stage, or `NodesOnly`); the
+/// solver's default is IPOPT's 0.1. From the straight-line guess 0.01 takes
+/// 11 % fewer iterations over S1–S6 × all methods, with the same local
+/// optima. `Fixed` check points (and `Adaptive` without the homotopy) keep
+/// 0.1: a single solve with check points from the straight line is
+/// sensitive to it (either value leads some scenario into a worse local
+/// optimum, different ones).
+const MU_INIT: f64 = 0.01;
+
 /// Options of a one-shot solve.
 #[derive(Clone, Debug)]
 pub struct SolveOptions {
@@ -28,7 +38,10 @@ pub struct SolveOptions {
     pub clearance: ClearanceOptions,
     /// Samples per interval of the dense trajectory in the report.
     pub dense_samples: usize,
-    /// Largest integrator step of the replay check (s).
+    /// Largest integrator step of the replay check (s). RK4's error at
+    /// 10 ms steps is far below the transcription errors the replay
+    /// measures (S1/S4: q error and replay clearance equal to 4 digits with
+    /// 1 ms steps, ~10× cheaper).
     pub replay_step: f64,
     /// Print solver iterations to stderr.
     pub verbose: bool,
@@ -45,7 +58,7 @@ impl Default for SolveOptions {
             max_time: None,
             clearance: ClearanceOptions::default(),
             dense_samples: 20,
-            replay_step: 1e-3,
+            replay_step: 1e-2,
             verbose: false,
         }
     }
@@ -80,6 +93,11 @@ impl SolveOptions {
             max_iter: self.max_iterations,
             max_time: self.max_time,
             verbose: self.verbose,
+            mu_init: match self.clearance.mode {
+                ClearanceMode::NodesOnly => MU_INIT,
+                ClearanceMode::Adaptive if self.clearance.nodes_first => MU_INIT,
+                _ => Settings::default().mu_init,
+            },
             ..Default::default()
         }
     }
@@ -110,7 +128,61 @@ fn carry_over(prev: &Transcription, next: &Transcription, sol: &Solution) -> Sol
     Solution { x: sol.x.clone(), lambda, z_l: sol.z_l.clone(), z_u: sol.z_u.clone() }
 }
 
+/// Grids above this many nodes are first solved on a coarse grid.
+const COARSE_ABOVE: usize = 40;
+
+/// Node count of the coarse grid for a fine grid of `nodes` (None: no coarse stage).
+fn coarse_nodes(nodes: usize) -> Option<usize> {
+    (nodes > COARSE_ABOVE).then(|| (nodes / 4).clamp(12, 24))
+}
+
+/// Most points one refinement adds around one dense-check minimum.
+const CLUSTER_MAX: usize = 16;
+
+/// Most check points per interval that refinement may reach: the adaptive
+/// cap plus room for two clusters, so a contact can still be refined where
+/// the sweep bound already asked for `max_points`.
+fn refine_cap(max_points: usize) -> usize {
+    max_points + 2 * CLUSTER_MAX
+}
+
+/// Adds check points around a dense-check minimum `v < 0` at fraction `s`
+/// of interval `k`: the minimum itself and evenly spaced points between its
+/// neighbouring checks. Between two touching checks a gap g leaves a
+/// penetration of about h''·g²/8, so splitting the gap into p + 1 parts cuts
+/// it by (p + 1)²; p is chosen to bring |v| to about tol/4 (at most
+/// `CLUSTER_MAX` points, and `max_points` per interval).
+fn refine_around(plan: &mut CheckPlan, k: usize, s: f64, v: f64, tol: f64, max_points: usize) -> bool {
+    let cur = &plan.fractions[k];
+    let room = max_points.saturating_sub(cur.len());
+    if room == 0 {
+        return false;
+    }
+    let lo = cur.iter().copied().filter(|&e| e < s).fold(0.0, f64::max);
+    let hi = cur.iter().copied().filter(|&e| e > s).fold(1.0, f64::min);
+    let factor = (4.0 * v.abs() / tol.max(1e-12)).sqrt();
+    let p = ((factor.ceil() as usize).saturating_sub(1)).clamp(1, CLUSTER_MAX).min(room);
+    let mut changed = plan.add(k, s, 1e-4);
+    if p > 1 {
+        // The minimum plus p − 1 more points spread over (lo, hi).
+        for j in 1..p {
+            let e = lo + (hi - lo) * j as f64 / p as f64;
+            if plan.fractions[k].len() >= max_points {
+                break;
+            }
+            changed |= plan.add(k, e, 0.25 * (hi - lo) / p as f64);
+        }
+    }
+    changed
+}
+
 /// Solves one OCP (see [`crate::clearance`] for the refinement loop).
+///
+/// Grids of more than 40 nodes are first solved on a coarse grid (N/4,
+/// clamped to 12..=24) and start from its interpolated solution; the
+/// report's iterations, rounds and solve time include that stage. With the
+/// environment variable `HORIZON_DEBUG_ROUNDS` set, one line per round is
+/// printed to stderr.
 pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> {
     ocp.validate()?;
     let method = options.method;
@@ -118,7 +190,26 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
     let copts = options.clearance;
     let base = transcribe(ocp, method, nodes, &CheckPlan::nodes_only(nodes.max(2) - 1), true)?;
     let intervals = base.num_intervals();
-    let x0 = guess::straight_line(&base, ocp);
+    // Coarse-to-fine: on a fine grid the straight-line guess can lead to a
+    // worse local optimum (S1 Hermite-Simpson at >= 80 nodes: J ≈ 1.7 instead
+    // of 0.46); the solution on a coarse grid, interpolated, does not.
+    let mut coarse: Option<Report> = None;
+    let x0 = match coarse_nodes(nodes) {
+        Some(cn) if cn >= crate::min_nodes(method) => {
+            let mut o = options.clone();
+            o.nodes = cn;
+            let r = solve_ocp(ocp, &o)?;
+            let x0 = if r.is_success() {
+                let ctr = transcribe(ocp, method, cn, &CheckPlan::nodes_only(cn - 1), true)?;
+                guess::from_trajectory(&base, ocp, &ctr, &r.x)
+            } else {
+                guess::straight_line(&base, ocp)
+            };
+            coarse = Some(r);
+            x0
+        }
+        _ => guess::straight_line(&base, ocp),
+    };
     let mut plan = match copts.mode {
         ClearanceMode::NodesOnly => CheckPlan::nodes_only(intervals),
         ClearanceMode::Fixed(m) => CheckPlan::uniform(intervals, m),
@@ -137,9 +228,27 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
     let mut iterations = 0;
     let mut evals = Evaluations::default();
     let mut rounds = 0;
+    if let Some(r) = &coarse {
+        total_time += r.solve_time;
+        iterations += r.iterations;
+        rounds += r.rounds;
+        let e = &r.evaluations;
+        evals.objective += e.objective;
+        evals.gradient += e.gradient;
+        evals.constraints += e.constraints;
+        evals.jacobian += e.jacobian;
+        evals.hessian += e.hessian;
+    }
+    let rounds_before = rounds;
     let mut prev: Option<(Transcription, Solution)> = None;
-    let (tr, info, x) = loop {
-        let mut tr = transcribe(ocp, method, nodes, &plan, true)?;
+    // The transcription of the current plan, when it is already built.
+    let mut pending: Option<Transcription> = (plan.total() == 0).then_some(base);
+    let debug = std::env::var_os("HORIZON_DEBUG_ROUNDS").is_some();
+    let (tr, info, x, dense_min) = loop {
+        let mut tr = match pending.take() {
+            Some(t) => t,
+            None => transcribe(ocp, method, nodes, &plan, true)?,
+        };
         let mut solver = Solver::new(&tr, settings.clone()).map_err(|e| OcpError::Setup(e.to_string()))?;
         let mut info = match &prev {
             None => solver.solve(&mut tr, &Start::Cold(&x0), &cancel),
@@ -156,29 +265,55 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
         };
         accumulate(&mut total_time, &mut iterations, &mut evals, &info);
         rounds += 1;
+        if debug {
+            eprintln!("round {rounds}: checks={} cons={} {:?} iters={} J={:.6} t={:?}", plan.total(), tr.g_lo.len(), info.status, info.iterations, info.objective, info.timings.total);
+        }
         let sol = solver.solution().clone();
         let x = sol.x.clone();
         // Refinement: recompute adaptive counts from the solution and add
-        // points at dense-check minima below zero.
+        // points around dense-check minima below −tolerance.
         let mut changed = false;
-        let first_of_homotopy = rounds == 1 && copts.mode == ClearanceMode::Adaptive && copts.nodes_first;
-        if copts.mode != ClearanceMode::NodesOnly && (rounds <= copts.refine_rounds || first_of_homotopy) && info.status.is_success() {
+        let mut dense_min = None;
+        let first_of_homotopy = rounds == rounds_before + 1 && copts.mode == ClearanceMode::Adaptive && copts.nodes_first;
+        if copts.mode != ClearanceMode::NodesOnly && (rounds - rounds_before <= copts.refine_rounds || first_of_homotopy) && info.status.is_success() {
             if copts.mode == ClearanceMode::Adaptive {
                 for (k, m) in clearance::adaptive_counts(&tr, ocp, &x, &copts).into_iter().enumerate() {
                     changed |= plan.ensure(k, m);
                 }
             }
-            let (viol, _) = clearance::dense_violations(&tr, ocp, &x, copts.dense_samples, copts.tolerance);
-            for (k, s, _) in viol {
-                if plan.fractions[k].len() < copts.max_points {
-                    changed |= plan.add(k, s, 1e-4);
-                }
+            let (viol, overall) = clearance::dense_violations(&tr, ocp, &x, copts.dense_samples, copts.tolerance);
+            dense_min = Some((copts.dense_samples, overall));
+            if debug {
+                eprintln!("  viol: {viol:?}");
+            }
+            let cap = refine_cap(copts.max_points);
+            for (k, s, v) in viol {
+                changed |= if first_of_homotopy {
+                    // The nodes-only trajectory is far from the final one:
+                    // one point per minimum, the sweep counts do the rest.
+                    plan.fractions[k].len() < cap && plan.add(k, s, 1e-4)
+                } else {
+                    refine_around(&mut plan, k, s, v, copts.tolerance, cap)
+                };
             }
         }
         if !changed {
             info.iterations = iterations;
-            break (tr, info, x);
+            break (tr, info, x, dense_min);
         }
+        // The new plan's rows may all hold at x already (new check points of
+        // an inactive clearance, e.g. from the nodes-only homotopy stage):
+        // then x is still a KKT point (the new rows are inactive, with zero
+        // multipliers) and the re-solve is skipped.
+        let mut next = transcribe(ocp, method, nodes, &plan, true)?;
+        if next.max_violation(&x) <= options.constraint_tolerance {
+            if debug {
+                eprintln!("  new rows hold at x: no re-solve");
+            }
+            info.iterations = iterations;
+            break (next, info, x, dense_min);
+        }
+        pending = Some(next);
         prev = Some((tr, sol));
     };
     let mut tr = tr;
@@ -187,7 +322,13 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
     let trajectory = report::node_trajectory(&tr, &x);
     let dense = report::dense_trajectory(&tr, &x, options.dense_samples.max(1));
     let node_clearance = report::node_clearance(&tr, ocp, &x);
-    let continuous_clearance = report::continuous_clearance(&tr, ocp, &x, copts.dense_samples.max(options.dense_samples).max(1));
+    let samples = copts.dense_samples.max(options.dense_samples).max(1);
+    // The last refinement check already sampled this trajectory on this grid
+    // (and refined its minima below −tolerance by golden section).
+    let continuous_clearance = match dense_min {
+        Some((n, v)) if n == samples => v,
+        _ => report::continuous_clearance(&tr, ocp, &x, samples),
+    };
     let replay = report::replay(&tr, ocp, &x, options.dense_samples.max(1), options.replay_step);
     Ok(Report {
         method,
