@@ -73,10 +73,30 @@ fn check_safe_and_at_goal(file: &str, r: &serde_json::Value) {
 
 #[test]
 fn default_experiment_and_experiment_2_run_safely_to_the_goal() {
-    // One after the other: both pin their controller to the same core.
-    for file in ["data/experiments/default.toml", "data/experiments/exp2.toml"] {
+    // One after the other: all pin their controller to the same core. Also
+    // the default sweep tracked with the planner's LQR gains, and with its
+    // crossing obstacle replayed from a CSV track.
+    for file in [
+        "data/experiments/default.toml",
+        "data/experiments/exp2.toml",
+        "data/experiments/gains.toml",
+        "data/experiments/csv-replay.toml",
+    ] {
         let r = run_experiment(file);
         check_safe_and_at_goal(file, &r);
+        if file.ends_with("gains.toml") {
+            // Every plan carries gains and the controller applies them.
+            assert_eq!(r["controller"]["law"], "planned-gains", "{r:#}");
+            assert_eq!(r["planner"]["gains"], true, "{r:#}");
+            assert!(r["planner"]["gains_us"]["count"].as_u64().unwrap() > 0, "{r:#}");
+            let tracking = r["controller"]["modes"]["tracking"].as_u64().unwrap();
+            let gains = r["controller"]["modes"]["gains"].as_u64().unwrap();
+            let failed = r["planner"]["gains_failed"].as_u64().unwrap();
+            assert!(tracking > 500 && gains > 0 && (gains == tracking || failed > 0), "gains on {gains} of {tracking} tracking ticks: {r:#}");
+        } else {
+            assert_eq!(r["controller"]["law"], "joint", "{r:#}");
+            assert_eq!(r["controller"]["modes"]["gains"], 0, "{r:#}");
+        }
     }
 }
 

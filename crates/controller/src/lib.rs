@@ -31,7 +31,15 @@
 //!    q̈* = J⁺(a − J̇q̇) + (I − J⁺J)(Kp(q_ref − q) + Kd(q̇_ref − q̇)),
 //!    τ = M(q) q̈* + C(q,q̇)q̇ + g(q),
 //!
-//!    where J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ is a damped pseudo-inverse (the thesis's
+//!    or, with the planner's time-varying LQR gains (`Law::PlannedGains`,
+//!    for a horizon that carries them, `HAS_GAINS` and `HAS_TORQUE`),
+//!
+//!    τ = τ_plan(t) + K(t)·[q_ref − q; q̇_ref − q̇],
+//!
+//!    with K interpolated linearly between the nodes' K_k (n × 2n) like τ;
+//!    a horizon without gains is tracked by the joint-space law instead.
+//!
+//!    In the workspace law J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ is a damped pseudo-inverse (the thesis's
 //!    J⁻¹ exists only for n = 2 away from singularities; its printed eq. 5.3
 //!    also mixes up the order of J⁻ᵀ M J⁻¹ and drops the J̇q̇ term, which are
 //!    fixed here). The joint-space term in the null space keeps redundant
@@ -57,6 +65,9 @@ pub enum Law {
     Joint,
     /// Workspace (tip) computed-torque PD, thesis eq. 5.3 (corrected).
     Workspace,
+    /// τ = τ_plan + K(t)·[q_ref − q; q̇_ref − q̇] with the horizon's gains;
+    /// joint-space PD when a horizon carries none.
+    PlannedGains,
 }
 
 impl Law {
@@ -64,6 +75,7 @@ impl Law {
         match s {
             "joint" => Some(Law::Joint),
             "workspace" => Some(Law::Workspace),
+            "planned-gains" => Some(Law::PlannedGains),
             _ => None,
         }
     }
@@ -71,6 +83,15 @@ impl Law {
         match self {
             Law::Joint => "joint",
             Law::Workspace => "workspace",
+            Law::PlannedGains => "planned-gains",
+        }
+    }
+    /// The law an experiment's `[controller] law` selects.
+    pub fn from_scenario(l: horizon_scenario::TrackingLaw) -> Law {
+        match l {
+            horizon_scenario::TrackingLaw::Joint => Law::Joint,
+            horizon_scenario::TrackingLaw::Workspace => Law::Workspace,
+            horizon_scenario::TrackingLaw::PlannedGains => Law::PlannedGains,
         }
     }
 }
@@ -173,6 +194,8 @@ pub struct Counters {
     /// Active plans that ran out of validity while being tracked.
     pub expired: u64,
     pub tracking_ticks: u64,
+    /// Tracking ticks that applied the horizon's feedback gains.
+    pub gains_ticks: u64,
     pub braking_ticks: u64,
     pub holding_ticks: u64,
     pub no_state_ticks: u64,
@@ -195,6 +218,10 @@ pub struct RefPoint {
     pub qd: Joints,
     pub qdd: Joints,
     pub tau: Joints,
+    /// Segment k (t[k] ≤ s ≤ t[k+1]) and the fraction of it at s, for
+    /// interpolating per-node data (gains) like τ.
+    pub seg: usize,
+    pub frac: f64,
 }
 
 /// The controller's output for one tick.
@@ -236,7 +263,7 @@ pub fn interpolate(h: &Horizon, n: usize, s: f64, cursor: &mut usize) -> RefPoin
     let (h00, h10, h01, h11) = (2.0 * x3 - 3.0 * x2 + 1.0, x3 - 2.0 * x2 + x, -2.0 * x3 + 3.0 * x2, x3 - x2);
     let (d00, d10, d01, d11) = (6.0 * x2 - 6.0 * x, 3.0 * x2 - 4.0 * x + 1.0, -6.0 * x2 + 6.0 * x, 3.0 * x2 - 2.0 * x);
     let (s00, s10, s01, s11) = (12.0 * x - 6.0, 6.0 * x - 4.0, -12.0 * x + 6.0, 6.0 * x - 2.0);
-    let mut r = RefPoint::default();
+    let mut r = RefPoint { seg: k, frac: x, ..RefPoint::default() };
     for i in 0..n {
         let (p0, p1) = (h.q[k][i], h.q[k + 1][i]);
         let (m0, m1) = (h.qd[k][i] * dt, h.qd[k + 1][i] * dt);
@@ -319,6 +346,11 @@ impl Controller {
         {
             return Err(Reject::NonFinite);
         }
+        if h.flags & horizon_messages::horizon_flags::HAS_GAINS != 0
+            && !h.gains[..m].iter().all(|g| g[..2 * n * n].iter().all(|x| x.is_finite()))
+        {
+            return Err(Reject::NonFinite);
+        }
         if h.t[..m].windows(2).any(|w| w[1].partial_cmp(&w[0]) != Some(core::cmp::Ordering::Greater)) {
             return Err(Reject::BadNodes);
         }
@@ -346,9 +378,9 @@ impl Controller {
         self.seen_seq = h.header.seq;
         match self.validate(h, q, qd, now_ns) {
             Ok(()) => {
-                // SAFETY: both point to valid, distinct Horizons (the slot is
-                // owned by self, `h` is borrowed immutably).
-                unsafe { core::ptr::copy_nonoverlapping(h as *const Horizon, &mut *self.active as *mut Horizon, 1) };
+                // Only the used rows (and the gains only when present): a few
+                // KiB for a 16-node plan rather than the whole ~150 KiB message.
+                self.active.copy_used_from(h);
                 self.active_expires_ns = self.expiry_ns(h);
                 self.has_active = true;
                 self.cursor = 0;
@@ -384,8 +416,15 @@ impl Controller {
             self.counters.tracking_ticks += 1;
             let s = (now_ns as f64 - self.active.t0_ns as f64) * 1e-9;
             let r = interpolate(&self.active, n, s, &mut self.cursor);
-            let law_bits = if self.cfg.law == Law::Workspace { mode::WORKSPACE } else { 0 };
-            (self.track(&r, q, qd), mode::TRACKING | law_bits, self.active.header.seq)
+            let (tau, law_bits) = if self.uses_gains() {
+                self.counters.gains_ticks += 1;
+                (self.track_gains(&r, q, qd), mode::GAINS)
+            } else if self.cfg.law == Law::Workspace {
+                (self.track(&r, q, qd), mode::WORKSPACE)
+            } else {
+                (self.track(&r, q, qd), 0)
+            };
+            (tau, mode::TRACKING | law_bits, self.active.header.seq)
         } else {
             let (tau, m) = self.brake_or_hold(q, qd);
             (tau, m, 0)
@@ -420,6 +459,31 @@ impl Controller {
         r.qdd
     }
 
+    /// Whether the active plan is tracked with its own gains.
+    fn uses_gains(&self) -> bool {
+        use horizon_messages::horizon_flags::{HAS_GAINS, HAS_TORQUE};
+        self.cfg.law == Law::PlannedGains && self.active.flags & HAS_GAINS != 0 && self.active.flags & HAS_TORQUE != 0
+    }
+
+    /// τ = τ_plan(s) + K(s)·[q_ref − q; q̇_ref − q̇], K linear between nodes.
+    fn track_gains(&self, r: &RefPoint, q: &Joints, qd: &Joints) -> Joints {
+        let n = self.arm.n();
+        let h = &*self.active;
+        let (k, x) = (r.seg, r.frac);
+        let k1 = (k + 1).min((h.nodes as usize).saturating_sub(1));
+        let mut tau = r.tau;
+        for row in 0..n {
+            let mut acc = 0.0;
+            for c in 0..2 * n {
+                let g = h.gain(k, n, row, c) * (1.0 - x) + h.gain(k1, n, row, c) * x;
+                let e = if c < n { r.q[c] - q[c] } else { r.qd[c - n] - qd[c - n] };
+                acc += g * e;
+            }
+            tau[row] += acc;
+        }
+        tau
+    }
+
     fn track(&self, r: &RefPoint, q: &Joints, qd: &Joints) -> Joints {
         let n = self.arm.n();
         let mut e = Joints::zeros();
@@ -430,7 +494,8 @@ impl Controller {
         let m = self.arm.mass_matrix(q);
         let b = self.arm.bias(q, qd);
         let qdd_cmd = match self.cfg.law {
-            Law::Joint => qdd_ref + e,
+            // PlannedGains reaches here only for a horizon without gains.
+            Law::Joint | Law::PlannedGains => qdd_ref + e,
             Law::Workspace => {
                 let j = self.arm.tip_jacobian(q);
                 let jd = self.arm.tip_jacobian_dot(q, qd);
@@ -731,6 +796,78 @@ mod tests {
             assert!((s.q - to).amax() < 0.02, "{law:?}: reached {:?}", &s.q.as_slice()[..2]);
             assert!(c.counters.accepted >= 20, "{:?}", c.counters);
         }
+    }
+
+    /// A 3-node hold plan with hand-made gains: q_ref is exactly the nodes'
+    /// q (q̇ = 0), τ_plan and K are linear between nodes.
+    fn gains_plan(now: u64, flags: u32) -> Box<Horizon> {
+        use horizon_messages::horizon_flags::{HAS_GAINS, HAS_TORQUE};
+        let mut h = Horizon::boxed_zeroed();
+        h.header.seq = 5;
+        h.n = 2;
+        h.nodes = 3;
+        h.status = status::SOLVED;
+        h.flags = flags & (HAS_GAINS | HAS_TORQUE);
+        h.t0_ns = now;
+        let k0 = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0];
+        for k in 0..3 {
+            h.t[k] = 0.1 * k as f64;
+            h.q[k][0] = 0.1;
+            h.q[k][1] = 0.5;
+            h.tau[k][0] = 1.0 + k as f64;
+            h.tau[k][1] = -0.5 * k as f64;
+            for (c, g) in k0.iter().enumerate() {
+                h.gains[k][c] = g * (1.0 + k as f64); // K_k = (k + 1) K_0
+            }
+        }
+        h.q0[0] = 0.1;
+        h.q0[1] = 0.5;
+        h
+    }
+
+    #[test]
+    fn planned_gains_law_applies_the_horizon_gains_exactly() {
+        use horizon_messages::horizon_flags::{HAS_GAINS, HAS_TORQUE};
+        let arm = two_link();
+        let now = 50 * S;
+        let mut c = Controller::new(arm.clone(), ControllerConfig { law: Law::PlannedGains, ..Default::default() });
+        let h = gains_plan(now, HAS_GAINS | HAS_TORQUE);
+        let q = Joints::from_column_slice(&[0.08, 0.52, 0., 0., 0., 0., 0., 0.]);
+        let qd = Joints::from_column_slice(&[0.1, -0.2, 0., 0., 0., 0., 0., 0.]);
+        assert_eq!(c.offer(&h, &q, &qd, now), Ok(()));
+        // Halfway through segment 0: K = 1.5 K_0, τ_plan = (1.5, −0.25);
+        // e = (0.02, −0.02, −0.1, 0.2): K_0 e = (0.48, 0.88).
+        let out = c.tick(&q, &qd, now + 50_000_000);
+        assert_eq!(out.mode, mode::TRACKING | mode::GAINS);
+        assert_eq!(out.horizon_seq, 5);
+        assert!((out.tau[0] - (1.5 + 1.5 * 0.48)).abs() < 1e-9, "{}", out.tau[0]);
+        assert!((out.tau[1] - (-0.25 + 1.5 * 0.88)).abs() < 1e-9, "{}", out.tau[1]);
+        // At node 1 exactly: K = 2 K_0, τ_plan = (2, −0.5).
+        let out = c.tick(&q, &qd, now + 100_000_000);
+        assert!((out.tau[0] - (2.0 + 2.0 * 0.48)).abs() < 1e-9, "{}", out.tau[0]);
+        assert!((out.tau[1] - (-0.5 + 2.0 * 0.88)).abs() < 1e-9, "{}", out.tau[1]);
+        // Saturation still applies: a large error saturates joint 2 at 6 N m.
+        let far = Joints::from_column_slice(&[0.0, 0.4, 0., 0., 0., 0., 0., 0.]);
+        let out = c.tick(&far, &Joints::from_column_slice(&[-1.0, -1.0, 0., 0., 0., 0., 0., 0.]), now + 100_000_000);
+        assert_eq!(out.tau[1], 6.0);
+        assert_ne!(out.mode & mode::SATURATED, 0);
+
+        // Without gains the same horizon is tracked by the joint PD law.
+        let mut pd = Controller::new(arm.clone(), ControllerConfig { law: Law::Joint, ..Default::default() });
+        let mut fb = Controller::new(arm.clone(), ControllerConfig { law: Law::PlannedGains, ..Default::default() });
+        let h = gains_plan(now, HAS_TORQUE);
+        assert_eq!(pd.offer(&h, &q, &qd, now), Ok(()));
+        assert_eq!(fb.offer(&h, &q, &qd, now), Ok(()));
+        let (a, b) = (pd.tick(&q, &qd, now + 50_000_000), fb.tick(&q, &qd, now + 50_000_000));
+        assert_eq!(a, b);
+        assert_eq!(b.mode & mode::GAINS, 0);
+
+        // Non-finite gains are rejected (only when flagged).
+        let mut h = gains_plan(now, HAS_GAINS | HAS_TORQUE);
+        h.gains[2][7] = f64::NAN;
+        assert_eq!(fb.offer(&h, &q, &qd, now), Err(Reject::NonFinite));
+        h.flags = HAS_TORQUE;
+        assert_eq!(fb.offer(&h, &q, &qd, now), Ok(()));
     }
 
     #[test]

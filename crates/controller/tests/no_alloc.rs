@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use horizon_arm::{Arm, ArmState, Ellipse, Integrator, Joints, Limits, Link};
 use horizon_controller::{plan, Controller, ControllerConfig, Law, Reject};
-use horizon_messages::{status, Horizon};
+use horizon_messages::{horizon_flags, mode, status, Horizon};
 
 struct Counting;
 thread_local! {
@@ -59,7 +59,7 @@ fn arm() -> Arm {
 #[test]
 fn control_law_ticks_without_allocating() {
     const MS: u64 = 1_000_000;
-    for law in [Law::Joint, Law::Workspace] {
+    for law in [Law::Joint, Law::Workspace, Law::PlannedGains] {
         let arm = arm();
         let mut c = Controller::new(arm.clone(), ControllerConfig { law, plan_acceleration: true, ..Default::default() });
         let integ = Integrator::new(4);
@@ -70,6 +70,7 @@ fn control_law_ticks_without_allocating() {
         // Setup: every buffer is made here.
         let mut h = Horizon::boxed_zeroed();
         let mut bad = Horizon::boxed_zeroed();
+        let mut modes = 0u32;
         ALLOCS.store(0, Ordering::SeqCst);
         ARMED.with(|a| a.set(true));
         for k in 0..4000u64 {
@@ -77,6 +78,16 @@ fn control_law_ticks_without_allocating() {
             if k % 50 == 0 && k < 1500 {
                 // A valid window of the move.
                 plan::fill_move(&mut h, &arm, k + 1, t0, (now - t0) as f64 * 1e-9, &from, &to, 1.2, 0.6, 16);
+                if law == Law::PlannedGains {
+                    // Feedback gains K = [kp·I, kd·I] on every node.
+                    h.flags |= horizon_flags::HAS_GAINS;
+                    for node in 0..16 {
+                        for r in 0..2 {
+                            h.gains[node][r * 4 + r] = 150.0;
+                            h.gains[node][r * 4 + 2 + r] = 25.0;
+                        }
+                    }
+                }
                 let _ = c.offer(&h, &s.q, &s.qd, now);
             }
             if k % 50 == 25 {
@@ -92,6 +103,7 @@ fn control_law_ticks_without_allocating() {
                 let _ = c.offer(&bad, &s.q, &s.qd, now);
             }
             let out = c.tick(&s.q, &s.qd, now);
+            modes |= out.mode;
             s = integ.step(&arm, &s, &out.tau, 1e-3);
         }
         let _ = c.no_state(Some(&s.q));
@@ -103,5 +115,6 @@ fn control_law_ticks_without_allocating() {
             assert!(k.rejected(r) > 0, "{law:?} {r:?}: {k:?}");
         }
         assert!(k.tracking_ticks > 0 && k.holding_ticks > 0, "{k:?}");
+        assert_eq!(modes & mode::GAINS != 0, law == Law::PlannedGains, "{law:?}: gains law applied iff selected");
     }
 }

@@ -34,7 +34,7 @@
 //!   [`ObstacleSet`]) are built on the stack and moved in with
 //!   `publisher.loan_uninit()?.write_payload(msg).send()?` — the move is a
 //!   memcpy straight into the shared-memory slot;
-//! * the [`Horizon`] (25 816 bytes) is never built on the stack: [`loan_horizon`]
+//! * the [`Horizon`] (156 888 bytes, with its feedback gains) is never built on the stack: [`loan_horizon`]
 //!   loans an uninitialised sample, zeroes it in place (all-zero is a valid
 //!   `Horizon`) and hands out `&mut Horizon` to fill before `send()`.
 //!
@@ -68,6 +68,9 @@ pub const MAX_JOINTS: usize = 8;
 pub const MAX_OBSTACLES: usize = 16;
 /// Maximum number of nodes in a [`Horizon`].
 pub const MAX_NODES: usize = 128;
+/// Capacity of one node's feedback gain matrix in a [`Horizon`]: an
+/// n × 2n matrix for n ≤ [`MAX_JOINTS`] (row-major, the first n·2n entries used).
+pub const MAX_GAINS: usize = 2 * MAX_JOINTS * MAX_JOINTS;
 
 /// The service type every horizon process uses (inter-process, shared memory).
 pub type Ipc = ipc::Service;
@@ -141,6 +144,8 @@ pub mod mode {
     pub const NO_STATE: u32 = 16;
     /// Workspace (tip) computed-torque law rather than joint space.
     pub const WORKSPACE: u32 = 32;
+    /// The planner's feedback gains were applied (τ = τ_plan + K·e), not PD.
+    pub const GAINS: u32 = 64;
 }
 
 /// The controller's torque output.
@@ -215,8 +220,12 @@ pub mod status {
 
 /// Flag bits of a [`Horizon`].
 pub mod horizon_flags {
-    /// The planner also sent time-varying feedback gains (reserved: this
-    /// layout carries none yet; the controller uses its own PD gains).
+    /// The planner also sent time-varying feedback gains ([`Horizon::gains`]):
+    /// per node an n × 2n matrix K_k, row-major, acting on the error
+    /// [q_ref − q; q̇_ref − q̇] (τ = τ_ref + K·e). Without this bit the gains
+    /// are meaningless (zero) and a controller uses its own PD law.
+    ///
+    /// [`Horizon::gains`]: crate::Horizon::gains
     pub const HAS_GAINS: u32 = 1;
     /// The node torques are a valid feed-forward (dynamically consistent).
     pub const HAS_TORQUE: u32 = 2;
@@ -258,9 +267,49 @@ pub struct Horizon {
     pub q: [[f64; MAX_JOINTS]; MAX_NODES],
     pub qd: [[f64; MAX_JOINTS]; MAX_NODES],
     pub tau: [[f64; MAX_JOINTS]; MAX_NODES],
+    /// Feedback gains per node (valid with [`horizon_flags::HAS_GAINS`]):
+    /// `gains[k][r * 2n + c]` is row r (joint torque r), column c of the
+    /// n × 2n matrix K_k; columns 0..n act on q_ref − q, n..2n on q̇_ref − q̇
+    /// (N m/rad, N m s/rad). Entries past n·2n are zero.
+    pub gains: [[f64; MAX_GAINS]; MAX_NODES],
 }
 
 impl Horizon {
+    /// Entry (row `r`, column `c`) of node `k`'s gain matrix for `n` joints.
+    #[inline]
+    pub fn gain(&self, k: usize, n: usize, r: usize, c: usize) -> f64 {
+        self.gains[k][r * 2 * n + c]
+    }
+    /// Copies `src` into `self` without touching the unused tail of the node
+    /// arrays: the fixed fields, then rows `..nodes` of `t`, `q`, `qd`, `tau`,
+    /// and of `gains` only if `src` has [`horizon_flags::HAS_GAINS`]. Rows past
+    /// `nodes` keep whatever they held (every reader stops at `nodes`). The
+    /// whole message is ~150 KiB, so this keeps the controller's copy of a
+    /// 16-node plan to a few KiB. No allocation.
+    pub fn copy_used_from(&mut self, src: &Horizon) {
+        let m = (src.nodes as usize).min(MAX_NODES);
+        self.header = src.header;
+        self.n = src.n;
+        self.nodes = src.nodes;
+        self.status = src.status;
+        self.flags = src.flags;
+        self.state_seq = src.state_seq;
+        self.obstacle_seq = src.obstacle_seq;
+        self.t0_ns = src.t0_ns;
+        self.valid_until_ns = src.valid_until_ns;
+        self.solve_ns = src.solve_ns;
+        self.iterations = src.iterations;
+        self._pad = src._pad;
+        self.q0 = src.q0;
+        self.qd0 = src.qd0;
+        self.t[..m].copy_from_slice(&src.t[..m]);
+        self.q[..m].copy_from_slice(&src.q[..m]);
+        self.qd[..m].copy_from_slice(&src.qd[..m]);
+        self.tau[..m].copy_from_slice(&src.tau[..m]);
+        if src.flags & horizon_flags::HAS_GAINS != 0 {
+            self.gains[..m].copy_from_slice(&src.gains[..m]);
+        }
+    }
     /// An all-zero horizon (status UNSOLVED, no nodes), boxed: ~25 KiB is too
     /// big to pass around on the stack. Setup-time only (it allocates).
     pub fn boxed_zeroed() -> Box<Horizon> {
@@ -605,8 +654,11 @@ mod tests {
         assert_eq!(offset_of!(Horizon, q0), 88);
         assert_eq!(offset_of!(Horizon, t), 88 + 128);
         assert_eq!(offset_of!(Horizon, q), 88 + 128 + 8 * MAX_NODES);
-        assert_eq!(size_of::<Horizon>(), 88 + 128 + 8 * MAX_NODES + 3 * 64 * MAX_NODES);
-        assert_eq!(size_of::<Horizon>(), 25_816);
+        assert_eq!(offset_of!(Horizon, gains), 88 + 128 + 8 * MAX_NODES + 3 * 64 * MAX_NODES);
+        assert_eq!(offset_of!(Horizon, gains), 25_816);
+        assert_eq!(MAX_GAINS, 128);
+        assert_eq!(size_of::<Horizon>(), 25_816 + 8 * MAX_GAINS * MAX_NODES);
+        assert_eq!(size_of::<Horizon>(), 156_888);
         assert_eq!(size_of::<JointState>(), 240);
         assert_eq!(size_of::<TorqueCommand>(), 120);
         assert_eq!(size_of::<ObstacleSet>(), 680);
@@ -630,6 +682,37 @@ mod tests {
         let h = Horizon::boxed_zeroed();
         assert!(!status::is_success(h.status));
         assert_eq!(h.nodes, 0);
+    }
+
+    #[test]
+    fn copy_used_from_copies_the_used_rows_and_gains_only_when_flagged() {
+        let mut src = Horizon::boxed_zeroed();
+        src.header.seq = 7;
+        src.n = 2;
+        src.nodes = 3;
+        src.status = status::SOLVED;
+        src.flags = horizon_flags::HAS_TORQUE | horizon_flags::HAS_GAINS;
+        for k in 0..4 {
+            src.t[k] = k as f64;
+            src.q[k][1] = 10.0 + k as f64;
+            src.tau[k][0] = 20.0 + k as f64;
+            src.gains[k][3] = 30.0 + k as f64;
+        }
+        let mut dst = Horizon::boxed_zeroed();
+        dst.copy_used_from(&src);
+        assert_eq!((dst.header.seq, dst.n, dst.nodes, dst.flags), (7, 2, 3, src.flags));
+        assert_eq!(dst.q[2][1], 12.0);
+        assert_eq!(dst.tau[2][0], 22.0);
+        assert_eq!(dst.gains[2][3], 32.0);
+        assert_eq!(dst.gain(2, 2, 0, 3), 32.0);
+        assert_eq!(dst.q[3][1], 0.0, "rows past `nodes` are not copied");
+        assert_eq!(dst.gains[3][3], 0.0);
+        // Without HAS_GAINS the gains are not copied.
+        src.flags = horizon_flags::HAS_TORQUE;
+        src.gains[0][0] = 99.0;
+        dst.copy_used_from(&src);
+        assert_eq!(dst.gains[0][0], 0.0);
+        assert_eq!(dst.flags, horizon_flags::HAS_TORQUE);
     }
 
     #[test]

@@ -7,8 +7,11 @@
 //! same obstacles at the very same time without talking to each other.
 //!
 //! Motions:
-//! * [`Motion::Path`]: the experiment file's obstacles — static, or
-//!   piecewise-linear waypoints (`horizon_scenario::MovingObstacle::position`);
+//! * [`Motion::Path`]: the experiment file's obstacles — static,
+//!   piecewise-linear waypoints (`horizon_scenario::MovingObstacle::position`),
+//!   or a CSV replay (`csv = "FILE"`, rows t, x, y[, radius], read and checked
+//!   by `horizon_scenario` at load time and turned into the same waypoints:
+//!   linear between rows, the last row held);
 //! * [`Motion::Circle`]: uniform motion on a circle (`circle:` spec);
 //! * [`Motion::Walk`]: a seeded random walk. Its knots are drawn once at
 //!   setup from the seed (so every process that is given the same seed gets
@@ -338,6 +341,26 @@ mod tests {
             count += 1;
         }
         assert!(count >= 1, "no experiment files in {}", dir.display());
+    }
+
+    #[test]
+    fn csv_replay_is_published_with_its_positions_and_velocities() {
+        let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/experiments/csv-replay.toml");
+        let s = experiment::load(file.to_str().unwrap()).unwrap();
+        let script = ObstacleScript::from_scenario(&s);
+        // Rows 0.1 s apart (data/obstacles/crossing.csv): halfway between
+        // rows 1 and 2 the position is their mean, the velocity their slope.
+        let m = &s.obstacles[0];
+        let (p1, p2) = (m.path[1].1, m.path[2].1);
+        let set = script.set_at(0.15, Header::default());
+        let o = set.obstacles[0];
+        assert!((Point::new(o.x, o.y) - (p1 + p2) / 2.0).norm() < 1e-12, "{o:?}");
+        let v = (p2 - p1) / 0.1;
+        assert!((Point::new(o.vx, o.vy) - v).norm() < 1e-6, "{o:?} vs {v:?}");
+        assert_eq!(o.radius, 0.02);
+        // After the last row (t = 3 s): held, at rest.
+        let o = script.set_at(4.0, Header::default()).obstacles[0];
+        assert_eq!((o.x, o.y, o.vx, o.vy), (0.47, -0.6, 0.0, 0.0));
     }
 
     #[test]

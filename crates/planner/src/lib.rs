@@ -24,13 +24,20 @@
 //!   in the solver's elastic mode and marks the plan as an escape plan
 //!   (least-violating motion) rather than giving up.
 //!
+//! * **Feedback gains** ([`TvLqr`], module `gains`): time-varying LQR gains
+//!   along a plan (linearised exact dynamics, sub-step discretisation,
+//!   backward Riccati), computed after the solve for the controller's
+//!   `planned-gains` law; allocation-free after setup.
+//!
 //! This crate does no I/O: the planner service wraps it with iceoryx2 ports,
 //! and the tests drive it on simulated time.
 
+mod gains;
 mod plan;
 mod prediction;
 mod receding;
 
+pub use gains::{GainsError, TvLqr};
 pub use plan::{Plan, PlanOutcome, PlanStats};
 pub use prediction::{is_stale, ObstacleEstimate};
 pub use receding::{PlannerError, PlannerSettings, RecedingHorizon};

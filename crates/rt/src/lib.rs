@@ -666,6 +666,7 @@ mod tests {
 /// Command-line arguments every service takes (flatten into a clap parser).
 pub mod cli {
     use super::*;
+    use horizon_messages as msg;
 
     #[derive(clap::Args, Debug, Clone)]
     pub struct CommonArgs {
@@ -733,5 +734,89 @@ pub mod cli {
     pub fn fail(service: &str, msg: impl std::fmt::Display) -> ! {
         eprintln!("horizon-{service}: {msg}");
         std::process::exit(2)
+    }
+
+    /// The first line of every service `main`: takes the start stamp (for the
+    /// default epoch) and installs the SIGINT/SIGTERM handler, before the
+    /// arguments are parsed.
+    pub fn begin() -> u64 {
+        let start_ns = monotonic_ns();
+        shutdown::install();
+        start_ns
+    }
+
+    /// What every service sets up from its [`CommonArgs`] before it touches
+    /// shared memory: the run's service names, the overrun policy and the
+    /// loaded experiment. Every failure exits through [`fail`] with a message
+    /// naming the option or the file (and, for an experiment file, the key).
+    pub struct Setup<E> {
+        pub service: &'static str,
+        pub start_ns: u64,
+        pub names: msg::ServiceNames,
+        pub policy: OverrunPolicy,
+        pub experiment: E,
+    }
+
+    /// [`Setup`] for `service` (e.g. `"plant"`): checks `--run-id` and
+    /// `--overrun` and loads `--experiment` with `load` (the services pass
+    /// `horizon_obstacles::experiment::load`, which knows the built-ins).
+    pub fn setup<E, X: std::fmt::Display>(
+        service: &'static str,
+        common: &CommonArgs,
+        start_ns: u64,
+        load: impl FnOnce(&str) -> Result<E, X>,
+    ) -> Setup<E> {
+        let policy = common.policy().unwrap_or_else(|e| fail(service, e));
+        let names = msg::ServiceNames::new(&common.run_id).unwrap_or_else(|e| fail(service, e));
+        let experiment = load(&common.experiment).unwrap_or_else(|e| fail(service, e));
+        Setup { service, start_ns, names, policy, experiment }
+    }
+
+    impl<E> Setup<E> {
+        /// Exits with a setup error of this service.
+        pub fn fail(&self, m: impl std::fmt::Display) -> ! {
+            fail(self.service, m)
+        }
+        /// Creates this process's iceoryx2 node (the first touch of shared memory).
+        pub fn connect(&self) -> Ports {
+            Ports::new(self.service, &self.names)
+        }
+    }
+
+    /// A service's iceoryx2 node, and opening its ports on the run's services
+    /// with [`msg::Qos::LATEST_VALUE`] (exits through [`fail`] on any error).
+    /// Keep the returned service factories alive as long as their ports; drop
+    /// ports, then factories, then this.
+    pub struct Ports {
+        pub service: &'static str,
+        pub names: msg::ServiceNames,
+        pub node: msg::iceoryx2::node::Node<msg::Ipc>,
+    }
+
+    /// The factory of an opened publish-subscribe service of message `M`.
+    pub type Factory<M> = msg::iceoryx2::service::port_factory::publish_subscribe::PortFactory<msg::Ipc, M, ()>;
+
+    impl Ports {
+        /// The node `<service>@<run id>` (see [`msg::node`]).
+        pub fn new(service: &'static str, names: &msg::ServiceNames) -> Ports {
+            let node = msg::node(service, names).unwrap_or_else(|e| fail(service, e));
+            Ports { service, names: names.clone(), node }
+        }
+        /// Opens (or creates) the service of `M`.
+        pub fn open<M: msg::Message>(&self) -> Factory<M> {
+            msg::open_service::<M>(&self.node, &self.names, msg::Qos::LATEST_VALUE).unwrap_or_else(|e| fail(self.service, e))
+        }
+        /// Opens the service of `M` and a publisher on it.
+        pub fn publisher<M: msg::Message>(&self) -> (Factory<M>, msg::iceoryx2::port::publisher::Publisher<msg::Ipc, M, ()>) {
+            let svc = self.open::<M>();
+            let port = msg::publisher(&svc).unwrap_or_else(|e| fail(self.service, e));
+            (svc, port)
+        }
+        /// Opens the service of `M` and a subscriber on it.
+        pub fn subscriber<M: msg::Message>(&self) -> (Factory<M>, msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, M, ()>) {
+            let svc = self.open::<M>();
+            let port = msg::subscriber(&svc, msg::Qos::LATEST_VALUE).unwrap_or_else(|e| fail(self.service, e));
+            (svc, port)
+        }
     }
 }

@@ -3,7 +3,8 @@
 //! * [`load`] / [`load_full`]: a scenario or experiment TOML file (DESIGN.md §5)
 //!   → a validated [`Scenario`]; [`load_arm`]: an arm file → [`horizon_arm::Arm`].
 //!   Unknown keys are errors; every [`LoadError`] names the file, the key
-//!   path and what was expected.
+//!   path and what was expected. An obstacle's `csv = "FILE"` replays its
+//!   motion from a CSV file ([`csv`]), read and checked at load time.
 //! * [`precheck`]: impossible problems (start in collision, goal out of reach,
 //!   boundary conditions outside the limits, …) as [`PrecheckError`]s, before
 //!   any solve.
@@ -15,6 +16,7 @@
 //! }
 //! # Ok::<(), horizon_scenario::LoadError>(())
 //! ```
+pub mod csv;
 pub mod error;
 pub mod load;
 pub mod precheck;

@@ -479,7 +479,23 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
     let mut obstacles = Vec::with_capacity(raw.obstacle.len());
     for (i, o) in raw.obstacle.iter().enumerate() {
         let key = |s: &str| format!("obstacle[{i}].{s}");
-        let at = c.point(&key("at"), &o.at)?;
+        if let Some(csv) = &o.csv {
+            for (given, name) in [(o.at.is_some(), "at"), (!o.path.is_empty(), "path")] {
+                if given {
+                    return c.err(
+                        key(name),
+                        format!("unexpected; obstacle[{i}].csv replays the whole motion, so give either `csv` or `at`/`path`, not both"),
+                    );
+                }
+            }
+            let radius = o.radius.map(|r| c.non_negative(&key("radius"), r)).transpose()?;
+            obstacles.push(crate::csv::load_obstacle(file, &key("csv"), csv, radius)?);
+            continue;
+        }
+        let Some(at_raw) = &o.at else {
+            return c.err(key("at"), "missing; an obstacle needs `at` = [x, y] (or a `csv` file of t, x, y rows)");
+        };
+        let at = c.point(&key("at"), at_raw)?;
         let radius = c.non_negative(&key("radius"), o.radius.unwrap_or(0.0))?;
         let mut path = Vec::with_capacity(o.path.len());
         let mut t_prev: Option<f64> = None;
@@ -585,6 +601,7 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
                 prediction,
                 control,
                 nodes,
+                controller: controller_section(&c, raw.controller.as_ref())?,
             })
         }
     };
@@ -594,6 +611,12 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
             duration: c.positive("run.duration", r.duration)?,
         }),
     };
+    if raw.controller.is_some() && rhc.is_none() {
+        return c.err(
+            "controller",
+            "unexpected; [controller] belongs to an experiment file (one with [rhc] and [run])",
+        );
+    }
     match (&rhc, &run) {
         (Some(_), None) => {
             return c.err(
@@ -622,6 +645,40 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
         arm_name,
         arm_file,
     })
+}
+
+/// `[controller]` → validated settings (defaults for what is absent).
+fn controller_section(c: &Check, raw: Option<&RawController>) -> R<ControllerSection> {
+    let mut out = ControllerSection::default();
+    let Some(raw) = raw else { return Ok(out) };
+    if let Some(l) = &raw.law {
+        out.law = match TrackingLaw::from_name(l) {
+            Some(l) => l,
+            None => {
+                let names: Vec<String> = TrackingLaw::ALL.iter().map(|l| format!("\"{}\"", l.name())).collect();
+                return c.err("controller.law", format!("expected one of {}, got {l:?}", names.join(", ")));
+            }
+        };
+    }
+    if let Some(x) = raw.lqr_q {
+        out.lqr.q = c.non_negative("controller.lqr_q", x)?;
+    }
+    if let Some(x) = raw.lqr_qd {
+        out.lqr.qd = c.non_negative("controller.lqr_qd", x)?;
+    }
+    if out.lqr.q == 0.0 && out.lqr.qd == 0.0 {
+        return c.err("controller.lqr_q", "expected lqr_q or lqr_qd > 0 (both 0: no feedback at all)");
+    }
+    if let Some(x) = raw.lqr_r {
+        out.lqr.r = c.positive("controller.lqr_r", x)?;
+    }
+    if let Some(x) = raw.lqr_step {
+        if !(x.is_finite() && x > 0.0 && x <= 0.1) {
+            return c.err("controller.lqr_step", format!("expected a step in (0, 0.1] s, got {}", fmt_num(x)));
+        }
+        out.lqr.step = x;
+    }
+    Ok(out)
 }
 
 /// `a/b/../c` → `a/c` (lexically; for readable messages).

@@ -16,6 +16,7 @@ pub(crate) struct RawScenario {
     pub solver: Option<RawSolver>,
     pub rhc: Option<RawRhc>,
     pub run: Option<RawRun>,
+    pub controller: Option<RawController>,
 }
 
 /// `arm = "path.toml"` or an inline `[arm]` table.
@@ -85,10 +86,13 @@ pub(crate) struct RawReference {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawObstacle {
-    pub at: Vec<f64>,
+    /// Required unless `csv` is given.
+    pub at: Option<Vec<f64>>,
     pub radius: Option<f64>,
     #[serde(default)]
     pub path: Vec<Vec<f64>>,
+    /// A CSV file (t, x, y[, radius]) replaying the obstacle's motion.
+    pub csv: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -108,6 +112,16 @@ pub(crate) struct RawRhc {
     pub prediction: f64,
     pub control: f64,
     pub nodes: usize,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawController {
+    pub law: Option<String>,
+    pub lqr_q: Option<f64>,
+    pub lqr_qd: Option<f64>,
+    pub lqr_r: Option<f64>,
+    pub lqr_step: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -155,6 +155,67 @@ pub struct Rhc {
     /// Control horizon (s): how long a plan stays valid at the controller.
     pub control: f64,
     pub nodes: usize,
+    /// The experiment's `[controller]` table (defaults when absent). Kept
+    /// here because it exists only in experiment files, which have `[rhc]`.
+    pub controller: ControllerSection,
+}
+
+/// `[controller] law`: how the controller tracks a plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum TrackingLaw {
+    /// Joint-space computed-torque PD (the default).
+    #[default]
+    Joint,
+    /// Workspace (tip) computed-torque PD, thesis eq. 5.3 (corrected).
+    Workspace,
+    /// τ = τ_plan(t) + K(t)·[q_ref − q; q̇_ref − q̇] with the planner's
+    /// time-varying LQR gains (the planner computes them only with this law);
+    /// joint PD for a horizon without gains.
+    PlannedGains,
+}
+
+impl TrackingLaw {
+    pub const ALL: [TrackingLaw; 3] = [TrackingLaw::Joint, TrackingLaw::Workspace, TrackingLaw::PlannedGains];
+    /// The name used in files and on the command line.
+    pub fn name(&self) -> &'static str {
+        match self {
+            TrackingLaw::Joint => "joint",
+            TrackingLaw::Workspace => "workspace",
+            TrackingLaw::PlannedGains => "planned-gains",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<TrackingLaw> {
+        TrackingLaw::ALL.into_iter().find(|l| l.name() == s)
+    }
+}
+
+/// Weights of the planner's time-varying LQR (`[controller] lqr_*`), used
+/// with [`TrackingLaw::PlannedGains`]: Q = diag(q·I, qd·I) on the state error
+/// (q in rad, q̇ in rad/s), R = r·I on the torque (N m); the Riccati recursion
+/// runs on sub-steps of at most `step` seconds between the plan's nodes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LqrWeights {
+    /// Weight on joint position error (per rad²). Default 1e4.
+    pub q: f64,
+    /// Weight on joint velocity error (per (rad/s)²). Default 10.
+    pub qd: f64,
+    /// Weight on torque (per (N m)²). Default 1.
+    pub r: f64,
+    /// Longest discretisation step of the Riccati recursion (s). Default 0.002.
+    pub step: f64,
+}
+
+impl Default for LqrWeights {
+    fn default() -> Self {
+        LqrWeights { q: 1e4, qd: 10.0, r: 1.0, step: 0.002 }
+    }
+}
+
+/// `[controller]`: the tracking law and the LQR weights of an experiment.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct ControllerSection {
+    pub law: TrackingLaw,
+    pub lqr: LqrWeights,
 }
 
 /// `[run]`: how long an experiment runs.

@@ -29,7 +29,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use clap::Parser;
 use horizon_arm::Joints;
 use horizon_controller::{Controller, ControllerConfig, Law, Reject};
-use horizon_messages::{self as msg, Header, Horizon, JointState, Qos, ServiceNames, TorqueCommand};
+use horizon_messages::{self as msg, Header, Horizon, JointState, TorqueCommand};
 use horizon_obstacles::experiment;
 use horizon_rt::{cli, first_deadline_on_grid, floor_loop, monotonic_ns, shutdown, DeadlineLoop, Latency, US};
 use serde_json::{json, Map, Value};
@@ -85,9 +85,12 @@ struct Args {
     /// Tick period (µs).
     #[arg(long, default_value_t = 1000)]
     period_us: u64,
-    /// Tracking law: joint | workspace (thesis eq. 5.3).
-    #[arg(long, default_value = "joint")]
-    law: String,
+    /// Tracking law: joint | workspace (thesis eq. 5.3) | planned-gains (the
+    /// planner's time-varying LQR gains, τ = τ_plan + K·e; joint PD for a
+    /// horizon without gains). Default: the experiment's `[controller] law`,
+    /// else joint.
+    #[arg(long)]
+    law: Option<String>,
     /// Joint-space PD gains (1/s², 1/s).
     #[arg(long, default_value_t = 400.0)]
     kp: f64,
@@ -133,14 +136,16 @@ fn fail(m: String) -> ! {
 }
 
 fn main() {
-    let start_ns = monotonic_ns();
-    shutdown::install();
+    let start_ns = cli::begin();
     let args = Args::parse();
     let c = &args.common;
-    let policy = c.policy().unwrap_or_else(|e| fail(e));
-    let names = ServiceNames::new(&c.run_id).unwrap_or_else(|e| fail(e.to_string()));
-    let scenario = experiment::load(&c.experiment).unwrap_or_else(|e| fail(e));
-    let law = Law::from_name(&args.law).unwrap_or_else(|| fail(format!("--law: expected joint or workspace, got {:?}", args.law)));
+    let setup = cli::setup("controller", c, start_ns, experiment::load);
+    let (policy, scenario) = (setup.policy, &setup.experiment);
+    let law = match &args.law {
+        Some(name) => Law::from_name(name)
+            .unwrap_or_else(|| fail(format!("--law: expected joint, workspace or planned-gains, got {name:?}"))),
+        None => Law::from_scenario(scenario.rhc.map(|r| r.controller.law).unwrap_or_default()),
+    };
     let arm = scenario.arm.clone();
     let n = arm.n();
     let validity_s = args.validity_ms.map(|m| m * 1e-3).or(scenario.rhc.map(|r| r.control)).unwrap_or(0.3);
@@ -166,13 +171,10 @@ fn main() {
     let phase_us = args.phase_us.unwrap_or(if poll_schedule { 0 } else { 250 });
     let state_wait_ns = (args.state_wait_us * US).min(period_ns / 2);
 
-    let node = msg::node("controller", &names).unwrap_or_else(|e| fail(e.to_string()));
-    let state_svc = msg::open_service::<JointState>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
-    let horizon_svc = msg::open_service::<Horizon>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
-    let torque_svc = msg::open_service::<TorqueCommand>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
-    let state_sub = msg::subscriber(&state_svc, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
-    let horizon_sub = msg::subscriber(&horizon_svc, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
-    let torque_pub = msg::publisher(&torque_svc).unwrap_or_else(|e| fail(e.to_string()));
+    let ports = setup.connect();
+    let (state_svc, state_sub) = ports.subscriber::<JointState>();
+    let (horizon_svc, horizon_sub) = ports.subscriber::<Horizon>();
+    let (torque_svc, torque_pub) = ports.publisher::<TorqueCommand>();
 
     let report = horizon_rt::apply(&c.rt_config());
     let floor = if args.floor_ticks > 0 { Some(floor_loop(period_ns, c.spin_us * US, args.floor_ticks)) } else { None };
@@ -329,6 +331,7 @@ fn main() {
         },
         "modes": {
             "tracking": k.tracking_ticks,
+            "gains": k.gains_ticks,
             "braking": k.braking_ticks,
             "holding": k.holding_ticks,
             "no_state": k.no_state_ticks,
@@ -358,6 +361,6 @@ fn main() {
     drop(torque_svc);
     drop(horizon_svc);
     drop(state_svc);
-    drop(node);
+    drop(ports);
     cli::emit_summary("controller", c.out.as_deref(), &summary);
 }

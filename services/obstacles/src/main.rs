@@ -8,7 +8,7 @@
 //! the run or on SIGINT/SIGTERM it prints one JSON line of counters.
 
 use clap::Parser;
-use horizon_messages::{self as msg, Header, ObstacleSet, Qos, ServiceNames};
+use horizon_messages::{self as msg, Header, ObstacleSet};
 use horizon_obstacles::{experiment, ObstacleScript};
 use horizon_rt::{cli, first_deadline_on_grid, monotonic_ns, shutdown, DeadlineLoop, US};
 use serde_json::json;
@@ -33,14 +33,12 @@ fn fail(m: String) -> ! {
 }
 
 fn main() {
-    let start_ns = monotonic_ns();
-    shutdown::install();
+    let start_ns = cli::begin();
     let args = Args::parse();
     let c = &args.common;
-    let policy = c.policy().unwrap_or_else(|e| fail(e));
-    let names = ServiceNames::new(&c.run_id).unwrap_or_else(|e| fail(e.to_string()));
-    let scenario = experiment::load(&c.experiment).unwrap_or_else(|e| fail(e));
-    let mut script = ObstacleScript::from_scenario(&scenario);
+    let setup = cli::setup("obstacles", c, start_ns, experiment::load);
+    let (policy, scenario) = (setup.policy, &setup.experiment);
+    let mut script = ObstacleScript::from_scenario(scenario);
     for spec in &args.obstacles {
         script.add_spec(spec).unwrap_or_else(|e| fail(e.to_string()));
     }
@@ -50,9 +48,8 @@ fn main() {
     let duration = c.run_duration(scenario.run.map(|r| r.duration), scenario.task.duration + 1.0);
     let period_ns = (1e9 / args.rate) as u64;
 
-    let node = msg::node("obstacles", &names).unwrap_or_else(|e| fail(e.to_string()));
-    let svc = msg::open_service::<ObstacleSet>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
-    let publ = msg::publisher(&svc).unwrap_or_else(|e| fail(e.to_string()));
+    let ports = setup.connect();
+    let (svc, publ) = ports.publisher::<ObstacleSet>();
     let report = horizon_rt::apply(&c.rt_config());
     let epoch = c.epoch(start_ns);
     let end_ns = epoch + (duration * 1e9) as u64;
@@ -96,6 +93,6 @@ fn main() {
     }
     drop(publ);
     drop(svc);
-    drop(node);
+    drop(ports);
     cli::emit_summary("obstacles", c.out.as_deref(), &summary);
 }

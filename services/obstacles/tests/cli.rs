@@ -2,27 +2,9 @@
 //! touching shared memory. (Its behaviour with real iceoryx2 peers is tested in
 //! services/controller/tests/processes.rs and through `horizon run`, which
 //! need this binary built: having a test here makes `cargo test --workspace`
-//! build it.)
+//! build it.) The tests are shared with the other services:
+//! services/common/cli_tests.rs.
 
-use std::process::Command;
+include!("../../common/cli_tests.rs");
 
-#[test]
-fn help_names_the_common_options() {
-    let out = Command::new(env!("CARGO_BIN_EXE_horizon-obstacles")).arg("--help").output().unwrap();
-    assert!(out.status.success());
-    let text = String::from_utf8_lossy(&out.stdout);
-    for opt in ["--experiment", "--run-id", "--epoch-ns", "--duration", "--core", "--priority", "--out"] {
-        assert!(text.contains(opt), "--help does not mention {opt}");
-    }
-}
-
-#[test]
-fn a_missing_experiment_is_a_clear_error() {
-    let out = Command::new(env!("CARGO_BIN_EXE_horizon-obstacles"))
-        .args(["--experiment", "/nonexistent/exp.toml", "--run-id", "obstacles-cli-test"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("exp.toml"), "stderr: {err}");
-}
+service_cli_tests!(env!("CARGO_BIN_EXE_horizon-obstacles"), "obstacles-cli-test", []);

@@ -6,6 +6,12 @@
 //! previous horizon, and publishes a [`Horizon`] stamped with the state and
 //! obstacle sequence numbers it was planned from.
 //!
+//! Feedback gains: with `[controller] law = "planned-gains"` in the experiment
+//! (or `--gains`), each plan also gets time-varying LQR gains
+//! ([`horizon_planner::TvLqr`]), computed after the solve into preallocated
+//! buffers and sent with `HAS_GAINS`; their wall time is `gains_us` in the
+//! summary (not part of `solve_us`). A plan whose gains fail is sent without.
+//!
 //! Preemption: a watcher thread (its own iceoryx2 node) follows the obstacle
 //! topic every millisecond; when the newest set makes the solve in flight
 //! stale ([`horizon_planner::is_stale`]), it raises the solver's cancellation
@@ -17,10 +23,11 @@ use std::time::Duration;
 
 use clap::Parser;
 use horizon_arm::{ArmState, Joints, Point};
-use horizon_messages::{self as msg, status, Header, Horizon, JointState, ObstacleSet, Qos, ServiceNames};
+use horizon_messages::{self as msg, status, Header, Horizon, JointState, ObstacleSet, ServiceNames};
 use horizon_nlp::Status;
 use horizon_obstacles::experiment;
-use horizon_planner::{is_stale, ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon};
+use horizon_planner::{is_stale, ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr};
+use horizon_scenario::TrackingLaw;
 use horizon_rt::{cli, monotonic_ns, shutdown, Latency};
 use serde_json::json;
 
@@ -38,6 +45,11 @@ struct Args {
     /// Obstacle change (m) that makes a solve in flight stale.
     #[arg(long, default_value_t = 0.01)]
     preempt_m: f64,
+    /// Also compute time-varying LQR feedback gains for every plan (weights:
+    /// the experiment's `[controller] lqr_q`, `lqr_qd`, `lqr_r`, `lqr_step`).
+    /// On by default when the experiment's `[controller] law` is `planned-gains`.
+    #[arg(long)]
+    gains: bool,
 }
 
 fn fail(m: impl std::fmt::Display) -> ! {
@@ -78,9 +90,8 @@ struct Shared {
 }
 
 fn watcher(shared: Arc<Shared>, names: ServiceNames, prediction: f64, preempt_m: f64) {
-    let node = msg::node("planner-watch", &names).unwrap_or_else(|e| fail(e));
-    let svc = msg::open_service::<ObstacleSet>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e));
-    let sub = msg::subscriber(&svc, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e));
+    let ports = cli::Ports::new("planner-watch", &names);
+    let (_svc, sub) = ports.subscriber::<ObstacleSet>();
     while !shared.stop.load(Ordering::Relaxed) && !shutdown::requested() {
         let (s, _) = msg::drain_latest(&sub);
         if let Some(s) = s {
@@ -98,7 +109,8 @@ fn watcher(shared: Arc<Shared>, names: ServiceNames, prediction: f64, preempt_m:
     }
 }
 
-fn publish(publ: &msg::iceoryx2::port::publisher::Publisher<msg::Ipc, Horizon, ()>, plan: &Plan, epoch: u64, control: f64, seq: u64, state: &JointState, obstacle_seq: u64) -> bool {
+#[allow(clippy::too_many_arguments)]
+fn publish(publ: &msg::iceoryx2::port::publisher::Publisher<msg::Ipc, Horizon, ()>, plan: &Plan, gains: Option<&TvLqr>, epoch: u64, control: f64, seq: u64, state: &JointState, obstacle_seq: u64) -> bool {
     let Ok(mut sample) = msg::loan_horizon(publ) else { return false };
     let h: &mut Horizon = sample.payload_mut();
     let nodes = plan.t.len().min(msg::MAX_NODES);
@@ -126,17 +138,23 @@ fn publish(publ: &msg::iceoryx2::port::publisher::Publisher<msg::Ipc, Horizon, (
             h.tau[k][i] = plan.tau[k][i];
         }
     }
+    if let Some(g) = gains.filter(|g| g.nodes() == nodes) {
+        for k in 0..nodes {
+            let gk = g.gain(k);
+            h.gains[k][..gk.len()].copy_from_slice(gk);
+        }
+        h.flags |= msg::horizon_flags::HAS_GAINS;
+    }
     sample.send().is_ok()
 }
 
 fn main() {
-    let start_ns = monotonic_ns();
-    shutdown::install();
+    let start_ns = cli::begin();
     let args = Args::parse();
     let c = &args.common;
-    let names = ServiceNames::new(&c.run_id).unwrap_or_else(|e| fail(e));
-    let scenario = experiment::load(&c.experiment).unwrap_or_else(|e| fail(e));
-    let mut settings = PlannerSettings::from_scenario(&scenario).unwrap_or_else(|e| fail(e));
+    let setup = cli::setup("planner", c, start_ns, experiment::load);
+    let (names, scenario) = (&setup.names, &setup.experiment);
+    let mut settings = PlannerSettings::from_scenario(scenario).unwrap_or_else(|e| fail(e));
     if !(args.budget_ms > 0.0 && args.period_ms > 0.0) {
         fail(format!("--budget-ms and --period-ms must be > 0, got {} and {}", args.budget_ms, args.period_ms));
     }
@@ -144,15 +162,18 @@ fn main() {
     settings.preempt_distance = args.preempt_m;
     let control = scenario.rhc.map(|r| r.control).unwrap_or(settings.prediction / 2.0);
     let prediction = settings.prediction;
-    let mut planner = RecedingHorizon::new(&scenario, settings).unwrap_or_else(|e| fail(e));
+    let controller_section = scenario.rhc.map(|r| r.controller).unwrap_or_default();
+    let with_gains = args.gains || controller_section.law == TrackingLaw::PlannedGains;
+    let mut planner = RecedingHorizon::new(scenario, settings).unwrap_or_else(|e| fail(e));
+    let mut lqr = with_gains.then(|| TvLqr::new(&scenario.arm, controller_section.lqr, msg::MAX_NODES));
+    let mut gains_time = Latency::new("gains");
+    let mut gains_failed = 0u64;
     let n = scenario.arm.n();
     let duration = c.run_duration(scenario.run.map(|r| r.duration), scenario.task.duration + 1.0);
 
-    let node = msg::node("planner", &names).unwrap_or_else(|e| fail(e));
-    let state_svc = msg::open_service::<JointState>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e));
-    let horizon_svc = msg::open_service::<Horizon>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e));
-    let state_sub = msg::subscriber(&state_svc, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e));
-    let horizon_pub = msg::publisher(&horizon_svc).unwrap_or_else(|e| fail(e));
+    let ports = setup.connect();
+    let (state_svc, state_sub) = ports.subscriber::<JointState>();
+    let (horizon_svc, horizon_pub) = ports.publisher::<Horizon>();
     let report = horizon_rt::apply(&c.rt_config());
 
     let shared = Arc::new(Shared {
@@ -224,7 +245,19 @@ fn main() {
         match outcome {
             PlanOutcome::Planned(plan) => {
                 seq += 1;
-                if publish(&horizon_pub, &plan, epoch, control, seq, &st, obs.header.seq) {
+                let gains = match lqr.as_mut() {
+                    Some(g) => {
+                        let t_gains = monotonic_ns();
+                        let ok = g.compute(&plan.t, &plan.q, &plan.qd, &plan.tau).is_ok();
+                        gains_time.record(monotonic_ns() - t_gains);
+                        if !ok {
+                            gains_failed += 1;
+                        }
+                        ok.then_some(&*g)
+                    }
+                    None => None,
+                };
+                if publish(&horizon_pub, &plan, gains, epoch, control, seq, &st, obs.header.seq) {
                     published += 1;
                 } else {
                     send_failures += 1;
@@ -258,18 +291,21 @@ fn main() {
         "obstacle_sets_received": shared.received.load(Ordering::Relaxed),
         "replan_rate_hz": if run_s > 0.0 { stats.replans as f64 / run_s } else { 0.0 },
         "solve_us": solve.summary_us(),
+        "gains": with_gains,
+        "gains_us": gains_time.summary_us(),
+        "gains_failed": gains_failed,
         "hops": { "state_to_planner": hop_state.summary_us(), "obstacles_to_planner": hop_obstacles.summary_us() },
         "rt": report.to_json(),
     });
     if let Some(dir) = &c.out {
         let _ = std::fs::create_dir_all(dir);
-        let _ = horizon_rt::write_hlog(&dir.join("planner.hlog"), run_s, &[&solve, &hop_state, &hop_obstacles]);
+        let _ = horizon_rt::write_hlog(&dir.join("planner.hlog"), run_s, &[&solve, &gains_time, &hop_state, &hop_obstacles]);
     }
     drop(hop_obstacles);
     drop(horizon_pub);
     drop(state_sub);
     drop(horizon_svc);
     drop(state_svc);
-    drop(node);
+    drop(ports);
     cli::emit_summary("planner", c.out.as_deref(), &summary);
 }

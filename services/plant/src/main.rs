@@ -12,7 +12,7 @@
 
 use clap::Parser;
 use horizon_arm::{ArmState, Joints};
-use horizon_messages::{self as msg, Header, JointState, Qos, ServiceNames, TorqueCommand, MAX_JOINTS};
+use horizon_messages::{self as msg, Header, JointState, TorqueCommand, MAX_JOINTS};
 use horizon_obstacles::{experiment, ObstacleScript};
 use horizon_plant::{Plant, PlantConfig};
 use horizon_rt::{cli, first_deadline_on_grid, monotonic_ns, shutdown, DeadlineLoop, Latency, US};
@@ -67,14 +67,12 @@ fn held_torque(latest: &Option<TorqueCommand>, now: u64, timeout_ns: u64, n: usi
 }
 
 fn main() {
-    let start_ns = monotonic_ns();
-    shutdown::install();
+    let start_ns = cli::begin();
     let args = Args::parse();
     let c = &args.common;
-    let policy = c.policy().unwrap_or_else(|e| fail(e));
-    let names = ServiceNames::new(&c.run_id).unwrap_or_else(|e| fail(e.to_string()));
-    let scenario = experiment::load(&c.experiment).unwrap_or_else(|e| fail(e));
-    let mut script = ObstacleScript::from_scenario(&scenario);
+    let setup = cli::setup("plant", c, start_ns, experiment::load);
+    let (policy, scenario) = (setup.policy, &setup.experiment);
+    let mut script = ObstacleScript::from_scenario(scenario);
     for spec in &args.obstacles {
         script.add_spec(spec).unwrap_or_else(|e| fail(e.to_string()));
     }
@@ -100,11 +98,9 @@ fn main() {
     let cfg = PlantConfig { dt, substeps: args.substeps.max(1), record_capacity: steps.min(2_000_000), record_every: 1 };
     let mut plant = Plant::new(arm, script, start, cfg);
 
-    let node = msg::node("plant", &names).unwrap_or_else(|e| fail(e.to_string()));
-    let state_svc = msg::open_service::<JointState>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
-    let torque_svc = msg::open_service::<TorqueCommand>(&node, &names, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
-    let state_pub = msg::publisher(&state_svc).unwrap_or_else(|e| fail(e.to_string()));
-    let torque_sub = msg::subscriber(&torque_svc, Qos::LATEST_VALUE).unwrap_or_else(|e| fail(e.to_string()));
+    let ports = setup.connect();
+    let (state_svc, state_pub) = ports.publisher::<JointState>();
+    let (torque_svc, torque_sub) = ports.subscriber::<TorqueCommand>();
 
     let report = horizon_rt::apply(&c.rt_config());
     let epoch = c.epoch(start_ns);
@@ -261,6 +257,6 @@ fn main() {
     drop(state_pub);
     drop(torque_svc);
     drop(state_svc);
-    drop(node);
+    drop(ports);
     cli::emit_summary("plant", c.out.as_deref(), &summary);
 }

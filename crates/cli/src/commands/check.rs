@@ -178,6 +178,10 @@ fn check_scenario(file: &Path) -> Report {
             "max_iterations": s.solver.max_iterations,
         },
         "rhc": s.rhc.map(|r| json!({"prediction": r.prediction, "control": r.control, "nodes": r.nodes})),
+        "controller": s.rhc.map(|r| json!({
+            "law": r.controller.law.name(),
+            "lqr": {"q": r.controller.lqr.q, "qd": r.controller.lqr.qd, "r": r.controller.lqr.r, "step": r.controller.lqr.step},
+        })),
         "run": s.run.map(|r| json!({"duration": r.duration})),
         "start_clearance": clearance_json(&start_cl),
         "goal_clearance": goal_cl.as_ref().and_then(clearance_json),
@@ -365,6 +369,18 @@ fn summary(
     for (j, ob) in s.obstacles.iter().enumerate() {
         let motion = if ob.path.is_empty() {
             "static".to_string()
+        } else if ob.path.len() > 6 {
+            // A long track (e.g. a CSV replay): first and last waypoint only.
+            let (t0, p0) = ob.path[0];
+            let (t1, p1) = ob.path[ob.path.len() - 1];
+            format!(
+                "moving along {} waypoints from {} at {} s to {} at {} s",
+                ob.path.len(),
+                pt_str(&p0),
+                num(t0),
+                pt_str(&p1),
+                num(t1)
+            )
         } else {
             let wps: Vec<String> = ob
                 .path
@@ -408,6 +424,17 @@ fn summary(
             num(r.control),
             r.nodes,
             num(run.duration)
+        );
+        let c = r.controller;
+        let _ = writeln!(
+            o,
+            "  controller law {}; LQR weights q {}, qd {}, r {}, step {} s{}",
+            c.law.name(),
+            num(c.lqr.q),
+            num(c.lqr.qd),
+            num(c.lqr.r),
+            num(c.lqr.step),
+            if c.law == horizon_scenario::TrackingLaw::PlannedGains { " (the planner sends gains)" } else { " (unused by this law)" }
         );
     }
     if start_cl.value.is_finite() {

@@ -459,6 +459,7 @@ pub fn run(args: &Args) -> u8 {
             "obstacles_to_planner": percentiles(&pick(planner, &["hops", "obstacles_to_planner"])),
         },
         "controller": {
+            "law": pick(ctl, &["law"]),
             "lateness_us": percentiles(&pick(ctl, &["loop", "lateness_us"])),
             "compute_us": percentiles(&pick(ctl, &["loop", "compute_us"])),
             "ticks": pick(ctl, &["loop", "ticks"]),
@@ -475,6 +476,9 @@ pub fn run(args: &Args) -> u8 {
             "preemptions": planner.get("preemptions"),
             "failed": planner.get("failed"),
             "escapes": planner.get("escapes"),
+            "gains": planner.get("gains"),
+            "gains_us": percentiles(&pick(planner, &["gains_us"])),
+            "gains_failed": planner.get("gains_failed"),
         },
         "rejected_horizons": pick(ctl, &["horizons", "rejected_total"]),
         "rejected_by_reason": pick(ctl, &["horizons", "rejected"]),
@@ -528,7 +532,7 @@ fn print_table(r: &Value) {
     for k in ["state_to_controller", "torque_to_plant", "horizon_to_controller", "state_to_planner", "obstacles_to_planner"] {
         println!("  {k:<22}{}", p(&r["latency_us"][k]));
     }
-    println!("controller (µs)");
+    println!("controller (µs)    law {}", r["controller"]["law"].as_str().unwrap_or("?"));
     println!("  {:<22}{}", "wake-up lateness", p(&r["controller"]["lateness_us"]));
     println!("  {:<22}{}", "bare-sleep floor", p(&r["controller"]["floor_lateness_us"]));
     println!("  {:<22}{}", "compute", p(&r["controller"]["compute_us"]));
@@ -544,5 +548,8 @@ fn print_table(r: &Value) {
         f(&r["planner"]["failed"]),
         f(&r["planner"]["escapes"])
     );
+    if r["planner"]["gains"] == true {
+        println!("  {:<22}{}  (failed {})", "LQR gains (µs)", p(&r["planner"]["gains_us"]), f(&r["planner"]["gains_failed"]));
+    }
     println!("rejected horizons {} {}", f(&r["rejected_horizons"]), r["rejected_by_reason"]);
 }
