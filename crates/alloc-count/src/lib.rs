@@ -6,12 +6,17 @@
 //! meanwhile never pollute a figure. Install it once per test binary or
 //! service:
 //!
-//! ```ignore
+//! ```
 //! #[global_allocator]
 //! static ALLOC: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;
 //!
-//! let (result, allocations) = horizon_alloc_count::count(|| hot_path());
-//! assert_eq!(allocations, 0);
+//! fn main() {
+//!     let mut buf = vec![0.0f64; 16]; // setup may allocate
+//!     let ((), allocations) = horizon_alloc_count::count(|| buf.iter_mut().for_each(|x| *x += 1.0));
+//!     assert_eq!(allocations, 0); // the hot path must not
+//!     let (_v, allocations) = horizon_alloc_count::count(|| vec![1u8; 16]);
+//!     assert_eq!(allocations, 1);
+//! }
 //! ```
 //!
 //! Two ways to read it:
