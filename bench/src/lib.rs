@@ -61,7 +61,7 @@ use std::time::{Duration, Instant};
 
 use horizon_arm::{ArmState, Integrator};
 use horizon_nlp::{Info, NlpProblem, Settings, Solution, Solver, Start};
-use horizon_ocp::{guess, transcribe, CheckPlan, GoalPenalty, Method, Ocp, Transcription};
+use horizon_ocp::{guess, transcribe, transcribe_with, CheckPlan, GoalPenalty, Method, Ocp, TranscribeOptions, Transcription};
 use horizon_scenario::{Goal, Scenario};
 
 /// The workspace's `data/` directory.
@@ -108,6 +108,8 @@ pub struct RecedingHorizon {
     pub state: ArmState,
     pub time: f64,
     pub rebuilds: usize,
+    /// Clearance rows for every link (`TranscribeOptions::all_links`).
+    pub all_links: bool,
     cancel: AtomicBool,
 }
 
@@ -129,19 +131,30 @@ impl RecedingHorizon {
         )
     }
 
-    /// Builds the problem at t = 0 and solves it cold.
+    /// Builds the problem at t = 0 and solves it cold; clearance rows for all
+    /// links if the environment variable `HORIZON_ALL_LINKS` is `1`.
     pub fn new(settings: Settings, dt: f64) -> Self {
+        Self::new_with(settings, dt, std::env::var("HORIZON_ALL_LINKS").is_ok_and(|v| v == "1"))
+    }
+
+    fn transcribe(ocp: &Ocp, nodes: usize, checks: usize, all_links: bool) -> Transcription {
+        let opts = TranscribeOptions { node_rows: true, all_links };
+        transcribe_with(ocp, Method::Trapezoidal, nodes, &CheckPlan::uniform(nodes - 1, checks), opts).unwrap()
+    }
+
+    /// [`Self::new`] with the all-links option given.
+    pub fn new_with(settings: Settings, dt: f64, all_links: bool) -> Self {
         let scenario = experiment2();
         let (nodes, horizon, checks) = (16, 0.6, 2);
         let state = scenario.task.start;
         let ocp = Self::ocp(&scenario, state, 0.0, horizon);
-        let mut tr = transcribe(&ocp, Method::Trapezoidal, nodes, &CheckPlan::uniform(nodes - 1, checks), true).unwrap();
+        let mut tr = Self::transcribe(&ocp, nodes, checks, all_links);
         let mut solver = Solver::new(&tr, settings).unwrap();
         let cancel = AtomicBool::new(false);
         let x0 = guess::straight_line(&tr, &ocp);
         let info = solver.solve(&mut tr, &Start::Cold(&x0), &cancel);
         assert!(info.status.is_success(), "cold solve: {:?}", info.status);
-        RecedingHorizon { scenario, nodes, horizon, dt, checks, tr, solver, state, time: 0.0, rebuilds: 0, cancel }
+        RecedingHorizon { scenario, nodes, horizon, dt, checks, tr, solver, state, time: 0.0, rebuilds: 0, all_links, cancel }
     }
 
     /// Advances the plant by dt and prepares the shifted warm start (not timed).
@@ -155,8 +168,7 @@ impl RecedingHorizon {
         if self.tr.update(&ocp).is_err() {
             // Passive set changed: rebuild (structure and symbolic analysis).
             self.rebuilds += 1;
-            let plan = CheckPlan::uniform(self.nodes - 1, self.checks);
-            self.tr = transcribe(&ocp, Method::Trapezoidal, self.nodes, &plan, true).unwrap();
+            self.tr = Self::transcribe(&ocp, self.nodes, self.checks, self.all_links);
             let settings = self.solver.settings().clone();
             self.solver = Solver::new(&self.tr, settings).unwrap();
             let mut warm = Solution::zeros(self.tr.num_vars(), self.tr.num_cons());

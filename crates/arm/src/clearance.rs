@@ -71,6 +71,65 @@ pub fn link_clearance_generic<D: Scalar>(arm: &Arm, f: &Frames<D>, link: usize, 
     along * along * (1.0 / (a * a)) + across * across * (1.0 / (b * b)) - 1.0
 }
 
+/// h of link `link` (0-based) and its exact derivatives with respect to
+/// q_0..=q_link, from the frames of q (f64): `grad[k] = ∂h/∂q_k` and, if
+/// given, `hess[k][m] = ∂²h/∂q_k∂q_m` for k, m <= link (other entries are
+/// not touched). Closed form: with c the ellipse centre, r_k = c − p_k
+/// (p_k joint point k), d = o − c, α = d·u, β = d·v,
+///
+/// ```text
+///   ∂α/∂q_k = r_k·v + β              ∂β/∂q_k = −r_k·u − α
+///   ∂²α/∂q_k∂q_m = −r_min(k,m)·u − α   ∂²β/∂q_k∂q_m = −r_min(k,m)·v − β
+/// ```
+///
+/// (joint k turns c about p_k, ∂c/∂q_k = ⊥r_k, and the axes, ∂u/∂q_k = v,
+/// ∂v/∂q_k = −u), and h = α²/a² + β²/b² − 1.
+pub fn link_clearance_derivatives(
+    arm: &Arm,
+    f: &Frames<f64>,
+    link: usize,
+    obstacle: &Obstacle,
+    grad: &mut [f64],
+    hess: Option<&mut [[f64; MAX_LINKS]; MAX_LINKS]>,
+) -> f64 {
+    let e = arm.link(link).ellipse;
+    let u = f.u[link];
+    let v = [-u[1], u[0]];
+    let c = [f.joint[link][0] + u[0] * e.center, f.joint[link][1] + u[1] * e.center];
+    let d = [obstacle.at.x - c[0], obstacle.at.y - c[1]];
+    let al = d[0] * u[0] + d[1] * u[1];
+    let be = d[0] * v[0] + d[1] * v[1];
+    let a = e.a + obstacle.radius;
+    let b = e.b + obstacle.radius;
+    let (ia, ib) = (1.0 / (a * a), 1.0 / (b * b));
+    let m = link + 1;
+    let mut ru = [0.0; MAX_LINKS];
+    let mut rv = [0.0; MAX_LINKS];
+    let mut da = [0.0; MAX_LINKS];
+    let mut db = [0.0; MAX_LINKS];
+    for k in 0..m {
+        let r = [c[0] - f.joint[k][0], c[1] - f.joint[k][1]];
+        ru[k] = r[0] * u[0] + r[1] * u[1];
+        rv[k] = r[0] * v[0] + r[1] * v[1];
+        da[k] = rv[k] + be;
+        db[k] = -ru[k] - al;
+        grad[k] = 2.0 * (al * da[k] * ia + be * db[k] * ib);
+    }
+    if let Some(h) = hess {
+        for k in 0..m {
+            for j in 0..=k {
+                // min(k, j) = j.
+                let daa = -ru[j] - al;
+                let dbb = -rv[j] - be;
+                let x = 2.0 * ia * (da[k] * da[j] + al * daa) + 2.0 * ib * (db[k] * db[j] + be * dbb);
+                h[k][j] = x;
+                h[j][k] = x;
+            }
+        }
+    }
+    al * al * ia + be * be * ib - 1.0
+}
+
 impl Arm {
     fn frames_of(&self, q: &Joints) -> Frames<f64> {
         frames(self, &q.as_slice()[..self.n()])
@@ -82,27 +141,17 @@ impl Arm {
     /// h and its exact gradient ∂h/∂q (zero past `link`: later joints do not move it).
     pub fn link_clearance_gradient(&self, q: &Joints, link: usize, obstacle: &Obstacle) -> (f64, Joints) {
         let f = self.frames_of(q);
-        let e = self.link(link).ellipse;
-        let u = f.u[link];
-        let v = [-u[1], u[0]];
-        let c = [f.joint[link][0] + u[0] * e.center, f.joint[link][1] + u[1] * e.center];
-        let d = [obstacle.at.x - c[0], obstacle.at.y - c[1]];
-        let along = d[0] * u[0] + d[1] * u[1];
-        let across = d[0] * v[0] + d[1] * v[1];
-        let a2 = (e.a + obstacle.radius).powi(2);
-        let b2 = (e.b + obstacle.radius).powi(2);
-        let h = along * along / a2 + across * across / b2 - 1.0;
         let mut grad = Joints::zeros();
-        for k in 0..=link {
-            // Joint k turns the centre about joint point k: ∂c/∂q_k = ⊥(c − p_k);
-            // and turns the axes: ∂u/∂q_k = v, ∂v/∂q_k = −u.
-            let r = [c[0] - f.joint[k][0], c[1] - f.joint[k][1]];
-            let dd = [r[1], -r[0]]; // −⊥(r)
-            let d_along = dd[0] * u[0] + dd[1] * u[1] + across;
-            let d_across = dd[0] * v[0] + dd[1] * v[1] - along;
-            grad[k] = 2.0 * along * d_along / a2 + 2.0 * across * d_across / b2;
-        }
+        let h = link_clearance_derivatives(self, &f, link, obstacle, grad.as_mut_slice(), None);
         (h, grad)
+    }
+    /// h, its gradient and its Hessian ∂²h/∂q² (zero past `link`).
+    pub fn link_clearance_hessian(&self, q: &Joints, link: usize, obstacle: &Obstacle) -> (f64, Joints, crate::JointMatrix) {
+        let f = self.frames_of(q);
+        let mut grad = Joints::zeros();
+        let mut h = [[0.0; MAX_LINKS]; MAX_LINKS];
+        let v = link_clearance_derivatives(self, &f, link, obstacle, grad.as_mut_slice(), Some(&mut h));
+        (v, grad, crate::JointMatrix::from_fn(|i, j| h[i][j]))
     }
     /// The smallest clearance over all links and obstacles.
     pub fn clearance(&self, q: &Joints, obstacles: &[Obstacle]) -> Clearance {

@@ -47,6 +47,55 @@ pub fn frames<D: Scalar>(arm: &Arm, q: &[D]) -> Frames<D> {
     f
 }
 
+/// [`frames`] written into `f` (f64): only the entries of the first n links
+/// (and joint points 0..=n) are written, the rest is left as is.
+#[inline]
+pub fn frames_into(arm: &Arm, q: &[f64], f: &mut Frames<f64>) {
+    let mut phi = 0.0;
+    f.joint[0] = [0.0, 0.0];
+    for (i, link) in arm.links().iter().enumerate() {
+        phi += q[i];
+        let (s, c) = phi.sin_cos();
+        f.phi[i] = phi;
+        f.u[i] = [c, s];
+        f.joint[i + 1] = [f.joint[i][0] + c * link.length, f.joint[i][1] + s * link.length];
+    }
+}
+
+/// ½‖p_tip − r‖² and its exact derivatives from the frames of q (f64):
+/// `grad[k]` for k < n and, if given, the full n×n `hess`. With d_k = p − p_k
+/// (p the tip, p_k joint point k) and e = p − r: ∂p/∂q_k = ⊥d_k and
+/// ∂²p/∂q_k∂q_m = −d_max(k,m), so ∂/∂q_k = e·⊥d_k and
+/// ∂²/∂q_k∂q_m = d_k·d_m − e·d_max(k,m).
+pub fn tip_error_derivatives(
+    arm: &Arm,
+    f: &Frames<f64>,
+    r: [f64; 2],
+    grad: &mut [f64],
+    hess: Option<&mut [[f64; MAX_LINKS]; MAX_LINKS]>,
+) -> f64 {
+    let n = arm.n();
+    let p = f.joint[n];
+    let e = [p[0] - r[0], p[1] - r[1]];
+    let mut d = [[0.0; 2]; MAX_LINKS];
+    for k in 0..n {
+        d[k] = [p[0] - f.joint[k][0], p[1] - f.joint[k][1]];
+        let w = perp(d[k]);
+        grad[k] = e[0] * w[0] + e[1] * w[1];
+    }
+    if let Some(h) = hess {
+        for k in 0..n {
+            for m in 0..=k {
+                // max(k, m) = k.
+                let x = d[k][0] * d[m][0] + d[k][1] * d[m][1] - (e[0] * d[k][0] + e[1] * d[k][1]);
+                h[k][m] = x;
+                h[m][k] = x;
+            }
+        }
+    }
+    0.5 * (e[0] * e[0] + e[1] * e[1])
+}
+
 /// Centre of link `link`'s (0-based) ellipse and its angle φ.
 pub fn ellipse_pose<D: Scalar>(arm: &Arm, f: &Frames<D>, link: usize) -> ([D; 2], D) {
     let c = arm.link(link).ellipse.center;

@@ -14,6 +14,8 @@
 //!   energies and the first derivatives of forward dynamics ([`dynamics`]).
 //! * Clearance: one ellipse per link against point or round obstacles, its
 //!   gradient, and the passive-link test ([`clearance`]).
+//! * The same dynamics in absolute link angles with analytic first and
+//!   second derivatives, for the optimiser ([`planar`]).
 //! * A plant integrator: RK4 with substeps ([`integrate`]).
 //!
 //! Vectors of joint quantities are [`Joints`] (a stack vector of length
@@ -26,11 +28,13 @@ pub mod integrate;
 pub mod kinematics;
 mod linalg;
 pub mod model;
+pub mod planar;
 
 pub use clearance::{Clearance, Obstacle};
 pub use dynamics::ForwardDynamicsDerivatives;
 pub use integrate::{ArmState, Integrator};
 pub use model::{Arm, ArmError, Ellipse, Limits, Link};
+pub use planar::PlanarDynamics;
 
 /// Compile-time maximum number of links.
 pub const MAX_LINKS: usize = 8;

@@ -82,6 +82,42 @@ fn clearance_gradient_matches_finite_differences() {
 }
 
 #[test]
+fn clearance_hessian_matches_duals_and_finite_differences() {
+    use horizon_arm::clearance::link_clearance_generic;
+    use horizon_arm::kinematics::frames;
+    use horizon_arm::num_dual::HyperDual64;
+    let mut r = rng(22);
+    for n in 1..=8 {
+        let arm = random_arm(n, 0.0, &mut r);
+        for _ in 0..5 {
+            let q = random_joints(n, 3.0, &mut r);
+            let o = Obstacle::round(rand::Rng::random_range(&mut r, -1.0..1.0), rand::Rng::random_range(&mut r, -1.0..1.0), 0.05);
+            for link in 0..n {
+                let (h, g, hess) = arm.link_clearance_hessian(&q, link, &o);
+                assert!((h - arm.link_clearance(&q, link, &o)).abs() < 1e-12);
+                let (_, g2) = arm.link_clearance_gradient(&q, link, &o);
+                for k in 0..n {
+                    assert_eq!(g[k], g2[k]);
+                    for m in 0..n {
+                        // Exact second derivative on hyper-dual numbers.
+                        let mut x: Vec<HyperDual64> = (0..n).map(|i| HyperDual64::from(q[i])).collect();
+                        x[k].eps1 = 1.0;
+                        x[m].eps2 = 1.0;
+                        let exact = link_clearance_generic(&arm, &frames(&arm, &x), link, &o).eps1eps2;
+                        assert!((hess[(k, m)] - exact).abs() <= 1e-10 * (1.0 + exact.abs()), "n={n} link {link} ({k},{m}): {} vs {exact}", hess[(k, m)]);
+                        // And central differences of the gradient.
+                        let mut e = Joints::zeros();
+                        e[m] = 1e-6;
+                        let fd = (arm.link_clearance_gradient(&(q + e), link, &o).1[k] - arm.link_clearance_gradient(&(q - e), link, &o).1[k]) / 2e-6;
+                        assert!((fd - hess[(k, m)]).abs() < 1e-5 * (1.0 + fd.abs()), "n={n} link {link} ({k},{m}): {} vs fd {fd}", hess[(k, m)]);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn passive_links_never_reach_and_active_links_are_not_missed() {
     let arm = two_link();
     // Far beyond reach: every link passive.

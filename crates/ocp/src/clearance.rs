@@ -31,6 +31,9 @@
 //! segments is tested with [`horizon_arm::Arm::link_can_reach_segment`]
 //! (conservative: joint limits ignored). Rows whose variables are all fixed
 //! (the start node) are dropped; the start is checked up front instead.
+//! [`crate::TranscribeOptions::all_links`] keeps the rows of passive links
+//! too, so that the structure does not depend on where the obstacles are
+//! (for receding-horizon re-solves).
 //!
 //! [`ClearanceMode::NodesOnly`] reproduces the thesis (rows at nodes only);
 //! [`ClearanceMode::Fixed`] puts a fixed number of evenly spaced points in
@@ -156,11 +159,15 @@ pub(crate) fn add_rows(tr: &mut Transcription, ocp: &Ocp, plan: &CheckPlan, node
     let count = tr.layout.num_nodes();
     let intervals = count - 1;
     tr.goal_shape = (ocp.goal.q.is_some(), ocp.goal.qd.is_some());
+    tr.num_obstacles = ocp.obstacles.len();
+    // With `all_links`, passive links keep their rows too.
+    let all = tr.all_links;
+    let active = |link: usize, j: usize, t0: f64, t1: f64| all || link_active(ocp, link, j, t0, t1);
     for j in 0..ocp.obstacles.len() {
         for link in 0..n {
             for k in 0..intervals {
                 let (t0, t1) = tr.interval_span(k);
-                if link_active(ocp, link, j, t0, t1) {
+                if active(link, j, t0, t1) {
                     tr.active.push((link, j, k));
                 }
             }
@@ -173,7 +180,7 @@ pub(crate) fn add_rows(tr: &mut Transcription, ocp: &Ocp, plan: &CheckPlan, node
                 for i in 0..count {
                     let t = tr.layout.node(i).t;
                     let (ta, tb) = if i == 0 { (t, tr.interval_span(0).1) } else { (tr.interval_span(i - 1).0, t) };
-                    if !link_active(ocp, link, j, ta.min(t), tb.max(t)) {
+                    if !active(link, j, ta.min(t), tb.max(t)) {
                         continue;
                     }
                     let q = crate::layout::Combo::block(tr.layout.node(i).q);
@@ -183,7 +190,7 @@ pub(crate) fn add_rows(tr: &mut Transcription, ocp: &Ocp, plan: &CheckPlan, node
             // Between nodes.
             for k in 0..intervals {
                 let (t0, t1) = tr.interval_span(k);
-                if plan.fractions[k].is_empty() || !link_active(ocp, link, j, t0, t1) {
+                if plan.fractions[k].is_empty() || !active(link, j, t0, t1) {
                     continue;
                 }
                 for &s in &plan.fractions[k] {
@@ -203,7 +210,8 @@ fn push_row(tr: &mut Transcription, ocp: &Ocp, q: crate::layout::Combo, link: us
         return;
     }
     let row = tr.add_rows(1, 0.0, f64::INFINITY);
-    tr.clearance.push(ClearanceRow { row, q, link, obstacle: ocp.obstacle_at(j, t), obstacle_index: j, t, interval, at_node });
+    let point = tr.clearance_point(&q);
+    tr.clearance.push(ClearanceRow { row, q, point, link, obstacle: ocp.obstacle_at(j, t), obstacle_index: j, t, interval, at_node });
 }
 
 /// R_{i,L}: a bound on the distance from joint i to any point of link L's ellipse.
@@ -309,4 +317,99 @@ pub(crate) fn dense_violations(tr: &Transcription, ocp: &Ocp, x: &[f64], samples
         }
     }
     (out, overall)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::PI;
+    use std::sync::atomic::AtomicBool;
+
+    use horizon_arm::{ArmState, Ellipse, Limits, Link, Point};
+    use horizon_nlp::{Settings, Solver, Start};
+    use horizon_scenario::{Goal, Method, MovingObstacle};
+
+    use super::*;
+    use crate::{guess, transcribe_with, GoalPenalty, OcpError, TranscribeOptions};
+
+    fn arm() -> Arm {
+        let link = |length, mass, inertia, com, center: f64, a2: f64, b2: f64, tau: f64| Link {
+            length,
+            mass,
+            inertia,
+            com,
+            ellipse: Ellipse { center, a: f64::sqrt(a2), b: f64::sqrt(b2) },
+            q: Limits::new(-PI, PI),
+            qd: Limits::new(-10.0, 10.0),
+            tau: Limits::new(-tau, tau),
+        };
+        Arm::new(
+            &[link(0.32, 9.244, 0.2097, 0.16, 0.16, 0.065957, 0.0088631, 30.0), link(0.21, 3.529, 0.0206, 0.046, 0.083545, 0.030155, 0.0041179, 6.0)],
+            0.0,
+        )
+        .unwrap()
+    }
+
+    fn ocp(obstacles: &[(f64, f64)]) -> Ocp {
+        let mut start = ArmState::default();
+        start.q[1] = PI / 3.0;
+        let mut goal = Joints::zeros();
+        goal[0] = PI / 4.0;
+        goal[1] = PI / 4.0;
+        Ocp::from_parts(
+            arm(),
+            start,
+            Goal::default(),
+            Some(GoalPenalty { q: goal, qd: Joints::zeros(), w_path: 50.0, w_terminal: 200.0, w_terminal_qd: 10.0 }),
+            1.0,
+            0.0,
+            None,
+            obstacles.iter().map(|&(x, y)| MovingObstacle { at: Point::new(x, y), radius: 0.0, path: Vec::new() }).collect(),
+            0.0,
+            0.6,
+        )
+    }
+
+    /// Rows for every link keep the structure fixed when an obstacle comes into
+    /// reach of a passive link, and do not change the optimum.
+    #[test]
+    fn all_links_keeps_structure_and_optimum() {
+        let (nodes, checks) = (8, 2);
+        let plan = CheckPlan::uniform(nodes - 1, checks);
+        // (0, 0.5): out of reach of link 1 (its ellipse reaches 0.417 m), in reach of link 2.
+        let far = ocp(&[(0.0, 0.5)]);
+        assert!(!far.arm.link_can_reach(0, &far.obstacle_at(0, 0.0)) && far.arm.link_can_reach(1, &far.obstacle_at(0, 0.0)));
+        let opts = |all_links| TranscribeOptions { node_rows: true, all_links };
+        let mut some = transcribe_with(&far, Method::Trapezoidal, nodes, &plan, opts(false)).unwrap();
+        let mut all = transcribe_with(&far, Method::Trapezoidal, nodes, &plan, opts(true)).unwrap();
+        // Per link: every node but the (fixed) start, and the check points.
+        let per_link = (nodes - 1) + (nodes - 1) * checks;
+        assert_eq!(some.clearance_rows(), per_link);
+        assert!(some.clearance.iter().all(|c| c.link == 1));
+        assert_eq!(all.clearance_rows(), 2 * per_link);
+        assert!(all.all_links() && !some.all_links());
+
+        // The same optimum.
+        let cancel = AtomicBool::new(false);
+        let solve = |tr: &mut Transcription| {
+            let mut s = Solver::new(tr, Settings { tolerance: 1e-8, ..Default::default() }).unwrap();
+            let info = s.solve(tr, &Start::Cold(&guess::straight_line(tr, &far)), &cancel);
+            assert!(info.status.is_success(), "{:?}", info.status);
+            (info.objective, s.solution().x.clone())
+        };
+        let (fa, xa) = solve(&mut some);
+        let (fb, xb) = solve(&mut all);
+        assert!((fa - fb).abs() <= 1e-6 * (1.0 + fa.abs()), "objective {fa} vs {fb}");
+        let dx = xa.iter().zip(&xb).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(dx < 1e-4, "solutions differ by {dx}");
+
+        // The obstacle moves into reach of link 1: only the all-links
+        // transcription keeps its structure.
+        let near = ocp(&[(0.0, 0.3)]);
+        assert!(near.arm.link_can_reach(0, &near.obstacle_at(0, 0.0)));
+        assert!(matches!(some.update(&near), Err(OcpError::StructureChanged(_))));
+        all.update(&near).unwrap();
+        assert!(all.clearance.iter().all(|c| c.obstacle.at == Point::new(0.0, 0.3)));
+        // A different obstacle count is a structure change either way.
+        assert!(matches!(all.update(&ocp(&[(0.0, 0.5), (0.4, 0.4)])), Err(OcpError::StructureChanged(_))));
+    }
 }

@@ -1,6 +1,10 @@
 //! Pointwise model functions and their exact derivatives.
 //!
-//! Everything here runs the generic arm functions of `horizon-arm` on
+//! The ID rows ([`IdKernel`]) use the closed-form derivatives of
+//! [`horizon_arm::PlanarDynamics`]; the clearance rows and the tracking cost
+//! use closed forms from `horizon-arm` too (called from the transcription).
+//! The dual-number paths here are kept as their test references. Everything
+//! else (DMOC) runs the generic arm functions of `horizon-arm` on
 //! forward-mode dual numbers: first derivatives with `Dual64` (one pass per
 //! direction), second derivatives with `HyperDual64` (one pass per pair of
 //! directions), and — for DMOC only, whose constraints already contain first
@@ -9,11 +13,16 @@
 //! multiplier vector). Nothing here allocates: inputs are lifted into stack
 //! arrays of length at most [`ZMAX`].
 
+#[cfg(test)]
 use horizon_arm::clearance::link_clearance_generic;
 use horizon_arm::dynamics::{inverse_dynamics_generic, kinetic_energy_generic};
 use horizon_arm::kinematics::{frames, Scalar};
-use horizon_arm::{Arm, Obstacle, MAX_LINKS};
-use num_dual::{Dual64, DualSVec64, HyperDual64, HyperDualSVec64, HyperHyperDual64};
+#[cfg(test)]
+use horizon_arm::Obstacle;
+use horizon_arm::{Arm, PlanarDynamics, MAX_LINKS};
+#[cfg(test)]
+use num_dual::{DualSVec64, HyperDualSVec64};
+use num_dual::{Dual64, HyperDual64, HyperHyperDual64};
 
 /// Longest local argument vector: (q, q̇, q̈) of the largest arm.
 pub(crate) const ZMAX: usize = 3 * MAX_LINKS;
@@ -68,6 +77,7 @@ pub(crate) fn third<F: ScalarFn>(f: &F, y: &[f64], w: &[f64], i: usize, j: usize
 
 /// Gradient of f over its first K arguments in one pass (`DualSVec64<K>`);
 /// the remaining `y.len() − K` arguments are held constant.
+#[cfg(test)]
 #[inline]
 fn gradient_k<F: ScalarFn, const K: usize>(f: &F, y: &[f64], out: &mut [f64]) {
     let mut a = [DualSVec64::<K>::from_re(0.0); ZMAX];
@@ -85,6 +95,7 @@ fn gradient_k<F: ScalarFn, const K: usize>(f: &F, y: &[f64], out: &mut [f64]) {
 }
 
 /// Hessian of f over its first K arguments in one pass (`HyperDualSVec64<K, K>`).
+#[cfg(test)]
 #[inline]
 fn hessian_k<F: ScalarFn, const K: usize>(f: &F, y: &[f64], h: &mut [[f64; MAX_LINKS]; MAX_LINKS]) {
     let mut a = [HyperDualSVec64::<K, K>::from_re(0.0); MAX_LINKS];
@@ -104,6 +115,7 @@ fn hessian_k<F: ScalarFn, const K: usize>(f: &F, y: &[f64], h: &mut [[f64; MAX_L
 
 /// ∂f/∂y_j for j < m into `out[..m]`, in one vector-dual pass (m <= 8;
 /// `y.len() <= MAX_LINKS` for m > 0).
+#[cfg(test)]
 pub(crate) fn gradient<F: ScalarFn>(f: &F, y: &[f64], m: usize, out: &mut [f64]) {
     match m {
         0 => {}
@@ -125,6 +137,7 @@ pub(crate) fn gradient<F: ScalarFn>(f: &F, y: &[f64], m: usize, out: &mut [f64])
 
 /// ∂²f/∂y_j∂y_k for j, k < m into `h` (full square), in one hyper-dual-vector
 /// pass (m <= MAX_LINKS; y of length <= MAX_LINKS).
+#[cfg(test)]
 pub(crate) fn hessian<F: ScalarFn>(f: &F, y: &[f64], m: usize, h: &mut [[f64; MAX_LINKS]; MAX_LINKS]) {
     match m {
         0 => {}
@@ -164,13 +177,17 @@ impl ScalarFn for TipError<'_> {
     }
 }
 
-/// Normalised clearance h_L(q, o) of one link.
+/// Normalised clearance h_L(q, o) of one link, as a [`ScalarFn`] (the
+/// dual-number reference for the closed-form derivatives of
+/// [`horizon_arm::clearance::link_clearance_derivatives`] used by the rows).
+#[cfg(test)]
 pub(crate) struct LinkClearance<'a> {
     pub arm: &'a Arm,
     pub link: usize,
     pub obstacle: Obstacle,
 }
 
+#[cfg(test)]
 impl ScalarFn for LinkClearance<'_> {
     fn eval<D: Scalar>(&self, q: &[D]) -> D {
         link_clearance_generic(self.arm, &frames(self.arm, q), self.link, &self.obstacle)
@@ -227,6 +244,12 @@ impl ScalarFn for Kinetic<'_> {
 /// Inverse dynamics τ = ID(q, q̇, q̈) over z = (q, q̇, q̈), with the set of
 /// columns it depends on and the pairs of columns with a nonzero second
 /// derivative (ID is linear in q̈ and, without gravity, independent of q₁).
+///
+/// Values and derivatives come from the absolute-angle form of the same
+/// dynamics ([`horizon_arm::PlanarDynamics`]: closed-form Jacobian and
+/// Hessian of λᵀID, O(n²) per point, no dual numbers); the RNEA on
+/// dual numbers is kept as the reference ([`Self::jacobian_passes`],
+/// [`Self::hessian_passes`], compared in the tests).
 #[derive(Clone, Debug)]
 pub(crate) struct IdKernel {
     pub n: usize,
@@ -234,6 +257,7 @@ pub(crate) struct IdKernel {
     pub cols: Vec<usize>,
     /// Pairs (r, c), r >= c, of local columns with nonzero ∂²τ/∂z_r∂z_c.
     pub pairs: Vec<(usize, usize)>,
+    dynamics: PlanarDynamics,
 }
 
 impl IdKernel {
@@ -256,7 +280,7 @@ impl IdKernel {
                 pairs.push((r, c));
             }
         }
-        IdKernel { n, cols, pairs }
+        IdKernel { n, cols, pairs, dynamics: PlanarDynamics::new(arm) }
     }
 
     fn eval<D: Scalar>(arm: &Arm, z: &[D]) -> [D; MAX_LINKS] {
@@ -265,47 +289,28 @@ impl IdKernel {
     }
 
     /// τ = ID(z).
-    pub fn value(&self, arm: &Arm, z: &[f64]) -> [f64; MAX_LINKS] {
-        Self::eval::<f64>(arm, &z[..3 * self.n])
+    #[inline]
+    pub fn value(&self, z: &[f64]) -> [f64; MAX_LINKS] {
+        let n = self.n;
+        self.dynamics.inverse_dynamics(&z[..n], &z[n..2 * n], &z[2 * n..3 * n])
     }
 
-    /// `jac[k][i] = ∂τ_i/∂z_{cols[k]}`: one `DualSVec64<3n>` pass for n <= 4,
-    /// one `Dual64` pass per column otherwise.
-    pub fn jacobian(&self, arm: &Arm, z: &[f64], jac: &mut [[f64; MAX_LINKS]; ZMAX]) {
-        match self.n {
-            1 => return self.jacobian_vec::<3>(arm, z, jac),
-            2 => return self.jacobian_vec::<6>(arm, z, jac),
-            3 => return self.jacobian_vec::<9>(arm, z, jac),
-            4 => return self.jacobian_vec::<12>(arm, z, jac),
-            _ => {}
-        }
-        self.jacobian_passes(arm, z, jac)
-    }
-
-    fn jacobian_vec<const M: usize>(&self, arm: &Arm, z: &[f64], jac: &mut [[f64; MAX_LINKS]; ZMAX]) {
-        debug_assert_eq!(M, 3 * self.n);
-        let mut a = [DualSVec64::<M>::from_re(0.0); M];
-        for i in 0..M {
-            a[i] = DualSVec64::<M>::from_re(z[i]).derivative(i);
-        }
-        let t = Self::eval(arm, &a);
-        for i in 0..self.n {
-            match &t[i].eps.0 {
-                Some(m) => {
-                    for (k, &c) in self.cols.iter().enumerate() {
-                        jac[k][i] = m[c];
-                    }
-                }
-                None => {
-                    for k in 0..self.cols.len() {
-                        jac[k][i] = 0.0;
-                    }
-                }
+    /// `jac[k][i] = ∂τ_i/∂z_{cols[k]}` (closed form).
+    pub fn jacobian(&self, z: &[f64], jac: &mut [[f64; MAX_LINKS]; ZMAX]) {
+        let n = self.n;
+        let mut b = [[[0.0; MAX_LINKS]; MAX_LINKS]; 3];
+        let [dq, dqd, dqdd] = &mut b;
+        self.dynamics.jacobian(&z[..n], &z[n..2 * n], &z[2 * n..3 * n], dq, dqd, dqdd);
+        for (k, &c) in self.cols.iter().enumerate() {
+            let (blk, col) = (c / n, c % n);
+            for i in 0..n {
+                jac[k][i] = b[blk][i][col];
             }
         }
     }
 
-    /// The Jacobian by one `Dual64` pass per column (reference implementation).
+    /// The Jacobian by one `Dual64` RNEA pass per column (reference implementation).
+    #[allow(dead_code)]
     pub fn jacobian_passes(&self, arm: &Arm, z: &[f64], jac: &mut [[f64; MAX_LINKS]; ZMAX]) {
         let base: [Dual64; ZMAX] = lift(&z[..3 * self.n]);
         for (k, &c) in self.cols.iter().enumerate() {
@@ -318,130 +323,20 @@ impl IdKernel {
         }
     }
 
-    /// `out[p] = Σ_i λ_i ∂²τ_i/∂z_r∂z_c` for `(r, c) = pairs[p]`, exploiting
-    /// ID = M(q)q̈ + c(q, q̇) + g(q) with c homogeneous quadratic in q̇ (no
-    /// friction terms): with φ = λᵀID,
-    /// * q̈–q: ∂²φ/∂q̈∂q_j = ∂(M(q)λ)/∂q_j (M symmetric), i.e. one `Dual64`
-    ///   pass of ID(q, 0, λ; g = 0) seeded in q_j;
-    /// * q̇–q̇: H_v(q) = ∂²(λᵀc)/∂q̇² is constant in q̇ and is recovered exactly
-    ///   by polarisation, H_v,ik = Q(e_i + e_k) − Q(e_i) − Q(e_k), H_v,ii = 2Q(e_i),
-    ///   with Q(v) = λᵀID(q, v, 0; g = 0);
-    /// * q̇–q: ∂²φ/∂q̇∂q_j = (∂H_v/∂q_j) q̇, from the same polarisation passes
-    ///   run in `Dual64` seeded in q_j;
-    /// * q–q: one `HyperDual64` pass per pair (as in [`Self::hessian_passes`]).
-    ///
-    /// For n = 2 without gravity: 4 `Dual64` + 1 `HyperDual64` passes instead
-    /// of 8 `HyperDual64` passes.
-    pub fn hessian(&self, arm: &Arm, z: &[f64], lambda: &[f64], out: &mut [f64]) {
+    /// `out[p] = Σ_i λ_i ∂²τ_i/∂z_r∂z_c` for `(r, c) = pairs[p]` (closed form,
+    /// [`PlanarDynamics::hessian`]).
+    pub fn hessian(&self, z: &[f64], lambda: &[f64], out: &mut [f64]) {
         let n = self.n;
-        // Blocks [row][col] (local indices within q, q̇, q̈); every entry read
-        // below is written first.
-        let mut h_aq = [[0.0f64; MAX_LINKS]; MAX_LINKS]; // q̈–q
-        let mut h_vq = [[0.0f64; MAX_LINKS]; MAX_LINKS]; // q̇–q
-        let mut h_vv = [[0.0f64; MAX_LINKS]; MAX_LINKS]; // q̇–q̇
-        // Columns of q the torque depends on.
-        let q0 = self.cols.first().copied().unwrap_or(0).min(n);
-        let zero = Dual64::from(0.0);
-        let mut hv_done = false;
-        for j in q0..n {
-            let mut q = [zero; MAX_LINKS];
-            for i in 0..n {
-                q[i] = Dual64::from(z[i]);
-            }
-            q[j].eps = 1.0;
-            let v0 = [zero; MAX_LINKS];
-            // q̈–q block.
-            let mut lam = [zero; MAX_LINKS];
-            for i in 0..n {
-                lam[i] = Dual64::from(lambda[i]);
-            }
-            let ml = inverse_dynamics_generic(arm, &q[..n], &v0[..n], &lam[..n], 0.0);
-            for k in 0..n {
-                h_aq[k][j] = ml[k].eps;
-            }
-            // Polarisation of Q(v) = λᵀ c(q, v).
-            let quad = |v: &[Dual64; MAX_LINKS]| -> Dual64 {
-                let t = inverse_dynamics_generic(arm, &q[..n], &v[..n], &v0[..n], 0.0);
-                let mut s = zero;
-                for i in 0..n {
-                    s += t[i] * lambda[i];
-                }
-                s
-            };
-            let mut p1 = [zero; MAX_LINKS];
-            for i in 0..n {
-                let mut v = v0;
-                v[i] = Dual64::from(1.0);
-                p1[i] = quad(&v);
-            }
-            let mut hv = [[zero; MAX_LINKS]; MAX_LINKS];
-            for i in 0..n {
-                hv[i][i] = p1[i] * 2.0;
-                for k in 0..i {
-                    let mut v = v0;
-                    v[i] = Dual64::from(1.0);
-                    v[k] = Dual64::from(1.0);
-                    let x = quad(&v) - p1[i] - p1[k];
-                    hv[i][k] = x;
-                    hv[k][i] = x;
-                }
-            }
-            for i in 0..n {
-                let mut s = 0.0;
-                for k in 0..n {
-                    s += hv[i][k].eps * z[n + k];
-                }
-                h_vq[i][j] = s;
-            }
-            if !hv_done {
-                for i in 0..n {
-                    for k in 0..=i {
-                        h_vv[i][k] = hv[i][k].re;
-                    }
-                }
-                hv_done = true;
-            }
-        }
-        if !hv_done {
-            // No q column (e.g. one link without gravity): H_v in f64.
-            let v0 = [0.0f64; MAX_LINKS];
-            let quad = |v: &[f64; MAX_LINKS]| -> f64 {
-                let t = inverse_dynamics_generic(arm, &z[..n], &v[..n], &v0[..n], 0.0);
-                (0..n).map(|i| t[i] * lambda[i]).sum()
-            };
-            let mut p1 = [0.0f64; MAX_LINKS];
-            for i in 0..n {
-                let mut v = v0;
-                v[i] = 1.0;
-                p1[i] = quad(&v);
-            }
-            for i in 0..n {
-                h_vv[i][i] = 2.0 * p1[i];
-                for k in 0..i {
-                    let mut v = v0;
-                    v[i] = 1.0;
-                    v[k] = 1.0;
-                    h_vv[i][k] = quad(&v) - p1[i] - p1[k];
-                }
-            }
-        }
-        // q–q block.
+        let mut h = [[[0.0; MAX_LINKS]; MAX_LINKS]; 4];
+        let [hqq, hvq, hvv, haq] = &mut h;
+        self.dynamics.hessian(&z[..n], &z[n..2 * n], &z[2 * n..3 * n], &lambda[..n], hqq, hvq, hvv, haq);
         for (p, &(r, c)) in self.pairs.iter().enumerate() {
-            if r < n {
-                let mut a: [HyperDual64; ZMAX] = lift(&z[..3 * n]);
-                a[r].eps1 = 1.0;
-                a[c].eps2 = 1.0;
-                let t = Self::eval(arm, &a[..3 * n]);
-                let mut s = 0.0;
-                for i in 0..n {
-                    s += lambda[i] * t[i].eps1eps2;
-                }
-                out[p] = s;
-            } else if r < 2 * n {
-                out[p] = if c < n { h_vq[r - n][c] } else { h_vv[r - n][c - n] };
-            } else {
-                out[p] = h_aq[r - 2 * n][c];
-            }
+            out[p] = match (r / n, c / n) {
+                (0, 0) => h[0][r][c],
+                (1, 0) => h[1][r - n][c],
+                (1, 1) => h[2][r - n][c - n],
+                _ => h[3][r - 2 * n][c],
+            };
         }
     }
 
@@ -475,10 +370,10 @@ mod tests {
     fn arm(n: usize, gravity: f64) -> Arm {
         let links: Vec<Link> = (0..n)
             .map(|i| Link {
-                length: 0.5 - 0.1 * i as f64,
+                length: 0.5 - 0.04 * i as f64,
                 mass: 2.0 + i as f64,
                 inertia: 0.3 + 0.05 * i as f64,
-                com: 0.2 - 0.03 * i as f64,
+                com: 0.2 - 0.013 * i as f64,
                 ellipse: Ellipse { center: 0.2, a: 0.16, b: 0.01 },
                 q: Limits::new(-3.0, 3.0),
                 qd: Limits::new(-10.0, 10.0),
@@ -489,19 +384,90 @@ mod tests {
     }
 
     #[test]
-    fn structured_id_hessian_matches_hyperdual_passes() {
-        for n in 1..=4 {
+    fn closed_form_id_derivatives_match_rnea_dual_passes() {
+        for n in 1..=MAX_LINKS {
             for g in [0.0, 9.81] {
                 let a = arm(n, g);
                 let k = IdKernel::new(&a);
                 let z: Vec<f64> = (0..3 * n).map(|i| 0.3 + 0.7 * (i as f64 * 1.3).sin()).collect();
                 let lambda: Vec<f64> = (0..n).map(|i| 1.5 - 0.8 * i as f64).collect();
+                // Value against the RNEA.
+                let v = k.value(&z);
+                let r = IdKernel::eval::<f64>(&a, &z);
+                for i in 0..n {
+                    assert!((v[i] - r[i]).abs() <= 1e-12 * (1.0 + r[i].abs()), "n {n} g {g} tau {i}: {} vs {}", v[i], r[i]);
+                }
+                // Jacobian.
+                let mut fast = [[0.0; MAX_LINKS]; ZMAX];
+                let mut refr = [[0.0; MAX_LINKS]; ZMAX];
+                k.jacobian(&z, &mut fast);
+                k.jacobian_passes(&a, &z, &mut refr);
+                for c in 0..k.cols.len() {
+                    for i in 0..n {
+                        let (f, r) = (fast[c][i], refr[c][i]);
+                        assert!((f - r).abs() <= 1e-11 * (1.0 + r.abs()), "n {n} g {g} col {} row {i}: {f} vs {r}", k.cols[c]);
+                    }
+                }
+                // Hessian of λᵀID.
                 let mut fast = vec![0.0; k.pairs.len()];
                 let mut refr = vec![0.0; k.pairs.len()];
-                k.hessian(&a, &z, &lambda, &mut fast);
+                k.hessian(&z, &lambda, &mut fast);
                 k.hessian_passes(&a, &z, &lambda, &mut refr);
                 for (p, (f, r)) in fast.iter().zip(&refr).enumerate() {
-                    assert!((f - r).abs() <= 1e-12 * (1.0 + r.abs()), "n {n} g {g} pair {:?}: {f} vs {r}", k.pairs[p]);
+                    assert!((f - r).abs() <= 1e-11 * (1.0 + r.abs()), "n {n} g {g} pair {:?}: {f} vs {r}", k.pairs[p]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn closed_form_clearance_derivatives_match_hyperdual_vectors() {
+        use horizon_arm::clearance::link_clearance_derivatives;
+        for n in 1..=MAX_LINKS {
+            let a = arm(n, 0.0);
+            for (seed, o) in [(0.4, Obstacle::point(0.3, 0.2)), (1.1, Obstacle::round(-0.2, 0.5, 0.03)), (-2.0, Obstacle::point(0.9, -0.4))] {
+                let y: Vec<f64> = (0..n).map(|i| (seed * (i as f64 + 1.0)).sin() * 2.0).collect();
+                for link in 0..n {
+                    let f = LinkClearance { arm: &a, link, obstacle: o };
+                    let m = link + 1;
+                    let (mut g_ref, mut h_ref) = ([0.0; MAX_LINKS], [[0.0; MAX_LINKS]; MAX_LINKS]);
+                    gradient(&f, &y, m, &mut g_ref);
+                    hessian(&f, &y, m, &mut h_ref);
+                    let (mut g, mut h) = ([0.0; MAX_LINKS], [[0.0; MAX_LINKS]; MAX_LINKS]);
+                    let v = link_clearance_derivatives(&a, &frames(&a, &y), link, &o, &mut g, Some(&mut h));
+                    assert!((v - value(&f, &y)).abs() < 1e-12);
+                    for j in 0..m {
+                        assert!((g[j] - g_ref[j]).abs() <= 1e-11 * (1.0 + g_ref[j].abs()), "n {n} link {link} g{j}: {} vs {}", g[j], g_ref[j]);
+                        for k in 0..m {
+                            let (x, r) = (h[j][k], h_ref[j][k]);
+                            assert!((x - r).abs() <= 1e-10 * (1.0 + r.abs()), "n {n} link {link} h({j},{k}): {x} vs {r}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn closed_form_tip_error_derivatives_match_hyperdual_vectors() {
+        use horizon_arm::kinematics::tip_error_derivatives;
+        for n in 1..=MAX_LINKS {
+            let a = arm(n, 0.0);
+            for (seed, r) in [(0.4, [0.3, 0.2]), (1.1, [-0.2, 0.5]), (-2.0, [0.9, -0.4])] {
+                let y: Vec<f64> = (0..n).map(|i| (seed * (i as f64 + 1.0)).sin() * 2.0).collect();
+                let f = TipError { arm: &a, r };
+                let (mut g_ref, mut h_ref) = ([0.0; MAX_LINKS], [[0.0; MAX_LINKS]; MAX_LINKS]);
+                gradient(&f, &y, n, &mut g_ref);
+                hessian(&f, &y, n, &mut h_ref);
+                let (mut g, mut h) = ([0.0; MAX_LINKS], [[0.0; MAX_LINKS]; MAX_LINKS]);
+                let v = tip_error_derivatives(&a, &frames(&a, &y), r, &mut g, Some(&mut h));
+                assert!((v - value(&f, &y)).abs() < 1e-12);
+                for j in 0..n {
+                    assert!((g[j] - g_ref[j]).abs() <= 1e-11 * (1.0 + g_ref[j].abs()), "n {n} g{j}: {} vs {}", g[j], g_ref[j]);
+                    for k in 0..n {
+                        let (x, r) = (h[j][k], h_ref[j][k]);
+                        assert!((x - r).abs() <= 1e-11 * (1.0 + r.abs()), "n {n} h({j},{k}): {x} vs {r}");
+                    }
                 }
             }
         }

@@ -58,17 +58,17 @@
 //!
 //! ## Derivatives and the Hessian choice
 //!
-//! All first derivatives are exact: forward-mode dual numbers through the
-//! same generic arm functions (RNEA, kinematics, clearance, kinetic energy)
-//! that the plant uses — vector duals (`DualSVec64`, one pass per gradient)
-//! for ID rows (n <= 4), clearance rows and the tracking cost, `Dual64` (one
-//! pass per direction) elsewhere. The Hessian of the Lagrangian is
-//! **exact** too, not Gauss-Newton: hyper-dual vectors (`HyperDualSVec64`,
-//! one pass per Hessian) for the clearance rows and the tracking cost;
-//! hyper-dual numbers (`HyperDual64`, one pass per pair of directions,
-//! skipping the pairs that vanish structurally — ID is linear in q̈ and,
-//! without gravity, independent of q₁) for ID rows (a single
-//! `HyperDualSVec64` pass was measured slower there); and for DMOC, whose rows already
+//! All first and second derivatives are exact. The two hot row types use
+//! closed forms from `horizon-arm`: **ID rows** the absolute-angle form of
+//! the same dynamics ([`horizon_arm::PlanarDynamics`]: value, Jacobian and
+//! the Hessian of λᵀID in O(n²) per point, no dual numbers), **clearance
+//! rows** [`horizon_arm::clearance::link_clearance_derivatives`] (gradient
+//! and Hessian from the joint points, with the kinematics of a check point
+//! shared by its rows), and so does the **tracking cost**
+//! ([`horizon_arm::kinematics::tip_error_derivatives`]). All three are
+//! tested against the generic functions on (hyper-)dual numbers, which
+//! remain the reference. The DMOC rows use `Dual64` / `HyperDual64` passes
+//! through the generic kinetic energy; and for DMOC, whose rows already
 //! contain ∇L_d, hyper-hyper-dual numbers (`HyperHyperDual64`) with the first
 //! direction set to the multipliers of the rows an interval feeds, giving
 //! ∂³L_d[λ, ·, ·] in one pass per pair. Why exact: the clearance rows are
@@ -108,7 +108,10 @@
 //! with [`horizon_arm::Arm::link_can_reach_segment`] (conservative). For
 //! receding-horizon re-solves [`Transcription::update`] refreshes start,
 //! goal, weights, time offset, reference and obstacle positions in place,
-//! and refuses (so that the caller rebuilds) if a passive link became active.
+//! and refuses (so that the caller rebuilds) if a passive link became active
+//! — unless the transcription was built with
+//! [`TranscribeOptions::all_links`], which keeps the rows of passive links
+//! too (never active, same optimum) so that the structure cannot change.
 pub mod clearance;
 pub mod dmoc;
 pub mod guess;
@@ -152,9 +155,35 @@ pub fn min_nodes(method: Method) -> usize {
     }
 }
 
+/// How [`transcribe_with`] lays out the clearance rows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TranscribeOptions {
+    /// Clearance rows at the nodes (besides the check points of the plan).
+    pub node_rows: bool,
+    /// Keep clearance rows for every link, obstacle and interval, passive or
+    /// not (the rows of a link that cannot reach an obstacle are never active,
+    /// so the optimum is the same). The structure then does not depend on
+    /// where the obstacles are, and [`Transcription::update`] never has to
+    /// refuse because an obstacle came into reach: for receding-horizon use,
+    /// where a rebuild costs a cold start and a new symbolic analysis.
+    pub all_links: bool,
+}
+
+impl Default for TranscribeOptions {
+    fn default() -> Self {
+        TranscribeOptions { node_rows: true, all_links: false }
+    }
+}
+
 /// Transcribes `ocp` with `method` on `nodes` nodes, with clearance rows at
-/// the nodes (unless `node_rows` is false) and at the check points of `plan`.
+/// the nodes (unless `node_rows` is false) and at the check points of `plan`,
+/// for the links that can reach an obstacle (passive links dropped).
 pub fn transcribe(ocp: &Ocp, method: Method, nodes: usize, plan: &CheckPlan, node_rows: bool) -> Result<Transcription, OcpError> {
+    transcribe_with(ocp, method, nodes, plan, TranscribeOptions { node_rows, ..Default::default() })
+}
+
+/// [`transcribe`] with all options.
+pub fn transcribe_with(ocp: &Ocp, method: Method, nodes: usize, plan: &CheckPlan, opts: TranscribeOptions) -> Result<Transcription, OcpError> {
     if nodes < min_nodes(method) {
         return Err(OcpError::Invalid(format!("{} needs at least {} nodes, got {nodes}", method.name(), min_nodes(method))));
     }
@@ -174,7 +203,8 @@ pub fn transcribe(ocp: &Ocp, method: Method, nodes: usize, plan: &CheckPlan, nod
             tr.num_intervals()
         )));
     }
-    clearance::add_rows(&mut tr, ocp, plan, node_rows);
+    tr.all_links = opts.all_links;
+    clearance::add_rows(&mut tr, ocp, plan, opts.node_rows);
     tr.finalize();
     Ok(tr)
 }

@@ -17,7 +17,9 @@ use horizon_nlp::NlpProblem;
 use horizon_scenario::Method;
 
 use crate::dmoc::DmocRows;
-use crate::kernels::{self, IdKernel, LinkClearance, TipError, ZMAX};
+use crate::kernels::{self, IdKernel, TipError, ZMAX};
+use horizon_arm::clearance::{link_clearance_derivatives, link_clearance_generic};
+use horizon_arm::kinematics::{frames, frames_into, tip_error_derivatives, Frames};
 use crate::layout::{Combo, Layout};
 use crate::problem::GoalPenalty;
 
@@ -90,6 +92,9 @@ pub(crate) struct IdRows {
 pub(crate) struct ClearanceRow {
     pub row: usize,
     pub q: Combo,
+    /// Index of `q` in [`Transcription::clear_points`] (rows of different
+    /// links or obstacles at the same time share the kinematics).
+    pub point: usize,
     pub link: usize,
     pub obstacle: Obstacle,
     /// Index of the obstacle in the problem.
@@ -125,12 +130,26 @@ pub struct Transcription {
     pub(crate) id: Vec<IdRows>,
     pub(crate) id_kernel: IdKernel,
     pub(crate) clearance: Vec<ClearanceRow>,
+    /// The distinct configurations (combinations of blocks) of the clearance
+    /// rows, and their frames at the last evaluated x (refreshed on entry to
+    /// every evaluation that reads them; allocated at build time).
+    pub(crate) clear_points: Vec<Combo>,
+    clear_point_index: HashMap<Vec<(usize, u64)>, usize>,
+    clear_frames: Vec<Frames<f64>>,
+    /// The x of `clear_frames` (empty: none yet). The solver asks for the
+    /// constraints, Jacobian and Hessian at the same x in turn.
+    clear_frames_x: Vec<f64>,
     pub(crate) dmoc: Option<DmocRows>,
     /// (link, obstacle, interval) triples that have clearance rows between nodes
     /// or at the interval's nodes (for structure checks in `update`).
     pub(crate) active: Vec<(usize, usize, usize)>,
     /// Whether the goal parts were given at build time (q, q̇).
     pub(crate) goal_shape: (bool, bool),
+    /// Clearance rows for every link (passive ones included): see
+    /// [`crate::TranscribeOptions::all_links`].
+    pub(crate) all_links: bool,
+    /// Number of obstacles at build time.
+    pub(crate) num_obstacles: usize,
     // Structures.
     jac_struct: Vec<(usize, usize)>,
     jac_map: Vec<usize>,
@@ -161,9 +180,15 @@ impl Transcription {
             id: Vec::new(),
             id_kernel: IdKernel::new(arm),
             clearance: Vec::new(),
+            clear_points: Vec::new(),
+            clear_point_index: HashMap::new(),
+            clear_frames: Vec::new(),
+            clear_frames_x: Vec::new(),
             dmoc: None,
             active: Vec::new(),
             goal_shape: (false, false),
+            all_links: false,
+            num_obstacles: 0,
             jac_struct: Vec::new(),
             jac_map: Vec::new(),
             hess_struct: Vec::new(),
@@ -250,10 +275,42 @@ impl Transcription {
         self.x_lo[i] == self.x_hi[i]
     }
 
+    /// The index of clearance configuration `q` (added if new).
+    pub(crate) fn clearance_point(&mut self, q: &Combo) -> usize {
+        let key: Vec<(usize, u64)> = q.terms.iter().map(|&(o, c)| (o, c.to_bits())).collect();
+        if let Some(&i) = self.clear_point_index.get(&key) {
+            return i;
+        }
+        self.clear_points.push(q.clone());
+        self.clear_frames.push(frames(&self.arm, &[0.0; MAX_LINKS][..self.n()]));
+        self.clear_frames_x.clear(); // the cached frames no longer cover every point
+        self.clear_point_index.insert(key, self.clear_points.len() - 1);
+        self.clear_points.len() - 1
+    }
+
+    /// Frames of every clearance configuration at x (one `sin_cos` per link
+    /// and configuration, shared by the rows at it).
+    #[inline]
+    fn refresh_frames(&mut self, x: &[f64]) {
+        if self.clear_frames_x.as_slice() == x {
+            return;
+        }
+        let n = self.n();
+        let mut y = [0.0; MAX_LINKS];
+        for (p, f) in self.clear_points.iter().zip(self.clear_frames.iter_mut()) {
+            p.eval(x, n, &mut y);
+            frames_into(&self.arm, &y[..n], f);
+        }
+        // Allocates once (the first call, at build time), then copies.
+        self.clear_frames_x.clear();
+        self.clear_frames_x.extend_from_slice(x);
+    }
+
     /// Builds the merged Jacobian and Hessian structures (call once, after
     /// all elements are added).
     pub(crate) fn finalize(&mut self) {
         let x = vec![0.5; self.layout.num_vars];
+        self.refresh_frames(&x);
         let lambda = vec![1.0; self.g_lo.len()];
         let mut raw = Vec::new();
         self.visit_jacobian(&x, &mut StructureSink { entries: &mut raw, lower: false });
@@ -287,6 +344,10 @@ impl Transcription {
     /// Number of clearance rows (nodes and between nodes).
     pub fn clearance_rows(&self) -> usize {
         self.clearance.len()
+    }
+    /// Whether every link has clearance rows (see [`crate::TranscribeOptions::all_links`]).
+    pub fn all_links(&self) -> bool {
+        self.all_links
     }
 
     /// Largest violation of the equality rows (the dynamics defects) at x.
@@ -341,10 +402,13 @@ impl Transcription {
     fn cost_q_grad_hess(&self, p: &CostPoint, y: &[f64], grad: &mut [f64], hess: Option<&mut [[f64; MAX_LINKS]; MAX_LINKS]>) {
         let n = self.n();
         grad[..n].iter_mut().for_each(|g| *g = 0.0);
-        let tip = p.r.map(|r| TipError { arm: &self.arm, r });
-        if let Some(f) = &tip {
+        // Tracking term by its closed-form derivatives (`TipError` on duals is
+        // the test reference).
+        let mut ht = [[0.0; MAX_LINKS]; MAX_LINKS];
+        if let Some(r) = p.r {
             let mut gt = [0.0; MAX_LINKS];
-            kernels::gradient(f, y, n, &mut gt);
+            let fr = frames(&self.arm, y);
+            tip_error_derivatives(&self.arm, &fr, r, &mut gt, if hess.is_some() { Some(&mut ht) } else { None });
             for j in 0..n {
                 grad[j] += self.w_e * gt[j];
             }
@@ -355,14 +419,10 @@ impl Transcription {
             }
         }
         if let Some(h) = hess {
-            let mut ht = [[0.0; MAX_LINKS]; MAX_LINKS];
-            if let Some(f) = &tip {
-                kernels::hessian(f, y, n, &mut ht);
-            }
             for j in 0..n {
                 for k in 0..=j {
                     let mut v = 0.0;
-                    if tip.is_some() {
+                    if p.r.is_some() {
                         v += self.w_e * ht[j][k];
                     }
                     if let Some(pen) = &self.penalty {
@@ -389,7 +449,7 @@ impl Transcription {
         let mut jac = [[0.0; MAX_LINKS]; ZMAX];
         for r in &self.id {
             let z = self.gather_z(x, r);
-            self.id_kernel.jacobian(&self.arm, &z, &mut jac);
+            self.id_kernel.jacobian(&z, &mut jac);
             for (k, &c) in self.id_kernel.cols.iter().enumerate() {
                 let var = self.id_var(r, c);
                 for i in 0..n {
@@ -401,12 +461,9 @@ impl Transcription {
             }
         }
         // Clearance rows.
-        let mut y = [0.0; MAX_LINKS];
         for c in &self.clearance {
-            c.q.eval(x, n, &mut y);
-            let f = LinkClearance { arm: &self.arm, link: c.link, obstacle: c.obstacle };
             let mut g = [0.0; MAX_LINKS];
-            kernels::gradient(&f, &y[..n], c.link + 1, &mut g);
+            link_clearance_derivatives(&self.arm, &self.clear_frames[c.point], c.link, &c.obstacle, &mut g, None);
             for &(o, coef) in &c.q.terms {
                 for (j, gj) in g.iter().enumerate().take(c.link + 1) {
                     sink.push(c.row, o + j, coef * gj);
@@ -445,18 +502,16 @@ impl Transcription {
         let mut out = [0.0; ZMAX * ZMAX];
         for r in &self.id {
             let z = self.gather_z(x, r);
-            self.id_kernel.hessian(&self.arm, &z, &lambda[r.row..r.row + n], &mut out);
+            self.id_kernel.hessian(&z, &lambda[r.row..r.row + n], &mut out);
             for (p, &(a, b)) in self.id_kernel.pairs.iter().enumerate() {
                 sink.push(self.id_var(r, a), self.id_var(r, b), out[p]);
             }
         }
         // Clearance.
         for c in &self.clearance {
-            c.q.eval(x, n, &mut y);
-            let f = LinkClearance { arm: &self.arm, link: c.link, obstacle: c.obstacle };
             let m = c.link + 1;
             let l = lambda[c.row];
-            kernels::hessian(&f, &y[..n], m, &mut h);
+            link_clearance_derivatives(&self.arm, &self.clear_frames[c.point], c.link, &c.obstacle, &mut g, Some(&mut h));
             push_combo_hessian(sink, &c.q, &c.q, m, m, |j, k| l * h[j][k]);
         }
         if let Some(d) = &self.dmoc {
@@ -592,16 +647,14 @@ impl NlpProblem for Transcription {
         }
         for r in &self.id {
             let z = self.gather_z(x, r);
-            let tau = self.id_kernel.value(&self.arm, &z);
+            let tau = self.id_kernel.value(&z);
             for i in 0..n {
                 g[r.row + i] = tau[i] - x[r.tau + i];
             }
         }
-        let mut y = [0.0; MAX_LINKS];
+        self.refresh_frames(x);
         for c in &self.clearance {
-            c.q.eval(x, n, &mut y);
-            let f = LinkClearance { arm: &self.arm, link: c.link, obstacle: c.obstacle };
-            g[c.row] = kernels::value(&f, &y[..n]);
+            g[c.row] = link_clearance_generic(&self.arm, &self.clear_frames[c.point], c.link, &c.obstacle);
         }
         if let Some(d) = &self.dmoc {
             d.constraints(&self.arm, x, g);
@@ -609,6 +662,7 @@ impl NlpProblem for Transcription {
     }
 
     fn jacobian_values(&mut self, x: &[f64], vals: &mut [f64]) {
+        self.refresh_frames(x);
         vals.iter_mut().for_each(|v| *v = 0.0);
         let mut sink = ValueSink { map: &self.jac_map, vals, k: 0 };
         self.visit_jacobian(x, &mut sink);
@@ -616,6 +670,7 @@ impl NlpProblem for Transcription {
     }
 
     fn hessian_values(&mut self, x: &[f64], obj_factor: f64, lambda: &[f64], vals: &mut [f64]) {
+        self.refresh_frames(x);
         vals.iter_mut().for_each(|v| *v = 0.0);
         let mut sink = ValueSink { map: &self.hess_map, vals, k: 0 };
         self.visit_hessian(x, obj_factor, lambda, &mut sink);
@@ -729,8 +784,16 @@ impl Transcription {
         if (t_end - ocp.duration).abs() > 1e-12 * ocp.duration.max(1.0) {
             return Err(OcpError::StructureChanged("duration differs".into()));
         }
-        // Passive set: every (link, obstacle, interval) now in reach must have rows.
-        for j in 0..ocp.obstacles.len() {
+        if ocp.obstacles.len() != self.num_obstacles {
+            return Err(OcpError::StructureChanged(format!(
+                "{} obstacles, built for {}",
+                ocp.obstacles.len(),
+                self.num_obstacles
+            )));
+        }
+        // Passive set: every (link, obstacle, interval) now in reach must have
+        // rows (always true when every link has rows).
+        for j in 0..if self.all_links { 0 } else { ocp.obstacles.len() } {
             for link in 0..ocp.n() {
                 for k in 0..self.num_intervals() {
                     let (t0, t1) = self.interval_span(k);

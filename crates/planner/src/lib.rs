@@ -8,7 +8,8 @@
 //!   obstacle count), so the transcription and the solver — with its symbolic
 //!   KKT analysis — are built once and re-used by every replan
 //!   ([`horizon_ocp::Transcription::update`]). If an obstacle comes into reach
-//!   of a link that had no clearance rows, the transcription is rebuilt (counted).
+//!   of a link that had no clearance rows, the transcription is rebuilt (counted)
+//!   — by default with rows for every link, so at most once per run ([`AllLinks`]).
 //! * **Prediction**: obstacles move at constant velocity over the horizon
 //!   ([`ObstacleEstimate::predict`]).
 //! * **Warm start**: the previous solution, primal and dual, shifted in time by
@@ -33,4 +34,4 @@ mod receding;
 
 pub use plan::{Plan, PlanOutcome, PlanStats};
 pub use prediction::{is_stale, ObstacleEstimate};
-pub use receding::{PlannerError, PlannerSettings, RecedingHorizon};
+pub use receding::{AllLinks, PlannerError, PlannerSettings, RecedingHorizon};

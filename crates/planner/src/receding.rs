@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use horizon_arm::{Arm, ArmState, Joints};
 use horizon_nlp::{Settings, Solution, Solver, Start, Status};
-use horizon_ocp::{guess, transcribe, CheckPlan, GoalPenalty, Method, Ocp, OcpError, Transcription};
+use horizon_ocp::{guess, transcribe_with, CheckPlan, GoalPenalty, Method, Ocp, OcpError, TranscribeOptions, Transcription};
 use horizon_scenario::{Goal, Scenario};
 
 use crate::plan::{Plan, PlanOutcome, PlanStats};
@@ -37,6 +37,26 @@ pub struct PlannerSettings {
     /// that tracking error and prediction error do not turn a tangent plan
     /// into a collision of the executed motion.
     pub clearance_margin: f64,
+    /// When to keep clearance rows for every link, passive or not
+    /// ([`horizon_ocp::TranscribeOptions::all_links`]).
+    pub all_links: AllLinks,
+}
+
+/// When the planner keeps clearance rows for passive links too. Rows for all
+/// links make the structure independent of where the obstacles are, so it
+/// never changes and the planner never rebuilds (a rebuild is a new
+/// transcription, a new symbolic analysis and a cold start); but they make
+/// every solve larger (2-link N = 16: 182 instead of 92–137 rows).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AllLinks {
+    /// Drop passive links' rows; rebuild whenever the passive set changes.
+    Never,
+    /// Rows for every link from the start: never rebuild.
+    Always,
+    /// Start without passive links' rows; the first time the passive set
+    /// changes, rebuild with rows for every link, so a run rebuilds at most
+    /// once and runs whose passive set never changes pay nothing.
+    AfterFirstChange,
 }
 
 impl PlannerSettings {
@@ -58,6 +78,7 @@ impl PlannerSettings {
             w_goal_terminal_qd: 10.0,
             preempt_distance: 0.01,
             clearance_margin: 0.02,
+            all_links: AllLinks::AfterFirstChange,
         })
     }
 }
@@ -110,7 +131,7 @@ impl RecedingHorizon {
             0.0,
             &estimates,
         );
-        let tr = Self::build(&ocp, &settings)?;
+        let tr = Self::build(&ocp, &settings, false)?;
         let solver = Solver::new(&tr, Self::solver_settings(&settings))?;
         Ok(RecedingHorizon {
             arm: scenario.arm.clone(),
@@ -129,9 +150,16 @@ impl RecedingHorizon {
         Settings { tolerance: s.tolerance, max_iter: s.max_iterations, max_time: Some(s.budget), ..Default::default() }
     }
 
-    fn build(ocp: &Ocp, s: &PlannerSettings) -> Result<Transcription, OcpError> {
+    /// `changed`: the passive set has changed before (a rebuild).
+    fn build(ocp: &Ocp, s: &PlannerSettings, changed: bool) -> Result<Transcription, OcpError> {
+        let all_links = match s.all_links {
+            AllLinks::Never => false,
+            AllLinks::Always => true,
+            AllLinks::AfterFirstChange => changed,
+        };
         // Every method has nodes − 1 intervals (LGL: between its LGL points).
-        transcribe(ocp, s.method, s.nodes, &CheckPlan::uniform(s.nodes - 1, s.clearance_points), true)
+        let opts = TranscribeOptions { node_rows: true, all_links };
+        transcribe_with(ocp, s.method, s.nodes, &CheckPlan::uniform(s.nodes - 1, s.clearance_points), opts)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -200,7 +228,7 @@ impl RecedingHorizon {
             Ok(()) => {}
             Err(_) => {
                 // The passive set changed (or the shape): rebuild once, cold.
-                match Self::build(&ocp, &self.settings)
+                match Self::build(&ocp, &self.settings, true)
                     .map_err(PlannerError::from)
                     .and_then(|tr| Ok((Solver::new(&tr, Self::solver_settings(&self.settings))?, tr)))
                 {
