@@ -43,6 +43,11 @@ pub struct PlanStats {
     pub escapes: u64,
     pub preempted: u64,
     pub failed: u64,
+    /// Solves started from the straight-line guess.
     pub cold_starts: u64,
+    /// Solves started from the previous plan's shifted primal point after a
+    /// rebuild (new rows, so no multipliers to carry over).
+    pub primal_warm_starts: u64,
+    /// Transcription + solver rebuilds (passive-link set or shape changed).
     pub rebuilds: u64,
 }

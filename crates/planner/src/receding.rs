@@ -4,7 +4,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use horizon_arm::{Arm, ArmState, Joints};
-use horizon_nlp::{Settings, Solution, Solver, Start, Status};
+use horizon_nlp::{NlpProblem, Settings, Solution, Solver, Start, Status};
 use horizon_ocp::{guess, transcribe_with, CheckPlan, GoalPenalty, Method, Ocp, OcpError, TranscribeOptions, Transcription};
 use horizon_scenario::{Goal, Scenario};
 
@@ -224,15 +224,25 @@ impl RecedingHorizon {
         self.stats.replans += 1;
         let started = Instant::now();
         let ocp = Self::ocp_for(&self.arm, &self.settings, self.goal, self.goal_qd, self.w_u, state, t_now, obstacles);
+        // After a rebuild the rows (and so the multipliers) are new, but the
+        // variables are laid out the same: start from the shifted previous
+        // plan's primal point rather than from the straight line.
+        let mut rebuilt_from: Option<Vec<f64>> = None;
         match self.tr.update(&ocp) {
             Ok(()) => {}
             Err(_) => {
-                // The passive set changed (or the shape): rebuild once, cold.
+                // The passive set changed (or the shape): rebuild once, primal-warm.
                 match Self::build(&ocp, &self.settings, true)
                     .map_err(PlannerError::from)
                     .and_then(|tr| Ok((Solver::new(&tr, Self::solver_settings(&self.settings))?, tr)))
                 {
                     Ok((solver, tr)) => {
+                        if let Some((sol, t_prev)) = &self.previous {
+                            let dt = t_now - t_prev;
+                            if dt >= 0.0 && dt < self.settings.prediction && sol.x.len() == tr.num_vars() {
+                                rebuilt_from = Some(tr.shifted(&sol.x, dt));
+                            }
+                        }
                         self.tr = tr;
                         self.solver = solver;
                         self.previous = None;
@@ -258,9 +268,13 @@ impl RecedingHorizon {
                 w
             })
         });
-        let info = match &warm {
-            Some(w) => self.solver.solve(&mut self.tr, &Start::Warm(w), cancel),
-            None => {
+        let info = match (&warm, &rebuilt_from) {
+            (Some(w), _) => self.solver.solve(&mut self.tr, &Start::Warm(w), cancel),
+            (None, Some(x0)) => {
+                self.stats.primal_warm_starts += 1;
+                self.solver.solve(&mut self.tr, &Start::Cold(x0), cancel)
+            }
+            (None, None) => {
                 self.stats.cold_starts += 1;
                 let x0 = guess::straight_line(&self.tr, &ocp);
                 self.solver.solve(&mut self.tr, &Start::Cold(&x0), cancel)

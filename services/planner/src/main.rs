@@ -286,6 +286,7 @@ fn main() {
         "failed": stats.failed,
         "escapes": stats.escapes,
         "cold_starts": stats.cold_starts,
+        "primal_warm_starts": stats.primal_warm_starts,
         "rebuilds": stats.rebuilds,
         "send_failures": send_failures,
         "obstacle_sets_received": shared.received.load(Ordering::Relaxed),
