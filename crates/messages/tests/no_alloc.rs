@@ -3,7 +3,9 @@
 //! (loan_uninit + write_payload + send) costs iceoryx2 0.10 exactly one small
 //! allocation per loan (the reference-counted `ChunkMutSharedState` it boxes
 //! for every loaned sample, freed again at `send`) and nothing else. This test
-//! pins both, so an iceoryx2 upgrade that changes either is noticed.
+//! pins both, so an iceoryx2 upgrade that changes either is noticed, and
+//! checks that horizon-alloc-count's real-time block pool absorbs that one
+//! allocation, so a pooled loop thread publishes without touching the heap.
 
 use horizon_messages::*;
 
@@ -50,4 +52,20 @@ fn drain_never_allocates_and_publish_at_most_once() {
     assert!(a_pub <= 1000, "more than one allocation per publish: {a_pub}");
     assert!(a_recv <= 1000, "receiving allocated: {a_recv} for 1000 publish+drain");
     assert_eq!(a_empty, 0, "draining an empty subscriber allocated");
+
+    // With the real-time block pool on (what the controller's loop thread
+    // does), that one allocation per loan comes from the pool: no heap at all,
+    // and every block is back after each send.
+    horizon_alloc_count::use_pool(true);
+    let (_, heap) = count(|| {
+        for k in 2004..3004 {
+            assert!(publish(&publ, JointState { header: Header::source(k), ..Default::default() }));
+            let (s, _) = drain_latest(&sub);
+            assert_eq!(s.map(|s| s.header.seq), Some(k));
+        }
+    });
+    let in_use = horizon_alloc_count::pool_in_use();
+    horizon_alloc_count::use_pool(false);
+    assert_eq!(heap, 0, "pooled publish+drain touched the heap {heap} times");
+    assert_eq!(in_use, 0, "pool blocks still held after send");
 }

@@ -16,11 +16,14 @@
 //! A counting global allocator is armed for the ticks after the first ten,
 //! by phase: `law_allocations` counts heap allocations of the control law
 //! (validation, interpolation, computed torque: expected 0) and
-//! `ipc_allocations` those of the iceoryx2 calls (receive: none; iceoryx2
-//! 0.10 boxes one small reference count per loaned sample, so expect one
-//! per published command — a lock-free thread-cache malloc, but reported
-//! rather than hidden). At the end of the run or on SIGINT/SIGTERM the
-//! service prints one JSON line of counters and percentiles.
+//! `ipc_allocations` those of the iceoryx2 calls (receive: none). iceoryx2
+//! 0.10 boxes one small reference count per loaned sample; the loop thread
+//! serves such small allocations from horizon-alloc-count's static block
+//! pool (lock-free, no system call, memory locked before the loop), counted
+//! as `ipc_pool_allocations` — expect one per published command and 0 heap
+//! allocations (`--heap-in-loop` turns the pool off to compare). At the end
+//! of the run or on SIGINT/SIGTERM the service prints one JSON line of
+//! counters and percentiles.
 
 use clap::Parser;
 use horizon_arm::Joints;
@@ -96,6 +99,10 @@ struct Args {
     /// to switch it off.
     #[arg(long = "no-floor-companion", action = clap::ArgAction::SetFalse)]
     floor_companion: bool,
+    /// Serve the loop's small allocations (iceoryx2's per-loan reference
+    /// count) from the heap instead of the real-time block pool.
+    #[arg(long)]
+    heap_in_loop: bool,
 }
 
 fn fail(m: String) -> ! {
@@ -161,6 +168,8 @@ fn main() {
     let mut last_state_seq = 0u64;
     let first = first_deadline_on_grid(epoch + phase_us * US, period_ns, monotonic_ns() + period_ns);
     let mut lp = DeadlineLoop::new(period_ns, c.spin_us * US, policy, first);
+    // From here on this thread's small allocations come from the static pool.
+    horizon_alloc_count::use_pool(!args.heap_in_loop);
     let companion = if args.floor_companion {
         match horizon_rt::FloorCompanion::spawn(c.rt_config(), period_ns, c.spin_us * US, first + period_ns / 2) {
             Ok(f) => Some(f),
@@ -279,6 +288,9 @@ fn main() {
     let floor_concurrent = companion.and_then(|f| f.stop());
     let law_allocations = horizon_alloc_count::phase_total(PHASE_LAW);
     let ipc_allocations = horizon_alloc_count::phase_total(PHASE_IPC);
+    let ipc_pool_allocations = horizon_alloc_count::pool_phase_total(PHASE_IPC);
+    let law_pool_allocations = horizon_alloc_count::pool_phase_total(PHASE_LAW);
+    horizon_alloc_count::use_pool(false);
     let counted_ticks = lp.stats.ticks.saturating_sub(10);
     let run_s = monotonic_ns().saturating_sub(epoch) as f64 * 1e-9;
 
@@ -302,6 +314,9 @@ fn main() {
         }).unwrap_or(Value::Null),
         "law_allocations": law_allocations,
         "ipc_allocations": ipc_allocations,
+        "ipc_pool_allocations": ipc_pool_allocations,
+        "law_pool_allocations": law_pool_allocations,
+        "pool_in_loop": !args.heap_in_loop,
         "counted_ticks": counted_ticks,
         "torque_published": seq,
         "send_failures": send_failures,

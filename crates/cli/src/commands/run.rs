@@ -467,6 +467,11 @@ pub fn run(args: &Args) -> u8 {
             "skipped_ticks": pick(ctl, &["loop", "skipped"]),
             "floor_lateness_us": percentiles(&pick(ctl, &["floor", "lateness_us"])),
             "floor_concurrent_lateness_us": percentiles(&pick(ctl, &["floor_concurrent", "lateness_us"])),
+            "loop_heap_allocations": {
+                "law": pick(ctl, &["law_allocations"]),
+                "ipc": pick(ctl, &["ipc_allocations"]),
+            },
+            "loop_pool_allocations": pick(ctl, &["ipc_pool_allocations"]),
             "modes": pick(ctl, &["modes"]),
         },
         "planner": {
@@ -539,6 +544,12 @@ fn print_table(r: &Value) {
     println!("  {:<22}{}", "floor, whole run", p(&r["controller"]["floor_concurrent_lateness_us"]));
     println!("  {:<22}{}", "compute", p(&r["controller"]["compute_us"]));
     println!("  deadline misses     {} of {} ticks", f(&r["controller"]["deadline_misses"]), f(&r["controller"]["ticks"]));
+    println!(
+        "  heap allocations in the loop: law {}, iceoryx2 {} (+{} from the real-time block pool)",
+        f(&r["controller"]["loop_heap_allocations"]["law"]),
+        f(&r["controller"]["loop_heap_allocations"]["ipc"]),
+        f(&r["controller"]["loop_pool_allocations"])
+    );
     println!("planner");
     println!("  {:<22}{}", "solve (µs)", p(&r["planner"]["solve_us"]));
     println!(
