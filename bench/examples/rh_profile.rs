@@ -103,17 +103,7 @@ fn planner_loop(exp: &str, secs: f64, all_links: AllLinks) {
     let mut times = Vec::new();
     let mut iters = Vec::new();
     let mut min_clearance = f64::INFINITY;
-    let estimates = |t: f64| -> Vec<ObstacleEstimate> {
-        let dt = 0.01;
-        s.obstacles
-            .iter()
-            .map(|o| {
-                let p = o.position(t);
-                let v = if t > 0.0 { (p - o.position((t - dt).max(0.0))) / dt } else { (o.position(dt) - p) / dt };
-                ObstacleEstimate { at: p, velocity: v, radius: o.radius }
-            })
-            .collect()
-    };
+    let estimates = |t: f64| -> Vec<ObstacleEstimate> { s.obstacles.iter().map(|o| ObstacleEstimate::sampled(o, t, 0.01)).collect() };
     let steps = (secs / 1e-3).round() as usize;
     for k in 0..steps {
         let t = k as f64 * 1e-3;

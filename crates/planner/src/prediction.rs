@@ -17,6 +17,16 @@ impl ObstacleEstimate {
         ObstacleEstimate { at, velocity: Point::zeros(), radius }
     }
 
+    /// What a sensor sampling every `dt` would report of a scripted obstacle
+    /// at time `t`: its position, and its velocity by a backward difference
+    /// over `dt` (forward at t = 0). Used where the script itself stands in
+    /// for the obstacle service (simulated-time tests, profiling).
+    pub fn sampled(o: &MovingObstacle, t: f64, dt: f64) -> Self {
+        let p = o.position(t);
+        let velocity = if t > 0.0 { (p - o.position((t - dt).max(0.0))) / dt } else { (o.position(dt) - p) / dt };
+        ObstacleEstimate { at: p, velocity, radius: o.radius }
+    }
+
     /// The obstacle as a [`MovingObstacle`] in absolute time: at `at` at time
     /// `t_now`, moving with constant velocity until `t_now + horizon`, then held.
     pub fn predict(&self, t_now: f64, horizon: f64) -> MovingObstacle {

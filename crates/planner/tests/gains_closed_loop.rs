@@ -20,15 +20,7 @@ fn data(path: &str) -> PathBuf {
 }
 
 fn estimates(s: &Scenario, t: f64) -> Vec<ObstacleEstimate> {
-    let dt = 0.01;
-    s.obstacles
-        .iter()
-        .map(|o| {
-            let p = o.position(t);
-            let v = (p - o.position((t - dt).max(0.0))) / dt;
-            ObstacleEstimate { at: p, velocity: if t > 0.0 { v } else { (o.position(dt) - p) / dt }, radius: o.radius }
-        })
-        .collect()
+    s.obstacles.iter().map(|o| ObstacleEstimate::sampled(o, t, 0.01)).collect()
 }
 
 const BASE_NS: u64 = 1_000_000_000_000;
