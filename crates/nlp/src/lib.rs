@@ -88,7 +88,10 @@
 //!
 //! * barrier update: monotone Fiacco–McCormick,
 //!   `μ ← max(μ_min, min(κ_μ μ, μ^θ_μ))` once the barrier problem is solved
-//!   to `κ_ε μ` (repeated while it holds), `τ = max(τ_min, 1 − μ)`;
+//!   to `κ_ε μ` (repeated while it holds), `τ = max(τ_min, 1 − μ)`; or,
+//!   with [`Settings::barrier`] = [`Barrier::Adaptive`] (or `AdaptiveWarm`
+//!   for warm starts only), IPOPT's adaptive rule with the probing oracle
+//!   and a KKT-error progress test falling back to the monotone rule;
 //! * fraction-to-the-boundary rule for primal and (separately) bound
 //!   multiplier steps; multiplier safeguard `κ_σ = 1e10`;
 //! * filter line search (θ = ‖c‖₁, φ = barrier function with one-sided
@@ -153,7 +156,7 @@ mod solver;
 pub mod status;
 
 pub use problem::NlpProblem;
-pub use settings::Settings;
+pub use settings::{Barrier, Settings};
 pub use solution::{Evaluations, Info, Solution, Start, Timings};
 pub use solver::Solver;
 pub use status::Status;

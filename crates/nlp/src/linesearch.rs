@@ -111,7 +111,7 @@ impl Solver {
 
     /// Largest α ∈ (0, 1] keeping all primal slacks above (1 − τ)× their
     /// current values (fraction-to-the-boundary rule).
-    fn ftb_primal(&self, d: &Iterate) -> f64 {
+    pub(crate) fn ftb_primal(&self, d: &Iterate) -> f64 {
         let (it, tau) = (&self.cur, self.tau);
         let mut a = 1.0f64;
         let mut lim = |slack: f64, ds: f64| {
@@ -145,7 +145,7 @@ impl Solver {
     }
 
     /// Fraction-to-the-boundary step for the bound multipliers.
-    fn ftb_dual(&self, d: &Iterate) -> f64 {
+    pub(crate) fn ftb_dual(&self, d: &Iterate) -> f64 {
         let (it, tau) = (&self.cur, self.tau);
         let mut a = 1.0f64;
         let mut lim = |z: f64, dz: f64| {
@@ -364,6 +364,7 @@ impl Solver {
         theta: f64,
         phi: f64,
     ) {
+        self.last_alpha = (alpha, alpha_z);
         if augment == Some(true) {
             self.filter.add((1.0 - GAMMA_THETA) * theta, phi - GAMMA_PHI * theta);
         }

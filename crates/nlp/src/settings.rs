@@ -2,6 +2,33 @@
 
 use std::time::Duration;
 
+/// Barrier parameter update rule ([`Settings::barrier`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Barrier {
+    /// Monotone Fiacco–McCormick: μ is decreased (μ ← max(μ_min, min(κ_μ μ, μ^θ_μ)))
+    /// only once the barrier problem is solved to `κ_ε μ`.
+    Monotone,
+    /// IPOPT's adaptive ("free") rule with the probing oracle: every iteration
+    /// an affine-scaling (μ = 0) direction is computed with the same
+    /// factorisation and μ = σ·(average complementarity), σ = (μ_aff/μ_avg)³
+    /// (at most 100); the monotone rule decides an iteration whose primal
+    /// affine step is below 0.5. Falls back to the monotone rule (from the
+    /// current μ) when the optimality error has not dropped below 0.9999×
+    /// the largest of its last 4 reference values, and returns to the free
+    /// mode once it has. Costs one extra KKT solve per iteration (without
+    /// iterative refinement). Measured Dec 14 on the 24 S1–S6 one-shots
+    /// (`solve_scenario`): 995 iterations in total against 952 monotone
+    /// (fewer on S3/S5, more on S4), same optima.
+    Adaptive,
+    /// [`Barrier::Adaptive`] for warm starts, [`Barrier::Monotone`] for cold
+    /// ones. Measured Dec 14: warm receding-horizon re-solves (`rh_profile`)
+    /// 1.7 instead of 2.2 iterations on average and ~5 % fewer instructions
+    /// per re-solve; the 24 one-shots (warm refinement rounds) 949
+    /// iterations against 952 but ~2 % more instructions (S1/S2/S5
+    /// trapezoidal), so not the default.
+    AdaptiveWarm,
+}
+
 /// Solver settings. Construct with `Settings { field: value, ..Default::default() }`.
 ///
 /// The defaults follow IPOPT where a counterpart exists.
@@ -53,6 +80,8 @@ pub struct Settings {
     pub scaling: bool,
     /// Minimal fraction-to-the-boundary parameter τ_min.
     pub tau_min: f64,
+    /// Barrier parameter update rule.
+    pub barrier: Barrier,
     /// Monotone barrier update: μ ← max(μ_min, min(κ_μ μ, μ^θ_μ)).
     pub mu_linear_decrease: f64,
     /// Superlinear exponent θ_μ of the barrier update.
@@ -107,6 +136,7 @@ impl Default for Settings {
             least_squares_init: true,
             scaling: true,
             tau_min: 0.99,
+            barrier: Barrier::Monotone,
             mu_linear_decrease: 0.2,
             mu_superlinear_decrease: 1.5,
             barrier_tol_factor: 10.0,

@@ -13,6 +13,7 @@ use crate::filter::Filter;
 use crate::iterate::{norm_inf, Iterate};
 use crate::kkt::{Inertia, Kkt};
 use crate::solution::{Info, Solution, Start, Timings};
+use crate::settings::Barrier;
 use crate::{NlpProblem, SetupError, Settings, Status};
 
 /// Damping factor for one-sided bounds (IPOPT `kappa_d`).
@@ -21,6 +22,20 @@ pub(crate) const KAPPA_D: f64 = 1e-5;
 pub(crate) const KAPPA_SIGMA: f64 = 1e10;
 /// Scaling constant of the optimality error (IPOPT `s_max`).
 const S_MAX: f64 = 100.0;
+
+/// Number of reference errors of the adaptive rule's progress test (IPOPT
+/// `adaptive_mu_kkterror_red_iters`).
+const ADAPTIVE_REFS: usize = 4;
+/// Required reduction against the largest reference (IPOPT `adaptive_mu_kkterror_red_fact`).
+const ADAPTIVE_RED_FACT: f64 = 0.9999;
+/// Largest centring parameter of the probing oracle (IPOPT `sigma_max`).
+const SIGMA_MAX: f64 = 100.0;
+
+/// Smallest primal affine step the probing oracle trusts: a warm start
+/// whose new rows are violated blocks the affine step at their slacks, and
+/// the oracle would then drive μ towards 0 (μ_aff ≈ 0 from the multiplier
+/// step alone); below this step the monotone rule decides that iteration.
+const AFFINE_STEP_MIN: f64 = 0.5;
 
 /// Components of the optimality error at the current iterate.
 #[derive(Clone, Copy, Debug, Default)]
@@ -118,7 +133,18 @@ pub struct Solver {
     pub(crate) delta_w_last: f64,
     pub(crate) last_delta_w: f64,
     pub(crate) force_mu_update: bool,
+    /// This solve uses the adaptive barrier rule.
+    pub(crate) adaptive: bool,
+    /// Adaptive rule in its free mode (false: monotone fallback).
+    pub(crate) free_mode: bool,
+    /// Reference optimality errors of the adaptive rule's progress test.
+    pub(crate) err_refs: [f64; ADAPTIVE_REFS],
+    pub(crate) err_refs_len: usize,
+    /// Upper bound on μ in the free mode.
+    pub(crate) mu_max: f64,
     pub(crate) tiny_steps: usize,
+    /// Step sizes of the last accepted step (primal, bound multipliers), for the log.
+    pub(crate) last_alpha: (f64, f64),
 
     // Restoration state.
     pub(crate) resto: bool,
@@ -220,7 +246,13 @@ impl Solver {
             delta_w_last: 0.0,
             last_delta_w: 0.0,
             force_mu_update: false,
+            adaptive: false,
+            free_mode: false,
+            err_refs: [0.0; ADAPTIVE_REFS],
+            err_refs_len: 0,
+            mu_max: 0.0,
             tiny_steps: 0,
+            last_alpha: (0.0, 0.0),
             resto: false,
             zeta: 0.0,
             xr: vn(),
@@ -355,6 +387,17 @@ impl Solver {
         if let Err(status) = self.initialize(prob, start) {
             return (status, 0);
         }
+        self.adaptive = match self.settings.barrier {
+            Barrier::Monotone => false,
+            Barrier::Adaptive => true,
+            Barrier::AdaptiveWarm => matches!(start, Start::Warm(_)),
+        };
+        self.free_mode = self.adaptive;
+        self.err_refs_len = 0;
+        if self.adaptive {
+            // IPOPT's mu_max_fact (1000) × the starting complementarity, at most 1e5.
+            self.mu_max = (1e3 * self.avg_complementarity(None)).max(self.mu).min(1e5);
+        }
         let mut iter = 0usize;
         let mut acceptable_count = 0usize;
         loop {
@@ -402,7 +445,10 @@ impl Solver {
                 return (Status::MaxIterations, iter);
             }
 
-            self.update_barrier();
+            let free = self.adaptive && !self.resto && self.adaptive_mode(err.overall);
+            if !free {
+                self.update_barrier();
+            }
 
             // Hessian of the Lagrangian of the current phase.
             let (sigma, _) = self.sigma_rho(self.resto);
@@ -413,6 +459,9 @@ impl Solver {
             self.assemble_kkt();
             if !self.factorize_kkt() {
                 return (Status::NumericalError, iter);
+            }
+            if free {
+                self.probing_mu();
             }
             self.compute_rhs();
             self.solve_direction(false);
@@ -470,14 +519,16 @@ impl Solver {
     fn print_iter(&self, iter: usize) {
         let err = self.errors(0.0);
         eprintln!(
-            "{:4}{} f={:+.6e} θ={:.2e} err={:.2e} μ={:.1e} δw={:.1e}",
+            "{:4}{} f={:+.6e} θ={:.2e} err={:.2e} μ={:.1e} δw={:.1e} α={:.1e}/{:.1e}",
             iter,
             if self.resto { "r" } else { " " },
             self.f / self.ev.obj_scale,
             self.theta,
             err.overall,
             self.mu,
-            self.last_delta_w
+            self.last_delta_w,
+            self.last_alpha.0,
+            self.last_alpha.1
         );
     }
 
@@ -501,6 +552,119 @@ impl Solver {
             self.mu = new_mu;
             self.tau = self.settings.tau_min.max(1.0 - self.mu);
             self.filter.clear();
+        }
+    }
+
+    /// Progress test of the adaptive rule (IPOPT's `kkt-error`
+    /// globalisation): records `err` as a reference when it is below
+    /// `ADAPTIVE_RED_FACT` × the largest of the last references, switches to
+    /// the monotone fallback (from the current μ) when the free mode makes
+    /// no such progress, and back to the free mode when it does. Returns
+    /// whether the free mode is on.
+    fn adaptive_mode(&mut self, err: f64) -> bool {
+        let max_ref = self.err_refs[..self.err_refs_len].iter().fold(0.0f64, |a, &b| a.max(b));
+        let progress = self.err_refs_len == 0 || err <= ADAPTIVE_RED_FACT * max_ref;
+        if progress {
+            if self.err_refs_len < ADAPTIVE_REFS {
+                self.err_refs[self.err_refs_len] = err;
+                self.err_refs_len += 1;
+            } else {
+                self.err_refs.copy_within(1.., 0);
+                self.err_refs[ADAPTIVE_REFS - 1] = err;
+            }
+            if !self.free_mode {
+                self.free_mode = true;
+            }
+        } else if self.free_mode {
+            // The monotone fallback continues from the current μ (IPOPT
+            // restarts it at 0.8 × the average complementarity, which
+            // raised μ again in the refinement rounds: 996 instead of 949
+            // iterations over the 24 one-shots).
+            self.free_mode = false;
+            self.force_mu_update = false;
+        }
+        self.free_mode
+    }
+
+    /// Probing oracle (IPOPT `mu_oracle = probing`), after the KKT matrix is
+    /// factorised: the affine-scaling direction (μ = 0) and its largest steps
+    /// to the boundary give the complementarity μ_aff it would reach; then
+    /// μ = σ·μ_avg with σ = min(σ_max, (μ_aff/μ_avg)³), within [μ_min, μ_max].
+    /// One extra KKT solve (no factorisation). With a primal affine step
+    /// below `AFFINE_STEP_MIN` (or no bound pairs) the monotone rule is
+    /// applied instead.
+    fn probing_mu(&mut self) {
+        let avg = self.avg_complementarity(None);
+        if !(avg > 0.0) || !avg.is_finite() {
+            self.update_barrier();
+            return;
+        }
+        let (mu_old, tau_old) = (self.mu, self.tau);
+        self.mu = 0.0;
+        self.tau = 1.0;
+        self.compute_rhs();
+        self.solve_direction(false);
+        let ap = self.ftb_primal(&self.dir);
+        let ad = self.ftb_dual(&self.dir);
+        self.tau = tau_old;
+        if ap < AFFINE_STEP_MIN {
+            self.mu = mu_old;
+            self.update_barrier();
+            return;
+        }
+        let aff = self.avg_complementarity(Some((ap, ad)));
+        let sigma = (aff / avg).powi(3).min(SIGMA_MAX);
+        let mu = (sigma * avg).max(self.mu_min()).min(self.mu_max);
+        self.mu = if mu.is_finite() { mu } else { mu_old };
+        self.tau = self.settings.tau_min.max(1.0 - self.mu);
+        if self.mu != mu_old {
+            self.filter.clear();
+        }
+        self.force_mu_update = false;
+    }
+
+    /// Average complementarity (slack × multiplier) over all bound pairs of
+    /// the current iterate, or of the point reached by the primal step
+    /// `alpha.0` and multiplier step `alpha.1` along `self.dir`.
+    pub(crate) fn avg_complementarity(&self, alpha: Option<(f64, f64)>) -> f64 {
+        let (it, d) = (&self.cur, &self.dir);
+        let (ap, ad) = alpha.unwrap_or((0.0, 0.0));
+        let mut sum = 0.0;
+        let mut count = 0usize;
+        let stepped = alpha.is_some();
+        let mut add = |sl: f64, dsl: f64, z: f64, dz: f64| {
+            sum += if stepped { (sl + ap * dsl) * (z + ad * dz) } else { sl * z };
+            count += 1;
+        };
+        for j in 0..self.n {
+            if self.fixed[j] {
+                continue;
+            }
+            if self.has_xl[j] {
+                add(it.x[j] - self.xl[j], d.x[j], it.zl[j], d.zl[j]);
+            }
+            if self.has_xu[j] {
+                add(self.xu[j] - it.x[j], -d.x[j], it.zu[j], d.zu[j]);
+            }
+        }
+        for i in 0..self.m {
+            if self.is_ineq(i) {
+                if self.has_gl[i] {
+                    add(it.s[i] - self.gl[i], d.s[i], it.vl[i], d.vl[i]);
+                }
+                if self.has_gu[i] {
+                    add(self.gu[i] - it.s[i], -d.s[i], it.vu[i], d.vu[i]);
+                }
+            }
+            if self.has_pn(i) {
+                add(it.p[i], d.p[i], it.zp[i], d.zp[i]);
+                add(it.nn[i], d.nn[i], it.zn[i], d.zn[i]);
+            }
+        }
+        if count == 0 {
+            0.0
+        } else {
+            sum / count as f64
         }
     }
 
@@ -824,7 +988,10 @@ impl Solver {
                     if self.row_free[i] { 0.0 } else { -c[i] + self.r2_extra[i] };
             }
         }
-        self.kkt.solve(&mut self.rhs, self.settings.refinement_steps);
+        // The probing oracle's affine direction is only an estimate: no
+        // iterative refinement (μ = 0 marks it).
+        let refine = if self.mu == 0.0 { 0 } else { self.settings.refinement_steps };
+        self.kkt.solve(&mut self.rhs, refine);
         self.time_solve += t.elapsed();
 
         let mu = self.mu;

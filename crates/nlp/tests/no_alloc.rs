@@ -9,7 +9,7 @@ mod common;
 use std::sync::atomic::AtomicBool;
 
 use common::*;
-use horizon_nlp::{NlpProblem, Settings, Solver, Start, Status};
+use horizon_nlp::{Barrier, NlpProblem, Settings, Solver, Start, Status};
 
 #[global_allocator]
 static ALLOC: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;
@@ -66,6 +66,18 @@ fn solve_does_not_allocate() {
     pm.start = [0.01, 0.0, 0.1, 0.0];
     let (a, _, _) = count_solve(&mut solver, &mut pm, &Start::Warm(&sol));
     assert_eq!(a, 0, "warm re-solve allocated {a} times");
+
+    // Adaptive barrier rule (probing oracle, monotone fallback), cold and warm.
+    pm.start = [0.0, 0.0, 0.0, 0.0];
+    let settings = Settings { barrier: Barrier::Adaptive, ..Default::default() };
+    let mut solver = Solver::new(&pm, settings).unwrap();
+    let (a, it, st) = count_solve(&mut solver, &mut pm, &Start::Cold(&x0));
+    assert_eq!(st, Status::Solved);
+    assert_eq!(a, 0, "adaptive-barrier solve ({it} iterations) allocated {a} times");
+    let sol = solver.solution().clone();
+    pm.start = [0.01, 0.0, 0.1, 0.0];
+    let (a, _, _) = count_solve(&mut solver, &mut pm, &Start::Warm(&sol));
+    assert_eq!(a, 0, "adaptive-barrier warm re-solve allocated {a} times");
 
     pm.obstacles = vec![([0.05, 0.0], 0.2)];
     let settings = Settings { elastic: true, ..Default::default() };

@@ -6,7 +6,7 @@ mod common;
 use std::sync::atomic::AtomicBool;
 
 use common::*;
-use horizon_nlp::{NlpProblem, Settings, Solver, Start, Status};
+use horizon_nlp::{Barrier, NlpProblem, Settings, Solver, Start, Status};
 
 fn solve<P: NlpProblem>(p: &mut P, x0: &[f64], settings: Settings) -> (Solver, horizon_nlp::Info) {
     let mut solver = Solver::new(p, settings).expect("setup");
@@ -224,4 +224,41 @@ fn large_trajectory_problem() {
     assert_eq!(info.status, Status::Solved, "{info:?}");
     let (dual, viol) = kkt_residual(&mut p, solver.solution());
     assert!(viol < 1e-6 && dual < 1e-5, "viol {viol} dual {dual}");
+}
+
+/// The adaptive barrier rule reaches the monotone rule's optimum (same KKT
+/// point) on problems with bounds, inequalities, a large sparse equality
+/// system and an obstacle avoided from an infeasible straight line; warm starts from the
+/// solution stop within 3 iterations.
+#[test]
+fn adaptive_barrier_reaches_the_same_optima() {
+    fn check<P: NlpProblem>(name: &str, p: &mut P, x0: &[f64]) {
+        let mono = Settings { max_iter: 500, ..Default::default() };
+        let (_, m) = solve(p, x0, mono.clone());
+        assert_eq!(m.status, Status::Solved, "{name} monotone: {m:?}");
+        for barrier in [Barrier::Adaptive, Barrier::AdaptiveWarm] {
+            let settings = Settings { barrier, ..mono.clone() };
+            let (mut solver, a) = solve(p, x0, settings);
+            assert_eq!(a.status, Status::Solved, "{name} {barrier:?}: {a:?}");
+            assert!(
+                (a.objective - m.objective).abs() <= 1e-6 * m.objective.abs().max(1.0),
+                "{name} {barrier:?}: f = {} vs monotone {}",
+                a.objective,
+                m.objective
+            );
+            let (dual, viol) = kkt_residual(p, solver.solution());
+            assert!(viol < 1e-6 && dual < 1e-5, "{name} {barrier:?}: viol {viol} dual {dual}");
+            let sol = solver.solution().clone();
+            let w = solver.solve(p, &Start::Warm(&sol), &AtomicBool::new(false));
+            assert_eq!(w.status, Status::Solved, "{name} {barrier:?} warm: {w:?}");
+            assert!(w.iterations <= 3, "{name} {barrier:?}: warm start took {} iterations", w.iterations);
+        }
+    }
+    check("hs071", &mut Hs071, &[1.0, 5.0, 5.0, 1.0]);
+    let mut chain = Chain { links: 300, length: 2.0 };
+    let x0 = chain.sagging_line(0.05);
+    check("chain", &mut chain, &x0);
+    let mut pm = obstacle_problem(41);
+    let x0 = pm.straight_line();
+    check("obstacle", &mut pm, &x0);
 }
