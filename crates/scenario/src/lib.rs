@@ -19,6 +19,7 @@
 pub mod csv;
 pub mod error;
 pub mod load;
+pub mod motion;
 pub mod precheck;
 mod raw;
 pub mod task;

@@ -492,9 +492,48 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
             obstacles.push(crate::csv::load_obstacle(file, &key("csv"), csv, radius)?);
             continue;
         }
+        // Scripted motions become piecewise-linear paths here, so every
+        // consumer (planner, plant, obstacle service, one-shot solve) replays
+        // exactly the same track.
+        let default_until = raw.run.as_ref().map_or(duration, |r| r.duration.max(duration)) + 1.0;
+        if let Some(circle) = &o.circle {
+            for (given, name) in [(o.at.is_some(), "at"), (!o.path.is_empty(), "path"), (o.walk.is_some(), "walk")] {
+                if given {
+                    return c.err(
+                        key(name),
+                        format!("unexpected; obstacle[{i}].circle sets the whole motion (its position at t = 0 is center + orbit·(cos phase, sin phase)), so give either `circle` or `{name}`"),
+                    );
+                }
+            }
+            let center = c.point(&key("circle.center"), &circle.center)?;
+            let orbit = c.non_negative(&key("circle.orbit"), circle.orbit)?;
+            let period = c.positive(&key("circle.period"), circle.period)?;
+            let phase = c.finite(&key("circle.phase"), circle.phase.unwrap_or(0.0))?;
+            let until = c.positive(&key("circle.until"), circle.until.unwrap_or(default_until))?;
+            let radius = c.non_negative(&key("radius"), o.radius.unwrap_or(0.0))?;
+            let (at, path) = crate::motion::circle(center, orbit, period, phase, until);
+            obstacles.push(MovingObstacle { at, radius, path });
+            continue;
+        }
         let Some(at_raw) = &o.at else {
-            return c.err(key("at"), "missing; an obstacle needs `at` = [x, y] (or a `csv` file of t, x, y rows)");
+            return c.err(key("at"), "missing; an obstacle needs `at` = [x, y] (or a `circle`, or a `csv` file of t, x, y rows)");
         };
+        if let Some(walk) = &o.walk {
+            if !o.path.is_empty() {
+                return c.err(key("path"), format!("unexpected; obstacle[{i}].walk sets the motion from `at` on, so give either `walk` or `path`"));
+            }
+            let at = c.point(&key("at"), at_raw)?;
+            let step = c.non_negative(&key("walk.step"), walk.step)?;
+            let every = c.positive(&key("walk.every"), walk.every.unwrap_or(0.25))?;
+            let until = c.positive(&key("walk.until"), walk.until.unwrap_or(default_until))?;
+            if until / every > 100_000.0 {
+                return c.err(key("walk.every"), format!("expected at most 100000 knots up to `until` = {until} s, got every = {every} s"));
+            }
+            let radius = c.non_negative(&key("radius"), o.radius.unwrap_or(0.0))?;
+            let path = crate::motion::walk(walk.seed, at, step, every, until);
+            obstacles.push(MovingObstacle { at, radius, path });
+            continue;
+        }
         let at = c.point(&key("at"), at_raw)?;
         let radius = c.non_negative(&key("radius"), o.radius.unwrap_or(0.0))?;
         let mut path = Vec::with_capacity(o.path.len());

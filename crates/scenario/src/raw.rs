@@ -93,6 +93,29 @@ pub(crate) struct RawObstacle {
     pub path: Vec<Vec<f64>>,
     /// A CSV file (t, x, y[, radius]) replaying the obstacle's motion.
     pub csv: Option<String>,
+    /// Uniform motion on a circle (instead of `at`/`path`).
+    pub circle: Option<RawCircle>,
+    /// A seeded random walk starting at `at` (instead of `path`).
+    pub walk: Option<RawWalk>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawCircle {
+    pub center: Vec<f64>,
+    pub orbit: f64,
+    pub period: f64,
+    pub phase: Option<f64>,
+    pub until: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawWalk {
+    pub seed: u64,
+    pub step: f64,
+    pub every: Option<f64>,
+    pub until: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
