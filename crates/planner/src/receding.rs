@@ -105,6 +105,10 @@ pub struct RecedingHorizon {
     solver: Solver,
     /// The last successful solution and the absolute time of its first node.
     previous: Option<(Solution, f64)>,
+    /// The last successful plan's primal point and time, kept after a failed
+    /// solve: its multipliers may be what failed, its trajectory is still a
+    /// far better start than the straight line.
+    last_good: Option<(Vec<f64>, f64)>,
     stats: PlanStats,
 }
 
@@ -141,6 +145,7 @@ impl RecedingHorizon {
             tr,
             solver,
             previous: None,
+            last_good: None,
             stats: PlanStats::default(),
             settings,
         })
@@ -237,10 +242,10 @@ impl RecedingHorizon {
                     .and_then(|tr| Ok((Solver::new(&tr, Self::solver_settings(&self.settings))?, tr)))
                 {
                     Ok((solver, tr)) => {
-                        if let Some((sol, t_prev)) = &self.previous {
+                        if let Some((x, t_prev)) = self.previous.as_ref().map(|(s, t)| (&s.x, *t)).or(self.last_good.as_ref().map(|(x, t)| (x, *t))) {
                             let dt = t_now - t_prev;
-                            if dt >= 0.0 && dt < self.settings.prediction && sol.x.len() == tr.num_vars() {
-                                rebuilt_from = Some(tr.shifted(&sol.x, dt));
+                            if dt >= 0.0 && dt < self.settings.prediction && x.len() == tr.num_vars() {
+                                rebuilt_from = Some(tr.shifted(x, dt));
                             }
                         }
                         self.tr = tr;
@@ -268,6 +273,15 @@ impl RecedingHorizon {
                 w
             })
         });
+        if warm.is_none() && rebuilt_from.is_none() {
+            // After a failure: start from the last good plan, shifted.
+            if let Some((x, t_prev)) = &self.last_good {
+                let dt = t_now - t_prev;
+                if dt >= 0.0 && dt < self.settings.prediction && x.len() == self.tr.num_vars() {
+                    rebuilt_from = Some(self.tr.shifted(x, dt));
+                }
+            }
+        }
         let info = match (&warm, &rebuilt_from) {
             (Some(w), _) => self.solver.solve(&mut self.tr, &Start::Warm(w), cancel),
             (None, Some(x0)) => {
@@ -294,6 +308,7 @@ impl RecedingHorizon {
         let x = self.solver.solution().x.clone();
         let nodes = self.tr.node_states(&x);
         self.previous = Some((self.solver.solution().clone(), t_now));
+        self.last_good = Some((x.clone(), t_now));
         self.stats.planned += 1;
         if invaded {
             self.stats.escapes += 1;
