@@ -1,6 +1,7 @@
 //! What a replan produces.
 
 use horizon_arm::{ArmState, Joints};
+use horizon_messages::{horizon_flags, Horizon};
 use horizon_nlp::Status;
 
 /// A solved horizon: node times and states, ready to publish.
@@ -24,6 +25,42 @@ pub struct Plan {
     pub solve_time: f64,
 }
 
+impl Plan {
+    /// Writes this plan into a [`Horizon`] message: joint count, nodes (at
+    /// most [`horizon_messages::MAX_NODES`]), node times, start state, q, q̇
+    /// and τ per node, `t0_ns` and `t0_ns + validity_ns`, the `HAS_TORQUE`
+    /// flag, and the feedback gains with `HAS_GAINS` when `gains` were
+    /// computed for this plan (same node count). The caller fills the header,
+    /// status, sequence numbers and solver figures. No allocation.
+    pub fn write_horizon(&self, h: &mut Horizon, n: usize, gains: Option<&crate::TvLqr>, t0_ns: u64, validity_ns: u64) {
+        let nodes = self.t.len().min(horizon_messages::MAX_NODES);
+        h.n = n as u32;
+        h.nodes = nodes as u32;
+        h.flags = horizon_flags::HAS_TORQUE;
+        h.t0_ns = t0_ns;
+        h.valid_until_ns = t0_ns + validity_ns;
+        for i in 0..n {
+            h.q0[i] = self.from.q[i];
+            h.qd0[i] = self.from.qd[i];
+        }
+        for k in 0..nodes {
+            h.t[k] = self.t[k];
+            for i in 0..n {
+                h.q[k][i] = self.q[k][i];
+                h.qd[k][i] = self.qd[k][i];
+                h.tau[k][i] = self.tau[k][i];
+            }
+        }
+        if let Some(g) = gains.filter(|g| g.nodes() == nodes) {
+            for k in 0..nodes {
+                let gk = g.gain(k);
+                h.gains[k][..gk.len()].copy_from_slice(gk);
+            }
+            h.flags |= horizon_flags::HAS_GAINS;
+        }
+    }
+}
+
 /// The result of one call to [`crate::RecedingHorizon::plan`].
 #[derive(Clone, Debug)]
 pub enum PlanOutcome {
@@ -45,8 +82,8 @@ pub struct PlanStats {
     pub failed: u64,
     /// Solves started from the straight-line guess.
     pub cold_starts: u64,
-    /// Solves started from the previous plan's shifted primal point after a
-    /// rebuild (new rows, so no multipliers to carry over).
+    /// Solves started from the last good plan's shifted primal point, after
+    /// a rebuild (new rows) or a failed solve (multipliers not trusted).
     pub primal_warm_starts: u64,
     /// Transcription + solver rebuilds (passive-link set or shape changed).
     pub rebuilds: u64,

@@ -229,25 +229,15 @@ impl RecedingHorizon {
         self.stats.replans += 1;
         let started = Instant::now();
         let ocp = Self::ocp_for(&self.arm, &self.settings, self.goal, self.goal_qd, self.w_u, state, t_now, obstacles);
-        // After a rebuild the rows (and so the multipliers) are new, but the
-        // variables are laid out the same: start from the shifted previous
-        // plan's primal point rather than from the straight line.
-        let mut rebuilt_from: Option<Vec<f64>> = None;
         match self.tr.update(&ocp) {
             Ok(()) => {}
             Err(_) => {
-                // The passive set changed (or the shape): rebuild once, primal-warm.
+                // The passive set changed (or the shape): rebuild once.
                 match Self::build(&ocp, &self.settings, true)
                     .map_err(PlannerError::from)
                     .and_then(|tr| Ok((Solver::new(&tr, Self::solver_settings(&self.settings))?, tr)))
                 {
                     Ok((solver, tr)) => {
-                        if let Some((x, t_prev)) = self.previous.as_ref().map(|(s, t)| (&s.x, *t)).or(self.last_good.as_ref().map(|(x, t)| (x, *t))) {
-                            let dt = t_now - t_prev;
-                            if dt >= 0.0 && dt < self.settings.prediction && x.len() == tr.num_vars() {
-                                rebuilt_from = Some(tr.shifted(x, dt));
-                            }
-                        }
                         self.tr = tr;
                         self.solver = solver;
                         self.previous = None;
@@ -273,16 +263,18 @@ impl RecedingHorizon {
                 w
             })
         });
-        if warm.is_none() && rebuilt_from.is_none() {
-            // After a failure: start from the last good plan, shifted.
-            if let Some((x, t_prev)) = &self.last_good {
+        // No multipliers to carry over (after a rebuild the rows are new;
+        // after a failure they may be what failed), but the variables are laid
+        // out the same: start from the last good plan's primal point, shifted,
+        // rather than from the straight line.
+        let primal = match &warm {
+            Some(_) => None,
+            None => self.last_good.as_ref().and_then(|(x, t_prev)| {
                 let dt = t_now - t_prev;
-                if dt >= 0.0 && dt < self.settings.prediction && x.len() == self.tr.num_vars() {
-                    rebuilt_from = Some(self.tr.shifted(x, dt));
-                }
-            }
-        }
-        let info = match (&warm, &rebuilt_from) {
+                (dt >= 0.0 && dt < self.settings.prediction && x.len() == self.tr.num_vars()).then(|| self.tr.shifted(x, dt))
+            }),
+        };
+        let info = match (&warm, &primal) {
             (Some(w), _) => self.solver.solve(&mut self.tr, &Start::Warm(w), cancel),
             (None, Some(x0)) => {
                 self.stats.primal_warm_starts += 1;

@@ -11,7 +11,7 @@ use std::sync::atomic::AtomicBool;
 
 use horizon_arm::{ArmState, Integrator};
 use horizon_controller::{Controller, ControllerConfig, Law};
-use horizon_messages::{horizon_flags, mode, status, Header, Horizon};
+use horizon_messages::{mode, status, Header, Horizon};
 use horizon_planner::{ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr};
 use horizon_scenario::{Scenario, TrackingLaw};
 
@@ -28,32 +28,9 @@ const BASE_NS: u64 = 1_000_000_000_000;
 /// Fills `h` as the planner service does (with the gains when given).
 fn fill(h: &mut Horizon, plan: &Plan, gains: Option<&TvLqr>, seq: u64, control: f64, n: usize) {
     h.clear();
-    let nodes = plan.t.len();
+    plan.write_horizon(h, n, gains, BASE_NS + (plan.t0 * 1e9).round() as u64, (control * 1e9) as u64);
     h.header = Header { seq, publish_ns: 0, origin_ns: 0 };
-    h.n = n as u32;
-    h.nodes = nodes as u32;
     h.status = if plan.status.is_success() { status::SOLVED } else { status::SOLVED_ELASTIC };
-    h.flags = horizon_flags::HAS_TORQUE;
-    h.t0_ns = BASE_NS + (plan.t0 * 1e9).round() as u64;
-    h.valid_until_ns = h.t0_ns + (control * 1e9) as u64;
-    for i in 0..n {
-        h.q0[i] = plan.from.q[i];
-        h.qd0[i] = plan.from.qd[i];
-    }
-    for k in 0..nodes {
-        h.t[k] = plan.t[k];
-        for i in 0..n {
-            h.q[k][i] = plan.q[k][i];
-            h.qd[k][i] = plan.qd[k][i];
-            h.tau[k][i] = plan.tau[k][i];
-        }
-    }
-    if let Some(g) = gains {
-        for k in 0..nodes {
-            h.gains[k][..g.gain(k).len()].copy_from_slice(g.gain(k));
-        }
-        h.flags |= horizon_flags::HAS_GAINS;
-    }
 }
 
 fn run(file: &str, duration: f64) {

@@ -113,38 +113,14 @@ fn watcher(shared: Arc<Shared>, names: ServiceNames, prediction: f64, preempt_m:
 fn publish(publ: &msg::iceoryx2::port::publisher::Publisher<msg::Ipc, Horizon, ()>, plan: &Plan, gains: Option<&TvLqr>, epoch: u64, control: f64, seq: u64, state: &JointState, obstacle_seq: u64) -> bool {
     let Ok(mut sample) = msg::loan_horizon(publ) else { return false };
     let h: &mut Horizon = sample.payload_mut();
-    let nodes = plan.t.len().min(msg::MAX_NODES);
-    let n = state.n as usize;
+    let t0_ns = epoch + (plan.t0 * 1e9) as u64;
+    plan.write_horizon(h, state.n as usize, gains, t0_ns, (control * 1e9) as u64);
     h.header = Header::derived(seq, state.header.origin_ns);
-    h.n = state.n;
-    h.nodes = nodes as u32;
     h.status = if plan.escape && plan.status == Status::SolvedElastic { status::SOLVED_ELASTIC } else { status_code(plan.status) };
-    h.flags = msg::horizon_flags::HAS_TORQUE;
     h.state_seq = state.header.seq;
     h.obstacle_seq = obstacle_seq;
-    h.t0_ns = epoch + (plan.t0 * 1e9) as u64;
-    h.valid_until_ns = h.t0_ns + (control * 1e9) as u64;
     h.solve_ns = (plan.solve_time * 1e9) as u64;
     h.iterations = plan.iterations as u32;
-    for i in 0..n {
-        h.q0[i] = plan.from.q[i];
-        h.qd0[i] = plan.from.qd[i];
-    }
-    for k in 0..nodes {
-        h.t[k] = plan.t[k];
-        for i in 0..n {
-            h.q[k][i] = plan.q[k][i];
-            h.qd[k][i] = plan.qd[k][i];
-            h.tau[k][i] = plan.tau[k][i];
-        }
-    }
-    if let Some(g) = gains.filter(|g| g.nodes() == nodes) {
-        for k in 0..nodes {
-            let gk = g.gain(k);
-            h.gains[k][..gk.len()].copy_from_slice(gk);
-        }
-        h.flags |= msg::horizon_flags::HAS_GAINS;
-    }
     sample.send().is_ok()
 }
 
