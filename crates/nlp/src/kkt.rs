@@ -69,6 +69,8 @@ pub(crate) struct Kkt {
     res: Vec<f64>,
     corr: Vec<f64>,
     rhs0: Vec<f64>,
+    /// Scratch for the fast triangular solves.
+    work: Vec<f64>,
     /// Number of numeric factorisations done so far.
     pub factorizations: usize,
     /// Number of (refined) solves done so far.
@@ -83,8 +85,9 @@ pub(crate) struct Kkt {
 /// (the permuted matrix P A Pᵀ and, per row k, the elimination reach = the
 /// pattern of row k of L), computed once from the symbolic factorisation.
 /// The numeric factor is written in faer's layout (column k of L starts with
-/// D_k, then the strictly lower rows in ascending order), so faer's
-/// triangular solves are used unchanged.
+/// D_k, then the strictly lower rows in ascending order). The triangular
+/// solves repeat faer's operations in faer's order (bitwise-equal result,
+/// unit-tested) without its per-entry iterator and bounds-check cost.
 struct FastLdl {
     /// Upper triangle of P A Pᵀ by column: row index and source position in
     /// `Kkt::values`.
@@ -97,21 +100,31 @@ struct FastLdl {
     /// Row patterns of L (strictly lower part), in faer's `ereach` order.
     r_ptr: Vec<usize>,
     r_col: Vec<usize>,
+    /// Fill-reducing permutation: new index i is old `fwd[i]`.
+    fwd: Vec<usize>,
+    /// Length of the source value array (`Kkt::values`) the `b_src` indices
+    /// point into.
+    src_len: usize,
     /// Scratch: dense work vector and per-column fill pointers.
     x: Vec<f64>,
     cur: Vec<usize>,
 }
 
 impl FastLdl {
-    fn new(symbolic: &SymbolicCholesky<usize>, dim: usize, col_ptr: &[usize], row_idx: &[usize]) -> Option<Self> {
+    fn new(
+        symbolic: &SymbolicCholesky<usize>,
+        dim: usize,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+    ) -> Option<Self> {
         let s = match symbolic.raw() {
             SymbolicCholeskyRaw::Simplicial(s) => s,
             SymbolicCholeskyRaw::Supernodal(_) => return None,
         };
         // old index r -> new index inv[r] (faer: new i is old fwd[i]).
-        let inv: Vec<usize> = match symbolic.perm() {
-            Some(p) => p.arrays().1.to_vec(),
-            None => (0..dim).collect(),
+        let (fwd, inv): (Vec<usize>, Vec<usize>) = match symbolic.perm() {
+            Some(p) => (p.arrays().0.to_vec(), p.arrays().1.to_vec()),
+            None => ((0..dim).collect(), (0..dim).collect()),
         };
         let mut cnt = vec![0usize; dim + 1];
         let mut tmp = Vec::with_capacity(row_idx.len());
@@ -142,7 +155,13 @@ impl FastLdl {
         // bitwise identical to faer's): walk the elimination tree from every
         // entry of column k of P A Pᵀ up to k; later paths come first.
         let parent: Vec<usize> = (0..dim)
-            .map(|j| if l_col_ptr[j + 1] > l_col_ptr[j] + 1 { l_row[l_col_ptr[j] + 1] } else { usize::MAX })
+            .map(|j| {
+                if l_col_ptr[j + 1] > l_col_ptr[j] + 1 {
+                    l_row[l_col_ptr[j] + 1]
+                } else {
+                    usize::MAX
+                }
+            })
             .collect();
         let mut r_ptr = vec![0usize; dim + 1];
         let mut r_col = Vec::with_capacity(l_row.len().saturating_sub(dim));
@@ -172,44 +191,146 @@ impl FastLdl {
         if r_col.len() + dim != l_row.len() {
             return None;
         }
-        Some(FastLdl { b_col_ptr, b_row, b_src, l_col_ptr, l_row, r_ptr, r_col, x: vec![0.0; dim], cur: vec![0; dim] })
+        let f = FastLdl {
+            b_col_ptr,
+            b_row,
+            b_src,
+            l_col_ptr,
+            l_row,
+            r_ptr,
+            r_col,
+            fwd,
+            src_len: row_idx.len(),
+            x: vec![0.0; dim],
+            cur: vec![0; dim],
+        };
+        // The numeric kernels below index without bounds checks; these are
+        // the invariants that make that sound. faer's symbolic output meets
+        // them; a violation means we cannot use the fast path.
+        if f.valid(dim) {
+            Some(f)
+        } else {
+            None
+        }
+    }
+
+    /// Every index the unchecked kernels use is in range.
+    fn valid(&self, dim: usize) -> bool {
+        let monotone = |ptr: &[usize], len: usize| {
+            ptr.len() == dim + 1
+                && ptr[0] == 0
+                && ptr[dim] == len
+                && ptr.windows(2).all(|w| w[0] <= w[1])
+        };
+        monotone(&self.b_col_ptr, self.b_row.len())
+            && self.b_src.len() == self.b_row.len()
+            && monotone(&self.r_ptr, self.r_col.len())
+            && monotone(&self.l_col_ptr, self.l_row.len())
+            // Column j of L starts with its diagonal.
+            && (0..dim).all(|j| self.l_col_ptr[j] < self.l_col_ptr[j + 1] && self.l_row[self.l_col_ptr[j]] == j)
+            && self.b_row.iter().all(|&r| r < dim)
+            && self.b_src.iter().all(|&p| p < self.src_len)
+            && self.r_col.iter().all(|&c| c < dim)
+            && self.l_row.iter().all(|&r| r < dim)
+            && self.fwd.len() == dim
+            && self.fwd.iter().all(|&i| i < dim)
+            && self.x.len() == dim
+            && self.cur.len() == dim
     }
 
     /// Up-looking numeric LDLᵀ of P A Pᵀ into `l` (faer's simplicial layout);
     /// false on a zero or non-finite pivot (as faer's `ZeroPivot`).
+    ///
+    /// Indexing is unchecked: this is the innermost loop of every solver
+    /// iteration and the bounds checks cost about a third of it. Soundness
+    /// rests on `valid` (checked once in `new`) and the two length asserts.
     fn factorize(&mut self, values: &[f64], l: &mut [f64]) -> bool {
         let dim = self.cur.len();
+        assert_eq!(values.len(), self.src_len);
+        assert_eq!(l.len(), self.l_row.len());
         self.cur.copy_from_slice(&self.l_col_ptr[..dim]);
-        let x = &mut self.x;
-        for k in 0..dim {
-            for p in self.b_col_ptr[k]..self.b_col_ptr[k + 1] {
-                x[self.b_row[p]] += values[self.b_src[p]];
-            }
-            let mut d = x[k];
-            x[k] = 0.0;
-            for &j in &self.r_col[self.r_ptr[k]..self.r_ptr[k + 1]] {
-                let js = self.l_col_ptr[j];
-                self.cur[j] += 1;
-                let pos = self.cur[j];
-                debug_assert_eq!(self.l_row[pos], k);
-                let xj = x[j];
-                x[j] = 0.0;
-                // As faer: multiply by the reciprocal pivot (bitwise-equal factor).
-                let lkj = xj * l[js].recip();
-                for q in js + 1..pos {
-                    x[self.l_row[q]] -= l[q] * xj;
+        let x = &mut self.x[..];
+        let cur = &mut self.cur[..];
+        let (bp, br, bs) = (&self.b_col_ptr[..], &self.b_row[..], &self.b_src[..]);
+        let (lp, lr) = (&self.l_col_ptr[..], &self.l_row[..]);
+        let (rp, rc) = (&self.r_ptr[..], &self.r_col[..]);
+        // SAFETY: see `valid`: every pointer array is monotone and ends at
+        // its index array's length, every row/column index is < dim, every
+        // source position is < values.len(), and `l` has one value per
+        // pattern entry; `cur[j]` stays inside column j of L because the
+        // row pattern of k lists exactly the columns j with L[k, j] != 0.
+        unsafe {
+            for k in 0..dim {
+                for p in *bp.get_unchecked(k)..*bp.get_unchecked(k + 1) {
+                    *x.get_unchecked_mut(*br.get_unchecked(p)) +=
+                        *values.get_unchecked(*bs.get_unchecked(p));
                 }
-                d -= lkj * xj;
-                l[pos] = lkj;
+                let mut d = *x.get_unchecked(k);
+                *x.get_unchecked_mut(k) = 0.0;
+                for t in *rp.get_unchecked(k)..*rp.get_unchecked(k + 1) {
+                    let j = *rc.get_unchecked(t);
+                    let js = *lp.get_unchecked(j);
+                    let pos = *cur.get_unchecked(j) + 1;
+                    *cur.get_unchecked_mut(j) = pos;
+                    debug_assert!(pos < *lp.get_unchecked(j + 1));
+                    debug_assert_eq!(*lr.get_unchecked(pos), k);
+                    let xj = *x.get_unchecked(j);
+                    *x.get_unchecked_mut(j) = 0.0;
+                    // As faer: multiply by the reciprocal pivot (bitwise-equal factor).
+                    let lkj = xj * l.get_unchecked(js).recip();
+                    for q in js + 1..pos {
+                        *x.get_unchecked_mut(*lr.get_unchecked(q)) -= *l.get_unchecked(q) * xj;
+                    }
+                    d -= lkj * xj;
+                    *l.get_unchecked_mut(pos) = lkj;
+                }
+                if d == 0.0 || !d.is_finite() {
+                    // Leave the work vector clean for the next call.
+                    x.iter_mut().for_each(|v| *v = 0.0);
+                    return false;
+                }
+                *l.get_unchecked_mut(*lp.get_unchecked(k)) = d;
             }
-            if d == 0.0 || !d.is_finite() {
-                // Leave the work vector clean for the next call.
-                x.iter_mut().for_each(|v| *v = 0.0);
-                return false;
-            }
-            l[self.l_col_ptr[k]] = d;
         }
         true
+    }
+
+    /// Solves A v = rhs in place with the factor in `l`: the same operations
+    /// in the same order as faer's simplicial LDLᵀ solve (permute, unit lower
+    /// solve, scaled transposed solve, permute back), so the result is
+    /// bitwise equal, without its iterator and bounds-check overhead.
+    /// `work` is scratch of length dim.
+    fn solve(&self, l: &[f64], rhs: &mut [f64], work: &mut [f64]) {
+        let dim = self.cur.len();
+        assert_eq!(l.len(), self.l_row.len());
+        assert_eq!(rhs.len(), dim);
+        assert_eq!(work.len(), dim);
+        let (lp, lr, fwd) = (&self.l_col_ptr[..], &self.l_row[..], &self.fwd[..]);
+        // SAFETY: see `valid` (fwd and l_row entries < dim, l_col_ptr
+        // monotone ending at l.len()) and the asserts above.
+        unsafe {
+            for i in 0..dim {
+                *work.get_unchecked_mut(i) = *rhs.get_unchecked(*fwd.get_unchecked(i));
+            }
+            for j in 0..dim {
+                let xj = *work.get_unchecked(j);
+                for q in *lp.get_unchecked(j) + 1..*lp.get_unchecked(j + 1) {
+                    *work.get_unchecked_mut(*lr.get_unchecked(q)) -= *l.get_unchecked(q) * xj;
+                }
+            }
+            for j in (0..dim).rev() {
+                let js = *lp.get_unchecked(j);
+                let mut acc = 0.0f64;
+                for q in (js + 1..*lp.get_unchecked(j + 1)).rev() {
+                    acc += *l.get_unchecked(q) * *work.get_unchecked(*lr.get_unchecked(q));
+                }
+                let d = l.get_unchecked(js).recip();
+                *work.get_unchecked_mut(j) = *work.get_unchecked(j) * d - acc;
+            }
+            for i in 0..dim {
+                *rhs.get_unchecked_mut(*fwd.get_unchecked(i)) = *work.get_unchecked(i);
+            }
+        }
     }
 }
 
@@ -260,7 +381,10 @@ impl Kkt {
             let slice = &row_idx[col_ptr[c]..col_ptr[c + 1]];
             col_ptr[c] + slice.binary_search(&r).expect("entry in pattern")
         };
-        let hess_map: Vec<usize> = hess.iter().map(|&(r, c)| find(r.min(c), r.max(c))).collect();
+        let hess_map: Vec<usize> = hess
+            .iter()
+            .map(|&(r, c)| find(r.min(c), r.max(c)))
+            .collect();
         let jac_map: Vec<usize> = jac.iter().map(|&(r, c)| find(c, n + r)).collect();
         let diag: Vec<usize> = (0..dim).map(|k| find(k, k)).collect();
 
@@ -302,6 +426,7 @@ impl Kkt {
             res: vec![0.0; dim],
             corr: vec![0.0; dim],
             rhs0: vec![0.0; dim],
+            work: vec![0.0; dim],
             factorizations: 0,
             solves: 0,
             factored: false,
@@ -340,13 +465,7 @@ impl Kkt {
     /// Assembles the unperturbed matrix: Hessian values (may be `None` for a
     /// zero Hessian), Jacobian values, and the two diagonals (`diag_x` is added
     /// to the (1,1) block, `diag_c` is the (2,2) block, usually negative).
-    pub fn assemble(
-        &mut self,
-        hess: Option<&[f64]>,
-        jac: &[f64],
-        diag_x: &[f64],
-        diag_c: &[f64],
-    ) {
+    pub fn assemble(&mut self, hess: Option<&[f64]>, jac: &[f64], diag_x: &[f64], diag_c: &[f64]) {
         self.values.iter_mut().for_each(|v| *v = 0.0);
         if let Some(h) = hess {
             for k in 0..h.len() {
@@ -474,21 +593,29 @@ impl Kkt {
     /// y = K_true x, where K_true is the factorised matrix without the static
     /// part of δc.
     fn matvec(&self, x: &[f64], y: &mut [f64]) {
+        let dim = self.dim;
+        assert!(x.len() == dim && y.len() == dim);
         y.iter_mut().for_each(|v| *v = 0.0);
-        for c in 0..self.dim {
-            let xc = x[c];
-            let mut acc = 0.0;
-            for p in self.col_ptr[c]..self.col_ptr[c + 1] {
-                let r = self.row_idx[p];
-                let v = self.values[p];
-                if r == c {
-                    acc += v * xc;
-                } else {
-                    y[r] += v * xc;
-                    acc += v * x[r];
+        let (cp, ri, val) = (&self.col_ptr[..], &self.row_idx[..], &self.values[..]);
+        // SAFETY: the pattern is built in `new`: col_ptr has dim + 1
+        // monotone entries ending at row_idx.len() == values.len(), and every
+        // row index is <= its column < dim.
+        unsafe {
+            for c in 0..dim {
+                let xc = *x.get_unchecked(c);
+                let mut acc = 0.0;
+                for p in *cp.get_unchecked(c)..*cp.get_unchecked(c + 1) {
+                    let r = *ri.get_unchecked(p);
+                    let v = *val.get_unchecked(p);
+                    if r == c {
+                        acc += v * xc;
+                    } else {
+                        *y.get_unchecked_mut(r) += v * xc;
+                        acc += v * *x.get_unchecked(r);
+                    }
                 }
+                *y.get_unchecked_mut(c) += acc;
             }
-            y[c] += acc;
         }
         if self.static_c != 0.0 {
             for i in self.n..self.dim {
@@ -498,6 +625,10 @@ impl Kkt {
     }
 
     fn raw_solve(&mut self, rhs: &mut [f64]) {
+        if let Some(f) = &self.fast {
+            f.solve(&self.l_values, rhs, &mut self.work);
+            return;
+        }
         let ldlt = LdltRef::<usize, f64>::new(&self.symbolic, &self.l_values);
         let stack = MemStack::new(&mut self.buf);
         ldlt.solve_in_place_with_conj(
@@ -609,9 +740,22 @@ mod tests {
         for (a, r) in b.iter().zip(&b2) {
             assert!((a - r).abs() <= 1e-10 * (1.0 + r.abs()));
         }
+        // The fast triangular solves do faer's operations in faer's order.
+        let mut r_faer: Vec<f64> = (0..n + m).map(|i| (i as f64 * 1.3).cos() * 10.0).collect();
+        let mut r_fast = r_faer.clone();
+        k.raw_solve(&mut r_faer);
         k.fast = fast;
+        k.raw_solve(&mut r_fast);
+        for (a, r) in r_fast.iter().zip(&r_faer) {
+            assert_eq!(a.to_bits(), r.to_bits(), "{a} vs {r}");
+        }
         // Wrong inertia is still detected.
-        k.assemble(Some(&hv.iter().map(|v| -v).collect::<Vec<_>>()), &jv, &vec![0.0; n], &vec![-1e-3; m]);
+        k.assemble(
+            Some(&hv.iter().map(|v| -v).collect::<Vec<_>>()),
+            &jv,
+            &vec![0.0; n],
+            &vec![-1e-3; m],
+        );
         assert_eq!(k.factorize(0.0, 1e-8, 1e-8), Inertia::Wrong);
     }
 
