@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Service-level benchmark: `horizon run` on the default experiment, once with
-# the other core idle and once with it saturated by a busy loop (pinned to
-# core 0, where the plant and planner live; the controller owns core 1).
+# Service-level benchmark: `horizon run` on the default experiment, with the
+# other core (core 0, where the plant and planner live; the controller owns
+# core 1) idle, saturated by a busy loop pinned to it, and saturated by the
+# planner itself (ops/graph-planner-saturated.toml: replanning back to back).
 # Prints hop latencies, controller lateness beside the bare-sleep floor
 # measured in the same run (the controller's --floor-ticks before the run, and
 # its floor companion thread beside the loop for the whole run), and planner
@@ -40,3 +41,7 @@ taskset -c 0 sh -c 'while :; do :; done' &
 burner=$!
 trap 'kill $burner 2>/dev/null || true' EXIT
 "$bin" run "$exp" --json --no-early-stop 2>/dev/null | summarise
+kill $burner 2>/dev/null || true
+wait $burner 2>/dev/null || true
+echo "== core 0 saturated by the planner (replanning back to back, ops/graph-planner-saturated.toml)"
+"$bin" run "$exp" --json --no-early-stop --graph ops/graph-planner-saturated.toml 2>/dev/null | summarise

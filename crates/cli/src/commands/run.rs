@@ -52,9 +52,12 @@ pub struct Args {
     /// Where the service binaries are (default: next to this program).
     #[arg(long, value_name = "DIR")]
     pub bin_dir: Option<PathBuf>,
-    /// Placement and priorities of the services.
-    #[arg(long, value_name = "FILE", default_value = "ops/graph.toml")]
-    pub graph: PathBuf,
+    /// Placement, priorities and extra arguments of the services (TOML with
+    /// [plant], [obstacles], [planner], [controller] tables). Default:
+    /// `ops/graph.toml` if it exists, else no pinning and no priorities; a
+    /// file named here must exist.
+    #[arg(long, value_name = "FILE")]
+    pub graph: Option<PathBuf>,
     /// Keep running to the end even once the goal is held.
     #[arg(long)]
     pub no_early_stop: bool,
@@ -124,11 +127,18 @@ fn fail(code: u8, m: impl std::fmt::Display) -> u8 {
     code
 }
 
-fn load_graph(path: &Path) -> Result<Graph, String> {
-    if !path.exists() {
-        // No graph file: no pinning, no priorities (a plain default).
-        return Ok(Graph::default());
-    }
+/// The default placement file, used when `--graph` is not given.
+const DEFAULT_GRAPH: &str = "ops/graph.toml";
+
+fn load_graph(given: Option<&Path>) -> Result<Graph, String> {
+    let path = match given {
+        Some(p) if !p.is_file() => return Err(format!("--graph {}: no such file", p.display())),
+        Some(p) => p,
+        // No default graph file (run from outside the repository): no
+        // pinning, no priorities (a plain default).
+        None if !Path::new(DEFAULT_GRAPH).is_file() => return Ok(Graph::default()),
+        None => Path::new(DEFAULT_GRAPH),
+    };
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
@@ -275,7 +285,7 @@ pub fn run(args: &Args) -> u8 {
             Err(e) => return fail(exit::BAD_INPUT, e),
         }
     }
-    let graph = match load_graph(&args.graph) {
+    let graph = match load_graph(args.graph.as_deref()) {
         Ok(g) => g,
         Err(e) => return fail(exit::BAD_INPUT, e),
     };
