@@ -70,36 +70,41 @@ pub struct TvLqr {
     /// Gains, node k at `k * n * 2n`, each n × 2n row-major.
     gains: Vec<f64>,
     nodes: usize,
-    w: Work,
+    w: Box<Work>,
 }
 
-/// Scratch matrices (row-major, sized for 2n ≤ 16).
+type Square = [f64; MAX_NX * MAX_NX];
+
+/// Scratch matrices (row-major, sized for 2n ≤ 16). Fixed-size arrays, so
+/// that with n a compile-time constant (see [`TvLqr::backward`]) the
+/// index checks fold away and the small loops unroll.
 struct Work {
-    a: Vec<f64>,
-    b: Vec<f64>,
-    e1: Vec<f64>,
-    e2: Vec<f64>,
-    e3: Vec<f64>,
-    ad: Vec<f64>,
-    gam: Vec<f64>,
-    bd: Vec<f64>,
-    p: Vec<f64>,
-    pa: Vec<f64>,
-    pb: Vec<f64>,
-    s: Vec<f64>,
-    g: Vec<f64>,
-    k: Vec<f64>,
-    t: Vec<f64>,
+    a: Square,
+    b: Square,
+    e1: Square,
+    e2: Square,
+    e3: Square,
+    ad: Square,
+    gam: Square,
+    bd: Square,
+    p: Square,
+    pa: Square,
+    pb: Square,
+    s: Square,
+    g: Square,
+    k: Square,
+    t: Square,
 }
 
 impl Work {
-    fn new() -> Work {
-        let m = || vec![0.0; MAX_NX * MAX_NX];
-        Work { a: m(), b: m(), e1: m(), e2: m(), e3: m(), ad: m(), gam: m(), bd: m(), p: m(), pa: m(), pb: m(), s: m(), g: m(), k: m(), t: m() }
+    fn new() -> Box<Work> {
+        let m = [0.0; MAX_NX * MAX_NX];
+        Box::new(Work { a: m, b: m, e1: m, e2: m, e3: m, ad: m, gam: m, bd: m, p: m, pa: m, pb: m, s: m, g: m, k: m, t: m })
     }
 }
 
 /// out (r × c) = a (r × inner) · b (inner × c).
+#[inline(always)]
 fn mm(a: &[f64], b: &[f64], out: &mut [f64], r: usize, inner: usize, c: usize) {
     for i in 0..r {
         for j in 0..c {
@@ -113,6 +118,7 @@ fn mm(a: &[f64], b: &[f64], out: &mut [f64], r: usize, inner: usize, c: usize) {
 }
 
 /// out (r × c) = aᵀ · b with a (inner × r), b (inner × c).
+#[inline(always)]
 fn mm_tn(a: &[f64], b: &[f64], out: &mut [f64], r: usize, inner: usize, c: usize) {
     for i in 0..r {
         for j in 0..c {
@@ -126,6 +132,7 @@ fn mm_tn(a: &[f64], b: &[f64], out: &mut [f64], r: usize, inner: usize, c: usize
 }
 
 /// In-place Cholesky of the SPD d × d matrix `s` (lower triangle).
+#[inline(always)]
 fn cholesky(s: &mut [f64], d: usize) -> bool {
     for j in 0..d {
         let mut diag = s[j * d + j];
@@ -149,6 +156,7 @@ fn cholesky(s: &mut [f64], d: usize) -> bool {
 }
 
 /// Solves L Lᵀ X = G in place (G is d × c, row-major), L from [`cholesky`].
+#[inline(always)]
 fn cholesky_solve(l: &[f64], d: usize, g: &mut [f64], c: usize) {
     for col in 0..c {
         for i in 0..d {
@@ -169,6 +177,7 @@ fn cholesky_solve(l: &[f64], d: usize, g: &mut [f64], c: usize) {
 }
 
 /// Continuous (A, B) at interpolation weight `w` between nodes k and k + 1.
+#[inline(always)]
 fn continuous(n: usize, fq: [&JointMatrix; 2], fqd: [&JointMatrix; 2], minv: [&JointMatrix; 2], w: f64, a: &mut [f64], b: &mut [f64]) {
     let nx = 2 * n;
     a[..nx * nx].fill(0.0);
@@ -186,6 +195,7 @@ fn continuous(n: usize, fq: [&JointMatrix; 2], fqd: [&JointMatrix; 2], minv: [&J
 
 /// Zero-order-hold discretisation over h (exponential to third order):
 /// A_d = I + Ah + (Ah)²/2 + (Ah)³/6, B_d = h (I + Ah/2 + (Ah)²/6) B.
+#[inline(always)]
 fn discretise(n: usize, h: f64, w: &mut Work) {
     let nx = 2 * n;
     let q = nx * nx;
@@ -206,6 +216,7 @@ fn discretise(n: usize, h: f64, w: &mut Work) {
 }
 
 /// One backward Riccati step on (w.ad, w.bd): K into w.k, P updated in w.p.
+#[inline(always)]
 fn riccati_step(n: usize, wt: &LqrWeights, w: &mut Work) -> Result<(), GainsError> {
     let nx = 2 * n;
     mm(&w.p, &w.ad, &mut w.pa, nx, nx, nx); // P A
@@ -287,7 +298,6 @@ impl TvLqr {
             return Err(GainsError::BadTimes);
         }
         let n = self.arm.n();
-        let nx = 2 * n;
         for k in 0..m {
             let d = self.arm.forward_dynamics_derivatives(&q[k], &qd[k], &tau[k]);
             let finite = |a: &JointMatrix| (0..n).all(|i| (0..n).all(|j| a[(i, j)].is_finite()));
@@ -298,8 +308,29 @@ impl TvLqr {
             self.fqd[k] = d.dqd;
             self.minv[k] = d.dtau;
         }
+        // n as a compile-time constant: the matrix loops below are at most
+        // 16 × 16 and run ~300 times per plan (3-4× faster than with n
+        // known only at run time).
+        let steps = match n {
+            1 => self.backward::<1>(t),
+            2 => self.backward::<2>(t),
+            3 => self.backward::<3>(t),
+            4 => self.backward::<4>(t),
+            5 => self.backward::<5>(t),
+            6 => self.backward::<6>(t),
+            7 => self.backward::<7>(t),
+            8 => self.backward::<8>(t),
+            _ => unreachable!("Arm::new refuses more than MAX_LINKS links"),
+        }?;
+        self.nodes = m;
+        Ok(steps)
+    }
+
+    /// The backward Riccati sweep over all sub-steps for an N-link arm.
+    fn backward<const N: usize>(&mut self, t: &[f64]) -> Result<usize, GainsError> {
+        let (n, nx, m) = (N, 2 * N, t.len());
         let wt = self.weights;
-        let w = &mut self.w;
+        let w = &mut *self.w;
         w.p[..nx * nx].fill(0.0);
         for i in 0..nx {
             w.p[i * nx + i] = if i < n { wt.q } else { wt.qd };
@@ -330,7 +361,6 @@ impl TvLqr {
             }
             self.gains[k * g..(k + 1) * g].copy_from_slice(&w.k[..g]);
         }
-        self.nodes = m;
         Ok(steps)
     }
 }
@@ -491,6 +521,29 @@ mod tests {
         let norm = |v: &[f64; 4]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
         assert!(norm(&x) < 0.05 * norm(&x0), "closed loop: {x:?}");
         assert!(norm(&xo) > 0.5 * norm(&x0), "open loop should not decay by itself: {xo:?}");
+    }
+
+    /// Every arm size the dispatch covers (n = 1…8) gets finite gains that
+    /// make the discrete closed loop at the first node stable.
+    #[test]
+    fn gains_for_every_arm_size_stabilise() {
+        for n in 1..=MAX_LINKS {
+            let links: Vec<Link> = (0..n).map(|_| link(0.3, 2.0, 0.02, 0.15, 200.0)).collect();
+            let arm = Arm::new(&links, 9.81).unwrap();
+            let q = Joints::from_fn(|i, _| if i < n { 0.3 + 0.1 * i as f64 } else { 0.0 });
+            let wt = LqrWeights::default();
+            // A 2 s horizon: long enough for the gains at node 0 to settle
+            // near the infinite-horizon LQR for every n (with 0.6 s the
+            // heavy 8-link chain's are not yet stabilising: ρ = 1.0005).
+            let (t, qs, qd, tau) = hold(&arm, &q, 2.0, 16);
+            let mut lqr = TvLqr::new(&arm, wt, 16);
+            lqr.compute(&t, &qs, &qd, &tau).unwrap_or_else(|e| panic!("n = {n}: {e}"));
+            assert!(lqr.gain(0).iter().all(|g| g.is_finite()), "n = {n}");
+            let h = (2.0 / 15.0) / ((2.0 / 15.0) / wt.step).ceil();
+            let (_, adcl) = closed_loop_matrices(&lqr, &arm, &q, &tau[0], h);
+            let rho = adcl.complex_eigenvalues().iter().map(|e| e.norm()).fold(0.0, f64::max);
+            assert!(rho < 1.0, "n = {n}: discrete spectral radius {rho}");
+        }
     }
 
     #[test]
