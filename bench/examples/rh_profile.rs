@@ -144,7 +144,7 @@ fn planner_loop(exp: &str, secs: f64, all_links: AllLinks) {
     times.sort_by(|a, b| a.partial_cmp(b).unwrap());
     iters.sort();
     println!(
-        "planner {exp} all_links={all_links:?} ({nv} vars, {nc} cons at start): {} plans, wall p50 {:.0} µs p90 {:.0} µs p99 {:.0} µs max {:.0} µs mean {:.0} µs | iterations p50 {} p99 {} max {} | rebuilds {} cold starts {} failed {} | min clearance {:.3}",
+        "planner {exp} all_links={all_links:?} ({nv} vars, {nc} cons at start): {} plans, wall p50 {:.0} µs p90 {:.0} µs p99 {:.0} µs max {:.0} µs mean {:.0} µs | iterations p50 {} p99 {} max {} | rebuilds {} cold starts {} failed {} escapes {} retries {} relaxed {} | min clearance {:.3}",
         times.len(),
         percentile(&times, 50.0),
         percentile(&times, 90.0),
@@ -157,6 +157,9 @@ fn planner_loop(exp: &str, secs: f64, all_links: AllLinks) {
         st.rebuilds,
         st.cold_starts,
         st.failed,
+        st.escapes,
+        st.retries,
+        st.relaxed,
         min_clearance
     );
 }

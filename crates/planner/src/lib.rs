@@ -24,6 +24,17 @@
 //!   start state the problem is infeasible as posed; the planner then solves
 //!   in the solver's elastic mode and marks the plan as an escape plan
 //!   (least-violating motion) rather than giving up.
+//! * **Elastic retry**: when the problem as posed fails from a clear start
+//!   (infeasible, out of iterations or out of time) — e.g. the arm is carried
+//!   into a passage by its speed, the torque limits leave no motion that
+//!   keeps the clearance margin against the newest prediction, and the solver
+//!   either proves it or spends the budget in restoration — the planner
+//!   solves the same problem once more in elastic mode, from the same start,
+//!   in the share of the budget kept for it ([`PlannerSettings::retry_share`]).
+//!   A retry that violates nothing is an ordinary solved plan; otherwise it
+//!   is published as a least-violating plan with status `SolvedElastic`
+//!   ([`Plan::retried`], [`Plan::violation`]), which is not a success, so no
+//!   controller executes it: statuses stay honest.
 //!
 //! * **Feedback gains** ([`TvLqr`], module `gains`): time-varying LQR gains
 //!   along a plan (linearised exact dynamics, sub-step discretisation,

@@ -19,6 +19,16 @@ pub struct Plan {
     pub status: Status,
     /// Solved in elastic mode to escape an obstacle inside an ellipse.
     pub escape: bool,
+    /// The problem as posed failed and this is the elastic retry's result
+    /// ([`crate::PlannerSettings::retry_share`]): `status` is the retry's —
+    /// `Solved`/`AlmostSolved` if its point violates no row (a solution of
+    /// the problem as posed), else `SolvedElastic` (least-violating plan,
+    /// not a success; `violation` says by how much).
+    pub retried: bool,
+    /// Largest constraint violation of the plan (clearance rows, in the
+    /// normalised clearance h of the margin-inflated ellipses); within the
+    /// solver's tolerance unless `status` is `SolvedElastic`.
+    pub violation: f64,
     pub objective: f64,
     pub iterations: usize,
     /// Wall time of the solve (s).
@@ -64,11 +74,13 @@ impl Plan {
 /// The result of one call to [`crate::RecedingHorizon::plan`].
 #[derive(Clone, Debug)]
 pub enum PlanOutcome {
-    /// A usable plan (solved, or an escape plan).
+    /// A plan to publish: solved, or an escape or retry plan with status
+    /// `SolvedElastic` (least-violating, not a success).
     Planned(Plan),
     /// The cancellation flag was raised: the caller restarts with fresh data.
     Preempted { iterations: usize },
-    /// The solver did not succeed; nothing should be published.
+    /// The solver did not succeed (nor its elastic retry); nothing should be
+    /// published. `status` is that of the first solve; `iterations` count both.
     Failed { status: Status, iterations: usize },
 }
 
@@ -78,6 +90,10 @@ pub struct PlanStats {
     pub replans: u64,
     pub planned: u64,
     pub escapes: u64,
+    /// Elastic retries after a failed solve ([`crate::PlannerSettings::retry_share`]).
+    pub retries: u64,
+    /// Of the planned: least-violating (`SolvedElastic`) plans from a retry.
+    pub relaxed: u64,
     pub preempted: u64,
     pub failed: u64,
     /// Solves started from the straight-line guess.

@@ -39,7 +39,8 @@ struct Args {
     /// Replan period (ms); new obstacle data also triggers a replan.
     #[arg(long, default_value_t = 10.0)]
     period_ms: f64,
-    /// Wall-clock budget of one solve (ms).
+    /// Wall-clock budget of one replan (ms): the solve, and the elastic retry
+    /// in its last 30 % when the solve fails.
     #[arg(long, default_value_t = 50.0)]
     budget_ms: f64,
     /// Obstacle change (m) that makes a solve in flight stale.
@@ -261,6 +262,8 @@ fn main() {
         "preemptions": stats.preempted,
         "failed": stats.failed,
         "escapes": stats.escapes,
+        "retries": stats.retries,
+        "relaxed": stats.relaxed,
         "cold_starts": stats.cold_starts,
         "primal_warm_starts": stats.primal_warm_starts,
         "rebuilds": stats.rebuilds,
