@@ -10,7 +10,9 @@
 //!    **validated** and either copied into the controller's own preallocated
 //!    slot (becoming the active plan) or rejected with a counted
 //!    [`Reject`] reason: wrong joint count, invalid node count or times, non-
-//!    finite data, a solver status that is not a success, stale (now past its
+//!    finite data, a solver status that is not a success (a least-violating
+//!    `SOLVED_ELASTIC` plan counts as one only with `CLEAR_OF_OBSTACLES`: it
+//!    cuts into the planner's safety margin, never into an obstacle), stale (now past its
 //!    validity: `valid_until_ns`, or `t0_ns` + the default validity, i.e. the
 //!    control horizon, when the planner leaves it 0), or planned from a state
 //!    too far from the measured one (the plan evaluated now differs from the
@@ -159,7 +161,8 @@ pub enum Reject {
     BadNodes,
     /// A NaN or infinity in its times, states or torques.
     NonFinite,
-    /// Solver status is not a success.
+    /// Solver status is not a success (nor a least-violating plan clear of
+    /// the obstacles themselves: `status::is_executable`).
     Status,
     /// Now is past its validity (or past its last node).
     Stale,
@@ -189,6 +192,9 @@ pub struct Counters {
     pub ticks: u64,
     pub offered: u64,
     pub accepted: u64,
+    /// Of the accepted: least-violating plans clear of the obstacles
+    /// (`SOLVED_ELASTIC` with `CLEAR_OF_OBSTACLES`).
+    pub accepted_relaxed: u64,
     /// Rejections by [`Reject`] reason (index = `Reject as usize`).
     pub rejected: [u64; Reject::COUNT],
     /// Active plans that ran out of validity while being tracked.
@@ -354,7 +360,7 @@ impl Controller {
         if h.t[..m].windows(2).any(|w| w[1].partial_cmp(&w[0]) != Some(core::cmp::Ordering::Greater)) {
             return Err(Reject::BadNodes);
         }
-        if !status::is_success(h.status) {
+        if !status::is_executable(h.status, h.flags) {
             return Err(Reject::Status);
         }
         if now_ns >= self.expiry_ns(h) {
@@ -386,6 +392,9 @@ impl Controller {
                 self.cursor = 0;
                 self.hold = None;
                 self.counters.accepted += 1;
+                if h.status == status::SOLVED_ELASTIC {
+                    self.counters.accepted_relaxed += 1;
+                }
                 Ok(())
             }
             Err(r) => {
@@ -744,6 +753,40 @@ mod tests {
         assert_eq!(k.rejected(Reject::WrongJoints), 2); // n = 3, zeroed (n = 0)
         assert_eq!(k.accepted, 1);
         assert_eq!(k.offered, 10);
+    }
+
+    /// A least-violating (`SOLVED_ELASTIC`) plan runs only when the planner
+    /// marked it clear of the obstacles themselves; other failed statuses
+    /// never run, whatever their flags.
+    #[test]
+    fn relaxed_plans_run_only_when_clear_of_obstacles() {
+        use horizon_messages::horizon_flags::CLEAR_OF_OBSTACLES;
+        let arm = two_link();
+        let mut c = Controller::new(arm.clone(), ControllerConfig::default());
+        let q = Joints::from_column_slice(&[0.0, 1.0, 0., 0., 0., 0., 0., 0.]);
+        let qd = Joints::zeros();
+        let goal = Joints::from_column_slice(&[0.5, 0.5, 0., 0., 0., 0., 0., 0.]);
+        let now = 100 * S;
+
+        let mut h = valid_plan(&arm, 1, now, &q, &goal);
+        h.status = status::SOLVED_ELASTIC;
+        h.flags &= !CLEAR_OF_OBSTACLES;
+        assert_eq!(c.offer(&h, &q, &qd, now), Err(Reject::Status));
+        let mut h = valid_plan(&arm, 2, now, &q, &goal);
+        h.status = status::INFEASIBLE;
+        h.flags |= CLEAR_OF_OBSTACLES;
+        assert_eq!(c.offer(&h, &q, &qd, now), Err(Reject::Status));
+        assert!(c.active().is_none());
+
+        let mut h = valid_plan(&arm, 3, now, &q, &goal);
+        h.status = status::SOLVED_ELASTIC;
+        h.flags |= CLEAR_OF_OBSTACLES;
+        assert_eq!(c.offer(&h, &q, &qd, now), Ok(()));
+        let out = c.tick(&q, &qd, now + 1_000_000);
+        assert_ne!(out.mode & mode::TRACKING, 0);
+        assert_eq!(out.horizon_seq, 3);
+        let k = c.counters;
+        assert_eq!((k.rejected(Reject::Status), k.accepted, k.accepted_relaxed), (2, 1, 1));
     }
 
     /// Simulates the loop on simulated time: plant (RK4) + controller.

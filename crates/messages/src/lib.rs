@@ -212,9 +212,18 @@ pub mod status {
     pub const MAX_TIME: i32 = 7;
     pub const CANCELLED: i32 = 8;
     pub const NUMERICAL_ERROR: i32 = 9;
-    /// Whether a horizon with this status may be executed.
+    /// Whether the solve succeeded on the problem as posed.
     pub fn is_success(code: i32) -> bool {
         code == SOLVED || code == ALMOST_SOLVED
+    }
+    /// Whether a horizon with this status and these
+    /// [`horizon_flags`](crate::horizon_flags) may be executed: a success, or
+    /// a least-violating (`SOLVED_ELASTIC`) plan that the planner found clear
+    /// of the obstacles themselves (`CLEAR_OF_OBSTACLES`: it cuts only into
+    /// the planner's safety margin). Braking in the path of a moving obstacle
+    /// is worse than such a plan; a plan that enters an obstacle is never run.
+    pub fn is_executable(code: i32, flags: u32) -> bool {
+        is_success(code) || (code == SOLVED_ELASTIC && flags & crate::horizon_flags::CLEAR_OF_OBSTACLES != 0)
     }
 }
 
@@ -229,6 +238,12 @@ pub mod horizon_flags {
     pub const HAS_GAINS: u32 = 1;
     /// The node torques are a valid feed-forward (dynamically consistent).
     pub const HAS_TORQUE: u32 = 2;
+    /// Along the plan's densely sampled trajectory every link is clear of
+    /// every predicted obstacle's own radius (the planner checked it; a
+    /// solved plan always has it). On a `SOLVED_ELASTIC` horizon it means the
+    /// violation is within the planner's safety margin, and the horizon may
+    /// be executed ([`crate::status::is_executable`]).
+    pub const CLEAR_OF_OBSTACLES: u32 = 4;
 }
 
 /// A planned trajectory: `nodes` nodes of (t, q, q̇, τ) for `n` joints.

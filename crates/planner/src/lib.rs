@@ -33,8 +33,15 @@
 //!   in the share of the budget kept for it ([`PlannerSettings::retry_share`]).
 //!   A retry that violates nothing is an ordinary solved plan; otherwise it
 //!   is published as a least-violating plan with status `SolvedElastic`
-//!   ([`Plan::retried`], [`Plan::violation`]), which is not a success, so no
-//!   controller executes it: statuses stay honest.
+//!   ([`Plan::retried`], [`Plan::violation`]), never as solved: statuses
+//!   stay honest.
+//! * **Which least-violating plans run**: every `SolvedElastic` plan (escape
+//!   or retry) is checked along its dense trajectory against the predicted
+//!   obstacles' own radii, without the safety margin
+//!   ([`Plan::clear_of_obstacles`], the `CLEAR_OF_OBSTACLES` horizon flag).
+//!   The controller executes such a plan only if it is clear — it then cuts
+//!   into the margin, never into an obstacle; braking in the path of a
+//!   moving obstacle would be worse — and brakes otherwise.
 //!
 //! * **Feedback gains** ([`TvLqr`], module `gains`): time-varying LQR gains
 //!   along a plan (linearised exact dynamics, sub-step discretisation,

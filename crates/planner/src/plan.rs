@@ -29,6 +29,13 @@ pub struct Plan {
     /// normalised clearance h of the margin-inflated ellipses); within the
     /// solver's tolerance unless `status` is `SolvedElastic`.
     pub violation: f64,
+    /// Along its densely sampled trajectory (8 points per interval) every
+    /// link is clear of every predicted obstacle's own radius: the plan cuts
+    /// at most into the planner's safety margin
+    /// ([`crate::PlannerSettings::clearance_margin`]). Always true for a
+    /// solved plan; for a `SolvedElastic` one it decides whether a controller
+    /// may execute it (`horizon_flags::CLEAR_OF_OBSTACLES`).
+    pub clear_of_obstacles: bool,
     pub objective: f64,
     pub iterations: usize,
     /// Wall time of the solve (s).
@@ -39,7 +46,7 @@ impl Plan {
     /// Writes this plan into a [`Horizon`] message: joint count, nodes (at
     /// most [`horizon_messages::MAX_NODES`]), node times, start state, q, q̇
     /// and τ per node, `t0_ns` and `t0_ns + validity_ns`, the `HAS_TORQUE`
-    /// flag, and the feedback gains with `HAS_GAINS` when `gains` were
+    /// flag, `CLEAR_OF_OBSTACLES` when [`Plan::clear_of_obstacles`], and the feedback gains with `HAS_GAINS` when `gains` were
     /// computed for this plan (same node count). The caller fills the header,
     /// status, sequence numbers and solver figures. No allocation.
     pub fn write_horizon(&self, h: &mut Horizon, n: usize, gains: Option<&crate::TvLqr>, t0_ns: u64, validity_ns: u64) {
@@ -47,6 +54,9 @@ impl Plan {
         h.n = n as u32;
         h.nodes = nodes as u32;
         h.flags = horizon_flags::HAS_TORQUE;
+        if self.clear_of_obstacles {
+            h.flags |= horizon_flags::CLEAR_OF_OBSTACLES;
+        }
         h.t0_ns = t0_ns;
         h.valid_until_ns = t0_ns + validity_ns;
         for i in 0..n {

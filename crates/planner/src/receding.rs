@@ -12,6 +12,11 @@ use crate::plan::{Plan, PlanOutcome, PlanStats};
 use crate::prediction::ObstacleEstimate;
 
 /// How the planner plans.
+
+/// Samples per interval of the check that a `SolvedElastic` plan stays clear
+/// of the obstacles themselves ([`Plan::clear_of_obstacles`]).
+const CLEAR_CHECKS_PER_INTERVAL: usize = 8;
+
 #[derive(Clone, Debug)]
 pub struct PlannerSettings {
     pub method: Method,
@@ -361,6 +366,15 @@ impl RecedingHorizon {
         if relaxed {
             self.stats.relaxed += 1;
         }
+        // A least-violating plan may still be executable: if it cuts only
+        // into the safety margin, i.e. along its dense trajectory every link
+        // stays clear of every predicted obstacle's own radius.
+        let clear_of_obstacles = info.status.is_success() || {
+            let mut bare = self.settings.clone();
+            bare.clearance_margin = 0.0;
+            let true_ocp = Self::ocp_for(&self.arm, &bare, self.goal, self.goal_qd, self.w_u, state, t_now, obstacles);
+            horizon_ocp::report::continuous_clearance(&self.tr, &true_ocp, &x, CLEAR_CHECKS_PER_INTERVAL) >= 0.0
+        };
         PlanOutcome::Planned(Plan {
             t0: t_now,
             t: nodes.iter().map(|n| n.0).collect(),
@@ -372,6 +386,7 @@ impl RecedingHorizon {
             escape: invaded,
             retried,
             violation: info.primal_infeasibility,
+            clear_of_obstacles,
             objective: info.objective,
             iterations,
             solve_time: started.elapsed().as_secs_f64(),

@@ -73,7 +73,11 @@ fn closed_loop(s: &Scenario, settings: PlannerSettings, duration: f64, mut seen:
             let out = planner.plan(t, &state, &estimates(s, t), &cancel);
             seen(t, &out);
             match out {
-                PlanOutcome::Planned(p) => plan = Some(p),
+                // As the controller (`status::is_executable`): a
+                // least-violating plan runs only if it is clear of the
+                // obstacles themselves; otherwise the last plan stays.
+                PlanOutcome::Planned(p) if p.status.is_success() || p.clear_of_obstacles => plan = Some(p),
+                PlanOutcome::Planned(_) => {}
                 PlanOutcome::Preempted { .. } => panic!("nothing raised the flag"),
                 PlanOutcome::Failed { status, .. } => eprintln!("t={t:.3}: replan failed: {status:?}"),
             }
@@ -174,6 +178,9 @@ fn orbit_walk_plans_every_replan_through_the_passage() {
                 assert!(p.escape || p.retried, "t={t}: an elastic plan that is neither escape nor retry");
                 if p.retried {
                     relaxed += 1;
+                    // It cuts into the 2 cm margin only, so the controller
+                    // may run it.
+                    assert!(p.clear_of_obstacles, "t={t}: a retry plan that enters an obstacle");
                     // Least violation of the margin-inflated ellipses: the
                     // violation is a fraction of the margin, not a collision.
                     assert!(p.violation > 0.0 && p.violation < 0.2, "t={t}: violation {}", p.violation);

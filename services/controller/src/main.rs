@@ -323,6 +323,7 @@ fn main() {
         "horizons": {
             "offered": k.offered,
             "accepted": k.accepted,
+            "accepted_relaxed": k.accepted_relaxed,
             "expired": k.expired,
             "rejected_total": k.rejected_total(),
             "rejected": rejected,

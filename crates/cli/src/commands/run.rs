@@ -492,10 +492,13 @@ pub fn run(args: &Args) -> u8 {
             "preemptions": planner.get("preemptions"),
             "failed": planner.get("failed"),
             "escapes": planner.get("escapes"),
+            "retries": planner.get("retries"),
+            "relaxed": planner.get("relaxed"),
             "gains": planner.get("gains"),
             "gains_us": percentiles(&pick(planner, &["gains_us"])),
             "gains_failed": planner.get("gains_failed"),
         },
+        "accepted_relaxed_horizons": pick(ctl, &["horizons", "accepted_relaxed"]),
         "rejected_horizons": pick(ctl, &["horizons", "rejected_total"]),
         "rejected_by_reason": pick(ctl, &["horizons", "rejected"]),
         "obstacle_sets_published": obstacles.get("published"),
@@ -563,16 +566,23 @@ fn print_table(r: &Value) {
     println!("planner");
     println!("  {:<22}{}", "solve (µs)", p(&r["planner"]["solve_us"]));
     println!(
-        "  replans {} ({} Hz), published {}, preemptions {}, failed {}, escapes {}",
+        "  replans {} ({} Hz), published {}, preemptions {}, failed {}, escapes {}, elastic retries {} ({} least-violating)",
         f(&r["planner"]["replans"]),
         f(&r["planner"]["replan_rate_hz"]),
         f(&r["planner"]["published"]),
         f(&r["planner"]["preemptions"]),
         f(&r["planner"]["failed"]),
-        f(&r["planner"]["escapes"])
+        f(&r["planner"]["escapes"]),
+        f(&r["planner"]["retries"]),
+        f(&r["planner"]["relaxed"])
     );
     if r["planner"]["gains"] == true {
         println!("  {:<22}{}  (failed {})", "LQR gains (µs)", p(&r["planner"]["gains_us"]), f(&r["planner"]["gains_failed"]));
     }
-    println!("rejected horizons {} {}", f(&r["rejected_horizons"]), r["rejected_by_reason"]);
+    println!(
+        "rejected horizons {} {}; least-violating horizons run (clear of the obstacles) {}",
+        f(&r["rejected_horizons"]),
+        r["rejected_by_reason"],
+        f(&r["accepted_relaxed_horizons"])
+    );
 }
