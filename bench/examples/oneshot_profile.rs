@@ -5,7 +5,9 @@
 //! IPOPT baseline's constraint set: 3 fixed checks per interval, no
 //! refinement, one solve); NODES=<N> (override
 //! the file's N); REPEAT=<k> (k timed runs, the median wall and CPU
-//! times are printed; default 1); VERBOSE=1 (solver iterations on stderr);
+//! times are printed; default 1); MARGIN=<m> (the adaptive check rows'
+//! lower bound, `ClearanceOptions::check_margin`, default 1e-5; 0 gives the
+//! pre-margin pipeline); VERBOSE=1 (solver iterations on stderr);
 //! HORIZON_DEBUG_ROUNDS=1 (one line per refinement round on stderr).
 use horizon_bench::scenario;
 use horizon_ocp::{solve_scenario, ClearanceMode, Method, SolveOptions};
@@ -48,6 +50,9 @@ fn main() {
             opts.verbose = std::env::var_os("VERBOSE").is_some();
             if let Some(n) = std::env::var("NODES").ok().and_then(|v| v.parse().ok()) {
                 opts.nodes = n;
+            }
+            if let Some(m) = std::env::var("MARGIN").ok().and_then(|v| v.parse().ok()) {
+                opts.clearance.check_margin = m;
             }
             if baseline {
                 opts.clearance.mode = ClearanceMode::Fixed(3);

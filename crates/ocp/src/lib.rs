@@ -94,7 +94,9 @@
 //! the first solve is nodes-only (a homotopy step), then the counts are set
 //! from its solution and a refinement loop re-solves warm, adding a check
 //! point at every local minimum of a dense sampling that is below zero,
-//! until the dense check is clean (≤ 4 rounds). [`ClearanceMode::NodesOnly`]
+//! until the dense check is clean (≤ 4 rounds); check points require a
+//! small margin h ≥ 1e-5 so that sub-tolerance dips between them do not
+//! cost another round. [`ClearanceMode::NodesOnly`]
 //! reproduces the thesis and [`ClearanceMode::Fixed`] uses a fixed count.
 //! The report gives the minimum clearance at the nodes, along the densely
 //! sampled interpolant and along the trajectory obtained by integrating the

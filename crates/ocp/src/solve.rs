@@ -128,6 +128,19 @@ fn carry_over(prev: &Transcription, next: &Transcription, sol: &Solution) -> Sol
     Solution { x: sol.x.clone(), lambda, z_l: sol.z_l.clone(), z_u: sol.z_u.clone() }
 }
 
+/// Transcribes `plan`; in adaptive mode the rows at check points between
+/// nodes get the lower bound `check_margin` (see [`ClearanceOptions`]).
+pub(crate) fn transcribe_plan(ocp: &Ocp, options: &SolveOptions, plan: &CheckPlan) -> Result<Transcription, OcpError> {
+    let mut tr = transcribe(ocp, options.method, options.nodes, plan, true)?;
+    let margin = options.clearance.check_margin;
+    if options.clearance.mode == ClearanceMode::Adaptive && margin > 0.0 {
+        for c in tr.clearance.iter().filter(|c| !c.at_node) {
+            tr.g_lo[c.row] = margin;
+        }
+    }
+    Ok(tr)
+}
+
 /// Grids above this many nodes are first solved on a coarse grid.
 const COARSE_ABOVE: usize = 40;
 
@@ -247,7 +260,7 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
     let (tr, info, x, dense_min) = loop {
         let mut tr = match pending.take() {
             Some(t) => t,
-            None => transcribe(ocp, method, nodes, &plan, true)?,
+            None => transcribe_plan(ocp, options, &plan)?,
         };
         let mut solver = Solver::new(&tr, settings.clone()).map_err(|e| OcpError::Setup(e.to_string()))?;
         let mut info = match &prev {
@@ -305,7 +318,7 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
         // an inactive clearance, e.g. from the nodes-only homotopy stage):
         // then x is still a KKT point (the new rows are inactive, with zero
         // multipliers) and the re-solve is skipped.
-        let mut next = transcribe(ocp, method, nodes, &plan, true)?;
+        let mut next = transcribe_plan(ocp, options, &plan)?;
         if next.max_violation(&x) <= options.constraint_tolerance {
             if debug {
                 eprintln!("  new rows hold at x: no re-solve");

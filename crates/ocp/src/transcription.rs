@@ -134,7 +134,7 @@ pub struct Transcription {
     /// rows, and their frames at the last evaluated x (refreshed on entry to
     /// every evaluation that reads them; allocated at build time).
     pub(crate) clear_points: Vec<Combo>,
-    clear_point_index: HashMap<Vec<(usize, u64)>, usize>,
+    clear_point_index: FxMap<Vec<(usize, u64)>, usize>,
     clear_frames: Vec<Frames<f64>>,
     /// The x of `clear_frames` (empty: none yet). The solver asks for the
     /// constraints, Jacobian and Hessian at the same x in turn.
@@ -181,7 +181,7 @@ impl Transcription {
             id_kernel: IdKernel::new(arm),
             clearance: Vec::new(),
             clear_points: Vec::new(),
-            clear_point_index: HashMap::new(),
+            clear_point_index: FxMap::default(),
             clear_frames: Vec::new(),
             clear_frames_x: Vec::new(),
             dmoc: None,
@@ -537,8 +537,39 @@ fn push_combo_hessian<S: Sink>(sink: &mut S, ca: &Combo, cb: &Combo, m1: usize, 
     }
 }
 
+/// FxHash (rustc's multiply-rotate hash) for the build-time maps keyed by
+/// small integers: std's SipHash made `merge` and the check-point index a
+/// visible part of every refinement round's transcription.
+#[derive(Default, Clone, Copy)]
+pub(crate) struct FxHasher(u64);
+
+impl std::hash::Hasher for FxHasher {
+    #[inline]
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut b = [0u8; 8];
+            b[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(b));
+        }
+    }
+    #[inline]
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    #[inline]
+    fn write_usize(&mut self, v: usize) {
+        self.write_u64(v as u64);
+    }
+    #[inline]
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+pub(crate) type FxMap<K, V> = HashMap<K, V, std::hash::BuildHasherDefault<FxHasher>>;
+
 fn merge(raw: &[(usize, usize)]) -> (Vec<(usize, usize)>, Vec<usize>) {
-    let mut index: HashMap<(usize, usize), usize> = HashMap::with_capacity(raw.len());
+    let mut index: FxMap<(usize, usize), usize> = FxMap::with_capacity_and_hasher(raw.len(), Default::default());
     let mut unique = Vec::new();
     let mut map = Vec::with_capacity(raw.len());
     for &e in raw {
