@@ -10,7 +10,6 @@
 //! One code path produces structure and values, so they cannot disagree, and
 //! evaluation allocates nothing.
 
-use std::collections::HashMap;
 
 use horizon_arm::{Arm, Joints, Obstacle, MAX_LINKS};
 use horizon_nlp::NlpProblem;
@@ -537,36 +536,11 @@ fn push_combo_hessian<S: Sink>(sink: &mut S, ca: &Combo, cb: &Combo, m1: usize, 
     }
 }
 
-/// FxHash (rustc's multiply-rotate hash) for the build-time maps keyed by
-/// small integers: std's SipHash made `merge` and the check-point index a
-/// visible part of every refinement round's transcription.
-#[derive(Default, Clone, Copy)]
-pub(crate) struct FxHasher(u64);
-
-impl std::hash::Hasher for FxHasher {
-    #[inline]
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut b = [0u8; 8];
-            b[..chunk.len()].copy_from_slice(chunk);
-            self.write_u64(u64::from_le_bytes(b));
-        }
-    }
-    #[inline]
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    #[inline]
-    fn write_usize(&mut self, v: usize) {
-        self.write_u64(v as u64);
-    }
-    #[inline]
-    fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
-pub(crate) type FxMap<K, V> = HashMap<K, V, std::hash::BuildHasherDefault<FxHasher>>;
+/// FxHash (rustc's multiply-rotate hash, the `rustc-hash` crate) for the
+/// build-time maps keyed by small integers: std's SipHash made `merge` and
+/// the check-point index a visible part of every refinement round's
+/// transcription.
+pub(crate) type FxMap<K, V> = rustc_hash::FxHashMap<K, V>;
 
 fn merge(raw: &[(usize, usize)]) -> (Vec<(usize, usize)>, Vec<usize>) {
     let mut index: FxMap<(usize, usize), usize> = FxMap::with_capacity_and_hasher(raw.len(), Default::default());
