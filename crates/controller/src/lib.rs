@@ -129,6 +129,10 @@ pub struct ControllerConfig {
     /// reference acceleration instead of the Hermite second derivative (only
     /// when the horizon carries torques, `HAS_TORQUE`).
     pub plan_acceleration: bool,
+    /// Execute least-violating plans that the planner found clear of the
+    /// obstacles themselves (`SOLVED_ELASTIC` + `CLEAR_OF_OBSTACLES`). Off:
+    /// only plans solved as posed run (the strict rule), the rest brake.
+    pub run_relaxed_plans: bool,
 }
 
 impl Default for ControllerConfig {
@@ -148,6 +152,7 @@ impl Default for ControllerConfig {
             hold_kp: 100.0,
             hold_kd: 20.0,
             plan_acceleration: false,
+            run_relaxed_plans: true,
         }
     }
 }
@@ -360,7 +365,9 @@ impl Controller {
         if h.t[..m].windows(2).any(|w| w[1].partial_cmp(&w[0]) != Some(core::cmp::Ordering::Greater)) {
             return Err(Reject::BadNodes);
         }
-        if !status::is_executable(h.status, h.flags) {
+        let executable =
+            if self.cfg.run_relaxed_plans { status::is_executable(h.status, h.flags) } else { status::is_success(h.status) };
+        if !executable {
             return Err(Reject::Status);
         }
         if now_ns >= self.expiry_ns(h) {
@@ -787,6 +794,11 @@ mod tests {
         assert_eq!(out.horizon_seq, 3);
         let k = c.counters;
         assert_eq!((k.rejected(Reject::Status), k.accepted, k.accepted_relaxed), (2, 1, 1));
+
+        // The strict rule: only plans solved as posed.
+        let mut strict = Controller::new(arm.clone(), ControllerConfig { run_relaxed_plans: false, ..ControllerConfig::default() });
+        assert_eq!(strict.offer(&h, &q, &qd, now), Err(Reject::Status));
+        assert!(strict.active().is_none());
     }
 
     /// Simulates the loop on simulated time: plant (RK4) + controller.

@@ -93,6 +93,11 @@ struct Args {
     /// Ticks of the bare floor loop before the run (0: none).
     #[arg(long, default_value_t = 1000)]
     floor_ticks: u64,
+    /// Run only horizons solved as posed: brake instead of executing a
+    /// least-violating (elastic) plan, even one the planner found clear of
+    /// the obstacles themselves (it cuts into the planner's safety margin).
+    #[arg(long)]
+    no_relaxed_plans: bool,
     /// Also run the bare floor loop beside the control loop for the whole run
     /// (same core and priority, deadlines half a period apart): the fair
     /// floor to compare the controller's lateness with. `--no-floor-companion`
@@ -131,6 +136,7 @@ fn main() {
         max_q_error: args.max_q_error,
         max_qd_error: args.max_qd_error,
         brake_rate: args.brake_rate,
+        run_relaxed_plans: !args.no_relaxed_plans,
         ..ControllerConfig::default()
     };
     let mut ctl = Controller::new(arm, cfg);
