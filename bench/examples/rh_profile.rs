@@ -93,6 +93,15 @@ fn planner_loop(exp: &str, secs: f64, all_links: AllLinks) {
     if let Some(ms) = std::env::var("HORIZON_BUDGET_MS").ok().and_then(|v| v.parse().ok()) {
         settings.budget = std::time::Duration::from_millis(ms);
     }
+    // HORIZON_BARRIER=adaptive-warm|adaptive|monotone: the solver's barrier rule.
+    if let Ok(b) = std::env::var("HORIZON_BARRIER") {
+        settings.barrier = match b.as_str() {
+            "monotone" => horizon_nlp::Barrier::Monotone,
+            "adaptive" => horizon_nlp::Barrier::Adaptive,
+            "adaptive-warm" => horizon_nlp::Barrier::AdaptiveWarm,
+            other => panic!("HORIZON_BARRIER: expected monotone, adaptive or adaptive-warm, got {other:?}"),
+        };
+    }
     let mut planner = Planner::new(&s, settings).unwrap();
     let (nv, nc) = planner.size();
     let arm = s.arm.clone();

@@ -4,7 +4,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use horizon_arm::{Arm, ArmState, Joints};
-use horizon_nlp::{NlpProblem, Settings, Solution, Solver, Start, Status};
+use horizon_nlp::{Barrier, NlpProblem, Settings, Solution, Solver, Start, Status};
 use horizon_ocp::{guess, transcribe_with, CheckPlan, GoalPenalty, Method, Ocp, OcpError, TranscribeOptions, Transcription};
 use horizon_scenario::{Goal, Scenario};
 
@@ -56,6 +56,9 @@ pub struct PlannerSettings {
     /// When to keep clearance rows for every link, passive or not
     /// ([`horizon_ocp::TranscribeOptions::all_links`]).
     pub all_links: AllLinks,
+    /// The solver's barrier update rule for every replan
+    /// ([`horizon_nlp::Barrier`]; default `Monotone`).
+    pub barrier: Barrier,
 }
 
 /// When the planner keeps clearance rows for passive links too. Rows for all
@@ -98,6 +101,7 @@ impl PlannerSettings {
             preempt_distance: 0.01,
             clearance_margin: 0.02,
             all_links: AllLinks::AfterFirstChange,
+            barrier: Barrier::Monotone,
         })
     }
 }
@@ -171,7 +175,13 @@ impl RecedingHorizon {
     }
 
     fn solver_settings(s: &PlannerSettings) -> Settings {
-        Settings { tolerance: s.tolerance, max_iter: s.max_iterations, max_time: Some(s.budget), ..Default::default() }
+        Settings {
+            tolerance: s.tolerance,
+            max_iter: s.max_iterations,
+            max_time: Some(s.budget),
+            barrier: s.barrier,
+            ..Default::default()
+        }
     }
 
     /// `changed`: the passive set has changed before (a rebuild).
