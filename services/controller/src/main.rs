@@ -98,10 +98,10 @@ struct Args {
     /// the obstacles themselves (it cuts into the planner's safety margin).
     #[arg(long)]
     no_relaxed_plans: bool,
-    /// Also run the bare floor loop beside the control loop for the whole run
-    /// (same core and priority, deadlines half a period apart): the fair
-    /// floor to compare the controller's lateness with. `--no-floor-companion`
-    /// to switch it off.
+    /// Do not run the floor companion: by default a bare floor loop runs
+    /// beside the control loop for the whole run (same core and priority,
+    /// deadlines half a period apart), the fair floor to compare the
+    /// controller's lateness with.
     #[arg(long = "no-floor-companion", action = clap::ArgAction::SetFalse)]
     floor_companion: bool,
     /// Serve the loop's small allocations (iceoryx2's per-loan reference
