@@ -8,7 +8,8 @@
 //! times are printed; default 1); MARGIN=<m> (the adaptive check rows'
 //! lower bound, `ClearanceOptions::check_margin`, default 1e-5; 0 gives the
 //! pre-margin pipeline); VERBOSE=1 (solver iterations on stderr);
-//! HORIZON_DEBUG_ROUNDS=1 (one line per refinement round on stderr).
+//! HORIZON_DEBUG_ROUNDS=1 (one line per refinement round on stderr);
+//! FIXED=<k> (k fixed check points per interval, refinement rounds kept).
 use horizon_bench::scenario;
 use horizon_ocp::{solve_scenario, ClearanceMode, Method, SolveOptions};
 use std::time::{Duration, Instant};
@@ -53,6 +54,10 @@ fn main() {
             }
             if let Some(m) = std::env::var("MARGIN").ok().and_then(|v| v.parse().ok()) {
                 opts.clearance.check_margin = m;
+            }
+            // FIXED=<k>: k fixed checks per interval, refinement rounds kept.
+            if let Some(k) = std::env::var("FIXED").ok().and_then(|v| v.parse().ok()) {
+                opts.clearance.mode = ClearanceMode::Fixed(k);
             }
             if baseline {
                 opts.clearance.mode = ClearanceMode::Fixed(3);
