@@ -40,30 +40,12 @@
 //! Jacobian max-norm at x0 exceeds 100 (those get scaled down), and the
 //! smallest row scale min(1, 100/‖∇g_i‖∞).
 
-use horizon_arm::{Arm, ArmState, Ellipse, Limits, Link};
+use horizon_arm::ArmState;
 use horizon_bench::joints;
 use horizon_nlp::{Barrier, NlpProblem, Settings, Solver, Start};
 use horizon_ocp::{guess, transcribe, CheckPlan, Method, Ocp};
 use horizon_scenario::Goal;
 use std::sync::atomic::AtomicBool;
-
-/// `horizon_bench::uniform_arm` with the torque limit and gravity given.
-fn arm(n: usize, tau_max: f64, gravity: f64, q_max: f64, qd_max: f64) -> Arm {
-    let l = 1.5 / n as f64;
-    let links: Vec<Link> = (0..n)
-        .map(|_| Link {
-            length: l,
-            mass: 2.06,
-            inertia: 2.06 * l * l / 12.0,
-            com: l / 2.0,
-            ellipse: Ellipse { center: l / 2.0, a: 0.32 * l / 0.5, b: 0.02 * l / 0.5 },
-            q: Limits::new(-q_max, q_max),
-            qd: Limits::new(-qd_max, qd_max),
-            tau: Limits::new(-tau_max, tau_max),
-        })
-        .collect();
-    Arm::new(&links, gravity).expect("uniform arm is valid")
-}
 
 fn apply(s: &mut Settings, spec: &str) {
     if spec == "default" {
@@ -202,7 +184,7 @@ fn main() {
             apply(&mut settings, spec);
             settings.verbose = trace;
             // The problem of benches/scaling.rs (b).
-            let arm = arm(n, tau_max, gravity, q_max, qd_max);
+            let arm = horizon_bench::uniform_arm_with(n, tau_max, gravity, q_max, qd_max);
             let start = ArmState::new(joints(n, 0.0), joints(n, 0.0));
             let mut goal_q = joints(n, 0.0);
             for i in 0..n {

@@ -25,8 +25,14 @@ pub fn two_link() -> Arm {
     .expect("thesis arm is valid")
 }
 
-/// A uniform n-link arm (lengths 0.5/n·2, like the thesis's 3-link arm scaled).
+/// A uniform n-link arm (lengths 0.5/n·2, like the thesis's 3-link arm
+/// scaled): limits |q| ≤ 3.1416, |q̇| ≤ 10, |τ| ≤ 50, gravity 9.81.
 pub fn uniform_arm(n: usize) -> Arm {
+    uniform_arm_with(n, 50.0, 9.81, 3.1416, 10.0)
+}
+
+/// [`uniform_arm`] with the torque limit, gravity and joint limits given.
+pub fn uniform_arm_with(n: usize, tau_max: f64, gravity: f64, q_max: f64, qd_max: f64) -> Arm {
     let l = 1.5 / n as f64;
     let links: Vec<Link> = (0..n)
         .map(|_| Link {
@@ -35,12 +41,12 @@ pub fn uniform_arm(n: usize) -> Arm {
             inertia: 2.06 * l * l / 12.0,
             com: l / 2.0,
             ellipse: Ellipse { center: l / 2.0, a: 0.32 * l / 0.5, b: 0.02 * l / 0.5 },
-            q: Limits::new(-3.1416, 3.1416),
-            qd: Limits::new(-10.0, 10.0),
-            tau: Limits::new(-50.0, 50.0),
+            q: Limits::new(-q_max, q_max),
+            qd: Limits::new(-qd_max, qd_max),
+            tau: Limits::new(-tau_max, tau_max),
         })
         .collect();
-    Arm::new(&links, 9.81).expect("uniform arm is valid")
+    Arm::new(&links, gravity).expect("uniform arm is valid")
 }
 
 /// A fixed, non-trivial joint vector.

@@ -698,14 +698,18 @@ mod tests {
         h
     }
 
+    /// Arm, controller, measured (q, q̇), a goal and "now" for the offer tests.
+    fn offer_fixture() -> (Arm, Controller, Joints, Joints, Joints, u64) {
+        let arm = two_link();
+        let c = Controller::new(arm.clone(), ControllerConfig::default());
+        let q = Joints::from_column_slice(&[0.0, 1.0, 0., 0., 0., 0., 0., 0.]);
+        let goal = Joints::from_column_slice(&[0.5, 0.5, 0., 0., 0., 0., 0., 0.]);
+        (arm, c, q, Joints::zeros(), goal, 100 * S)
+    }
+
     #[test]
     fn rejects_each_reason_and_counts() {
-        let arm = two_link();
-        let mut c = Controller::new(arm.clone(), ControllerConfig::default());
-        let q = Joints::from_column_slice(&[0.0, 1.0, 0., 0., 0., 0., 0., 0.]);
-        let qd = Joints::zeros();
-        let goal = Joints::from_column_slice(&[0.5, 0.5, 0., 0., 0., 0., 0., 0.]);
-        let now = 100 * S;
+        let (arm, mut c, q, qd, goal, now) = offer_fixture();
 
         let mut h = valid_plan(&arm, 1, now, &q, &goal);
         h.status = status::MAX_ITERATIONS;
@@ -768,12 +772,7 @@ mod tests {
     #[test]
     fn relaxed_plans_run_only_when_clear_of_obstacles() {
         use horizon_messages::horizon_flags::CLEAR_OF_OBSTACLES;
-        let arm = two_link();
-        let mut c = Controller::new(arm.clone(), ControllerConfig::default());
-        let q = Joints::from_column_slice(&[0.0, 1.0, 0., 0., 0., 0., 0., 0.]);
-        let qd = Joints::zeros();
-        let goal = Joints::from_column_slice(&[0.5, 0.5, 0., 0., 0., 0., 0., 0.]);
-        let now = 100 * S;
+        let (arm, mut c, q, qd, goal, now) = offer_fixture();
 
         let mut h = valid_plan(&arm, 1, now, &q, &goal);
         h.status = status::SOLVED_ELASTIC;
