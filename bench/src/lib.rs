@@ -2,27 +2,9 @@
 
 use horizon_arm::{Arm, Ellipse, Joints, Limits, Link};
 
-/// The thesis's 2-link arm (Table 4.1) built in code so the benchmarks do
-/// not depend on file loading.
+/// The thesis's 2-link arm (Table 4.1), no gravity: [`Arm::thesis_two_link`].
 pub fn two_link() -> Arm {
-    let link = |length, mass, inertia, com, center: f64, a2: f64, b2: f64, tau: f64| Link {
-        length,
-        mass,
-        inertia,
-        com,
-        ellipse: Ellipse { center, a: a2.sqrt(), b: b2.sqrt() },
-        q: Limits::new(-3.1416, 3.1416),
-        qd: Limits::new(-10.0, 10.0),
-        tau: Limits::new(-tau, tau),
-    };
-    Arm::new(
-        &[
-            link(0.32, 9.244, 0.2097, 0.16, 0.16, 0.065957, 0.0088631, 30.0),
-            link(0.21, 3.529, 0.0206, 0.046, 0.083545, 0.030155, 0.0041179, 6.0),
-        ],
-        0.0,
-    )
-    .expect("thesis arm is valid")
+    Arm::thesis_two_link(0.0)
 }
 
 /// A uniform n-link arm (lengths 0.5/n·2, like the thesis's 3-link arm

@@ -84,6 +84,31 @@ pub struct Arm {
 }
 
 impl Arm {
+    /// The thesis's 2-link arm (Table 4.1), exactly as
+    /// `data/arms/two-link.toml` (a scenario test checks the two agree), with
+    /// the gravity given: the one in-code fixture for tests and benchmarks
+    /// that must not depend on file loading.
+    pub fn thesis_two_link(gravity: f64) -> Arm {
+        let link = |length, mass, inertia, com, center, a, b, tau: f64| Link {
+            length,
+            mass,
+            inertia,
+            com,
+            ellipse: Ellipse { center, a, b },
+            q: Limits::new(-3.1416, 3.1416),
+            qd: Limits::new(-10.0, 10.0),
+            tau: Limits::new(-tau, tau),
+        };
+        Arm::new(
+            &[
+                link(0.32, 9.244, 0.2097, 0.16, 0.16, 0.2568209493012593, 0.09414403857918992, 30.0),
+                link(0.21, 3.529, 0.0206, 0.046, 0.083545, 0.1736519507520719, 0.0641708656634769, 6.0),
+            ],
+            gravity,
+        )
+        .expect("the thesis arm is valid")
+    }
+
     /// Builds an arm, checking every parameter (link numbers in errors are 1-based).
     pub fn new(links: &[Link], gravity: f64) -> Result<Arm, ArmError> {
         if links.is_empty() || links.len() > MAX_LINKS {

@@ -640,27 +640,10 @@ pub mod plan {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use horizon_arm::{ArmState, Ellipse, Integrator, Limits, Link};
+    use horizon_arm::{ArmState, Integrator};
 
     pub fn two_link() -> Arm {
-        let l = |length: f64, mass: f64, inertia: f64, com: f64, c: f64, a: f64, b: f64, tau: f64| Link {
-            length,
-            mass,
-            inertia,
-            com,
-            ellipse: Ellipse { center: c, a, b },
-            q: Limits::new(-3.2, 3.2),
-            qd: Limits::new(-10.0, 10.0),
-            tau: Limits::new(-tau, tau),
-        };
-        Arm::new(
-            &[
-                l(0.32, 9.244, 0.2097, 0.16, 0.16, 0.256821, 0.094144, 30.0),
-                l(0.21, 3.529, 0.0206, 0.046, 0.083545, 0.173652, 0.064171, 6.0),
-            ],
-            0.0,
-        )
-        .unwrap()
+        Arm::thesis_two_link(0.0)
     }
 
     const S: u64 = 1_000_000_000;

@@ -2,7 +2,7 @@
 //! allocator is armed while the controller ticks with horizons arriving,
 //! being accepted, rejected for every reason, expiring and braking.
 
-use horizon_arm::{Arm, ArmState, Ellipse, Integrator, Joints, Limits, Link};
+use horizon_arm::{Arm, ArmState, Integrator, Joints};
 use horizon_controller::{plan, Controller, ControllerConfig, Law, Reject};
 use horizon_messages::{horizon_flags, mode, status, Horizon};
 
@@ -10,18 +10,9 @@ use horizon_messages::{horizon_flags, mode, status, Horizon};
 static ALLOC: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;
 
 fn arm() -> Arm {
-    let l = |length: f64, mass: f64, inertia: f64, com: f64, tau: f64| Link {
-        length,
-        mass,
-        inertia,
-        com,
-        ellipse: Ellipse { center: length / 2.0, a: length / 2.0, b: 0.05 },
-        q: Limits::new(-3.2, 3.2),
-        qd: Limits::new(-10.0, 10.0),
-        tau: Limits::new(-tau, tau),
-    };
-    Arm::new(&[l(0.32, 9.244, 0.2097, 0.16, 30.0), l(0.21, 3.529, 0.0206, 0.046, 6.0)], 9.81).unwrap()
+    Arm::thesis_two_link(9.81)
 }
+
 
 #[test]
 fn control_law_ticks_without_allocating() {

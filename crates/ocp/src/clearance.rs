@@ -350,7 +350,7 @@ mod tests {
     use std::f64::consts::PI;
     use std::sync::atomic::AtomicBool;
 
-    use horizon_arm::{ArmState, Ellipse, Limits, Link, Point};
+    use horizon_arm::{ArmState, Point};
     use horizon_nlp::{Settings, Solver, Start};
     use horizon_scenario::{Goal, Method, MovingObstacle};
 
@@ -358,21 +358,7 @@ mod tests {
     use crate::{guess, transcribe_with, GoalPenalty, OcpError, TranscribeOptions};
 
     fn arm() -> Arm {
-        let link = |length, mass, inertia, com, center: f64, a2: f64, b2: f64, tau: f64| Link {
-            length,
-            mass,
-            inertia,
-            com,
-            ellipse: Ellipse { center, a: f64::sqrt(a2), b: f64::sqrt(b2) },
-            q: Limits::new(-PI, PI),
-            qd: Limits::new(-10.0, 10.0),
-            tau: Limits::new(-tau, tau),
-        };
-        Arm::new(
-            &[link(0.32, 9.244, 0.2097, 0.16, 0.16, 0.065957, 0.0088631, 30.0), link(0.21, 3.529, 0.0206, 0.046, 0.083545, 0.030155, 0.0041179, 6.0)],
-            0.0,
-        )
-        .unwrap()
+        Arm::thesis_two_link(0.0)
     }
 
     fn ocp(obstacles: &[(f64, f64)]) -> Ocp {

@@ -386,7 +386,7 @@ mod tests {
     }
 
     fn two_link(gravity: f64) -> Arm {
-        Arm::new(&[link(0.32, 9.244, 0.2097, 0.16, 30.0), link(0.21, 3.529, 0.0206, 0.046, 6.0)], gravity).unwrap()
+        Arm::thesis_two_link(gravity)
     }
 
     fn joints(v: &[f64]) -> Joints {

@@ -242,3 +242,10 @@ fn default_experiment_needs_and_allows_avoidance() {
         worst(1.5)
     );
 }
+
+/// The in-code fixture `Arm::thesis_two_link` is the shipped thesis arm.
+#[test]
+fn thesis_two_link_fixture_is_the_shipped_arm_file() {
+    let file = load_arm(repo_root().join("data/arms/two-link.toml")).expect("two-link.toml loads");
+    assert_eq!(file, horizon_arm::Arm::thesis_two_link(0.0));
+}
