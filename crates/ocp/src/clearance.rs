@@ -47,7 +47,7 @@
 //! [`ClearanceMode::Fixed`] puts a fixed number of evenly spaced points in
 //! every interval (the CasADi comparison runs used 3).
 
-use horizon_arm::{Arm, Joints, Obstacle, MAX_LINKS};
+use horizon_arm::{Arm, Joints, MAX_LINKS};
 
 use crate::problem::Ocp;
 use crate::transcription::{ClearanceRow, Transcription};
@@ -281,9 +281,12 @@ pub(crate) fn adaptive_counts(tr: &Transcription, ocp: &Ocp, x: &[f64], opts: &C
 }
 
 /// Minimum clearance over all links and obstacles for configuration q at time t.
+/// No allocation: the obstacles are taken one at a time (the dense check
+/// calls this thousands of times per refinement round).
 pub fn min_clearance(arm: &Arm, ocp: &Ocp, q: &Joints, t: f64) -> f64 {
-    let obs: Vec<Obstacle> = ocp.obstacles_at(t);
-    arm.clearance(q, &obs).value
+    (0..ocp.obstacles.len())
+        .map(|j| arm.clearance(q, std::slice::from_ref(&ocp.obstacle_at(j, t))).value)
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Dense check of the interpolant: per interval, the local minima of the
@@ -293,18 +296,13 @@ pub(crate) fn dense_violations(tr: &Transcription, ocp: &Ocp, x: &[f64], samples
     let intervals = tr.num_intervals();
     let mut out = Vec::new();
     let mut overall = f64::INFINITY;
-    // One obstacle buffer and one sample buffer for the whole check (this
-    // runs after every refinement round: no allocation per sample).
-    let obs = std::cell::RefCell::new(Vec::with_capacity(ocp.obstacles.len()));
     let h_at = |k: usize, s: f64| {
         let (t0, t1) = tr.interval_span(k);
         let q = tr.interpolate(x, k, s).0;
-        let t = t0 + s * (t1 - t0);
-        let mut obs = obs.borrow_mut();
-        obs.clear();
-        obs.extend((0..ocp.obstacles.len()).map(|j| ocp.obstacle_at(j, t)));
-        ocp.arm.clearance(&q, &obs).value
+        min_clearance(&ocp.arm, ocp, &q, t0 + s * (t1 - t0))
     };
+    // One sample buffer for the whole check (this runs after every
+    // refinement round: no allocation per sample).
     let mut vals = Vec::with_capacity(samples + 1);
     for k in 0..intervals {
         vals.clear();
