@@ -380,10 +380,11 @@ impl RecedingHorizon {
         // into the safety margin, i.e. along its dense trajectory every link
         // stays clear of every predicted obstacle's own radius.
         let clear_of_obstacles = info.status.is_success() || {
-            let mut bare = self.settings.clone();
-            bare.clearance_margin = 0.0;
-            let true_ocp = Self::ocp_for(&self.arm, &bare, self.goal, self.goal_qd, self.w_u, state, t_now, obstacles);
-            horizon_ocp::report::continuous_clearance(&self.tr, &true_ocp, &x, CLEAR_CHECKS_PER_INTERVAL) >= 0.0
+            let mut bare = ocp.clone();
+            for o in &mut bare.obstacles {
+                o.radius -= self.settings.clearance_margin;
+            }
+            horizon_ocp::report::continuous_clearance(&self.tr, &bare, &x, CLEAR_CHECKS_PER_INTERVAL) >= 0.0
         };
         PlanOutcome::Planned(Plan {
             t0: t_now,
