@@ -117,7 +117,7 @@ fn publish(publ: &msg::iceoryx2::port::publisher::Publisher<msg::Ipc, Horizon, (
     let t0_ns = epoch + (plan.t0 * 1e9) as u64;
     plan.write_horizon(h, state.n as usize, gains, t0_ns, (control * 1e9) as u64);
     h.header = Header::derived(seq, state.header.origin_ns);
-    h.status = if plan.escape && plan.status == Status::SolvedElastic { status::SOLVED_ELASTIC } else { status_code(plan.status) };
+    h.status = status_code(plan.status);
     h.state_seq = state.header.seq;
     h.obstacle_seq = obstacle_seq;
     h.solve_ns = (plan.solve_time * 1e9) as u64;
