@@ -3,10 +3,11 @@
 # other core (core 0, where the plant and planner live; the controller owns
 # core 1) idle, saturated by a busy loop pinned to it, and saturated by the
 # planner itself (ops/graph-planner-saturated.toml: replanning back to back).
-# Prints hop latencies, controller lateness beside the bare-sleep floor
-# measured in the same run (the controller's --floor-ticks before the run, and
-# its floor companion thread beside the loop for the whole run), and planner
-# figures.
+# Prints hop latencies, controller lateness beside the floors measured in the
+# same run (the controller's --floor-ticks sleep + spin loop before the run;
+# its floor companion thread beside the loop for the whole run, which gives
+# both the sleep + spin floor and the bare clock_nanosleep floor, i.e. how late
+# its sleep alone returned), the two p99 ratios, and planner figures.
 # Usage: bench/service_latency.sh [EXPERIMENT]   (after cargo build --release --workspace)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -23,8 +24,11 @@ print("  collisions %s, min clearance %s, goal reached %s at %s s" % (r["collisi
 for k, v in r["latency_us"].items(): print("  hop %-22s %s" % (k, p(v)))
 c = r["controller"]
 print("  controller lateness      %s" % p(c["lateness_us"]))
-print("  bare-sleep floor (start) %s" % p(c["floor_lateness_us"]))
-print("  floor beside the loop    %s" % p(c.get("floor_concurrent_lateness_us") or {}))
+print("  floor at start (spin)   %s" % p(c["floor_lateness_us"]))
+print("  floor beside (spin)      %s" % p(c.get("floor_concurrent_lateness_us") or {}))
+print("  bare nanosleep beside    %s" % p(c.get("floor_concurrent_sleep_lateness_us") or {}))
+rr = c.get("lateness_p99_ratio") or {}
+print("  lateness p99 / floor p99: %s vs bare nanosleep, %s vs sleep+spin floor" % (rr.get("vs_bare_sleep"), rr.get("vs_sleep_spin")))
 print("  controller compute       %s" % p(c["compute_us"]))
 print("  deadline misses %s of %s ticks" % (c["deadline_misses"], c["ticks"]))
 pl = r["planner"]

@@ -69,6 +69,14 @@ fn check_safe_and_at_goal(file: &str, r: &serde_json::Value) {
     for key in ["state_to_controller", "torque_to_plant", "horizon_to_controller"] {
         assert!(r["latency_us"][key]["count"].as_u64().unwrap_or(0) > 0, "no {key} samples: {r:#}");
     }
+    // Both floors of the companion were measured beside the loop, and the
+    // report holds the controller's p99 against each.
+    for key in ["floor_concurrent_lateness_us", "floor_concurrent_sleep_lateness_us"] {
+        assert!(r["controller"][key]["count"].as_u64().unwrap_or(0) > 0, "no {key} samples: {r:#}");
+    }
+    for key in ["vs_bare_sleep", "vs_sleep_spin"] {
+        assert!(r["controller"]["lateness_p99_ratio"][key].as_f64().is_some_and(|x| x >= 0.0), "{key}: {r:#}");
+    }
 }
 
 #[test]

@@ -171,8 +171,13 @@ pub struct LoopStats {
     pub overruns: u64,
     /// Ticks skipped by [`OverrunPolicy::SkipMissed`].
     pub skipped: u64,
-    /// Wake-up lateness: woke − deadline.
+    /// Wake-up lateness: woke − deadline (after the sleep and the spin).
     pub lateness: Latency,
+    /// Lateness of the `clock_nanosleep` alone: return from the sleep − the
+    /// time slept to (deadline − spin margin), for ticks that slept. This is
+    /// the bare-sleep figure (what a 1 kHz `clock_nanosleep` loop without a
+    /// spin would see); the spin exists to hide it.
+    pub sleep_lateness: Latency,
     /// Compute time: end of work − wake-up.
     pub compute: Latency,
 }
@@ -184,6 +189,7 @@ impl LoopStats {
             overruns: 0,
             skipped: 0,
             lateness: Latency::new("lateness"),
+            sleep_lateness: Latency::new("sleep_lateness"),
             compute: Latency::new("compute"),
         }
     }
@@ -194,6 +200,7 @@ impl LoopStats {
             "deadline_misses": self.overruns,
             "skipped": self.skipped,
             "lateness_us": self.lateness.summary_us(),
+            "sleep_lateness_us": self.sleep_lateness.summary_us(),
             "compute_us": self.compute.summary_us(),
         })
     }
@@ -255,10 +262,14 @@ impl DeadlineLoop {
     pub fn wait(&mut self) -> Tick {
         let deadline = self.next_ns;
         let wake = deadline.saturating_sub(self.spin_margin_ns);
-        if monotonic_ns() < wake {
-            sleep_until(wake);
-        }
         let mut now = monotonic_ns();
+        if now < wake {
+            sleep_until(wake);
+            now = monotonic_ns();
+            if !shutdown::requested() {
+                self.stats.sleep_lateness.record(now.saturating_sub(wake));
+            }
+        }
         while now < deadline {
             if shutdown::requested() {
                 break;
@@ -309,6 +320,7 @@ pub fn first_deadline_on_grid(origin_ns: u64, period_ns: u64, not_before_ns: u64
 pub fn floor_loop(period_ns: u64, spin_margin_ns: u64, ticks: u64) -> LoopStats {
     let mut lp = DeadlineLoop::new(period_ns, spin_margin_ns, OverrunPolicy::SkipMissed, monotonic_ns() + period_ns);
     lp.stats.lateness.name = "floor_lateness";
+    lp.stats.sleep_lateness.name = "floor_sleep_lateness";
     lp.stats.compute.name = "floor_compute";
     for _ in 0..ticks {
         let t = lp.wait();
@@ -342,6 +354,7 @@ impl FloorCompanion {
             let report = apply(&RtConfig { lock_memory: false, ..rt });
             let mut lp = DeadlineLoop::new(period_ns, spin_margin_ns, OverrunPolicy::SkipMissed, first_deadline_ns);
             lp.stats.lateness.name = "floor_concurrent_lateness";
+            lp.stats.sleep_lateness.name = "floor_concurrent_sleep_lateness";
             lp.stats.compute.name = "floor_concurrent_compute";
             while !flag.load(std::sync::atomic::Ordering::Relaxed) && !shutdown::requested() {
                 let t = lp.wait();
@@ -649,6 +662,9 @@ mod tests {
         let s = floor_loop(MS, 50 * US, 50);
         assert!(s.ticks >= 1 && s.ticks <= 50);
         assert_eq!(s.lateness.count(), s.ticks);
+        // Every tick that slept has a bare-sleep lateness; with no work the
+        // loop sleeps in every tick unless a stall ate the whole period.
+        assert!(s.sleep_lateness.count() >= 1 && s.sleep_lateness.count() <= s.ticks, "{} of {}", s.sleep_lateness.count(), s.ticks);
     }
 
     #[test]

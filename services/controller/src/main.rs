@@ -354,12 +354,15 @@ fn main() {
     });
     if let Some(dir) = &c.out {
         let _ = std::fs::create_dir_all(dir);
-        let mut hists: Vec<&Latency> = vec![&lp.stats.lateness, &lp.stats.compute, &hop_state, &hop_horizon, &e2e_horizon, &state_wait];
+        let mut hists: Vec<&Latency> =
+            vec![&lp.stats.lateness, &lp.stats.sleep_lateness, &lp.stats.compute, &hop_state, &hop_horizon, &e2e_horizon, &state_wait];
         if let Some(f) = &floor {
             hists.push(&f.lateness);
+            hists.push(&f.sleep_lateness);
         }
         if let Some((f, _)) = &floor_concurrent {
             hists.push(&f.lateness);
+            hists.push(&f.sleep_lateness);
         }
         let _ = horizon_rt::write_hlog(&dir.join("controller.hlog"), run_s, &hists);
     }

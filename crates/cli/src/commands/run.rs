@@ -220,6 +220,24 @@ fn pick(v: &Value, path: &[&str]) -> Value {
     cur.clone()
 }
 
+/// The controller's lateness p99 over the two floors measured beside it in
+/// the same run (the floor companion): the bare `clock_nanosleep` floor
+/// (`vs_bare_sleep`, the "floor loop") and the same sleep + spin
+/// loop doing no work (`vs_sleep_spin`, the stricter one: a ratio near 1
+/// says the controller's work adds nothing to the host's tail). Null when a
+/// figure is missing or the floor's p99 is 0.
+fn lateness_ratios(ctl: &Value) -> Value {
+    let p99 = |path: &[&str]| pick(ctl, path).get("p99").and_then(Value::as_f64);
+    let ratio = |floor: Option<f64>| match (p99(&["loop", "lateness_us"]), floor) {
+        (Some(c), Some(f)) if f > 0.0 => json!((c / f * 1000.0).round() / 1000.0),
+        _ => Value::Null,
+    };
+    json!({
+        "vs_bare_sleep": ratio(p99(&["floor_concurrent", "sleep_lateness_us"])),
+        "vs_sleep_spin": ratio(p99(&["floor_concurrent", "lateness_us"])),
+    })
+}
+
 fn percentiles(v: &Value) -> Value {
     json!({ "p50": v.get("p50"), "p99": v.get("p99"), "p999": v.get("p999"), "max": v.get("max"), "count": v.get("count") })
 }
@@ -475,8 +493,11 @@ pub fn run(args: &Args) -> u8 {
             "ticks": pick(ctl, &["loop", "ticks"]),
             "deadline_misses": pick(ctl, &["loop", "deadline_misses"]),
             "skipped_ticks": pick(ctl, &["loop", "skipped"]),
+            "sleep_lateness_us": percentiles(&pick(ctl, &["loop", "sleep_lateness_us"])),
             "floor_lateness_us": percentiles(&pick(ctl, &["floor", "lateness_us"])),
             "floor_concurrent_lateness_us": percentiles(&pick(ctl, &["floor_concurrent", "lateness_us"])),
+            "floor_concurrent_sleep_lateness_us": percentiles(&pick(ctl, &["floor_concurrent", "sleep_lateness_us"])),
+            "lateness_p99_ratio": lateness_ratios(ctl),
             "loop_heap_allocations": {
                 "law": pick(ctl, &["law_allocations"]),
                 "ipc": pick(ctl, &["ipc_allocations"]),
@@ -553,8 +574,14 @@ fn print_table(r: &Value) {
     }
     println!("controller (µs)    law {}", r["controller"]["law"].as_str().unwrap_or("?"));
     println!("  {:<22}{}", "wake-up lateness", p(&r["controller"]["lateness_us"]));
-    println!("  {:<22}{}", "bare-sleep floor", p(&r["controller"]["floor_lateness_us"]));
+    println!("  {:<22}{}", "floor before the run", p(&r["controller"]["floor_lateness_us"]));
     println!("  {:<22}{}", "floor, whole run", p(&r["controller"]["floor_concurrent_lateness_us"]));
+    println!("  {:<22}{}", "bare nanosleep, run", p(&r["controller"]["floor_concurrent_sleep_lateness_us"]));
+    println!(
+        "  lateness p99 / floor p99: {} against the bare nanosleep, {} against the sleep + spin floor",
+        f(&r["controller"]["lateness_p99_ratio"]["vs_bare_sleep"]),
+        f(&r["controller"]["lateness_p99_ratio"]["vs_sleep_spin"])
+    );
     println!("  {:<22}{}", "compute", p(&r["controller"]["compute_us"]));
     println!("  deadline misses     {} of {} ticks", f(&r["controller"]["deadline_misses"]), f(&r["controller"]["ticks"]));
     println!(

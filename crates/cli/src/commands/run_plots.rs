@@ -40,8 +40,9 @@ pub fn write(out: &Path, s: &Scenario, traj: &[Row], report: &Value) -> Result<(
         ("horizon→controller", &report["latency_us"]["horizon_to_controller"]),
         ("state→planner", &report["latency_us"]["state_to_planner"]),
         ("controller lateness", &report["controller"]["lateness_us"]),
-        ("bare-sleep floor", &report["controller"]["floor_lateness_us"]),
-        ("floor beside the loop", &report["controller"]["floor_concurrent_lateness_us"]),
+        ("floor before the run (sleep + spin)", &report["controller"]["floor_lateness_us"]),
+        ("floor beside the loop (sleep + spin)", &report["controller"]["floor_concurrent_lateness_us"]),
+        ("bare clock_nanosleep beside the loop", &report["controller"]["floor_concurrent_sleep_lateness_us"]),
     ]
     .into_iter()
     .filter_map(|(label, v)| {
