@@ -20,6 +20,9 @@
 //!   *problem* changes, for the diagnosis only; `GOAL_SCALE=<s>` (default
 //!   0.5: goal q_i = s/n·(i+1), the bench's task) for robustness checks;
 //!   `Q_MAX`, `QD_MAX` (joint and joint-rate limits, default 3.1416 and 10);
+//! * `ARM=split` — `horizon_bench::split_arm(n)` (one 4.12 kg arm cut into n
+//!   links: the scaling bench's (b) task since Dec 14) instead of the
+//!   2.06 kg-per-link `uniform_arm`;
 //! * `BLOCKING=1` — for every iteration k, solves again with `max_iter = k`
 //!   and `k + 1` (deterministic replays; the returned point is the current
 //!   iterate) and counts, per block (q, q̇, q̈, τ), the variables whose
@@ -171,6 +174,11 @@ fn main() {
     let trace = std::env::var("TRACE").is_ok_and(|v| v == "1");
     let (tau_max, gravity) = (env_f("TAU_MAX", 50.0), env_f("GRAVITY", 9.81));
     let goal_scale = env_f("GOAL_SCALE", 0.5);
+    // ARM=split: horizon_bench::split_arm (one arm cut into n links; TAU_MAX,
+    // GRAVITY, Q_MAX, QD_MAX are then ignored).
+    let split = std::env::var("ARM").is_ok_and(|v| v == "split");
+    // BASE0=<rad>: start (and goal) base angle offset, e.g. -1.5708 to start hanging.
+    let base0 = env_f("BASE0", 0.0);
     let (q_max, qd_max) = (env_f("Q_MAX", 3.1416), env_f("QD_MAX", 10.0));
     let cancel = AtomicBool::new(false);
     println!("# tau_max {tau_max} gravity {gravity} goal_scale {goal_scale} q_max {q_max} qd_max {qd_max}");
@@ -184,12 +192,15 @@ fn main() {
             apply(&mut settings, spec);
             settings.verbose = trace;
             // The problem of benches/scaling.rs (b).
-            let arm = horizon_bench::uniform_arm_with(n, tau_max, gravity, q_max, qd_max);
-            let start = ArmState::new(joints(n, 0.0), joints(n, 0.0));
+            let arm = if split { horizon_bench::split_arm(n) } else { horizon_bench::uniform_arm_with(n, tau_max, gravity, q_max, qd_max) };
+            let mut q0 = joints(n, 0.0);
+            q0[0] = base0;
+            let start = ArmState::new(q0, joints(n, 0.0));
             let mut goal_q = joints(n, 0.0);
             for i in 0..n {
                 goal_q[i] = goal_scale / n as f64 * (i as f64 + 1.0);
             }
+            goal_q[0] += base0;
             let goal = Goal { q: Some(goal_q), qd: Some(joints(n, 0.0)) };
             let ocp = Ocp::from_parts(arm.clone(), start, goal, None, 1.0, 0.0, None, Vec::new(), 0.0, 1.0);
             let nodes = 16;

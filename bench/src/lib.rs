@@ -15,12 +15,28 @@ pub fn uniform_arm(n: usize) -> Arm {
 
 /// [`uniform_arm`] with the torque limit, gravity and joint limits given.
 pub fn uniform_arm_with(n: usize, tau_max: f64, gravity: f64, q_max: f64, qd_max: f64) -> Arm {
+    equal_links(n, 2.06, tau_max, gravity, q_max, qd_max)
+}
+
+/// One 1.5 m, 4.12 kg arm (the thesis arm's length and mass) cut into `n`
+/// equal links of 4.12/n kg, gravity 9.81, ±50 Nm, ±π, ±10 rad/s: the same
+/// physical object for every n, so the base joint's static gravity torque
+/// stays 30.3 Nm (inside the limit) and an n-scaling benchmark measures the
+/// solver and the model, not a task that gets harder with n (the
+/// [`uniform_arm`] gains 2.06 kg per link: 15.2·n Nm of gravity torque at
+/// the base, beyond the limit for n ≥ 4).
+pub fn split_arm(n: usize) -> Arm {
+    equal_links(n, 4.12 / n as f64, 50.0, 9.81, 3.1416, 10.0)
+}
+
+/// `n` equal links over 1.5 m of `mass` kg each (uniform rods).
+fn equal_links(n: usize, mass: f64, tau_max: f64, gravity: f64, q_max: f64, qd_max: f64) -> Arm {
     let l = 1.5 / n as f64;
     let links: Vec<Link> = (0..n)
         .map(|_| Link {
             length: l,
-            mass: 2.06,
-            inertia: 2.06 * l * l / 12.0,
+            mass,
+            inertia: mass * l * l / 12.0,
             com: l / 2.0,
             ellipse: Ellipse { center: l / 2.0, a: 0.32 * l / 0.5, b: 0.02 * l / 0.5 },
             q: Limits::new(-q_max, q_max),
