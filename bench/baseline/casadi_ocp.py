@@ -467,7 +467,8 @@ def build(ocp, method, dynamics="explicit", check_s=CHECK_S):
 
 
 def clearance_report(ocp, tr, x, p_offset=None):
-    """Min clearance (all links, all obstacles) at nodes, at the 3 check points, and dense."""
+    """Min clearance (all links, all obstacles) at nodes, at the check points (CHECK_S; None if
+    there are none), and dense."""
     arm, n, N, h, tk = ocp.arm, ocp.arm.n, ocp.N, tr["h"], tr["tk"]
     parts = tr["unpack"](x)
     Q, V, U = np.array(parts[0]), np.array(parts[1]), np.array(parts[2])
@@ -493,7 +494,7 @@ def clearance_report(ocp, tr, x, p_offset=None):
     if not ocp.obstacles:
         return {"min_clearance_nodes": None, "min_clearance_checks": None, "min_clearance_dense": None}
     nodes = min(hmin(Q[:, k], tk[k]) for k in range(N))
-    checks = min(hmin(q_interp(k, s), tk[k] + s * h) for k in range(N - 1) for s in CHECK_S)
+    checks = min((hmin(q_interp(k, s), tk[k] + s * h) for k in range(N - 1) for s in CHECK_S), default=None)
     dense = min(hmin(q_interp(k, s), tk[k] + s * h) for k in range(N - 1)
                 for s in np.linspace(0, 1, DENSE + 1)[1:-1])
     dense = min(dense, nodes)
@@ -528,13 +529,21 @@ def max_eq_violation(tr, gval):
 # One-shot scenario solves
 # ----------------------------------------------------------------------------
 
+def f3(v):
+    return "-" if v is None else f"{v:.3f}"
+
+
+def g3(v):
+    return "-" if v is None else f"{v:.3g}"
+
+
 def solve_case(path, method, runs=7, dynamics="explicit", nodes=None, verbose=True):
     sc = load_scenario(path)
     ocp = Ocp(sc, nodes=nodes)
     start_clear = min(float(np.array(ocp.arm.clear(ocp.q0, obstacle_position(o, 0.0), o["radius"])).min())
                       for o in ocp.obstacles) if ocp.obstacles else None
     tb = time.perf_counter()
-    tr = build(ocp, method, dynamics)
+    tr = build(ocp, method, dynamics, check_s=CHECK_S)
     solver = ca.nlpsol("solver", "ipopt", tr["nlp"], ipopt_opts())
     build_ms = (time.perf_counter() - tb) * 1e3
     args = dict(x0=tr["x0"], lbx=tr["lbx"], ubx=tr["ubx"], lbg=tr["lbg"], ubg=tr["ubg"])
@@ -570,19 +579,20 @@ def solve_case(path, method, runs=7, dynamics="explicit", nodes=None, verbose=Tr
         "build_ms": build_ms,
         "num_vars": tr["nx"], "num_cons": tr["ng"],
         "num_clearance_rows": sum(k.startswith("clear") for k in tr["kinds"]),
+        "check_points_per_interval": len(CHECK_S),
         "max_defect": max_eq_violation(tr, res["g"]),
         "start_clearance": start_clear,
         **cr,
         "max_violation_nodes": max(0.0, -cr["min_clearance_nodes"]) if cr["min_clearance_nodes"] is not None else 0.0,
-        "max_violation_checks": max(0.0, -cr["min_clearance_checks"]) if cr["min_clearance_checks"] is not None else 0.0,
+        "max_violation_checks": max(0.0, -cr["min_clearance_checks"]) if cr["min_clearance_checks"] is not None else None,
         "max_violation_dense": max(0.0, -cr["min_clearance_dense"]) if cr["min_clearance_dense"] is not None else 0.0,
     }
     if verbose:
         print(f"  {rec['scenario']} {method:16s} N={ocp.N:3d} {rec['status']:22s} J={rec['objective']:.6g} "
               f"it={rec['iterations']:3d} solve={rec['solve_ms']['median']:.2f} ms "
               f"(ipopt {rec['ipopt_t_wall_total_ms']['median']:.2f}) "
-              f"hmin nodes/checks/dense={cr['min_clearance_nodes']:.3g}/{cr['min_clearance_checks']:.3g}/"
-              f"{cr['min_clearance_dense']:.3g}", flush=True)
+              f"hmin nodes/checks/dense={g3(cr['min_clearance_nodes'])}/{g3(cr['min_clearance_checks'])}/"
+              f"{g3(cr['min_clearance_dense'])}", flush=True)
     return rec
 
 
@@ -656,7 +666,8 @@ def rhc_baseline(variant="static-t0.6", steps=100, step_m=0.002, warm_extra=None
         its.append(int(st["iter_count"]))
         statuses[st["return_status"]] = statuses.get(st["return_status"], 0) + 1
         objs.append(float(r["f"]))
-        hmins.append(clearance_report(ocp, tr, np.array(r["x"]).ravel(), p)["min_clearance_checks"])
+        cr = clearance_report(ocp, tr, np.array(r["x"]).ravel(), p)
+        hmins.append(cr["min_clearance_checks"] if cr["min_clearance_checks"] is not None else cr["min_clearance_nodes"])
         if st["success"]:
             prev = r
     # consistency: a cold solve of the last step's problem reaches the same objective
@@ -727,8 +738,8 @@ def markdown_table(records):
                     f"{r['objective']:.4f} | {r['iterations']} | {s['median']:.1f} ({s['min']:.1f}-{s['max']:.1f}) | "
                     f"{r['ipopt_t_wall_total_ms']['median']:.1f} | {r['solve_cpu_ms']['median']:.1f} | "
                     f"{r['num_vars']}/{r['num_cons']} | "
-                    f"{r['min_clearance_nodes']:.3f} | {r['min_clearance_checks']:.3f} | "
-                    f"{r['min_clearance_dense']:.3f} |")
+                    f"{f3(r['min_clearance_nodes'])} | {f3(r['min_clearance_checks'])} | "
+                    f"{f3(r['min_clearance_dense'])} |")
     return head + "\n".join(rows) + "\n"
 
 
@@ -763,6 +774,9 @@ def main():
                          "inverse-dynamics rows M q̈ + C q̇ + g − τ = 0 (horizon's form); both (default)")
     ap.add_argument("--jit", action="store_true", help="compile the NLP functions to C (gcc -O1); slow to build")
     ap.add_argument("--runs", type=int, default=7)
+    ap.add_argument("--checks", type=int, default=3,
+                    help="clearance check points per interval between the nodes, evenly spaced "
+                         "(default 3: 0.25, 0.5, 0.75; 0: at the nodes only, horizon's --clearance nodes)"),
     ap.add_argument("--drop-passive", action="store_true",
                     help="drop clearance rows of links that cannot reach the obstacle (default: keep all)")
     ap.add_argument("--trap-interp", choices=("quadratic", "linear", "cubic"), default="quadratic",
@@ -774,8 +788,11 @@ def main():
     ap.add_argument("--out", default=None, help="write JSON results here")
     args = ap.parse_args()
 
-    global DROP_PASSIVE, TRAP_INTERP, JIT
+    global DROP_PASSIVE, TRAP_INTERP, JIT, CHECK_S
     DROP_PASSIVE, TRAP_INTERP, JIT = args.drop_passive, args.trap_interp, args.jit
+    if args.checks < 0:
+        ap.error(f"--checks {args.checks}: expected a count >= 0")
+    CHECK_S = tuple((j + 1) / (args.checks + 1) for j in range(args.checks))
     dyns = ("implicit", "explicit") if args.dynamics == "both" else (args.dynamics,)
     st = selftest(verbose=args.selftest or args.all)
     if args.selftest:

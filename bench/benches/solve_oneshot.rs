@@ -10,6 +10,10 @@
 //! interior-point solve (report included). horizon still drops rows of
 //! passive links (the baseline keeps them; they are never active).
 //!
+//! Group `nodes_only`: trapezoidal and Hermite-Simpson with clearance rows
+//! at the nodes only (the thesis's problem; `casadi_ocp.py --checks 0` is
+//! the same NLP for IPOPT), one solve from the straight line.
+//!
 //! After criterion's figures a table of rounds, iterations and the solver's
 //! own time (Report::solve_time) is printed.
 //! Run: cargo bench -p horizon-bench --bench solve_oneshot
@@ -66,6 +70,25 @@ fn oneshot(c: &mut Criterion) {
             opts.clearance.refine_rounds = 0;
             let r = solve_scenario(&s, &opts).expect("solve");
             row(&mut table, "baseline_set", name, &r);
+            g.bench_with_input(BenchmarkId::new(name, method.name()), &opts, |b, o| {
+                b.iter(|| solve_scenario(black_box(&s), o).expect("solve"))
+            });
+        }
+    }
+    g.finish();
+    // The thesis's problem exactly (clearance at the nodes only, one solve):
+    // the same NLP as `casadi_ocp.py --checks 0`, for a like-for-like speed
+    // comparison (the default mode above solves a harder problem than any
+    // IPOPT run of the baseline: clearance along the whole trajectory).
+    let mut g = c.benchmark_group("nodes_only");
+    for name in SCENARIOS {
+        let s = scenario(name);
+        for method in [Method::Trapezoidal, Method::HermiteSimpson] {
+            let mut opts = SolveOptions::from_section(&s.solver);
+            opts.method = method;
+            opts.clearance.mode = ClearanceMode::NodesOnly;
+            let r = solve_scenario(&s, &opts).expect("solve");
+            row(&mut table, "nodes_only", name, &r);
             g.bench_with_input(BenchmarkId::new(name, method.name()), &opts, |b, o| {
                 b.iter(|| solve_scenario(black_box(&s), o).expect("solve"))
             });

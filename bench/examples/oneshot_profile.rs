@@ -10,6 +10,8 @@
 //! pre-margin pipeline); VERBOSE=1 (solver iterations on stderr);
 //! HORIZON_DEBUG_ROUNDS=1 (one line per refinement round on stderr);
 //! FIXED=<k> (k fixed check points per interval, refinement rounds kept).
+//! NODES_ONLY=1 (clearance at the nodes only, one solve: the bench group
+//! `nodes_only`, the same NLP as `casadi_ocp.py --checks 0`).
 use horizon_bench::scenario;
 use horizon_ocp::{solve_scenario, ClearanceMode, Method, SolveOptions};
 use std::time::{Duration, Instant};
@@ -58,6 +60,10 @@ fn main() {
             // FIXED=<k>: k fixed checks per interval, refinement rounds kept.
             if let Some(k) = std::env::var("FIXED").ok().and_then(|v| v.parse().ok()) {
                 opts.clearance.mode = ClearanceMode::Fixed(k);
+            }
+            // NODES_ONLY=1: clearance at the nodes only (bench group `nodes_only`).
+            if std::env::var_os("NODES_ONLY").is_some() {
+                opts.clearance.mode = ClearanceMode::NodesOnly;
             }
             if baseline {
                 opts.clearance.mode = ClearanceMode::Fixed(3);
