@@ -5,6 +5,42 @@ use crate::solution::Start;
 use crate::solver::Solver;
 use crate::{NlpProblem, Status};
 
+/// Distance of a new row's slack from its bound on a warm start, in units of
+/// sqrt(μ). A row whose multiplier is NaN in the warm [`Solution`](crate::Solution)
+/// (no estimate: a row added since the previous solve) gets the slack
+/// max(g, lo + δ), δ = 0.3·sqrt(μ), and the central-path multiplier
+/// v = μ/(s − lo) (v ≈ 1e-2 and Σ = v/(s − lo) ≈ 10 for a violated row at
+/// μ = 1e-5), instead of the rule for carried-over rows (slack g pushed to
+/// the bound + 1e-6, multiplier max(∓λ, 1e-6) = 1e-6). With v = 1e-6 a new
+/// row is either far too soft (satisfied, a little inside its bound: the
+/// first Newton steps run far through it, cut to α ≈ 7e-3) or its slack
+/// blocks the step (violated, slack at the bound). Measured Dec 14 on the
+/// clearance refinement rounds (horizon-ocp `solve_ocp`, which also warm-
+/// starts from `Solver::central_solution`): S1/S2/S5 × trapezoidal and
+/// Hermite-Simpson 338 → 309 iterations; S1/S2/S5 at N = 14/24/30, 1739 →
+/// 965 (S5 trapezoidal N = 14 and 24: 192 → 58 and 560 → 40). 0.1, 0.5 and
+/// 1 instead of 0.3: 326, 336, 328 iterations on the first six.
+const NEW_ROW_PUSH: f64 = 0.3;
+
+/// Slack and bound multipliers (s, v_L, v_U) of an inequality row without a
+/// multiplier estimate at g = `g` (see [`NEW_ROW_PUSH`]); `lo`/`hi` are the
+/// finite bounds.
+#[cold]
+#[inline(never)]
+fn central_row_start(g: f64, lo: Option<f64>, hi: Option<f64>, mu: f64) -> (f64, f64, f64) {
+    let delta = NEW_ROW_PUSH * mu.sqrt();
+    let s = match (lo, hi) {
+        (Some(lo), None) => g.max(lo + delta),
+        (None, Some(hi)) => g.min(hi - delta),
+        (Some(lo), Some(hi)) => {
+            let d = delta.min(0.25 * (hi - lo));
+            g.clamp(lo + d, hi - d)
+        }
+        (None, None) => g,
+    };
+    (s, lo.map_or(0.0, |lo| mu / (s - lo)), hi.map_or(0.0, |hi| mu / (hi - s)))
+}
+
 /// Pushes `x` into `[lo, hi]` by IPOPT's rule with relative push `k1`
 /// and interval fraction `k2`.
 fn push_into(x: f64, lo: f64, hi: f64, k1: f64, k2: f64) -> f64 {
@@ -164,6 +200,9 @@ impl Solver {
                     it.zl[j] = if self.has_xl[j] { (sol.z_l[j] * a).max(push) } else { 0.0 };
                     it.zu[j] = if self.has_xu[j] { (sol.z_u[j] * a).max(push) } else { 0.0 };
                 }
+                // NaN propagates through the sum: one addition per row tells
+                // whether any row lacks an estimate.
+                let mut probe = 0.0f64;
                 for i in 0..m {
                     let l = if self.row_free[i] {
                         0.0
@@ -171,9 +210,23 @@ impl Solver {
                         sol.lambda[i] * a / self.ev.con_scale[i]
                     };
                     it.lam[i] = if l.is_finite() { l } else { 0.0 };
+                    probe += l;
                     let ineq = !self.row_eq[i] && !self.row_free[i];
                     it.vl[i] = if ineq && self.has_gl[i] { (-it.lam[i]).max(push) } else { 0.0 };
                     it.vu[i] = if ineq && self.has_gu[i] { it.lam[i].max(push) } else { 0.0 };
+                }
+                // Rows without an estimate (NaN λ, e.g. rows added since the
+                // previous solve): slack and multiplier on the central path
+                // (a second pass only when there may be such rows, which
+                // keeps the common warm start as cheap as before).
+                if !probe.is_finite() {
+                    for i in 0..m {
+                        if sol.lambda[i].is_nan() && !self.row_eq[i] && !self.row_free[i] {
+                            let lo = self.has_gl[i].then_some(self.gl[i]);
+                            let hi = self.has_gu[i].then_some(self.gu[i]);
+                            (it.s[i], it.vl[i], it.vu[i]) = central_row_start(self.g[i], lo, hi, self.mu);
+                        }
+                    }
                 }
             }
         }

@@ -66,6 +66,13 @@ pub struct Settings {
     pub warm_start_bound_push: f64,
     /// Lower bound for warm-start bound multipliers.
     pub warm_start_mult_push: f64,
+    /// Save the iterate at which the monotone barrier update first takes μ
+    /// below `warm_start_mu` ([`Solver::central_solution`](crate::Solver::central_solution)):
+    /// a well-centred start for a warm solve of a *changed* problem (the
+    /// clearance refinement rounds of horizon-ocp). Costs one copy of x and
+    /// the multipliers per solve; off by default, so re-solves that do not
+    /// use it (receding horizon) do not pay for it.
+    pub keep_central_point: bool,
     /// Relative push of a cold-start point into the interior (IPOPT `bound_push`).
     pub bound_push: f64,
     /// Absolute push of a cold-start point into the interior relative to the
@@ -130,6 +137,7 @@ impl Default for Settings {
             warm_start_mu: 1e-5,
             warm_start_bound_push: 1e-6,
             warm_start_mult_push: 1e-6,
+            keep_central_point: false,
             bound_push: 1e-2,
             bound_frac: 1e-2,
             bound_relax_factor: 1e-8,

@@ -15,7 +15,8 @@ use crate::Status;
 pub struct Solution {
     /// Primal variables.
     pub x: Vec<f64>,
-    /// Constraint multipliers λ (length `num_cons`).
+    /// Constraint multipliers λ (length `num_cons`). As a warm start, NaN
+    /// marks a row without an estimate (see [`Start::Warm`]).
     pub lambda: Vec<f64>,
     /// Lower-bound multipliers z_L >= 0 (zero where there is no lower bound).
     pub z_l: Vec<f64>,
@@ -40,6 +41,14 @@ pub enum Start<'a> {
     /// Warm start from a previous primal-dual point (e.g. the shifted previous
     /// receding-horizon solution). Multipliers are reused, the point is pushed
     /// only by `warm_start_bound_push`, and μ starts at `Settings::warm_start_mu`.
+    ///
+    /// A constraint row whose λ is NaN has no estimate (e.g. a row added
+    /// since the previous solve): it gets λ = 0 and, if it is an inequality,
+    /// a slack 0.3·sqrt(μ) inside its bound (or g(x) if that is farther
+    /// inside) with the central-path bound multiplier μ / (slack − bound).
+    /// Rows with a finite λ get the slack g(x) (pushed into the bounds) and
+    /// the multiplier max(±λ, `warm_start_mult_push`). A good point to start
+    /// from after the problem changed is [`Solver::central_solution`](crate::Solver::central_solution).
     Warm(&'a Solution),
 }
 

@@ -161,6 +161,10 @@ pub struct Solver {
     pub(crate) time_solve: Duration,
 
     pub(crate) solution: Solution,
+    /// The iterate saved when μ first dropped below `warm_start_mu` (see
+    /// [`Solver::central_solution`]), problem units.
+    pub(crate) central: Solution,
+    pub(crate) central_valid: bool,
     pub(crate) info: Info,
 }
 
@@ -265,6 +269,8 @@ impl Solver {
             time_factor: Duration::ZERO,
             time_solve: Duration::ZERO,
             solution: Solution::zeros(n, m),
+            central: Solution::zeros(n, m),
+            central_valid: false,
             info: Info::default(),
             hess_struct,
             jac_struct,
@@ -295,6 +301,7 @@ impl Solver {
         self.time_factor = Duration::ZERO;
         self.time_solve = Duration::ZERO;
         self.resto_iters = 0;
+        self.central_valid = false;
         let (status, iters) = self.run(problem, start, cancel, t0);
         self.finish(problem, status, iters);
         self.info.factorizations = self.kkt.factorizations - fact0;
@@ -311,6 +318,17 @@ impl Solver {
     /// The solution of the last `solve` (problem units, IPOPT sign convention).
     pub fn solution(&self) -> &Solution {
         &self.solution
+    }
+
+    /// A well-centred point of the last `solve` for warm-starting a related
+    /// problem: the iterate at which the monotone barrier update first took
+    /// μ below `warm_start_mu` (the barrier problem solved to κ_ε·μ there, so
+    /// every bound pair has slack × multiplier ≈ μ ≥ `warm_start_mu`), in
+    /// problem units. None unless [`Settings::keep_central_point`] is set,
+    /// or if μ never crossed `warm_start_mu` (e.g. a warm start that stopped
+    /// at once, or the adaptive barrier rule's free mode throughout).
+    pub fn central_solution(&self) -> Option<&Solution> {
+        self.central_valid.then_some(&self.central)
     }
 
     /// The report of the last `solve`.
@@ -394,6 +412,7 @@ impl Solver {
         };
         self.free_mode = self.adaptive;
         self.err_refs_len = 0;
+
         if self.adaptive {
             // IPOPT's mu_max_fact (1000) × the starting complementarity, at most 1e5.
             self.mu_max = (1e3 * self.avg_complementarity(None)).max(self.mu).min(1e5);
@@ -549,6 +568,13 @@ impl Solver {
             let new_mu = (self.settings.mu_linear_decrease * self.mu)
                 .min(self.mu.powf(self.settings.mu_superlinear_decrease))
                 .max(mu_min);
+            if self.settings.keep_central_point
+                && !self.resto
+                && !self.central_valid
+                && new_mu < self.settings.warm_start_mu
+            {
+                self.save_central();
+            }
             self.mu = new_mu;
             self.tau = self.settings.tau_min.max(1.0 - self.mu);
             self.filter.clear();
@@ -1203,6 +1229,23 @@ impl Solver {
         info.regularization = self.last_delta_w;
         info.elastic_violation = elastic;
         info.evaluations = self.ev.counts;
+    }
+
+    /// Copies the current iterate into `central` (problem units).
+    #[cold]
+    #[inline(never)]
+    fn save_central(&mut self) {
+        let a = self.ev.obj_scale;
+        let c = &mut self.central;
+        c.x.copy_from_slice(&self.cur.x);
+        for i in 0..self.m {
+            c.lambda[i] = if self.row_free[i] { 0.0 } else { self.cur.lam[i] * self.ev.con_scale[i] / a };
+        }
+        for j in 0..self.n {
+            c.z_l[j] = if self.has_xl[j] { self.cur.zl[j] / a } else { 0.0 };
+            c.z_u[j] = if self.has_xu[j] { self.cur.zu[j] / a } else { 0.0 };
+        }
+        self.central_valid = true;
     }
 
     /// Max violation of constraint and variable bounds (problem units).

@@ -238,3 +238,40 @@ fn solver_is_send() {
     assert_send::<Solver>();
     assert_send::<horizon_nlp::Solution>();
 }
+
+/// Warm starts after the problem changed: rows whose multiplier is NaN (no
+/// estimate) start on the central path, and the iterate saved where μ
+/// dropped below `warm_start_mu` (`Solver::central_solution`) is a valid
+/// start; both reach the cold optimum.
+#[test]
+fn warm_start_with_unknown_multipliers_and_from_central_point() {
+    let mut p = PointMass {
+        nodes: 16,
+        h: 0.1,
+        start: [0.0, 0.0, 0.0, 0.0],
+        goal: [1.0, 0.0, 0.0, 0.0],
+        amax: 20.0,
+        drag: 0.2,
+        obstacles: vec![([0.5, 0.05], 0.15)],
+    };
+    let no = AtomicBool::new(false);
+    let settings = Settings { keep_central_point: true, ..Default::default() };
+    let mut solver = Solver::new(&p, settings).unwrap();
+    let x0 = p.straight_line();
+    let cold = solver.solve(&mut p, &Start::Cold(&x0), &no);
+    assert_eq!(cold.status, Status::Solved, "{cold:?}");
+    let central = solver.central_solution().expect("μ crossed warm_start_mu").clone();
+    let mut unknown = solver.solution().clone();
+    unknown.lambda.iter_mut().for_each(|l| *l = f64::NAN);
+    let close = |j: f64| (j - cold.objective).abs() <= 1e-6 * cold.objective.abs().max(1.0);
+
+    let info = solver.solve(&mut p, &Start::Warm(&unknown), &no);
+    assert!(info.status.is_success(), "{info:?}");
+    assert!(close(info.objective), "{} vs {}", info.objective, cold.objective);
+    assert!(solver.solution().lambda.iter().all(|l| l.is_finite()));
+
+    let info = solver.solve(&mut p, &Start::Warm(&central), &no);
+    assert!(info.status.is_success(), "{info:?}");
+    assert!(close(info.objective), "{} vs {}", info.objective, cold.objective);
+    assert!(info.iterations < cold.iterations, "{} vs cold {}", info.iterations, cold.iterations);
+}

@@ -67,8 +67,20 @@ fn solve_does_not_allocate() {
     let (a, _, _) = count_solve(&mut solver, &mut pm, &Start::Warm(&sol));
     assert_eq!(a, 0, "warm re-solve allocated {a} times");
 
-    // Adaptive barrier rule (probing oracle, monotone fallback), cold and warm.
+    // Central point kept, warm start from it with rows marked as new (NaN λ).
     pm.start = [0.0, 0.0, 0.0, 0.0];
+    let settings = Settings { keep_central_point: true, ..Default::default() };
+    let mut solver = Solver::new(&pm, settings).unwrap();
+    let (a, it, st) = count_solve(&mut solver, &mut pm, &Start::Cold(&x0));
+    assert_eq!(st, Status::Solved);
+    assert_eq!(a, 0, "solve keeping the central point ({it} iterations) allocated {a} times");
+    let mut central = solver.central_solution().expect("central point").clone();
+    central.lambda.iter_mut().step_by(2).for_each(|l| *l = f64::NAN);
+    let (a, _, st) = count_solve(&mut solver, &mut pm, &Start::Warm(&central));
+    assert!(st.is_success(), "{st:?}");
+    assert_eq!(a, 0, "warm solve from the central point allocated {a} times");
+
+    // Adaptive barrier rule (probing oracle, monotone fallback), cold and warm.
     let settings = Settings { barrier: Barrier::Adaptive, ..Default::default() };
     let mut solver = Solver::new(&pm, settings).unwrap();
     let (a, it, st) = count_solve(&mut solver, &mut pm, &Start::Cold(&x0));

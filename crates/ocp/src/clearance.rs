@@ -23,8 +23,9 @@
 //! [`crate::solve`] removes what is left: after each solve it recomputes the
 //! counts from the solution, samples the interpolant densely, adds check
 //! points around every local minimum below −`tolerance` (the minimum and a
-//! cluster sized from its depth), and re-solves from the previous solution,
-//! until the dense check is clean or the round limit is reached; a round
+//! cluster sized from its depth), and re-solves warm from the previous
+//! round (its central point, see [`crate::solve`]), until the dense check
+//! is clean or the round limit is reached; a round
 //! whose new rows all hold at the current solution needs no re-solve. In
 //! adaptive mode the rows at check points between nodes require
 //! h ≥ [`ClearanceOptions::check_margin`] (1e-5) rather than h ≥ 0: the dips

@@ -93,6 +93,9 @@ impl SolveOptions {
             max_iter: self.max_iterations,
             max_time: self.max_time,
             verbose: self.verbose,
+            // The refinement rounds are warm-started from the previous
+            // round's central point (see `solve_ocp`).
+            keep_central_point: true,
             mu_init: match self.clearance.mode {
                 ClearanceMode::NodesOnly => MU_INIT,
                 ClearanceMode::Adaptive if self.clearance.nodes_first => MU_INIT,
@@ -110,11 +113,13 @@ pub fn solve_scenario(s: &Scenario, options: &SolveOptions) -> Result<Report, Oc
 
 /// Multipliers for a new round: rows shared with the previous round keep
 /// theirs (non-clearance rows come first in the same order; clearance rows are
-/// matched by link, obstacle and time), new rows start at 0.
+/// matched by link, obstacle and time); new rows get NaN, which tells the
+/// solver's warm start that there is no estimate (it starts them on the
+/// central path, see [`Start::Warm`]).
 fn carry_over(prev: &Transcription, next: &Transcription, sol: &Solution) -> Solution {
     let first_prev = prev.clearance.first().map_or(prev.g_lo.len(), |c| c.row);
     let first_next = next.clearance.first().map_or(next.g_lo.len(), |c| c.row);
-    let mut lambda = vec![0.0; next.g_lo.len()];
+    let mut lambda = vec![f64::NAN; next.g_lo.len()];
     lambda[..first_next.min(first_prev)].copy_from_slice(&sol.lambda[..first_next.min(first_prev)]);
     for c in &next.clearance {
         if let Some(p) = prev
@@ -253,7 +258,9 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
         evals.hessian += e.hessian;
     }
     let rounds_before = rounds;
-    let mut prev: Option<(Transcription, Solution)> = None;
+    // The previous round: its transcription, its solution and the point the
+    // next round is warm-started from (see below).
+    let mut prev: Option<(Transcription, Solution, Solution)> = None;
     // The transcription of the current plan, when it is already built.
     let mut pending: Option<Transcription> = (plan.total() == 0).then_some(base);
     let debug = std::env::var_os("HORIZON_DEBUG_ROUNDS").is_some();
@@ -265,8 +272,8 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
         let mut solver = Solver::new(&tr, settings.clone()).map_err(|e| OcpError::Setup(e.to_string()))?;
         let mut info = match &prev {
             None => solver.solve(&mut tr, &Start::Cold(&x0), &cancel),
-            Some((ptr, psol)) => {
-                let warm = carry_over(ptr, &tr, psol);
+            Some((ptr, psol, pwarm)) => {
+                let warm = carry_over(ptr, &tr, pwarm);
                 let info = solver.solve(&mut tr, &Start::Warm(&warm), &cancel);
                 if info.status.is_success() {
                     info
@@ -282,6 +289,19 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
             eprintln!("round {rounds}: checks={} cons={} {:?} iters={} J={:.6} t={:?}", plan.total(), tr.g_lo.len(), info.status, info.iterations, info.objective, info.timings.total);
         }
         let sol = solver.solution().clone();
+        // The next round starts from the iterate where this solve's barrier
+        // parameter dropped below the warm-start μ (1e-5), not from its
+        // optimum: there every bound pair has slack × multiplier ≈ μ. The
+        // optimum's pairs are at ≈ 1e-7 while the warm solve restarts at
+        // μ = 1e-5, which made the active rows so stiff that the first
+        // steps were cut to α ≈ 1e-3 (dual α 2.5e-4 at the start of S1
+        // trapezoidal round 3, by an active row the step moves off its
+        // bound). Measured Dec 14, with the central-path start of the new
+        // rows (NaN multipliers, `carry_over`): S1/S2/S5 × trapezoidal and
+        // Hermite-Simpson 338 → 309 iterations, 498 → 446 M instructions;
+        // all 24 one-shots 929 → 870 iterations, same optima. The central
+        // point alone: 322 and 1050 (S5 LGL 55 → 216).
+        let warm_sol = solver.central_solution().unwrap_or(&sol).clone();
         let x = sol.x.clone();
         // Refinement: recompute adaptive counts from the solution and add
         // points around dense-check minima below −tolerance.
@@ -327,7 +347,7 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
             break (next, info, x, dense_min);
         }
         pending = Some(next);
-        prev = Some((tr, sol));
+        prev = Some((tr, sol, warm_sol));
     };
     let mut tr = tr;
     let max_defect = tr.max_defect(&x);
