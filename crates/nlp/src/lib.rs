@@ -113,6 +113,17 @@
 //! destroyed by re-centring. From an exact solution the solver stops after
 //! at most a few iterations (tested: <= 3).
 //!
+//! Two aids for warm-starting a *changed* problem (horizon-ocp's clearance
+//! refinement rounds add rows between solves):
+//! * a NaN in the warm `Solution::lambda` marks a row without an estimate
+//!   (a new row); its slack and multiplier start on the central path at
+//!   `warm_start_mu` instead of at the bound;
+//! * with [`Settings::keep_central_point`] the solver keeps the iterate at
+//!   which μ first fell below `warm_start_mu` ([`Solver::central_solution`]):
+//!   a well-centred start for the next, related problem, where the
+//!   optimum's own multipliers (complementarity ≈ 1e-7) would make the
+//!   active rows too stiff to move.
+//!
 //! ## Elastic mode
 //!
 //! With `Settings::elastic`, each inequality row (and equality rows if
