@@ -28,7 +28,7 @@ const SCENARIOS: [&str; 6] = ["s1", "s2", "s3", "s4", "s5", "s6"];
 
 fn row(table: &mut Vec<String>, what: &str, name: &str, r: &horizon_ocp::Report) {
     table.push(format!(
-        "{what:<14} {name} {:<15} N={:>2} {:?} iters={:>3} rounds={} checks={} vars={} cons={} J={:.5} cont_h={:.1e} solver={:>9.2?} per-round={:>9.2?}",
+        "{what:<14} {name} {:<15} N={:>2} {:?} iters={:>3} rounds={} checks={} vars={} cons={} J={:.5} cont_h={:.1e} pipeline={:>9.2?} solver={:>9.2?} per-round={:>9.2?}",
         r.method_name(),
         r.nodes,
         r.status,
@@ -39,6 +39,7 @@ fn row(table: &mut Vec<String>, what: &str, name: &str, r: &horizon_ocp::Report)
         r.num_cons,
         r.objective,
         r.continuous_clearance,
+        r.pipeline_time,
         r.solve_time,
         r.solve_time / r.rounds.max(1) as u32
     ));

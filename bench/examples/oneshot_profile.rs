@@ -4,8 +4,9 @@
 //! Environment: METHOD=<name> (one method only); BASELINE=1 (the CasADi +
 //! IPOPT baseline's constraint set: 3 fixed checks per interval, no
 //! refinement, one solve); NODES=<N> (override
-//! the file's N); REPEAT=<k> (k timed runs, the median wall and CPU
-//! times are printed; default 1); MARGIN=<m> (the adaptive check rows'
+//! the file's N); REPEAT=<k> (k timed runs, the median wall, pipeline
+//! (`Report::pipeline_time`: the whole call minus the report's analysis) and
+//! CPU times are printed; default 1); MARGIN=<m> (the adaptive check rows'
 //! lower bound, `ClearanceOptions::check_margin`, default 1e-5; 0 gives the
 //! pre-margin pipeline); VERBOSE=1 (solver iterations on stderr);
 //! HORIZON_DEBUG_ROUNDS=1 (one line per refinement round on stderr);
@@ -69,24 +70,29 @@ fn main() {
                 opts.clearance.mode = ClearanceMode::Fixed(3);
                 opts.clearance.refine_rounds = 0;
             }
+            let mut pipes: Vec<Duration> = Vec::with_capacity(repeat);
             let mut walls: Vec<Duration> = Vec::with_capacity(repeat);
             let mut cpus: Vec<Duration> = Vec::with_capacity(repeat);
             let mut r = None;
             for _ in 0..repeat {
                 let (t, c) = (Instant::now(), cpu_time());
-                r = Some(solve_scenario(&s, &opts).expect("solve"));
+                let rep = solve_scenario(&s, &opts).expect("solve");
                 walls.push(t.elapsed());
+                pipes.push(rep.pipeline_time);
+                r = Some(rep);
                 cpus.push(cpu_time() - c);
             }
             walls.sort();
+            pipes.sort();
+            let pipe = pipes[pipes.len() / 2];
             cpus.sort();
             let (wall, cpu) = (walls[walls.len() / 2], cpus[cpus.len() / 2]);
             let r = r.unwrap();
             println!(
-                "{name} {:<15} N={:>2} {:?} iters={:>3} rounds={} checks={} vars={} cons={} J={:.5} cont_h={:.2e} replay_dq={:.3e} replay_h={:.4e} wall={:>9.2?} cpu={:>9.2?} solver={:>9.2?} per-round={:>9.2?}",
+                "{name} {:<15} N={:>2} {:?} iters={:>3} rounds={} checks={} vars={} cons={} J={:.5} cont_h={:.2e} replay_dq={:.3e} replay_h={:.4e} wall={:>9.2?} pipeline={:>9.2?} cpu={:>9.2?} solver={:>9.2?} per-round={:>9.2?}",
                 method.name(), r.nodes, r.status, r.iterations, r.rounds, r.check_points, r.num_vars, r.num_cons, r.objective,
                 r.continuous_clearance, r.replay.q_error, r.replay.clearance,
-                wall, cpu, r.solve_time, r.solve_time / r.rounds as u32
+                wall, pipe, cpu, r.solve_time, r.solve_time / r.rounds as u32
             );
         }
     }

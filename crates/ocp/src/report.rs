@@ -73,6 +73,13 @@ pub struct Report {
     pub replay: Replay,
     /// Wall-clock time of all solver calls.
     pub solve_time: Duration,
+    /// Wall-clock time from the call to the final solution: every round's
+    /// transcription, solver setup (symbolic analysis) and solve, and the
+    /// dense clearance checks between rounds — all the work that finds the
+    /// solution, without the report's own analysis that follows (replay
+    /// through the plant integrator, dense trajectory, clearances). The
+    /// like-for-like figure against a solver timed on its solve call alone.
+    pub pipeline_time: Duration,
     /// Node trajectory (t, q, q̇, τ).
     pub trajectory: Vec<Sample>,
     /// Dense trajectory on the method's interpolant.

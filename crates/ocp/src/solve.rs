@@ -202,6 +202,7 @@ fn refine_around(plan: &mut CheckPlan, k: usize, s: f64, v: f64, tol: f64, max_p
 /// environment variable `HORIZON_DEBUG_ROUNDS` set, one line per round is
 /// printed to stderr.
 pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> {
+    let started = std::time::Instant::now();
     ocp.validate()?;
     let method = options.method;
     let nodes = options.nodes;
@@ -349,6 +350,7 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
         pending = Some(next);
         prev = Some((tr, sol, warm_sol));
     };
+    let pipeline_time = started.elapsed();
     let mut tr = tr;
     let max_defect = tr.max_defect(&x);
     let max_violation = tr.max_violation(&x);
@@ -383,6 +385,7 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
         continuous_clearance,
         replay,
         solve_time: total_time,
+        pipeline_time,
         trajectory,
         dense,
         x,

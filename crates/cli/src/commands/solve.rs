@@ -291,6 +291,7 @@ pub fn report_json(s: &Scenario, file: &Path, o: &SolveOptions, r: &Report) -> V
         "iterations": r.iterations,
         "rounds": r.rounds,
         "solve_ms": ms(r),
+        "pipeline_ms": r.pipeline_time.as_secs_f64() * 1e3,
         "max_defect": num(r.max_defect),
         "max_violation": num(r.max_violation),
         "min_clearance": num(r.continuous_clearance),
@@ -392,7 +393,10 @@ pub fn table(s: &Scenario, file: &Path, o: &SolveOptions, r: &Report, out: Optio
         ),
     );
     row("replay clearance", format!("{} (min along the replayed motion)", fixed(r.replay.clearance, 6)));
-    row("solve time", format!("{:.1} ms", ms(r)));
+    row(
+        "solve time",
+        format!("{:.1} ms in the solver; {:.1} ms with setup and refinement checks", ms(r), r.pipeline_time.as_secs_f64() * 1e3),
+    );
     if let Some(dir) = out {
         row("output", format!("{}/ (trajectory.csv, dense.csv, report.json, joints.svg, torques.svg, workspace.svg)", dir.display()));
     }
