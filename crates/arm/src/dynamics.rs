@@ -17,6 +17,15 @@ use num_dual::Dual64;
 /// Inverse dynamics τ = M(q)q̈ + C(q,q̇)q̇ + g(q) for slices of length n, in any
 /// scalar. `gravity` is the acceleration along −y (pass 0 to drop it).
 pub fn inverse_dynamics_generic<D: Scalar>(arm: &Arm, q: &[D], qd: &[D], qdd: &[D], gravity: f64) -> [D; MAX_LINKS] {
+    rnea(arm, q, qd, qdd, gravity, |_, phi| phi.sin_cos())
+}
+
+/// The RNEA pass of [`inverse_dynamics_generic`] with (sin φ_i, cos φ_i) of
+/// link i's angle φ_i = q_1 + … + q_i from `sin_cos(i, φ_i)`: forward
+/// dynamics passes the values its mass matrix's frames already hold (the
+/// same `sin_cos` of the same φ, so the result is bitwise the same).
+#[inline]
+fn rnea<D: Scalar>(arm: &Arm, q: &[D], qd: &[D], qdd: &[D], gravity: f64, sin_cos: impl Fn(usize, D) -> (D, D)) -> [D; MAX_LINKS] {
     let n = arm.n();
     let zero = D::from(0.0);
     let mut u = [[zero; 2]; MAX_LINKS];
@@ -29,7 +38,7 @@ pub fn inverse_dynamics_generic<D: Scalar>(arm: &Arm, q: &[D], qd: &[D], qdd: &[
         phi += q[i];
         omega += qd[i];
         alph += qdd[i];
-        let (s, c) = phi.sin_cos();
+        let (s, c) = sin_cos(i, phi);
         u[i] = [c, s];
         alpha[i] = alph;
         let w2 = omega * omega;
@@ -145,6 +154,11 @@ impl Arm {
     pub fn mass_matrix(&self, q: &Joints) -> JointMatrix {
         let n = self.n();
         let f = crate::kinematics::frames(self, &self.q(q)[..n]);
+        self.mass_matrix_from_frames(&f)
+    }
+    /// [`Arm::mass_matrix`] from the frames of q.
+    fn mass_matrix_from_frames(&self, f: &crate::kinematics::Frames<f64>) -> JointMatrix {
+        let n = self.n();
         let mut com = [[0.0; 2]; MAX_LINKS];
         for (k, l) in self.links().iter().enumerate() {
             com[k] = [f.joint[k][0] + f.u[k][0] * l.com, f.joint[k][1] + f.u[k][1] * l.com];
@@ -225,9 +239,14 @@ impl Arm {
     /// which cannot happen for an arm built by [`Arm::new`].
     pub fn forward_dynamics(&self, q: &Joints, qd: &Joints, tau: &Joints) -> Joints {
         let n = self.n();
-        let mut l = self.mass_matrix(q);
+        // One kinematics pass for M(q) and the bias C q̇ + g (as `mass_matrix`
+        // and `bias`, which each computed the link angles' sin_cos).
+        let qa = self.q(q);
+        let f = crate::kinematics::frames(self, &qa[..n]);
+        let mut l = self.mass_matrix_from_frames(&f);
         let mut rhs = Joints::zeros();
-        let b = self.bias(q, qd);
+        let z = [0.0; MAX_LINKS];
+        let b = to_joints(&rnea(self, &qa[..n], &self.q(qd)[..n], &z[..n], self.gravity(), |i, _| (f.u[i][1], f.u[i][0])));
         for i in 0..n {
             rhs[i] = tau[i] - b[i];
         }
@@ -307,5 +326,51 @@ impl Arm {
             .enumerate()
             .map(|(i, l)| l.mass * self.gravity() * (f.joint[i][1] + f.u[i][1] * l.com))
             .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Ellipse, Limits, Link};
+
+    /// `forward_dynamics` shares one kinematics pass between M(q) and the
+    /// bias: bitwise the same as solving with `mass_matrix` and `bias`.
+    #[test]
+    fn forward_dynamics_matches_mass_matrix_and_bias_bitwise() {
+        for n in 1..=MAX_LINKS {
+            let links: Vec<Link> = (0..n)
+                .map(|i| {
+                    let l = 0.3 + 0.1 * i as f64;
+                    Link {
+                        length: l,
+                        mass: 1.0 + 0.4 * i as f64,
+                        inertia: 0.02 + 0.01 * i as f64,
+                        com: 0.4 * l,
+                        ellipse: Ellipse { center: l / 2.0, a: 0.6 * l, b: 0.05 },
+                        q: Limits::new(-3.0, 3.0),
+                        qd: Limits::new(-10.0, 10.0),
+                        tau: Limits::new(-50.0, 50.0),
+                    }
+                })
+                .collect();
+            let arm = Arm::new(&links, 9.81).unwrap();
+            for seed in [0.3, 1.7, -2.9] {
+                let v = |k: f64| Joints::from_fn(|i, _| if i < n { (seed * (i as f64 + k)).sin() * 2.0 } else { 0.0 });
+                let (q, qd, tau) = (v(1.0), v(2.5), v(4.0) * 10.0);
+                let mut l = arm.mass_matrix(&q);
+                let b = arm.bias(&q, &qd);
+                let mut want = Joints::zeros();
+                for i in 0..n {
+                    want[i] = tau[i] - b[i];
+                }
+                assert!(cholesky(&mut l, n));
+                cholesky_solve(&l, n, &mut want);
+                let got = arm.forward_dynamics(&q, &qd, &tau);
+                for i in 0..MAX_LINKS {
+                    assert_eq!(got[i].to_bits(), want[i].to_bits(), "n {n} seed {seed} entry {i}");
+                }
+            }
+        }
     }
 }

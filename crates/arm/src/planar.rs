@@ -44,8 +44,12 @@ pub struct PlanarDynamics {
     g: Vec8,
 }
 
-/// Trigonometry of one configuration: sin/cos of φ_i and of φ_i − φ_j.
-struct Trig {
+/// Trigonometry of one configuration: sin/cos of φ_i and of φ_i − φ_j
+/// ([`PlanarDynamics::trig`]). The `*_trig` methods take it precomputed, so a
+/// caller evaluating τ, its Jacobian and its Hessian at the same q computes
+/// the `sin_cos` once (the same values: bitwise the same results).
+#[derive(Clone, Copy, Debug)]
+pub struct Trig {
     s: Vec8,
     c: Vec8,
 }
@@ -167,14 +171,23 @@ impl PlanarDynamics {
 
     /// τ = ID(q, q̇, q̈) (slices of length n; entries past n are zero).
     pub fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> [f64; MAX_LINKS] {
-        dispatch!(self.n, N => self.inverse_dynamics_n::<N>(q, qd, qdd))
+        self.inverse_dynamics_trig(&self.trig(q), qd, qdd)
+    }
+
+    /// The link angles' sin/cos at q (slice of length n).
+    pub fn trig(&self, q: &[f64]) -> Trig {
+        Trig::new(self.n, q)
+    }
+
+    /// [`PlanarDynamics::inverse_dynamics`] with `t = self.trig(q)`.
+    pub fn inverse_dynamics_trig(&self, t: &Trig, qd: &[f64], qdd: &[f64]) -> [f64; MAX_LINKS] {
+        dispatch!(self.n, N => self.inverse_dynamics_n::<N>(t, qd, qdd))
     }
 
     #[inline(always)]
-    fn inverse_dynamics_n<const N: usize>(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> [f64; MAX_LINKS] {
+    fn inverse_dynamics_n<const N: usize>(&self, t: &Trig, qd: &[f64], qdd: &[f64]) -> [f64; MAX_LINKS] {
         let n = N;
-        let t = Trig::new(n, q);
-        let mut f = self.forces::<N>(&t, &prefix(n, qd), &prefix(n, qdd));
+        let mut f = self.forces::<N>(t, &prefix(n, qd), &prefix(n, qdd));
         for i in (0..n.saturating_sub(1)).rev() {
             f[i] += f[i + 1];
         }
@@ -184,13 +197,17 @@ impl PlanarDynamics {
     /// τ and its Jacobian blocks: `dq[a][b] = ∂τ_a/∂q_b`, `dqd[a][b] = ∂τ_a/∂q̇_b`,
     /// `dqdd[a][b] = ∂τ_a/∂q̈_b = M_ab` (n×n blocks; the rest is left as is).
     pub fn jacobian(&self, q: &[f64], qd: &[f64], qdd: &[f64], dq: &mut Mat8, dqd: &mut Mat8, dqdd: &mut Mat8) -> [f64; MAX_LINKS] {
-        dispatch!(self.n, N => self.jacobian_n::<N>(q, qd, qdd, dq, dqd, dqdd))
+        self.jacobian_trig(&self.trig(q), qd, qdd, dq, dqd, dqdd)
+    }
+
+    /// [`PlanarDynamics::jacobian`] with `t = self.trig(q)`.
+    pub fn jacobian_trig(&self, t: &Trig, qd: &[f64], qdd: &[f64], dq: &mut Mat8, dqd: &mut Mat8, dqdd: &mut Mat8) -> [f64; MAX_LINKS] {
+        dispatch!(self.n, N => self.jacobian_n::<N>(t, qd, qdd, dq, dqd, dqdd))
     }
 
     #[inline(always)]
-    fn jacobian_n<const N: usize>(&self, q: &[f64], qd: &[f64], qdd: &[f64], dq: &mut Mat8, dqd: &mut Mat8, dqdd: &mut Mat8) -> [f64; MAX_LINKS] {
+    fn jacobian_n<const N: usize>(&self, t: &Trig, qd: &[f64], qdd: &[f64], dq: &mut Mat8, dqd: &mut Mat8, dqdd: &mut Mat8) -> [f64; MAX_LINKS] {
         let n = N;
-        let t = Trig::new(n, q);
         let om = prefix(n, qd);
         let acc = prefix(n, qdd);
         let mut f = [0.0; MAX_LINKS];
@@ -239,14 +256,30 @@ impl PlanarDynamics {
         hvv: &mut Mat8,
         haq: &mut Mat8,
     ) {
-        dispatch!(self.n, N => self.hessian_n::<N>(q, qd, qdd, lambda, hqq, hvq, hvv, haq))
+        self.hessian_trig(&self.trig(q), qd, qdd, lambda, hqq, hvq, hvv, haq)
+    }
+
+    /// [`PlanarDynamics::hessian`] with `t = self.trig(q)`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn hessian_trig(
+        &self,
+        t: &Trig,
+        qd: &[f64],
+        qdd: &[f64],
+        lambda: &[f64],
+        hqq: &mut Mat8,
+        hvq: &mut Mat8,
+        hvv: &mut Mat8,
+        haq: &mut Mat8,
+    ) {
+        dispatch!(self.n, N => self.hessian_n::<N>(t, qd, qdd, lambda, hqq, hvq, hvv, haq))
     }
 
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn hessian_n<const N: usize>(
         &self,
-        q: &[f64],
+        t: &Trig,
         qd: &[f64],
         qdd: &[f64],
         lambda: &[f64],
@@ -256,7 +289,6 @@ impl PlanarDynamics {
         haq: &mut Mat8,
     ) {
         let n = N;
-        let t = Trig::new(n, q);
         let om = prefix(n, qd);
         let acc = prefix(n, qdd);
         let mu = prefix(n, lambda);

@@ -56,6 +56,17 @@ pub(crate) struct Kkt {
     /// Masks: false when the triplet touches a fixed variable / free row.
     hess_keep: Vec<bool>,
     jac_keep: Vec<bool>,
+    /// Assembly plan for a matrix with Hessian (see [`Kkt::plan_assembly`]):
+    /// the kept Hessian / Jacobian triplets as (triplet, slot << 1 | first),
+    /// first meaning the first contribution to the slot in assembly order;
+    /// whether `diag_x[j]` is the first contribution to its slot; the slots
+    /// no kept contribution reaches.
+    hess_plan: Vec<(usize, usize)>,
+    jac_plan: Vec<(usize, usize)>,
+    diag_x_first: Vec<bool>,
+    orphans: Vec<usize>,
+    /// Scratch of `plan_assembly` (one flag per slot).
+    covered: Vec<bool>,
     /// Diagonal values before the δw/δc perturbations.
     base_diag: Vec<f64>,
     /// Perturbations in the current factorisation.
@@ -343,15 +354,17 @@ impl Kkt {
         jac: &[(usize, usize)],
     ) -> Result<Self, SetupError> {
         let dim = n + m;
-        // Upper-triangle entries (row, col) with row <= col.
-        let mut entries: Vec<(usize, usize)> = Vec::with_capacity(hess.len() + jac.len() + dim);
+        // Upper-triangle entries (row, col) with row <= col, bucketed by
+        // column (counting sort: a comparison sort of all entries was a
+        // visible part of every refinement round's setup), then sorted and
+        // deduplicated within each column: the same pattern as sorting by
+        // (col, row) and deduplicating.
         for &(r, c) in hess {
             if r >= n || c >= n {
                 return Err(SetupError::Structure(format!(
                     "Hessian entry ({r}, {c}) out of range for {n} variables"
                 )));
             }
-            entries.push((r.min(c), r.max(c)));
         }
         for &(r, c) in jac {
             if r >= m || c >= n {
@@ -359,24 +372,50 @@ impl Kkt {
                     "Jacobian entry ({r}, {c}) out of range ({m} x {n})"
                 )));
             }
-            entries.push((c, n + r));
+        }
+        let mut start = vec![0usize; dim + 1];
+        for &(r, c) in hess {
+            start[r.max(c) + 1] += 1;
+        }
+        for &(r, _) in jac {
+            start[n + r + 1] += 1;
         }
         for k in 0..dim {
-            entries.push((k, k));
+            start[k + 1] += 1; // the diagonal
         }
-        // Sort by column, then row; deduplicate.
-        entries.sort_unstable_by_key(|&(r, c)| (c, r));
-        entries.dedup();
-        let nnz = entries.len();
+        for k in 0..dim {
+            start[k + 1] += start[k];
+        }
+        let mut bucket = vec![0usize; start[dim]];
+        let mut next = start.clone();
+        let mut put = |r: usize, c: usize| {
+            bucket[next[c]] = r;
+            next[c] += 1;
+        };
+        for &(r, c) in hess {
+            put(r.min(c), r.max(c));
+        }
+        for &(r, c) in jac {
+            put(c, n + r);
+        }
+        for k in 0..dim {
+            put(k, k);
+        }
         let mut col_ptr = vec![0usize; dim + 1];
-        let mut row_idx = Vec::with_capacity(nnz);
-        for &(r, c) in &entries {
-            col_ptr[c + 1] += 1;
-            row_idx.push(r);
+        let mut row_idx = Vec::with_capacity(bucket.len());
+        for c in 0..dim {
+            let rows = &mut bucket[start[c]..start[c + 1]];
+            rows.sort_unstable();
+            let mut last = usize::MAX;
+            for &r in rows.iter() {
+                if r != last {
+                    row_idx.push(r);
+                    last = r;
+                }
+            }
+            col_ptr[c + 1] = row_idx.len();
         }
-        for k in 0..dim {
-            col_ptr[k + 1] += col_ptr[k];
-        }
+        let nnz = row_idx.len();
         let find = |r: usize, c: usize| -> usize {
             let slice = &row_idx[col_ptr[c]..col_ptr[c + 1]];
             col_ptr[c] + slice.binary_search(&r).expect("entry in pattern")
@@ -404,7 +443,7 @@ impl Kkt {
         let buf = MemBuffer::try_new(req)
             .map_err(|_| SetupError::Factorization("out of memory for scratch".into()))?;
         let fast = FastLdl::new(&symbolic, dim, &col_ptr, &row_idx);
-        Ok(Self {
+        let mut kkt = Self {
             n,
             m,
             dim,
@@ -414,6 +453,13 @@ impl Kkt {
             diag,
             hess_keep: vec![true; hess.len()],
             jac_keep: vec![true; jac.len()],
+            // Full capacity: `plan_assembly` (run in `solve` via
+            // `set_masks`) never allocates.
+            hess_plan: Vec::with_capacity(hess.len()),
+            jac_plan: Vec::with_capacity(jac.len()),
+            diag_x_first: vec![false; n],
+            orphans: Vec::with_capacity(nnz),
+            covered: vec![false; nnz],
             hess_map,
             jac_map,
             base_diag: vec![0.0; dim],
@@ -431,7 +477,9 @@ impl Kkt {
             solves: 0,
             factored: false,
             fast,
-        })
+        };
+        kkt.plan_assembly();
+        Ok(kkt)
     }
 
     /// Number of stored entries of the upper triangle.
@@ -454,11 +502,64 @@ impl Kkt {
         var_fixed: &[bool],
         row_free: &[bool],
     ) {
-        for (k, &(r, c)) in hess.iter().enumerate() {
-            self.hess_keep[k] = !var_fixed[r] && !var_fixed[c];
+        // Branch-free per triplet (`|` on bools, not `||`: the indices are in
+        // range, checked in `new`); this runs on every solve.
+        assert_eq!((hess.len(), jac.len()), (self.hess_keep.len(), self.jac_keep.len()));
+        let mut changed = false;
+        for (&(r, c), keep) in hess.iter().zip(self.hess_keep.iter_mut()) {
+            let k = !(var_fixed[r] | var_fixed[c]);
+            changed |= *keep != k;
+            *keep = k;
         }
-        for (k, &(r, c)) in jac.iter().enumerate() {
-            self.jac_keep[k] = !var_fixed[c] && !row_free[r];
+        for (&(r, c), keep) in jac.iter().zip(self.jac_keep.iter_mut()) {
+            let k = !(var_fixed[c] | row_free[r]);
+            changed |= *keep != k;
+            *keep = k;
+        }
+        // Called on every solve (warm re-solves included): re-plan only
+        // when a mask changed.
+        if changed {
+            self.plan_assembly();
+        }
+    }
+
+    /// Which contribution comes first to each value slot under the current
+    /// masks, in `assemble`'s order (Hessian triplets, Jacobian triplets,
+    /// `diag_x`, `diag_c`). `assemble` then stores `0.0 + v` for a first
+    /// contribution (bitwise what adding it to a zeroed slot gives) and adds
+    /// the others, and zeroes only the slots nothing reaches, instead of
+    /// zero-filling the whole value array every iteration.
+    fn plan_assembly(&mut self) {
+        self.covered.iter_mut().for_each(|c| *c = false);
+        self.hess_plan.clear();
+        for k in 0..self.hess_map.len() {
+            if self.hess_keep[k] {
+                let slot = self.hess_map[k];
+                let first = !std::mem::replace(&mut self.covered[slot], true);
+                self.hess_plan.push((k, slot << 1 | usize::from(first)));
+            }
+        }
+        self.jac_plan.clear();
+        for k in 0..self.jac_map.len() {
+            if self.jac_keep[k] {
+                let slot = self.jac_map[k];
+                let first = !std::mem::replace(&mut self.covered[slot], true);
+                self.jac_plan.push((k, slot << 1 | usize::from(first)));
+            }
+        }
+        for j in 0..self.n {
+            self.diag_x_first[j] = !std::mem::replace(&mut self.covered[self.diag[j]], true);
+        }
+        for i in 0..self.m {
+            // No Hessian or Jacobian triplet lies on the (2,2) diagonal.
+            debug_assert!(!self.covered[self.diag[self.n + i]]);
+            self.covered[self.diag[self.n + i]] = true;
+        }
+        self.orphans.clear();
+        for (p, &c) in self.covered.iter().enumerate() {
+            if !c {
+                self.orphans.push(p);
+            }
         }
     }
 
@@ -466,24 +567,57 @@ impl Kkt {
     /// zero Hessian), Jacobian values, and the two diagonals (`diag_x` is added
     /// to the (1,1) block, `diag_c` is the (2,2) block, usually negative).
     pub fn assemble(&mut self, hess: Option<&[f64]>, jac: &[f64], diag_x: &[f64], diag_c: &[f64]) {
-        self.values.iter_mut().for_each(|v| *v = 0.0);
-        if let Some(h) = hess {
-            for k in 0..h.len() {
-                if self.hess_keep[k] {
-                    self.values[self.hess_map[k]] += h[k];
+        match hess {
+            Some(h) if h.len() == self.hess_map.len() => {
+                // The plan (`plan_assembly`): same sums in the same order as
+                // zero-fill-then-add, without the zero-fill. A first
+                // contribution selects 0.0 as its base (bitwise 0.0 + v).
+                let values = &mut self.values[..];
+                for &p in &self.orphans {
+                    values[p] = 0.0;
+                }
+                for &(k, e) in &self.hess_plan {
+                    let slot = &mut values[e >> 1];
+                    let base = if e & 1 != 0 { 0.0 } else { *slot };
+                    *slot = base + h[k];
+                }
+                for &(k, e) in &self.jac_plan {
+                    let slot = &mut values[e >> 1];
+                    let base = if e & 1 != 0 { 0.0 } else { *slot };
+                    *slot = base + jac[k];
+                }
+                let (diag, first) = (&self.diag[..], &self.diag_x_first[..]);
+                for j in 0..self.n {
+                    let slot = &mut values[diag[j]];
+                    let base = if first[j] { 0.0 } else { *slot };
+                    *slot = base + diag_x[j];
+                }
+                for i in 0..self.m {
+                    values[diag[self.n + i]] = 0.0 + diag_c[i];
                 }
             }
-        }
-        for k in 0..jac.len() {
-            if self.jac_keep[k] {
-                self.values[self.jac_map[k]] += jac[k];
+            _ => {
+                // No Hessian (the plan assumes one): zero-fill and add.
+                self.values.iter_mut().for_each(|v| *v = 0.0);
+                if let Some(h) = hess {
+                    for k in 0..h.len() {
+                        if self.hess_keep[k] {
+                            self.values[self.hess_map[k]] += h[k];
+                        }
+                    }
+                }
+                for k in 0..jac.len() {
+                    if self.jac_keep[k] {
+                        self.values[self.jac_map[k]] += jac[k];
+                    }
+                }
+                for j in 0..self.n {
+                    self.values[self.diag[j]] += diag_x[j];
+                }
+                for i in 0..self.m {
+                    self.values[self.diag[self.n + i]] += diag_c[i];
+                }
             }
-        }
-        for j in 0..self.n {
-            self.values[self.diag[j]] += diag_x[j];
-        }
-        for i in 0..self.m {
-            self.values[self.diag[self.n + i]] += diag_c[i];
         }
         for k in 0..self.dim {
             self.base_diag[k] = self.values[self.diag[k]];
@@ -507,16 +641,22 @@ impl Kkt {
         self.delta_c = delta_c;
         self.static_c = static_c.min(delta_c);
         self.factorizations += 1;
-        if self.values.iter().any(|v| !v.is_finite()) {
-            self.factored = false;
-            return Inertia::Singular;
-        }
         if let Some(f) = &mut self.fast {
+            // No separate finiteness scan of the values here: the fast
+            // factorisation gathers every value of the matrix, and a
+            // non-finite one always reaches a pivot (a diagonal value is
+            // the pivot's start; an off-diagonal x_j of row k enters
+            // d_k −= (x_j / D_j)·x_j with D_j finite and nonzero), which
+            // then fails its finiteness test: the same `Singular` outcome.
             if !f.factorize(&self.values, &mut self.l_values) {
                 self.factored = false;
                 return Inertia::Singular;
             }
             return self.finish_factorize();
+        }
+        if self.values.iter().any(|v| !v.is_finite()) {
+            self.factored = false;
+            return Inertia::Singular;
         }
         let a = SparseColMatRef::new(
             SymbolicSparseColMatRef::new_checked(

@@ -21,96 +21,207 @@ enum Accept {
     Yes(bool),
 }
 
+/// Σ ln d_k over the barrier terms of φ with a single `ln`: every positive
+/// normal d_k = 2^e · m (m ∈ [1, 2)) adds e to an exact integer exponent sum
+/// and multiplies m into a running product kept in [1, 2) by exact halvings,
+/// so the product can neither overflow nor underflow, and
+/// Σ ln d_k = ln(Π m) + (Σ e) ln 2. One libm `ln` per term was most of φ's
+/// cost (hundreds of terms, φ evaluated at every iterate and trial point).
+/// The result differs from the term-wise sum by rounding only: the product
+/// carries a relative error of about k·ε for k factors, i.e. an absolute
+/// error of about k·ε in the sum, the same order as the k roundings of the
+/// term-wise sum. Zero, negative, subnormal and non-finite terms take the
+/// term-wise `ln` (so −∞ / NaN propagate exactly as before).
+struct LogSum {
+    mant: f64,
+    exp: i64,
+    rest: f64,
+}
+
+impl LogSum {
+    #[inline]
+    fn new() -> Self {
+        LogSum { mant: 1.0, exp: 0, rest: 0.0 }
+    }
+    #[inline]
+    fn add(&mut self, d: f64) {
+        const MANT_BITS: u64 = (1 << 52) - 1;
+        const ONE_BITS: u64 = 0x3ff << 52;
+        let b = d.to_bits();
+        // Biased exponent with the sign bit on top: 1..=0x7fe exactly for
+        // positive normal finite d.
+        let be = b >> 52;
+        if be.wrapping_sub(1) < 0x7fe {
+            self.exp += be as i64 - 1023;
+            self.mant *= f64::from_bits((b & MANT_BITS) | ONE_BITS);
+            if self.mant >= 2.0 {
+                self.mant *= 0.5;
+                self.exp += 1;
+            }
+        } else {
+            self.rest += d.ln();
+        }
+    }
+    #[inline]
+    fn value(&self) -> f64 {
+        self.mant.ln() + self.exp as f64 * std::f64::consts::LN_2 + self.rest
+    }
+}
+
 impl Solver {
     /// Barrier function φ of iterate `it` with (scaled) objective value `f`
     /// for phase `resto` and barrier parameter `mu`.
     pub(crate) fn phi_of(&self, it: &Iterate, f: f64, mu: f64, resto: bool) -> f64 {
         let (sigma, rho) = self.sigma_rho(resto);
         let mut phi = if sigma != 0.0 { sigma * f } else { 0.0 };
-        let mut bar = 0.0;
+        let mut bar = LogSum::new();
         let mut damp = 0.0;
-        for j in 0..self.n {
-            if self.fixed[j] {
+        // Every array re-sliced to its exact length first so the loops run
+        // without bounds checks (they were a third of φ's cost). The terms
+        // are accumulated in the same order as the plain loops: φ gets the
+        // restoration terms over j, then the ρ terms over i; `bar` and
+        // `damp` are separate sums.
+        let n = self.n;
+        let (fixed, hxl, hxu) = (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n]);
+        let (x, xl, xu) = (&it.x[..n], &self.xl[..n], &self.xu[..n]);
+        for j in 0..n {
+            if fixed[j] {
                 continue;
             }
-            let (l, u) = (self.has_xl[j], self.has_xu[j]);
+            let (l, u) = (hxl[j], hxu[j]);
             if l {
-                let d = it.x[j] - self.xl[j];
-                bar += d.ln();
+                let d = x[j] - xl[j];
+                bar.add(d);
                 if !u {
                     damp += d;
                 }
             }
             if u {
-                let d = self.xu[j] - it.x[j];
-                bar += d.ln();
+                let d = xu[j] - x[j];
+                bar.add(d);
                 if !l {
                     damp += d;
                 }
             }
-            if resto {
-                let t = self.dr[j] * (it.x[j] - self.xr[j]);
-                phi += 0.5 * self.zeta * t * t;
+        }
+        if resto {
+            let (dr, xr) = (&self.dr[..n], &self.xr[..n]);
+            for j in 0..n {
+                if !fixed[j] {
+                    let t = dr[j] * (x[j] - xr[j]);
+                    phi += 0.5 * self.zeta * t * t;
+                }
             }
         }
-        for i in 0..self.m {
-            if self.row_free[i] {
+        let m = self.m;
+        let (free, eq, elastic) = (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m]);
+        let (hgl, hgu, gl, gu) = (&self.has_gl[..m], &self.has_gu[..m], &self.gl[..m], &self.gu[..m]);
+        let (s, pp, nn) = (&it.s[..m], &it.p[..m], &it.nn[..m]);
+        for i in 0..m {
+            // As `row_free`, `is_ineq` and `has_pn_in`.
+            if free[i] {
                 continue;
             }
-            if self.is_ineq(i) {
-                let (l, u) = (self.has_gl[i], self.has_gu[i]);
+            if !eq[i] {
+                let (l, u) = (hgl[i], hgu[i]);
                 if l {
-                    let d = it.s[i] - self.gl[i];
-                    bar += d.ln();
+                    let d = s[i] - gl[i];
+                    bar.add(d);
                     if !u {
                         damp += d;
                     }
                 }
                 if u {
-                    let d = self.gu[i] - it.s[i];
-                    bar += d.ln();
+                    let d = gu[i] - s[i];
+                    bar.add(d);
                     if !l {
                         damp += d;
                     }
                 }
             }
-            if self.has_pn_in(i, resto) {
-                phi += rho * (it.p[i] + it.nn[i]);
-                bar += it.p[i].ln() + it.nn[i].ln();
+            if resto || elastic[i] {
+                phi += rho * (pp[i] + nn[i]);
+                bar.add(pp[i]);
+                bar.add(nn[i]);
             }
         }
-        phi - mu * bar + KAPPA_D * mu * damp
+        phi - mu * bar.value() + KAPPA_D * mu * damp
     }
 
     /// Directional derivative ∇φᵀd of the current phase's barrier function
     /// at the current iterate along `self.dir`.
+    ///
+    /// The arrays are re-sliced to their lengths first (no bounds checks)
+    /// and the barrier gradients are written out here (the same operations
+    /// in the same order as `barrier_grad_x` / `barrier_grad_s`, which were
+    /// not inlined: a call per term).
     fn dphi(&self) -> f64 {
         let (sigma, rho) = self.sigma_rho(self.resto);
         let (it, d, mu) = (&self.cur, &self.dir, self.mu);
+        let n = self.n;
+        let (fixed, hxl, hxu, xl, xu) = (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let (x, dx, grad) = (&it.x[..n], &d.x[..n], &self.grad[..n]);
         let mut v = 0.0;
-        for j in 0..self.n {
-            if self.fixed[j] {
+        for j in 0..n {
+            if fixed[j] {
                 continue;
             }
-            let mut gj = sigma * self.grad[j] + self.barrier_grad_x(j, it, mu);
+            // barrier_grad_x(j, it, mu)
+            let mut b = 0.0;
+            let (l, u) = (hxl[j], hxu[j]);
+            if l {
+                b -= mu / (x[j] - xl[j]);
+            }
+            if u {
+                b += mu / (xu[j] - x[j]);
+            }
+            if l && !u {
+                b += KAPPA_D * mu;
+            } else if u && !l {
+                b -= KAPPA_D * mu;
+            }
+            let mut gj = sigma * grad[j] + b;
             if self.resto {
-                gj += self.zeta * self.dr[j] * self.dr[j] * (it.x[j] - self.xr[j]);
+                gj += self.zeta * self.dr[j] * self.dr[j] * (x[j] - self.xr[j]);
             }
-            v += gj * d.x[j];
+            v += gj * dx[j];
         }
-        for i in 0..self.m {
-            if self.is_ineq(i) {
-                v += self.barrier_grad_s(i, it, mu) * d.s[i];
+        let m = self.m;
+        let (free, eq, elastic) = (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m]);
+        let (hgl, hgu, gl, gu) = (&self.has_gl[..m], &self.has_gu[..m], &self.gl[..m], &self.gu[..m]);
+        let (s, ds) = (&it.s[..m], &d.s[..m]);
+        let (p, nn, dp, dnn) = (&it.p[..m], &it.nn[..m], &d.p[..m], &d.nn[..m]);
+        for i in 0..m {
+            if free[i] {
+                continue; // neither is_ineq nor has_pn
             }
-            if self.has_pn(i) {
-                v += (rho - mu / it.p[i]) * d.p[i] + (rho - mu / it.nn[i]) * d.nn[i];
+            if !eq[i] {
+                // barrier_grad_s(i, it, mu)
+                let mut b = 0.0;
+                let (l, u) = (hgl[i], hgu[i]);
+                if l {
+                    b -= mu / (s[i] - gl[i]);
+                }
+                if u {
+                    b += mu / (gu[i] - s[i]);
+                }
+                if l && !u {
+                    b += KAPPA_D * mu;
+                } else if u && !l {
+                    b -= KAPPA_D * mu;
+                }
+                v += b * ds[i];
+            }
+            if self.resto || elastic[i] {
+                v += (rho - mu / p[i]) * dp[i] + (rho - mu / nn[i]) * dnn[i];
             }
         }
         v
     }
 
     /// Largest α ∈ (0, 1] keeping all primal slacks above (1 − τ)× their
-    /// current values (fraction-to-the-boundary rule).
+    /// current values (fraction-to-the-boundary rule). Arrays re-sliced to
+    /// their lengths (no bounds checks); the same tests in the same order.
     pub(crate) fn ftb_primal(&self, d: &Iterate) -> f64 {
         let (it, tau) = (&self.cur, self.tau);
         let mut a = 1.0f64;
@@ -119,32 +230,44 @@ impl Solver {
                 a = a.min(-tau * slack / ds);
             }
         };
-        for j in 0..self.n {
-            if self.has_xl[j] {
-                lim(it.x[j] - self.xl[j], d.x[j]);
+        let n = self.n;
+        let (hxl, hxu, xl, xu) = (&self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let (x, dx) = (&it.x[..n], &d.x[..n]);
+        for j in 0..n {
+            if hxl[j] {
+                lim(x[j] - xl[j], dx[j]);
             }
-            if self.has_xu[j] {
-                lim(self.xu[j] - it.x[j], -d.x[j]);
+            if hxu[j] {
+                lim(xu[j] - x[j], -dx[j]);
             }
         }
-        for i in 0..self.m {
-            if self.is_ineq(i) {
-                if self.has_gl[i] {
-                    lim(it.s[i] - self.gl[i], d.s[i]);
+        let m = self.m;
+        let (free, eq, elastic) = (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m]);
+        let (hgl, hgu, gl, gu) = (&self.has_gl[..m], &self.has_gu[..m], &self.gl[..m], &self.gu[..m]);
+        let (s, ds) = (&it.s[..m], &d.s[..m]);
+        let (p, nn, dp, dnn) = (&it.p[..m], &it.nn[..m], &d.p[..m], &d.nn[..m]);
+        for i in 0..m {
+            if free[i] {
+                continue; // neither is_ineq nor has_pn
+            }
+            if !eq[i] {
+                if hgl[i] {
+                    lim(s[i] - gl[i], ds[i]);
                 }
-                if self.has_gu[i] {
-                    lim(self.gu[i] - it.s[i], -d.s[i]);
+                if hgu[i] {
+                    lim(gu[i] - s[i], -ds[i]);
                 }
             }
-            if self.has_pn(i) {
-                lim(it.p[i], d.p[i]);
-                lim(it.nn[i], d.nn[i]);
+            if self.resto || elastic[i] {
+                lim(p[i], dp[i]);
+                lim(nn[i], dnn[i]);
             }
         }
         a
     }
 
-    /// Fraction-to-the-boundary step for the bound multipliers.
+    /// Fraction-to-the-boundary step for the bound multipliers (arrays
+    /// re-sliced as in `ftb_primal`).
     pub(crate) fn ftb_dual(&self, d: &Iterate) -> f64 {
         let (it, tau) = (&self.cur, self.tau);
         let mut a = 1.0f64;
@@ -153,26 +276,37 @@ impl Solver {
                 a = a.min(-tau * z / dz);
             }
         };
-        for j in 0..self.n {
-            if self.has_xl[j] {
-                lim(it.zl[j], d.zl[j]);
+        let n = self.n;
+        let (hxl, hxu) = (&self.has_xl[..n], &self.has_xu[..n]);
+        let (zl, zu, dzl, dzu) = (&it.zl[..n], &it.zu[..n], &d.zl[..n], &d.zu[..n]);
+        for j in 0..n {
+            if hxl[j] {
+                lim(zl[j], dzl[j]);
             }
-            if self.has_xu[j] {
-                lim(it.zu[j], d.zu[j]);
+            if hxu[j] {
+                lim(zu[j], dzu[j]);
             }
         }
-        for i in 0..self.m {
-            if self.is_ineq(i) {
-                if self.has_gl[i] {
-                    lim(it.vl[i], d.vl[i]);
+        let m = self.m;
+        let (free, eq, elastic) = (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m]);
+        let (hgl, hgu) = (&self.has_gl[..m], &self.has_gu[..m]);
+        let (vl, vu, dvl, dvu) = (&it.vl[..m], &it.vu[..m], &d.vl[..m], &d.vu[..m]);
+        let (zp, zn, dzp, dzn) = (&it.zp[..m], &it.zn[..m], &d.zp[..m], &d.zn[..m]);
+        for i in 0..m {
+            if free[i] {
+                continue; // neither is_ineq nor has_pn
+            }
+            if !eq[i] {
+                if hgl[i] {
+                    lim(vl[i], dvl[i]);
                 }
-                if self.has_gu[i] {
-                    lim(it.vu[i], d.vu[i]);
+                if hgu[i] {
+                    lim(vu[i], dvu[i]);
                 }
             }
-            if self.has_pn(i) {
-                lim(it.zp[i], d.zp[i]);
-                lim(it.zn[i], d.zn[i]);
+            if self.resto || elastic[i] {
+                lim(zp[i], dzp[i]);
+                lim(zn[i], dzn[i]);
             }
         }
         a
@@ -234,9 +368,27 @@ impl Solver {
         }
     }
 
-    /// Trial point θ and φ.
+    /// Trial point θ and φ. θ as `theta_of` (the same terms summed the same
+    /// way, `residual_row` written out on re-sliced arrays: it was not
+    /// inlined, a call per row).
     fn trial_measures(&self) -> (f64, f64) {
-        let theta_t = self.theta_of(&self.g_t, &self.trial, self.resto);
+        let m = self.m;
+        let (free, elastic, resto) = (&self.row_free[..m], &self.row_elastic[..m], self.resto);
+        let (g, it) = (&self.g_t[..m], &self.trial);
+        let (s, p, nn) = (&it.s[..m], &it.p[..m], &it.nn[..m]);
+        let theta_t: f64 = (0..m)
+            .map(|i| {
+                if free[i] {
+                    return 0.0;
+                }
+                let mut r = g[i] - s[i];
+                if resto || elastic[i] {
+                    r += nn[i] - p[i];
+                }
+                r.abs()
+            })
+            .sum();
+        debug_assert_eq!(theta_t.to_bits(), self.theta_of(&self.g_t, &self.trial, self.resto).to_bits());
         let phi_t = self.phi_of(&self.trial, self.f_t, self.mu, self.resto);
         (theta_t, phi_t)
     }

@@ -289,6 +289,31 @@ pub fn min_clearance(arm: &Arm, ocp: &Ocp, q: &Joints, t: f64) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// [`min_clearance`] of q at problem time t, bitwise: the same link
+/// clearances compared the same way (`Arm::clearance`'s strict `<` from +∞
+/// per obstacle, then `f64::min` over obstacles), but the frames of q are
+/// computed once into `fr` (`frames_into`, the same values as `frames`)
+/// instead of once per obstacle into a fresh, zero-filled `Frames`: the
+/// dense check evaluates this at (samples + 1) points per interval.
+fn sample_clearance(ocp: &Ocp, q: &Joints, t: f64, fr: &mut horizon_arm::kinematics::Frames<f64>) -> f64 {
+    let arm = &ocp.arm;
+    let n = arm.n();
+    horizon_arm::kinematics::frames_into(arm, &q.as_slice()[..n], fr);
+    let mut out = f64::INFINITY;
+    for j in 0..ocp.obstacles.len() {
+        let o = ocp.obstacle_at(j, t);
+        let mut best = f64::INFINITY;
+        for link in 0..n {
+            let h = horizon_arm::clearance::link_clearance_generic(arm, fr, link, &o);
+            if h < best {
+                best = h;
+            }
+        }
+        out = out.min(best);
+    }
+    out
+}
+
 /// Dense check of the interpolant: per interval, the local minima of the
 /// clearance below −`tol` as (interval, fraction, value), refined by golden
 /// section; and the overall minimum.
@@ -296,10 +321,12 @@ pub(crate) fn dense_violations(tr: &Transcription, ocp: &Ocp, x: &[f64], samples
     let intervals = tr.num_intervals();
     let mut out = Vec::new();
     let mut overall = f64::INFINITY;
-    let h_at = |k: usize, s: f64| {
+    // One frames buffer for all samples (see `sample_clearance`).
+    let mut fr = horizon_arm::kinematics::frames(&ocp.arm, &[0.0; MAX_LINKS][..ocp.arm.n()]);
+    let mut h_at = |k: usize, s: f64| {
         let (t0, t1) = tr.interval_span(k);
         let q = tr.interpolate(x, k, s).0;
-        min_clearance(&ocp.arm, ocp, &q, t0 + s * (t1 - t0))
+        sample_clearance(ocp, &q, t0 + s * (t1 - t0), &mut fr)
     };
     // One sample buffer for the whole check (this runs after every
     // refinement round: no allocation per sample).

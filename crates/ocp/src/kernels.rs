@@ -19,6 +19,7 @@ use horizon_arm::dynamics::{inverse_dynamics_generic, kinetic_energy_generic};
 use horizon_arm::kinematics::{frames, Scalar};
 #[cfg(test)]
 use horizon_arm::Obstacle;
+use horizon_arm::planar::Trig;
 use horizon_arm::{Arm, PlanarDynamics, MAX_LINKS};
 #[cfg(test)]
 use num_dual::{DualSVec64, HyperDualSVec64};
@@ -40,7 +41,9 @@ fn lift<D: Scalar>(y: &[f64]) -> [D; ZMAX] {
     a
 }
 
-/// f(y).
+/// f(y) (the tests' reference: the objective evaluates the tracking term on
+/// cached frames).
+#[cfg(test)]
 #[inline]
 pub(crate) fn value<F: ScalarFn>(f: &F, y: &[f64]) -> f64 {
     f.eval::<f64>(y)
@@ -161,12 +164,15 @@ pub(crate) fn hessian<F: ScalarFn>(f: &F, y: &[f64], m: usize, h: &mut [[f64; MA
     }
 }
 
-/// ½‖p_tip(q) − r‖².
+/// ½‖p_tip(q) − r‖² (the tests' dual-number reference for the tracking
+/// term's closed-form derivatives).
+#[cfg(test)]
 pub(crate) struct TipError<'a> {
     pub arm: &'a Arm,
     pub r: [f64; 2],
 }
 
+#[cfg(test)]
 impl ScalarFn for TipError<'_> {
     fn eval<D: Scalar>(&self, q: &[D]) -> D {
         let f = frames(self.arm, q);
@@ -288,19 +294,41 @@ impl IdKernel {
         inverse_dynamics_generic(arm, &z[..n], &z[n..2 * n], &z[2 * n..3 * n], arm.gravity())
     }
 
+    /// The link angles' sin/cos at z's q part (for the `*_trig` methods:
+    /// the transcription keeps them per row for the x it last evaluated).
+    #[inline]
+    pub fn trig(&self, q: &[f64]) -> Trig {
+        self.dynamics.trig(&q[..self.n])
+    }
+
     /// τ = ID(z).
+    #[cfg(test)]
     #[inline]
     pub fn value(&self, z: &[f64]) -> [f64; MAX_LINKS] {
         let n = self.n;
-        self.dynamics.inverse_dynamics(&z[..n], &z[n..2 * n], &z[2 * n..3 * n])
+        self.value_trig(&self.trig(z), &z[n..2 * n], &z[2 * n..3 * n])
+    }
+
+    /// τ = ID(q, q̇, q̈) with `t = self.trig(q)` (the `*_trig` methods take
+    /// q̇ and q̈ as slices of length n, straight from x: no gathered z).
+    #[inline]
+    pub fn value_trig(&self, t: &Trig, qd: &[f64], qdd: &[f64]) -> [f64; MAX_LINKS] {
+        self.dynamics.inverse_dynamics_trig(t, qd, qdd)
     }
 
     /// `jac[k][i] = ∂τ_i/∂z_{cols[k]}` (closed form).
+    #[cfg(test)]
     pub fn jacobian(&self, z: &[f64], jac: &mut [[f64; MAX_LINKS]; ZMAX]) {
+        let n = self.n;
+        self.jacobian_trig(&self.trig(z), &z[n..2 * n], &z[2 * n..3 * n], jac)
+    }
+
+    /// [`Self::jacobian`] with `t = self.trig(q)`.
+    pub fn jacobian_trig(&self, t: &Trig, qd: &[f64], qdd: &[f64], jac: &mut [[f64; MAX_LINKS]; ZMAX]) {
         let n = self.n;
         let mut b = [[[0.0; MAX_LINKS]; MAX_LINKS]; 3];
         let [dq, dqd, dqdd] = &mut b;
-        self.dynamics.jacobian(&z[..n], &z[n..2 * n], &z[2 * n..3 * n], dq, dqd, dqdd);
+        self.dynamics.jacobian_trig(t, qd, qdd, dq, dqd, dqdd);
         for (k, &c) in self.cols.iter().enumerate() {
             let (blk, col) = (c / n, c % n);
             for i in 0..n {
@@ -325,11 +353,18 @@ impl IdKernel {
 
     /// `out[p] = Σ_i λ_i ∂²τ_i/∂z_r∂z_c` for `(r, c) = pairs[p]` (closed form,
     /// [`PlanarDynamics::hessian`]).
+    #[cfg(test)]
     pub fn hessian(&self, z: &[f64], lambda: &[f64], out: &mut [f64]) {
+        let n = self.n;
+        self.hessian_trig(&self.trig(z), &z[n..2 * n], &z[2 * n..3 * n], lambda, out)
+    }
+
+    /// [`Self::hessian`] with `t = self.trig(q)`.
+    pub fn hessian_trig(&self, t: &Trig, qd: &[f64], qdd: &[f64], lambda: &[f64], out: &mut [f64]) {
         let n = self.n;
         let mut h = [[[0.0; MAX_LINKS]; MAX_LINKS]; 4];
         let [hqq, hvq, hvv, haq] = &mut h;
-        self.dynamics.hessian(&z[..n], &z[n..2 * n], &z[2 * n..3 * n], &lambda[..n], hqq, hvq, hvv, haq);
+        self.dynamics.hessian_trig(t, qd, qdd, &lambda[..n], hqq, hvq, hvv, haq);
         for (p, &(r, c)) in self.pairs.iter().enumerate() {
             out[p] = match (r / n, c / n) {
                 (0, 0) => h[0][r][c],

@@ -16,7 +16,8 @@ use horizon_nlp::NlpProblem;
 use horizon_scenario::Method;
 
 use crate::dmoc::DmocRows;
-use crate::kernels::{self, IdKernel, TipError, ZMAX};
+use crate::kernels::{IdKernel, ZMAX};
+use horizon_arm::planar::Trig;
 use horizon_arm::clearance::{link_clearance_derivatives, link_clearance_generic};
 use horizon_arm::kinematics::{frames, frames_into, tip_error_derivatives, Frames};
 use crate::layout::{Combo, Layout};
@@ -43,16 +44,42 @@ impl Sink for StructureSink<'_> {
     }
 }
 
-/// Adds values into their merged slots.
-struct ValueSink<'a> {
+/// Adds values into their merged slots (`map[k]` is slot << 1 | first, the
+/// flag unused here): the value array must be zeroed first.
+struct AddSink<'a> {
     map: &'a [usize],
     vals: &'a mut [f64],
     k: usize,
 }
-impl Sink for ValueSink<'_> {
+impl Sink for AddSink<'_> {
     #[inline]
     fn push(&mut self, _r: usize, _c: usize, v: f64) {
-        self.vals[self.map[self.k]] += v;
+        self.vals[self.map[self.k] >> 1] += v;
+        self.k += 1;
+    }
+}
+
+/// Writes values into their merged slots without a zero-fill: `map[k]` is
+/// slot << 1 | first, and the first entry of every slot (in push order)
+/// stores `0.0 + v` (bitwise what adding it to a zeroed slot gives, −0
+/// included) instead of adding. Every slot has a first entry: the pushes are
+/// the structure's (same sequence at every x). Used for the Jacobian, where
+/// most slots get a single entry (the zero-fill was a quarter of
+/// `jacobian_values`); the Hessian, with many repeated slots, is cheaper
+/// with zero-fill and a plain add ([`AddSink`]).
+struct StoreSink<'a> {
+    map: &'a [usize],
+    vals: &'a mut [f64],
+    k: usize,
+}
+impl Sink for StoreSink<'_> {
+    #[inline]
+    fn push(&mut self, _r: usize, _c: usize, v: f64) {
+        let e = self.map[self.k];
+        let slot = &mut self.vals[e >> 1];
+        // A select, not a branch.
+        let base = if e & 1 != 0 { 0.0 } else { *slot };
+        *slot = base + v;
         self.k += 1;
     }
 }
@@ -135,9 +162,23 @@ pub struct Transcription {
     pub(crate) clear_points: Vec<Combo>,
     clear_point_index: FxMap<Vec<(usize, u64)>, usize>,
     clear_frames: Vec<Frames<f64>>,
-    /// The x of `clear_frames` (empty: none yet). The solver asks for the
-    /// constraints, Jacobian and Hessian at the same x in turn.
+    /// The x of `clear_frames` and `id_trig` (bitwise; empty: none yet). The
+    /// solver asks for the constraints, Jacobian and Hessian at the same x in
+    /// turn.
     clear_frames_x: Vec<f64>,
+    /// The link angles' sin/cos of every inverse-dynamics row's q at
+    /// `clear_frames_x` (the ID value, Jacobian and Hessian each computed
+    /// them). Allocated in `finalize`.
+    id_trig: Vec<Trig>,
+    /// Frames of every running-cost point's q at the x of `cost_frames_x`
+    /// (bitwise; empty: none yet), for the tracking term: the solver asks for
+    /// f at a trial point and then ∇f and the Hessian at the same point once
+    /// it is accepted, and each recomputed the frames (`sin_cos` per link and
+    /// point). Allocated in `finalize`.
+    cost_frames: Vec<Frames<f64>>,
+    cost_frames_x: Vec<f64>,
+    /// Whether any cost point has a tracking term (else the cache is idle).
+    cost_tracking: bool,
     pub(crate) dmoc: Option<DmocRows>,
     /// (link, obstacle, interval) triples that have clearance rows between nodes
     /// or at the interval's nodes (for structure checks in `update`).
@@ -151,6 +192,8 @@ pub struct Transcription {
     pub(crate) num_obstacles: usize,
     // Structures.
     jac_struct: Vec<(usize, usize)>,
+    /// Slot of every pushed entry and whether it is the slot's first
+    /// ([`StoreSink`]).
     jac_map: Vec<usize>,
     hess_struct: Vec<(usize, usize)>,
     hess_map: Vec<usize>,
@@ -183,6 +226,10 @@ impl Transcription {
             clear_point_index: FxMap::default(),
             clear_frames: Vec::new(),
             clear_frames_x: Vec::new(),
+            id_trig: Vec::new(),
+            cost_frames: Vec::new(),
+            cost_frames_x: Vec::new(),
+            cost_tracking: false,
             dmoc: None,
             active: Vec::new(),
             goal_shape: (false, false),
@@ -288,10 +335,12 @@ impl Transcription {
     }
 
     /// Frames of every clearance configuration at x (one `sin_cos` per link
-    /// and configuration, shared by the rows at it).
+    /// and configuration, shared by the rows at it), and the ID rows' sin/cos.
+    /// The key compares bits: a −0 / +0 change recomputes (the cached values
+    /// are then exactly what an uncached evaluation gives).
     #[inline]
     fn refresh_frames(&mut self, x: &[f64]) {
-        if self.clear_frames_x.as_slice() == x {
+        if self.clear_frames_x.len() == x.len() && self.clear_frames_x.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits()) {
             return;
         }
         let n = self.n();
@@ -300,16 +349,50 @@ impl Transcription {
             p.eval(x, n, &mut y);
             frames_into(&self.arm, &y[..n], f);
         }
+        for (r, t) in self.id.iter().zip(self.id_trig.iter_mut()) {
+            *t = self.id_kernel.trig(&x[r.q..r.q + n]);
+        }
         // Allocates once (the first call, at build time), then copies.
         self.clear_frames_x.clear();
         self.clear_frames_x.extend_from_slice(x);
+    }
+
+    /// Frames of every tracking cost point at x (cached on x, bitwise):
+    /// `frames_into` computes exactly what `frames` does for these entries.
+    #[inline]
+    fn refresh_cost_frames(&mut self, x: &[f64]) {
+        if !self.cost_tracking {
+            return;
+        }
+        if self.cost_frames_x.len() == x.len() && self.cost_frames_x.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits()) {
+            return;
+        }
+        let n = self.n();
+        let mut y = [0.0; MAX_LINKS];
+        for (p, f) in self.cost.iter().zip(self.cost_frames.iter_mut()) {
+            if p.r.is_some() {
+                p.q.eval(x, n, &mut y);
+                frames_into(&self.arm, &y[..n], f);
+            }
+        }
+        // Allocates once (the first call, in `finalize`), then copies.
+        self.cost_frames_x.clear();
+        self.cost_frames_x.extend_from_slice(x);
     }
 
     /// Builds the merged Jacobian and Hessian structures (call once, after
     /// all elements are added).
     pub(crate) fn finalize(&mut self) {
         let x = vec![0.5; self.layout.num_vars];
+        self.id_trig = vec![self.id_kernel.trig(&[0.0; MAX_LINKS]); self.id.len()];
+        self.clear_frames_x.clear();
         self.refresh_frames(&x);
+        self.cost_frames = vec![frames(&self.arm, &[0.0; MAX_LINKS][..self.n()]); self.cost.len()];
+        self.cost_frames_x.clear();
+        self.cost_tracking = self.cost.iter().any(|p| p.r.is_some());
+        // Reserve the key's room even without tracking (`update` may add it).
+        self.cost_frames_x.reserve(x.len());
+        self.refresh_cost_frames(&x);
         let lambda = vec![1.0; self.g_lo.len()];
         let mut raw = Vec::new();
         self.visit_jacobian(&x, &mut StructureSink { entries: &mut raw, lower: false });
@@ -379,15 +462,6 @@ impl Transcription {
     // ------------------------------------------------------------------
     // Element visitors.
 
-    fn gather_z(&self, x: &[f64], r: &IdRows) -> [f64; ZMAX] {
-        let n = self.n();
-        let mut z = [0.0; ZMAX];
-        z[..n].copy_from_slice(&x[r.q..r.q + n]);
-        z[n..2 * n].copy_from_slice(&x[r.qd..r.qd + n]);
-        z[2 * n..3 * n].copy_from_slice(&x[r.a..r.a + n]);
-        z
-    }
-
     #[inline]
     fn id_var(&self, r: &IdRows, local: usize) -> usize {
         let n = self.n();
@@ -398,7 +472,8 @@ impl Transcription {
         }
     }
 
-    fn cost_q_grad_hess(&self, p: &CostPoint, y: &[f64], grad: &mut [f64], hess: Option<&mut [[f64; MAX_LINKS]; MAX_LINKS]>) {
+    /// `fr`: the frames of y (used for the tracking term only).
+    fn cost_q_grad_hess(&self, p: &CostPoint, y: &[f64], fr: &Frames<f64>, grad: &mut [f64], hess: Option<&mut [[f64; MAX_LINKS]; MAX_LINKS]>) {
         let n = self.n();
         grad[..n].iter_mut().for_each(|g| *g = 0.0);
         // Tracking term by its closed-form derivatives (`TipError` on duals is
@@ -406,8 +481,7 @@ impl Transcription {
         let mut ht = [[0.0; MAX_LINKS]; MAX_LINKS];
         if let Some(r) = p.r {
             let mut gt = [0.0; MAX_LINKS];
-            let fr = frames(&self.arm, y);
-            tip_error_derivatives(&self.arm, &fr, r, &mut gt, if hess.is_some() { Some(&mut ht) } else { None });
+            tip_error_derivatives(&self.arm, fr, r, &mut gt, if hess.is_some() { Some(&mut ht) } else { None });
             for j in 0..n {
                 grad[j] += self.w_e * gt[j];
             }
@@ -446,9 +520,9 @@ impl Transcription {
         }
         // Inverse dynamics rows.
         let mut jac = [[0.0; MAX_LINKS]; ZMAX];
-        for r in &self.id {
-            let z = self.gather_z(x, r);
-            self.id_kernel.jacobian(&z, &mut jac);
+        debug_assert_eq!(self.id_trig.len(), self.id.len());
+        for (r, t) in self.id.iter().zip(&self.id_trig) {
+            self.id_kernel.jacobian_trig(t, &x[r.qd..r.qd + n], &x[r.a..r.a + n], &mut jac);
             for (k, &c) in self.id_kernel.cols.iter().enumerate() {
                 let var = self.id_var(r, c);
                 for i in 0..n {
@@ -479,8 +553,9 @@ impl Transcription {
         let mut y = [0.0; MAX_LINKS];
         let mut g = [0.0; MAX_LINKS];
         let mut h = [[0.0; MAX_LINKS]; MAX_LINKS];
-        // Running cost.
-        for p in &self.cost {
+        // Running cost (the tracking frames: `refresh_cost_frames` at x).
+        debug_assert_eq!(self.cost_frames.len(), self.cost.len());
+        for (p, fr) in self.cost.iter().zip(&self.cost_frames) {
             if let Some(t) = p.tau {
                 for i in 0..n {
                     sink.push(t + i, t + i, sigma * p.w * self.w_u);
@@ -488,7 +563,7 @@ impl Transcription {
             }
             if p.r.is_some() || self.penalty.is_some_and(|pen| pen.w_path != 0.0) {
                 p.q.eval(x, n, &mut y);
-                self.cost_q_grad_hess(p, &y[..n], &mut g, Some(&mut h));
+                self.cost_q_grad_hess(p, &y[..n], fr, &mut g, Some(&mut h));
                 push_combo_hessian(sink, &p.q, &p.q, n, n, |j, k| sigma * p.w * h[j][k]);
             }
         }
@@ -499,9 +574,9 @@ impl Transcription {
         }
         // Inverse dynamics.
         let mut out = [0.0; ZMAX * ZMAX];
-        for r in &self.id {
-            let z = self.gather_z(x, r);
-            self.id_kernel.hessian(&z, &lambda[r.row..r.row + n], &mut out);
+        debug_assert_eq!(self.id_trig.len(), self.id.len());
+        for (r, t) in self.id.iter().zip(&self.id_trig) {
+            self.id_kernel.hessian_trig(t, &x[r.qd..r.qd + n], &x[r.a..r.a + n], &lambda[r.row..r.row + n], &mut out);
             for (p, &(a, b)) in self.id_kernel.pairs.iter().enumerate() {
                 sink.push(self.id_var(r, a), self.id_var(r, b), out[p]);
             }
@@ -542,16 +617,19 @@ fn push_combo_hessian<S: Sink>(sink: &mut S, ca: &Combo, cb: &Combo, m1: usize, 
 /// transcription.
 pub(crate) type FxMap<K, V> = rustc_hash::FxHashMap<K, V>;
 
+/// Unique entries of `raw` (in first-seen order) and, per raw entry, its
+/// slot << 1 | (whether it is that slot's first occurrence), see [`StoreSink`].
 fn merge(raw: &[(usize, usize)]) -> (Vec<(usize, usize)>, Vec<usize>) {
     let mut index: FxMap<(usize, usize), usize> = FxMap::with_capacity_and_hasher(raw.len(), Default::default());
     let mut unique = Vec::new();
     let mut map = Vec::with_capacity(raw.len());
     for &e in raw {
+        let seen = unique.len();
         let k = *index.entry(e).or_insert_with(|| {
             unique.push(e);
             unique.len() - 1
         });
-        map.push(k);
+        map.push(k << 1 | usize::from(k == seen));
     }
     (unique, map)
 }
@@ -580,9 +658,10 @@ impl NlpProblem for Transcription {
 
     fn objective(&mut self, x: &[f64]) -> f64 {
         let n = self.n();
+        self.refresh_cost_frames(x);
         let mut f = 0.0;
         let mut y = [0.0; MAX_LINKS];
-        for p in &self.cost {
+        for (p, fr) in self.cost.iter().zip(&self.cost_frames) {
             let mut l = 0.0;
             if let Some(t) = p.tau {
                 let tau = &x[t..t + n];
@@ -591,7 +670,11 @@ impl NlpProblem for Transcription {
             if p.r.is_some() || self.penalty.is_some() {
                 p.q.eval(x, n, &mut y);
                 if let Some(r) = p.r {
-                    l += self.w_e * kernels::value(&TipError { arm: &self.arm, r }, &y[..n]);
+                    // `TipError` (½‖p_tip − r‖², the same operations) on the
+                    // cached frames of y.
+                    let tip = fr.joint[n];
+                    let (dx, dy) = (tip[0] - r[0], tip[1] - r[1]);
+                    l += self.w_e * ((dx * dx + dy * dy) * 0.5);
                 }
                 if let Some(pen) = &self.penalty {
                     l += 0.5 * pen.w_path * (0..n).map(|i| (y[i] - pen.q[i]).powi(2)).sum::<f64>();
@@ -610,10 +693,11 @@ impl NlpProblem for Transcription {
 
     fn gradient(&mut self, x: &[f64], grad: &mut [f64]) {
         let n = self.n();
+        self.refresh_cost_frames(x);
         grad.iter_mut().for_each(|g| *g = 0.0);
         let mut y = [0.0; MAX_LINKS];
         let mut g = [0.0; MAX_LINKS];
-        for p in &self.cost {
+        for (p, fr) in self.cost.iter().zip(&self.cost_frames) {
             if let Some(t) = p.tau {
                 for i in 0..n {
                     grad[t + i] += p.w * self.w_u * x[t + i];
@@ -621,7 +705,7 @@ impl NlpProblem for Transcription {
             }
             if p.r.is_some() || self.penalty.is_some() {
                 p.q.eval(x, n, &mut y);
-                self.cost_q_grad_hess(p, &y[..n], &mut g, None);
+                self.cost_q_grad_hess(p, &y[..n], fr, &mut g, None);
                 for &(o, c) in &p.q.terms {
                     for i in 0..n {
                         grad[o + i] += p.w * c * g[i];
@@ -650,14 +734,15 @@ impl NlpProblem for Transcription {
         for (k, &r) in self.lin_rows.iter().enumerate() {
             g[r] = self.lin_terms[self.lin_start[k]..self.lin_start[k + 1]].iter().map(|&(c, v)| v * x[c]).sum();
         }
-        for r in &self.id {
-            let z = self.gather_z(x, r);
-            let tau = self.id_kernel.value(&z);
+        self.refresh_frames(x);
+        // q̇, q̈ straight from x (the kernels no longer need a gathered z:
+        // the q part enters through the cached trig).
+        for (r, t) in self.id.iter().zip(&self.id_trig) {
+            let tau = self.id_kernel.value_trig(t, &x[r.qd..r.qd + n], &x[r.a..r.a + n]);
             for i in 0..n {
                 g[r.row + i] = tau[i] - x[r.tau + i];
             }
         }
-        self.refresh_frames(x);
         for c in &self.clearance {
             g[c.row] = link_clearance_generic(&self.arm, &self.clear_frames[c.point], c.link, &c.obstacle);
         }
@@ -668,16 +753,18 @@ impl NlpProblem for Transcription {
 
     fn jacobian_values(&mut self, x: &[f64], vals: &mut [f64]) {
         self.refresh_frames(x);
-        vals.iter_mut().for_each(|v| *v = 0.0);
-        let mut sink = ValueSink { map: &self.jac_map, vals, k: 0 };
+        // No zero-fill: the sink's first entry per slot stores (StoreSink).
+        debug_assert_eq!(vals.len(), self.jac_struct.len());
+        let mut sink = StoreSink { map: &self.jac_map, vals, k: 0 };
         self.visit_jacobian(x, &mut sink);
         debug_assert_eq!(sink.k, self.jac_map.len());
     }
 
     fn hessian_values(&mut self, x: &[f64], obj_factor: f64, lambda: &[f64], vals: &mut [f64]) {
         self.refresh_frames(x);
+        self.refresh_cost_frames(x);
         vals.iter_mut().for_each(|v| *v = 0.0);
-        let mut sink = ValueSink { map: &self.hess_map, vals, k: 0 };
+        let mut sink = AddSink { map: &self.hess_map, vals, k: 0 };
         self.visit_hessian(x, obj_factor, lambda, &mut sink);
         debug_assert_eq!(sink.k, self.hess_map.len());
     }
@@ -823,6 +910,9 @@ impl Transcription {
             let t = self.cost[i].t;
             self.cost[i].r = ocp.reference_at(t).map(|p| [p.x, p.y]);
         }
+        // Which points have a tracking term may have changed.
+        self.cost_frames_x.clear();
+        self.cost_tracking = self.cost.iter().any(|p| p.r.is_some());
         for c in self.clearance.iter_mut() {
             c.obstacle = ocp.obstacle_at(c.obstacle_index, c.t);
         }
