@@ -12,7 +12,9 @@
 //! HORIZON_DEBUG_ROUNDS=1 (one line per refinement round on stderr);
 //! FIXED=<k> (k fixed check points per interval, refinement rounds kept).
 //! NODES_ONLY=1 (clearance at the nodes only, one solve: the bench group
-//! `nodes_only`, the same NLP as `casadi_ocp.py --checks 0`).
+//! `nodes_only`, the same NLP as `casadi_ocp.py --checks 0`);
+//! NODES_FIRST=0 (adaptive mode without the nodes-only first stage:
+//! `ClearanceOptions::nodes_first = false`).
 use horizon_bench::scenario;
 use horizon_ocp::{solve_scenario, ClearanceMode, Method, SolveOptions};
 use std::time::{Duration, Instant};
@@ -63,6 +65,9 @@ fn main() {
                 opts.clearance.mode = ClearanceMode::Fixed(k);
             }
             // NODES_ONLY=1: clearance at the nodes only (bench group `nodes_only`).
+            if std::env::var("NODES_FIRST").is_ok_and(|v| v == "0") {
+                opts.clearance.nodes_first = false;
+            }
             if std::env::var_os("NODES_ONLY").is_some() {
                 opts.clearance.mode = ClearanceMode::NodesOnly;
             }
