@@ -373,6 +373,62 @@ impl FloorCompanion {
     }
 }
 
+/// A lowest-priority (`SCHED_IDLE`) busy thread pinned to the real-time
+/// loop's core, so that the core never goes idle. Why: on this VM a vCPU
+/// that idles executes HLT and the host deschedules it; its next timer
+/// wake-up then waits for the host to run the vCPU again, which is where
+/// the 0.3–3 ms lateness tails come from. With the core kept busy the timer
+/// interrupt preempts a running vCPU instead (measured Dec 14, 06:07: the
+/// controller's lateness p99 0.1 µs in 4 of 4 runs against 267–1839 µs
+/// without, the bare nanosleep p99 beside it 15–31 µs against 252–2138 µs).
+/// The cost: the core is 100 % busy, and the host sees a vCPU that never
+/// idles. Under sustained use this VM's host throttles for it: 3 × 3 runs of
+/// `bench/service_latency.sh` back to back with it on gave lateness p99
+/// 9.5–14 ms and lost 20–50 % of the ticks (06:17), so it is off by default
+/// and experimental (the controller's `--keep-awake`); on a machine whose
+/// cores are the controller's own (no CPU quota) it is the classic
+/// idle=poll trade. A SCHED_FIFO thread still preempts the spinner at once.
+/// The spin is a plain loop without the `PAUSE` instruction, which would
+/// hand the host a pause-loop exit.
+pub struct KeepAwake {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    handle: std::thread::JoinHandle<Grant>,
+}
+
+impl KeepAwake {
+    /// Starts the spinner on `core` (not pinned when None). What the kernel
+    /// granted (pinning, SCHED_IDLE) comes back from [`KeepAwake::stop`].
+    pub fn spawn(core: Option<usize>) -> std::io::Result<KeepAwake> {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let flag = stop.clone();
+        let handle = std::thread::Builder::new().name("keep-awake".into()).spawn(move || {
+            let pinned = core.is_none_or(|c| core_affinity::set_for_current(core_affinity::CoreId { id: c }));
+            let param = libc::sched_param { sched_priority: 0 };
+            // SAFETY: plain syscall on the calling thread (pid 0) with a valid param.
+            let idle = unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) } == 0;
+            let detail = format!(
+                "{}; {}",
+                if pinned { format!("allowed cpus {:?}", current_affinity()) } else { format!("pinning failed: {}", errno_string()) },
+                if idle { "SCHED_IDLE".to_string() } else { format!("SCHED_IDLE refused: {}", errno_string()) }
+            );
+            while !flag.load(std::sync::atomic::Ordering::Relaxed) && !shutdown::requested() {
+                // A few hundred loads between flag checks; no PAUSE (see above).
+                for _ in 0..256 {
+                    std::hint::black_box(&flag);
+                }
+            }
+            Grant { requested: json!({ "core": core, "policy": "SCHED_IDLE" }), granted: pinned && idle, detail }
+        })?;
+        Ok(KeepAwake { stop, handle })
+    }
+
+    /// Stops the spinner and returns what it was granted.
+    pub fn stop(self) -> Option<Grant> {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        self.handle.join().ok()
+    }
+}
+
 /// Busy-polls `poll` until it returns `Some` or the clock reaches `until_ns`
 /// (or shutdown is requested): the bounded "spin for an expected arrival"
 /// that follows a [`DeadlineLoop::wait`]. `poll` is called at least once, so
@@ -419,7 +475,7 @@ impl Grant {
     fn not_requested() -> Grant {
         Grant { requested: Value::Null, granted: false, detail: "not requested".into() }
     }
-    fn to_json(&self) -> Value {
+    pub fn to_json(&self) -> Value {
         json!({ "requested": self.requested, "granted": self.granted, "detail": self.detail })
     }
 }
@@ -677,6 +733,15 @@ mod tests {
         assert!(s.ticks >= 1, "the companion never ticked in 200 ms");
         assert!(s.ticks + s.skipped <= elapsed_ms + 2, "{} ticks + {} skipped in {elapsed_ms} ms", s.ticks, s.skipped);
         assert_eq!(s.lateness.count(), s.ticks);
+    }
+
+    #[test]
+    fn keep_awake_starts_and_stops() {
+        let k = KeepAwake::spawn(None).unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        let g = k.stop().expect("keep-awake thread panicked");
+        assert_eq!(g.requested["policy"], "SCHED_IDLE");
+        assert!(!g.detail.is_empty());
     }
 
     #[test]

@@ -104,6 +104,15 @@ struct Args {
     /// controller's lateness with.
     #[arg(long = "no-floor-companion", action = clap::ArgAction::SetFalse)]
     floor_companion: bool,
+    /// Experimental: keep the controller's core from idling with a
+    /// SCHED_IDLE busy thread pinned to it (horizon_rt::KeepAwake). On a VM
+    /// an idle vCPU halts and its next wake-up waits for the host, which is
+    /// where the millisecond lateness tails come from (single runs: p99
+    /// 0.1 µs instead of 0.2-1.6 ms). Burns the rest of the core, and under
+    /// sustained use a host with a CPU quota throttles the whole VM for it
+    /// (p99 10-15 ms, ticks lost): off by default.
+    #[arg(long)]
+    keep_awake: bool,
     /// Serve the loop's small allocations (iceoryx2's per-loan reference
     /// count) from the heap instead of the real-time block pool.
     #[arg(long)]
@@ -187,6 +196,17 @@ fn main() {
     } else {
         None
     };
+    let keep_awake = if args.keep_awake {
+        match horizon_rt::KeepAwake::spawn(c.rt_config().core) {
+            Ok(k) => Some(k),
+            Err(e) => {
+                eprintln!("controller: keep-awake thread not started: {e}");
+                None
+            }
+        }
+    } else {
+        None
+    };
     let mut exit = "duration";
     loop {
         let tick = lp.wait();
@@ -203,7 +223,12 @@ fn main() {
         }
         let now = if poll_schedule {
             // Busy-poll (bounded) for the state the plant publishes at this
-            // deadline; on a timeout, tick on the previous state.
+            // deadline; on a timeout, tick on the previous state. Only a state
+            // published in the last half period ends the wait: an unseen
+            // older one (the plant's previous state, late past the previous
+            // window) is taken but the wait goes on, else the loop would stay
+            // a tick behind the plant for good once a state came late.
+            let this_tick_ns = tick.deadline_ns.saturating_sub(period_ns / 2);
             let (got, now) = horizon_rt::spin_poll(tick.woke_ns + state_wait_ns, || {
                 let (s, _) = msg::drain_latest(&state_sub);
                 let s = s?;
@@ -213,13 +238,15 @@ fn main() {
                     hop_state.record_since(s.header.publish_ns, monotonic_ns());
                 }
                 let new = s.header.seq > last_state_seq;
+                if new {
+                    last_state_seq = s.header.seq;
+                }
                 state = Some(*s);
-                new.then_some(s.header.seq)
+                (new && s.header.publish_ns >= this_tick_ns).then_some(s.header.seq)
             });
             state_wait.record(now.saturating_sub(tick.woke_ns));
-            match got {
-                Some(seq) => last_state_seq = seq,
-                None => state_wait_timeouts += 1,
+            if got.is_none() {
+                state_wait_timeouts += 1;
             }
             now
         } else {
@@ -292,6 +319,7 @@ fn main() {
     }
     phase(0);
     let floor_concurrent = companion.and_then(|f| f.stop());
+    let keep_awake = keep_awake.and_then(|k| k.stop());
     let law_allocations = horizon_alloc_count::phase_total(PHASE_LAW);
     let ipc_allocations = horizon_alloc_count::phase_total(PHASE_IPC);
     let ipc_pool_allocations = horizon_alloc_count::pool_phase_total(PHASE_IPC);
@@ -318,6 +346,7 @@ fn main() {
             j["rt"] = rt.to_json();
             j
         }).unwrap_or(Value::Null),
+        "keep_awake": keep_awake.as_ref().map(|g| g.to_json()).unwrap_or(Value::Null),
         "law_allocations": law_allocations,
         "ipc_allocations": ipc_allocations,
         "ipc_pool_allocations": ipc_pool_allocations,
