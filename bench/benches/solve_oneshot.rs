@@ -45,57 +45,39 @@ fn row(table: &mut Vec<String>, what: &str, name: &str, r: &horizon_ocp::Report)
     ));
 }
 
+/// One criterion group: every scenario × `methods`, with the scenario's own
+/// settings changed by `configure`; one untimed run per case goes into `table`.
+fn group(c: &mut Criterion, table: &mut Vec<String>, name: &str, methods: &[Method], configure: fn(&mut SolveOptions)) {
+    let mut g = c.benchmark_group(name);
+    for sc in SCENARIOS {
+        let s = scenario(sc);
+        for &method in methods {
+            let mut opts = SolveOptions::from_section(&s.solver);
+            opts.method = method;
+            configure(&mut opts);
+            let r = solve_scenario(&s, &opts).expect("solve");
+            row(table, name, sc, &r);
+            g.bench_with_input(BenchmarkId::new(sc, method.name()), &opts, |b, o| {
+                b.iter(|| solve_scenario(black_box(&s), o).expect("solve"))
+            });
+        }
+    }
+    g.finish();
+}
+
 fn oneshot(c: &mut Criterion) {
     let mut table = Vec::new();
-    let mut g = c.benchmark_group("solve_scenario");
-    for name in SCENARIOS {
-        let s = scenario(name);
-        for method in Method::ALL {
-            let mut opts = SolveOptions::from_section(&s.solver);
-            opts.method = method;
-            let r = solve_scenario(&s, &opts).expect("solve");
-            row(&mut table, "solve_scenario", name, &r);
-            g.bench_with_input(BenchmarkId::new(name, method.name()), &opts, |b, o| {
-                b.iter(|| solve_scenario(black_box(&s), o).expect("solve"))
-            });
-        }
-    }
-    g.finish();
-    let mut g = c.benchmark_group("baseline_set");
-    for name in SCENARIOS {
-        let s = scenario(name);
-        for method in [Method::Trapezoidal, Method::HermiteSimpson] {
-            let mut opts = SolveOptions::from_section(&s.solver);
-            opts.method = method;
-            opts.clearance.mode = ClearanceMode::Fixed(3);
-            opts.clearance.refine_rounds = 0;
-            let r = solve_scenario(&s, &opts).expect("solve");
-            row(&mut table, "baseline_set", name, &r);
-            g.bench_with_input(BenchmarkId::new(name, method.name()), &opts, |b, o| {
-                b.iter(|| solve_scenario(black_box(&s), o).expect("solve"))
-            });
-        }
-    }
-    g.finish();
+    let collocation = [Method::Trapezoidal, Method::HermiteSimpson];
+    group(c, &mut table, "solve_scenario", &Method::ALL, |_| {});
+    group(c, &mut table, "baseline_set", &collocation, |o| {
+        o.clearance.mode = ClearanceMode::Fixed(3);
+        o.clearance.refine_rounds = 0;
+    });
     // The thesis's problem exactly (clearance at the nodes only, one solve):
     // the same NLP as `casadi_ocp.py --checks 0`, for a like-for-like speed
     // comparison (the default mode above solves a harder problem than any
     // IPOPT run of the baseline: clearance along the whole trajectory).
-    let mut g = c.benchmark_group("nodes_only");
-    for name in SCENARIOS {
-        let s = scenario(name);
-        for method in [Method::Trapezoidal, Method::HermiteSimpson] {
-            let mut opts = SolveOptions::from_section(&s.solver);
-            opts.method = method;
-            opts.clearance.mode = ClearanceMode::NodesOnly;
-            let r = solve_scenario(&s, &opts).expect("solve");
-            row(&mut table, "nodes_only", name, &r);
-            g.bench_with_input(BenchmarkId::new(name, method.name()), &opts, |b, o| {
-                b.iter(|| solve_scenario(black_box(&s), o).expect("solve"))
-            });
-        }
-    }
-    g.finish();
+    group(c, &mut table, "nodes_only", &collocation, |o| o.clearance.mode = ClearanceMode::NodesOnly);
     println!("\nrounds, iterations and solver time per case (one run, Report::solve_time):");
     for l in table {
         println!("  {l}");

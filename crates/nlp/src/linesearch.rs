@@ -2,7 +2,7 @@
 //! Algorithm A, steps A-4 … A-8).
 
 use crate::iterate::{axpy_into, Iterate};
-use crate::solver::{Solver, Step, KAPPA_D};
+use crate::solver::{barrier_grad, Solver, Step, KAPPA_D};
 use crate::NlpProblem;
 
 const GAMMA_THETA: f64 = 1e-5;
@@ -152,9 +152,9 @@ impl Solver {
     /// at the current iterate along `self.dir`.
     ///
     /// The arrays are re-sliced to their lengths first (no bounds checks)
-    /// and the barrier gradients are written out here (the same operations
-    /// in the same order as `barrier_grad_x` / `barrier_grad_s`, which were
-    /// not inlined: a call per term).
+    /// and the barrier gradients come from the always-inlined
+    /// [`barrier_grad`] (the methods `barrier_grad_x` / `barrier_grad_s`
+    /// were not inlined here: a call per term).
     fn dphi(&self) -> f64 {
         let (sigma, rho) = self.sigma_rho(self.resto);
         let (it, d, mu) = (&self.cur, &self.dir, self.mu);
@@ -166,20 +166,7 @@ impl Solver {
             if fixed[j] {
                 continue;
             }
-            // barrier_grad_x(j, it, mu)
-            let mut b = 0.0;
-            let (l, u) = (hxl[j], hxu[j]);
-            if l {
-                b -= mu / (x[j] - xl[j]);
-            }
-            if u {
-                b += mu / (xu[j] - x[j]);
-            }
-            if l && !u {
-                b += KAPPA_D * mu;
-            } else if u && !l {
-                b -= KAPPA_D * mu;
-            }
+            let b = barrier_grad(x[j], xl[j], xu[j], hxl[j], hxu[j], mu);
             let mut gj = sigma * grad[j] + b;
             if self.resto {
                 gj += self.zeta * self.dr[j] * self.dr[j] * (x[j] - self.xr[j]);
@@ -196,21 +183,7 @@ impl Solver {
                 continue; // neither is_ineq nor has_pn
             }
             if !eq[i] {
-                // barrier_grad_s(i, it, mu)
-                let mut b = 0.0;
-                let (l, u) = (hgl[i], hgu[i]);
-                if l {
-                    b -= mu / (s[i] - gl[i]);
-                }
-                if u {
-                    b += mu / (gu[i] - s[i]);
-                }
-                if l && !u {
-                    b += KAPPA_D * mu;
-                } else if u && !l {
-                    b -= KAPPA_D * mu;
-                }
-                v += b * ds[i];
+                v += barrier_grad(s[i], gl[i], gu[i], hgl[i], hgu[i], mu) * ds[i];
             }
             if self.resto || elastic[i] {
                 v += (rho - mu / p[i]) * dp[i] + (rho - mu / nn[i]) * dnn[i];

@@ -966,39 +966,13 @@ impl Solver {
     /// ∂/∂x_j of the barrier terms (incl. one-sided damping).
     #[inline]
     pub(crate) fn barrier_grad_x(&self, j: usize, it: &Iterate, mu: f64) -> f64 {
-        let mut b = 0.0;
-        let (l, u) = (self.has_xl[j], self.has_xu[j]);
-        if l {
-            b -= mu / (it.x[j] - self.xl[j]);
-        }
-        if u {
-            b += mu / (self.xu[j] - it.x[j]);
-        }
-        if l && !u {
-            b += KAPPA_D * mu;
-        } else if u && !l {
-            b -= KAPPA_D * mu;
-        }
-        b
+        barrier_grad(it.x[j], self.xl[j], self.xu[j], self.has_xl[j], self.has_xu[j], mu)
     }
 
     /// ∂/∂s_i of the barrier terms (incl. one-sided damping).
     #[inline]
     pub(crate) fn barrier_grad_s(&self, i: usize, it: &Iterate, mu: f64) -> f64 {
-        let mut b = 0.0;
-        let (l, u) = (self.has_gl[i], self.has_gu[i]);
-        if l {
-            b -= mu / (it.s[i] - self.gl[i]);
-        }
-        if u {
-            b += mu / (self.gu[i] - it.s[i]);
-        }
-        if l && !u {
-            b += KAPPA_D * mu;
-        } else if u && !l {
-            b -= KAPPA_D * mu;
-        }
-        b
+        barrier_grad(it.s[i], self.gl[i], self.gu[i], self.has_gl[i], self.has_gu[i], mu)
     }
 
     /// Solves for the full primal-dual direction into `dir` (or `dir_soc`
@@ -1257,4 +1231,25 @@ impl Solver {
         }
         v.max(0.0)
     }
+}
+
+/// ∂/∂v of the barrier terms of one variable or slack `v` with bounds
+/// `lo`/`hi` (present where `has_l`/`has_u`), including the one-sided
+/// damping κ_d·μ. One definition for the residuals and the line search's
+/// directional derivative, which must agree to the bit.
+#[inline(always)]
+pub(crate) fn barrier_grad(v: f64, lo: f64, hi: f64, has_l: bool, has_u: bool, mu: f64) -> f64 {
+    let mut b = 0.0;
+    if has_l {
+        b -= mu / (v - lo);
+    }
+    if has_u {
+        b += mu / (hi - v);
+    }
+    if has_l && !has_u {
+        b += KAPPA_D * mu;
+    } else if has_u && !has_l {
+        b -= KAPPA_D * mu;
+    }
+    b
 }

@@ -42,15 +42,7 @@ fn warm_start_on_large_problem() {
 /// state moved) warm-started from the previous solution, repeatedly.
 #[test]
 fn receding_horizon_resolves() {
-    let mut p = PointMass {
-        nodes: 16,
-        h: 0.1,
-        start: [0.0, 0.0, 0.0, 0.0],
-        goal: [1.0, 0.0, 0.0, 0.0],
-        amax: 20.0,
-        drag: 0.2,
-        obstacles: vec![([0.5, 0.05], 0.15)],
-    };
+    let mut p = PointMass::rest_to_rest(16, 0.1, 20.0, 0.2, vec![([0.5, 0.05], 0.15)]);
     let no = AtomicBool::new(false);
     let mut solver = Solver::new(&p, Settings::default()).unwrap();
     let x0 = p.straight_line();
@@ -245,15 +237,7 @@ fn solver_is_send() {
 /// start; both reach the cold optimum.
 #[test]
 fn warm_start_with_unknown_multipliers_and_from_central_point() {
-    let mut p = PointMass {
-        nodes: 16,
-        h: 0.1,
-        start: [0.0, 0.0, 0.0, 0.0],
-        goal: [1.0, 0.0, 0.0, 0.0],
-        amax: 20.0,
-        drag: 0.2,
-        obstacles: vec![([0.5, 0.05], 0.15)],
-    };
+    let mut p = PointMass::rest_to_rest(16, 0.1, 20.0, 0.2, vec![([0.5, 0.05], 0.15)]);
     let no = AtomicBool::new(false);
     let settings = Settings { keep_central_point: true, ..Default::default() };
     let mut solver = Solver::new(&p, settings).unwrap();

@@ -165,15 +165,7 @@ fn elastic_on_feasible_problem_is_exact() {
 fn robot_starts_inside_obstacle_elastic() {
     // The fixed initial state lies inside the obstacle: the obstacle
     // constraints at the first nodes cannot hold.
-    let mut p = PointMass {
-        nodes: 31,
-        h: 0.05,
-        start: [0.0, 0.0, 0.0, 0.0],
-        goal: [1.0, 0.0, 0.0, 0.0],
-        amax: 10.0,
-        drag: 0.1,
-        obstacles: vec![([0.05, 0.0], 0.2)],
-    };
+    let mut p = PointMass::rest_to_rest(31, 0.05, 10.0, 0.1, vec![([0.05, 0.0], 0.2)]);
     let x0 = p.straight_line();
     let (_, info) = run(&mut p, &x0, false);
     assert!(!info.status.is_success(), "{info:?}");

@@ -48,15 +48,7 @@ fn solve_does_not_allocate() {
 
     // Trajectory with obstacles (inertia correction, SOC, maybe restoration)
     // and the elastic mode on an infeasible start.
-    let mut pm = PointMass {
-        nodes: 31,
-        h: 0.05,
-        start: [0.0, 0.0, 0.0, 0.0],
-        goal: [1.0, 0.0, 0.0, 0.0],
-        amax: 10.0,
-        drag: 0.1,
-        obstacles: vec![([0.5, 0.02], 0.2)],
-    };
+    let mut pm = PointMass::rest_to_rest(31, 0.05, 10.0, 0.1, vec![([0.5, 0.02], 0.2)]);
     let x0 = pm.straight_line();
     let mut solver = Solver::new(&pm, Settings::default()).unwrap();
     let (a, it, st) = count_solve(&mut solver, &mut pm, &Start::Cold(&x0));

@@ -186,15 +186,7 @@ fn hanging_chain_large_sparse() {
 }
 
 fn obstacle_problem(nodes: usize) -> PointMass {
-    PointMass {
-        nodes,
-        h: 2.0 / (nodes - 1) as f64,
-        start: [0.0, 0.0, 0.0, 0.0],
-        goal: [1.0, 0.0, 0.0, 0.0],
-        amax: 10.0,
-        drag: 0.2,
-        obstacles: vec![([0.5, 0.03], 0.2), ([0.8, -0.2], 0.1)],
-    }
+    PointMass::rest_to_rest(nodes, 2.0 / (nodes - 1) as f64, 10.0, 0.2, vec![([0.5, 0.03], 0.2), ([0.8, -0.2], 0.1)])
 }
 
 #[test]

@@ -465,6 +465,11 @@ pub struct PointMass {
 pub const PM_NX: usize = 6;
 
 impl PointMass {
+    /// From rest at the origin to rest at (1, 0) over `nodes` nodes `h` apart.
+    pub fn rest_to_rest(nodes: usize, h: f64, amax: f64, drag: f64, obstacles: Vec<([f64; 2], f64)>) -> PointMass {
+        PointMass { nodes, h, start: [0.0, 0.0, 0.0, 0.0], goal: [1.0, 0.0, 0.0, 0.0], amax, drag, obstacles }
+    }
+
     pub fn straight_line(&self) -> Vec<f64> {
         let n = self.nodes;
         let mut x = vec![0.0; PM_NX * n];
