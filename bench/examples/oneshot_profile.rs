@@ -68,6 +68,10 @@ fn main() {
             if std::env::var("NODES_FIRST").is_ok_and(|v| v == "0") {
                 opts.clearance.nodes_first = false;
             }
+            // HOMOTOPY_PAUSE=0: the nodes-only stage runs to its optimum.
+            if std::env::var("HOMOTOPY_PAUSE").is_ok_and(|v| v == "0") {
+                opts.clearance.homotopy_pause = false;
+            }
             if std::env::var_os("NODES_ONLY").is_some() {
                 opts.clearance.mode = ClearanceMode::NodesOnly;
             }

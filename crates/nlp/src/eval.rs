@@ -30,6 +30,12 @@ impl Evaluator {
         }
     }
 
+    /// Zeroes the counters and the evaluation time (keeps the scaling).
+    pub fn reset_counts(&mut self) {
+        self.counts = Evaluations::default();
+        self.time = Duration::ZERO;
+    }
+
     pub fn reset(&mut self) {
         self.counts = Evaluations::default();
         self.time = Duration::ZERO;

@@ -73,6 +73,13 @@ pub struct Settings {
     /// the multipliers per solve; off by default, so re-solves that do not
     /// use it (receding horizon) do not pay for it.
     pub keep_central_point: bool,
+    /// With `keep_central_point`: return [`Status::Paused`](crate::Status::Paused)
+    /// right after the central point is saved, so the caller can inspect it
+    /// (the clearance refinement of horizon-ocp checks the trajectory there
+    /// and, when it needs more check points, moves on to the next round
+    /// without finishing this one); [`Solver::resume`](crate::Solver::resume)
+    /// continues. Off by default.
+    pub pause_at_central_point: bool,
     /// Relative push of a cold-start point into the interior (IPOPT `bound_push`).
     pub bound_push: f64,
     /// Absolute push of a cold-start point into the interior relative to the
@@ -138,6 +145,7 @@ impl Default for Settings {
             warm_start_bound_push: 1e-6,
             warm_start_mult_push: 1e-6,
             keep_central_point: false,
+            pause_at_central_point: false,
             bound_push: 1e-2,
             bound_frac: 1e-2,
             bound_relax_factor: 1e-8,

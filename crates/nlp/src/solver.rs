@@ -165,6 +165,17 @@ pub struct Solver {
     /// [`Solver::central_solution`]), problem units.
     pub(crate) central: Solution,
     pub(crate) central_valid: bool,
+    /// Set by `save_central` when `Settings::pause_at_central_point` asks the
+    /// loop to return [`Status::Paused`] after this iteration's barrier update.
+    pause_pending: bool,
+    /// Whether the last `solve`/`resume` paused (so `resume` may continue it),
+    /// and the iterations and time spent before the pause (the iteration
+    /// limit and the wall-clock budget cover the whole solve).
+    paused: bool,
+    paused_iters: usize,
+    paused_elapsed: Duration,
+    /// Consecutive acceptable iterations (see `Settings::acceptable_iter`).
+    acceptable_count: usize,
     pub(crate) info: Info,
 }
 
@@ -271,6 +282,11 @@ impl Solver {
             solution: Solution::zeros(n, m),
             central: Solution::zeros(n, m),
             central_valid: false,
+            pause_pending: false,
+            paused: false,
+            paused_iters: 0,
+            paused_elapsed: Duration::ZERO,
+            acceptable_count: 0,
             info: Info::default(),
             hess_struct,
             jac_struct,
@@ -302,7 +318,50 @@ impl Solver {
         self.time_solve = Duration::ZERO;
         self.resto_iters = 0;
         self.central_valid = false;
+        self.pause_pending = false;
+        self.paused_iters = 0;
+        self.paused_elapsed = Duration::ZERO;
         let (status, iters) = self.run(problem, start, cancel, t0);
+        self.end_call(problem, status, iters, t0, fact0, solves0)
+    }
+
+    /// Continues a solve that returned [`Status::Paused`] from the iterate
+    /// it paused at, with the same barrier parameter, filter and settings
+    /// (a pause does not change the iteration path: a paused and resumed
+    /// solve takes exactly the steps of one that did not pause). The
+    /// returned [`Info`] counts this call's iterations and time only.
+    /// Without a preceding pause it returns [`Status::Unsolved`] at once.
+    pub fn resume<P: NlpProblem + ?Sized>(&mut self, problem: &mut P, cancel: &AtomicBool) -> Info {
+        let t0 = Instant::now();
+        if !self.paused {
+            self.info.status = Status::Unsolved;
+            self.info.iterations = 0;
+            return self.info;
+        }
+        self.ev.reset_counts();
+        let fact0 = self.kkt.factorizations;
+        let solves0 = self.kkt.solves;
+        self.time_factor = Duration::ZERO;
+        self.time_solve = Duration::ZERO;
+        self.resto_iters = 0;
+        let (status, iters) = self.iterate(problem, cancel, t0);
+        self.end_call(problem, status, iters, t0, fact0, solves0)
+    }
+
+    fn end_call<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &mut P,
+        status: Status,
+        iters: usize,
+        t0: Instant,
+        fact0: usize,
+        solves0: usize,
+    ) -> Info {
+        self.paused = status == Status::Paused;
+        if self.paused {
+            self.paused_iters += iters;
+            self.paused_elapsed += t0.elapsed();
+        }
         self.finish(problem, status, iters);
         self.info.factorizations = self.kkt.factorizations - fact0;
         self.info.kkt_solves = self.kkt.solves - solves0;
@@ -417,8 +476,31 @@ impl Solver {
             // IPOPT's mu_max_fact (1000) × the starting complementarity, at most 1e5.
             self.mu_max = (1e3 * self.avg_complementarity(None)).max(self.mu).min(1e5);
         }
-        let mut iter = 0usize;
-        let mut acceptable_count = 0usize;
+        self.acceptable_count = 0;
+        self.iterate(prob, cancel, t0)
+    }
+
+    /// The iteration loop from the current iterate (after `initialize`, or
+    /// where a pause left it).
+    fn iterate<P: NlpProblem + ?Sized>(
+        &mut self,
+        prob: &mut P,
+        cancel: &AtomicBool,
+        t0: Instant,
+    ) -> (Status, usize) {
+        let iter0 = self.paused_iters;
+        let (status, iter) = self.iterate_from(prob, cancel, t0, iter0);
+        (status, iter - iter0)
+    }
+
+    fn iterate_from<P: NlpProblem + ?Sized>(
+        &mut self,
+        prob: &mut P,
+        cancel: &AtomicBool,
+        t0: Instant,
+        iter0: usize,
+    ) -> (Status, usize) {
+        let mut iter = iter0;
         loop {
             self.update_residuals();
             let err = self.errors(0.0);
@@ -434,14 +516,14 @@ impl Solver {
                     return (Status::Solved, iter);
                 }
                 if self.is_acceptable(&err) {
-                    acceptable_count += 1;
+                    self.acceptable_count += 1;
                     if self.settings.acceptable_iter > 0
-                        && acceptable_count >= self.settings.acceptable_iter
+                        && self.acceptable_count >= self.settings.acceptable_iter
                     {
                         return (Status::AlmostSolved, iter);
                     }
                 } else {
-                    acceptable_count = 0;
+                    self.acceptable_count = 0;
                 }
             } else if err.overall <= self.settings.tolerance.max(1e-2 * self.mu_min()) {
                 // The restoration problem converged: a stationary point of the
@@ -456,7 +538,7 @@ impl Solver {
                 return (Status::Cancelled, iter);
             }
             if let Some(budget) = self.settings.max_time {
-                if t0.elapsed() >= budget {
+                if t0.elapsed() + self.paused_elapsed >= budget {
                     return (Status::MaxTime, iter);
                 }
             }
@@ -467,6 +549,12 @@ impl Solver {
             let free = self.adaptive && !self.resto && self.adaptive_mode(err.overall);
             if !free {
                 self.update_barrier();
+                if self.pause_pending {
+                    // The central point was just saved (it is this iterate):
+                    // hand control back; `resume` goes on from here.
+                    self.pause_pending = false;
+                    return (Status::Paused, iter);
+                }
             }
 
             // Hessian of the Lagrangian of the current phase.
@@ -1220,6 +1308,7 @@ impl Solver {
             c.z_u[j] = if self.has_xu[j] { self.cur.zu[j] / a } else { 0.0 };
         }
         self.central_valid = true;
+        self.pause_pending = self.settings.pause_at_central_point;
     }
 
     /// Max violation of constraint and variable bounds (problem units).

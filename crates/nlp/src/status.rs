@@ -30,6 +30,11 @@ pub enum Status {
     MaxTime,
     /// The cancellation flag was raised; the current iterate is returned.
     Cancelled,
+    /// Stopped on request at the central point
+    /// ([`Settings::pause_at_central_point`](crate::Settings::pause_at_central_point));
+    /// [`Solver::resume`](crate::Solver::resume) continues the same solve.
+    /// The returned point is that iterate, not an optimum.
+    Paused,
     /// Non-finite function values at the starting point, a KKT system that
     /// could not be regularised, or a step that became too small far from a
     /// solution.

@@ -259,3 +259,37 @@ fn warm_start_with_unknown_multipliers_and_from_central_point() {
     assert!(close(info.objective), "{} vs {}", info.objective, cold.objective);
     assert!(info.iterations < cold.iterations, "{} vs cold {}", info.iterations, cold.iterations);
 }
+
+/// `pause_at_central_point` stops the solve at the central point with
+/// `Status::Paused`, and `resume` continues it along exactly the path of a
+/// solve that did not pause: same iterations in total, bitwise the same
+/// solution. A `resume` without a pause is refused (`Unsolved`).
+#[test]
+fn pause_at_central_point_and_resume_take_the_unpaused_path() {
+    let mut p = PointMass::rest_to_rest(16, 0.1, 20.0, 0.2, vec![([0.5, 0.05], 0.15)]);
+    let no = AtomicBool::new(false);
+    let x0 = p.straight_line();
+    let plain = Settings { keep_central_point: true, ..Default::default() };
+    let mut solver = Solver::new(&p, plain.clone()).unwrap();
+    let whole = solver.solve(&mut p, &Start::Cold(&x0), &no);
+    assert_eq!(whole.status, Status::Solved, "{whole:?}");
+    let whole_x = solver.solution().x.clone();
+    let central = solver.central_solution().expect("central point").clone();
+    assert_eq!(solver.resume(&mut p, &no).status, Status::Unsolved);
+
+    let paused = Settings { pause_at_central_point: true, ..plain };
+    let mut solver = Solver::new(&p, paused).unwrap();
+    let first = solver.solve(&mut p, &Start::Cold(&x0), &no);
+    assert_eq!(first.status, Status::Paused, "{first:?}");
+    assert!(first.iterations > 0 && first.iterations < whole.iterations, "{} of {}", first.iterations, whole.iterations);
+    // The paused iterate is the central point.
+    assert_eq!(solver.solution().x, central.x);
+    assert_eq!(solver.central_solution().unwrap().x, central.x);
+    let rest = solver.resume(&mut p, &no);
+    assert_eq!(rest.status, Status::Solved, "{rest:?}");
+    assert_eq!(first.iterations + rest.iterations, whole.iterations);
+    assert_eq!(solver.solution().x, whole_x);
+    assert_eq!(rest.objective, whole.objective);
+    // Nothing left to resume.
+    assert_eq!(solver.resume(&mut p, &no).status, Status::Unsolved);
+}

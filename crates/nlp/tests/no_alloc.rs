@@ -72,6 +72,17 @@ fn solve_does_not_allocate() {
     assert!(st.is_success(), "{st:?}");
     assert_eq!(a, 0, "warm solve from the central point allocated {a} times");
 
+    // Paused at the central point and resumed.
+    let settings = Settings { keep_central_point: true, pause_at_central_point: true, ..Default::default() };
+    let mut solver = Solver::new(&pm, settings).unwrap();
+    let (a, _, st) = count_solve(&mut solver, &mut pm, &Start::Cold(&x0));
+    assert_eq!(st, Status::Paused);
+    assert_eq!(a, 0, "solve up to the pause allocated {a} times");
+    let no = AtomicBool::new(false);
+    let (info, a) = horizon_alloc_count::count(|| solver.resume(&mut pm, &no));
+    assert_eq!(info.status, Status::Solved);
+    assert_eq!(a, 0, "resume ({} iterations) allocated {a} times", info.iterations);
+
     // Adaptive barrier rule (probing oracle, monotone fallback), cold and warm.
     let settings = Settings { barrier: Barrier::Adaptive, ..Default::default() };
     let mut solver = Solver::new(&pm, settings).unwrap();

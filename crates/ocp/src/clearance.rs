@@ -92,6 +92,11 @@ pub struct ClearanceOptions {
     /// symbolic analysis and warm solve) — see [`crate::solve`]. The
     /// objective moves by about Σλ·margin (S1–S6: below 1e-5).
     pub check_margin: f64,
+    /// Adaptive mode with `nodes_first`: the nodes-only stage stops at its
+    /// central point when the trajectory there already passes through an
+    /// obstacle, and the first refinement round starts from that point
+    /// (which is where it would start from anyway); see [`crate::solve`].
+    pub homotopy_pause: bool,
 }
 
 impl Default for ClearanceOptions {
@@ -106,6 +111,7 @@ impl Default for ClearanceOptions {
             tolerance: 1e-6,
             nodes_first: true,
             check_margin: 1e-5,
+            homotopy_pause: true,
         }
     }
 }

@@ -132,7 +132,7 @@ pub use horizon_scenario::Method;
 pub use layout::{Combo, Layout, PointVars};
 pub use problem::{GoalPenalty, Ocp};
 pub use report::{Replay, Report, Sample};
-pub use solve::{solve_ocp, solve_scenario, SolveOptions};
+pub use solve::{plan_ocp, plan_scenario, solve_ocp, solve_scenario, Plan, SolveOptions};
 pub use transcription::Transcription;
 
 /// Errors of this crate.

@@ -194,6 +194,43 @@ fn refine_around(plan: &mut CheckPlan, k: usize, s: f64, v: f64, tol: f64, max_p
     changed
 }
 
+/// One refinement step at the trajectory `x` of `tr`: recomputes the
+/// adaptive counts and adds points around dense-check minima below
+/// −tolerance. Returns whether the plan changed and the dense check's
+/// (samples per interval, minimum).
+fn refine_plan(
+    plan: &mut CheckPlan,
+    tr: &Transcription,
+    ocp: &Ocp,
+    x: &[f64],
+    copts: &ClearanceOptions,
+    first_of_homotopy: bool,
+    debug: bool,
+) -> (bool, usize, (usize, f64)) {
+    let mut changed = false;
+    if copts.mode == ClearanceMode::Adaptive {
+        for (k, m) in clearance::adaptive_counts(tr, ocp, x, copts).into_iter().enumerate() {
+            changed |= plan.ensure(k, m);
+        }
+    }
+    let (viol, overall) = clearance::dense_violations(tr, ocp, x, copts.dense_samples, copts.tolerance);
+    if debug {
+        eprintln!("  viol: {viol:?}");
+    }
+    let cap = refine_cap(copts.max_points);
+    let found = viol.len();
+    for (k, s, v) in viol {
+        changed |= if first_of_homotopy {
+            // The nodes-only trajectory is far from the final one:
+            // one point per minimum, the sweep counts do the rest.
+            plan.fractions[k].len() < cap && plan.add(k, s, 1e-4)
+        } else {
+            refine_around(plan, k, s, v, copts.tolerance, cap)
+        };
+    }
+    (changed, found, (copts.dense_samples, overall))
+}
+
 /// Solves one OCP (see [`crate::clearance`] for the refinement loop).
 ///
 /// Grids of more than 40 nodes are first solved on a coarse grid (N/4,
@@ -202,6 +239,53 @@ fn refine_around(plan: &mut CheckPlan, k: usize, s: f64, v: f64, tol: f64, max_p
 /// environment variable `HORIZON_DEBUG_ROUNDS` set, one line per round is
 /// printed to stderr.
 pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> {
+    let plan = plan_ocp(ocp, options)?;
+    Ok(report_of(ocp, options, plan))
+}
+
+/// Solves a scenario with its own `[solver]` section, without the report's
+/// analysis (see [`plan_ocp`]).
+pub fn plan_scenario(s: &Scenario, options: &SolveOptions) -> Result<Plan, OcpError> {
+    plan_ocp(&Ocp::from_scenario(s), options)
+}
+
+/// The outcome of [`plan_ocp`]: the solved trajectory and the solve's
+/// counters, before the report's analysis (dense trajectory, replay through
+/// the plant integrator, clearance summaries).
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// The transcription of the final round (its layout reads `x`).
+    pub transcription: Transcription,
+    /// The NLP solution (the optimum of the final round).
+    pub x: Vec<f64>,
+    pub status: Status,
+    pub objective: f64,
+    /// Iterations over every round (and the coarse stage).
+    pub iterations: usize,
+    pub rounds: usize,
+    pub check_points: usize,
+    pub evaluations: Evaluations,
+    /// Interior-point time over every round.
+    pub solve_time: Duration,
+    /// The whole call: transcriptions, symbolic analyses, solves, checks.
+    pub pipeline_time: Duration,
+    /// The last refinement check's (samples per interval, minimum clearance)
+    /// on this trajectory, if one ran.
+    dense_min: Option<(usize, f64)>,
+}
+
+impl Plan {
+    /// `Solved` or `AlmostSolved`.
+    pub fn is_success(&self) -> bool {
+        self.status.is_success()
+    }
+}
+
+/// The solve pipeline of [`solve_ocp`] without the report: what a caller
+/// that needs only the trajectory pays for (and what the one-shot
+/// benchmark's `plan` group times against IPOPT's `solver(...)` call,
+/// which has no analysis either).
+pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
     let started = std::time::Instant::now();
     ocp.validate()?;
     let method = options.method;
@@ -212,12 +296,12 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
     // Coarse-to-fine: on a fine grid the straight-line guess can lead to a
     // worse local optimum (S1 Hermite-Simpson at >= 80 nodes: J ≈ 1.7 instead
     // of 0.46); the solution on a coarse grid, interpolated, does not.
-    let mut coarse: Option<Report> = None;
+    let mut coarse: Option<Plan> = None;
     let x0 = match coarse_nodes(nodes) {
         Some(cn) if cn >= crate::min_nodes(method) => {
             let mut o = options.clone();
             o.nodes = cn;
-            let r = solve_ocp(ocp, &o)?;
+            let r = plan_ocp(ocp, &o)?;
             let x0 = if r.is_success() {
                 let ctr = transcribe(ocp, method, cn, &CheckPlan::nodes_only(cn - 1), true)?;
                 guess::from_trajectory(&base, ocp, &ctr, &r.x)
@@ -270,13 +354,26 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
             Some(t) => t,
             None => transcribe_plan(ocp, options, &plan)?,
         };
-        let mut solver = Solver::new(&tr, settings.clone()).map_err(|e| OcpError::Setup(e.to_string()))?;
+        let round = rounds - rounds_before + 1;
+        let first_of_homotopy = round == 1 && copts.mode == ClearanceMode::Adaptive && copts.nodes_first;
+        let may_refine = copts.mode != ClearanceMode::NodesOnly && (round <= copts.refine_rounds || first_of_homotopy);
+        let mut round_settings = settings.clone();
+        // The nodes-only homotopy stage pauses at its central point (μ below
+        // the warm-start μ, where the next round starts from anyway): if
+        // the trajectory there already passes through an obstacle, its
+        // remaining iterations (2–8 on S1–S5) would only polish a point
+        // that no later round uses. Later rounds run to the optimum: their
+        // central points miss shallow dips that appear only as the barrier
+        // relaxes (measured Dec 17: pausing every round 832 iterations over
+        // the 24 one-shots, the homotopy stage only 820, none 870).
+        round_settings.pause_at_central_point = first_of_homotopy && copts.homotopy_pause;
+        let mut solver = Solver::new(&tr, round_settings).map_err(|e| OcpError::Setup(e.to_string()))?;
         let mut info = match &prev {
             None => solver.solve(&mut tr, &Start::Cold(&x0), &cancel),
             Some((ptr, psol, pwarm)) => {
                 let warm = carry_over(ptr, &tr, pwarm);
                 let info = solver.solve(&mut tr, &Start::Warm(&warm), &cancel);
-                if info.status.is_success() {
+                if info.status.is_success() || info.status == Status::Paused {
                     info
                 } else {
                     accumulate(&mut total_time, &mut iterations, &mut evals, &info);
@@ -286,6 +383,30 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
         };
         accumulate(&mut total_time, &mut iterations, &mut evals, &info);
         rounds += 1;
+        if info.status == Status::Paused {
+            let central = solver.solution().clone();
+            let mut next_plan = plan.clone();
+            let (changed, found, _) = refine_plan(&mut next_plan, &tr, ocp, &central.x, &copts, first_of_homotopy, debug);
+            // Only a trajectory through an obstacle moves on: new sweep
+            // counts alone are left to the check at the optimum (S4
+            // trapezoidal's central point, at iteration 9 of 22, violates
+            // sweep rows that its optimum satisfies: 22 → 32 iterations).
+            if changed && found > 0 {
+                let mut next = transcribe_plan(ocp, options, &next_plan)?;
+                if next.max_violation(&central.x) > options.constraint_tolerance {
+                    if debug {
+                        eprintln!("round {rounds}: checks={} cons={} paused at the central point after {} iterations: more checks needed", plan.total(), tr.g_lo.len(), info.iterations);
+                    }
+                    plan = next_plan;
+                    pending = Some(next);
+                    prev = Some((tr, central.clone(), central));
+                    continue;
+                }
+            }
+            // The central point needs no new check points: finish the round.
+            info = solver.resume(&mut tr, &cancel);
+            accumulate(&mut total_time, &mut iterations, &mut evals, &info);
+        }
         if debug {
             eprintln!("round {rounds}: checks={} cons={} {:?} iters={} J={:.6} t={:?}", plan.total(), tr.g_lo.len(), info.status, info.iterations, info.objective, info.timings.total);
         }
@@ -304,32 +425,12 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
         // point alone: 322 and 1050 (S5 LGL 55 → 216).
         let warm_sol = solver.central_solution().unwrap_or(&sol).clone();
         let x = sol.x.clone();
-        // Refinement: recompute adaptive counts from the solution and add
-        // points around dense-check minima below −tolerance.
         let mut changed = false;
         let mut dense_min = None;
-        let first_of_homotopy = rounds == rounds_before + 1 && copts.mode == ClearanceMode::Adaptive && copts.nodes_first;
-        if copts.mode != ClearanceMode::NodesOnly && (rounds - rounds_before <= copts.refine_rounds || first_of_homotopy) && info.status.is_success() {
-            if copts.mode == ClearanceMode::Adaptive {
-                for (k, m) in clearance::adaptive_counts(&tr, ocp, &x, &copts).into_iter().enumerate() {
-                    changed |= plan.ensure(k, m);
-                }
-            }
-            let (viol, overall) = clearance::dense_violations(&tr, ocp, &x, copts.dense_samples, copts.tolerance);
-            dense_min = Some((copts.dense_samples, overall));
-            if debug {
-                eprintln!("  viol: {viol:?}");
-            }
-            let cap = refine_cap(copts.max_points);
-            for (k, s, v) in viol {
-                changed |= if first_of_homotopy {
-                    // The nodes-only trajectory is far from the final one:
-                    // one point per minimum, the sweep counts do the rest.
-                    plan.fractions[k].len() < cap && plan.add(k, s, 1e-4)
-                } else {
-                    refine_around(&mut plan, k, s, v, copts.tolerance, cap)
-                };
-            }
+        if may_refine && info.status.is_success() {
+            let (c, _, d) = refine_plan(&mut plan, &tr, ocp, &x, &copts, first_of_homotopy, debug);
+            changed = c;
+            dense_min = Some(d);
         }
         if !changed {
             info.iterations = iterations;
@@ -351,7 +452,26 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
         prev = Some((tr, sol, warm_sol));
     };
     let pipeline_time = started.elapsed();
-    let mut tr = tr;
+    Ok(Plan {
+        transcription: tr,
+        x,
+        status: info.status,
+        objective: info.objective,
+        iterations,
+        rounds,
+        check_points: plan.total(),
+        evaluations: evals,
+        solve_time: total_time,
+        pipeline_time,
+        dense_min,
+    })
+}
+
+/// The report of a [`Plan`]: defects, node and dense trajectories,
+/// clearance at the nodes and along the motion, replay.
+fn report_of(ocp: &Ocp, options: &SolveOptions, plan: Plan) -> Report {
+    let copts = options.clearance;
+    let Plan { transcription: mut tr, x, dense_min, .. } = plan;
     let max_defect = tr.max_defect(&x);
     let max_violation = tr.max_violation(&x);
     let trajectory = report::node_trajectory(&tr, &x);
@@ -365,31 +485,31 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
         _ => report::continuous_clearance(&tr, ocp, &x, samples),
     };
     let replay = report::replay(&tr, ocp, &x, options.dense_samples.max(1), options.replay_step);
-    Ok(Report {
-        method,
-        nodes,
-        status: info.status,
-        objective: info.objective,
-        iterations,
-        evaluations: evals,
+    Report {
+        method: options.method,
+        nodes: options.nodes,
+        status: plan.status,
+        objective: plan.objective,
+        iterations: plan.iterations,
+        evaluations: plan.evaluations,
         num_vars: tr.layout.num_vars,
         num_cons: tr.g_lo.len(),
         jacobian_nnz: tr.jacobian_nnz(),
         hessian_nnz: tr.hessian_nnz(),
         clearance_rows: tr.clearance_rows(),
-        check_points: plan.total(),
-        rounds,
+        check_points: plan.check_points,
+        rounds: plan.rounds,
         max_defect,
         max_violation,
         node_clearance,
         continuous_clearance,
         replay,
-        solve_time: total_time,
-        pipeline_time,
+        solve_time: plan.solve_time,
+        pipeline_time: plan.pipeline_time,
         trajectory,
         dense,
         x,
-    })
+    }
 }
 
 fn accumulate(time: &mut Duration, iters: &mut usize, evals: &mut Evaluations, info: &horizon_nlp::Info) {

@@ -69,6 +69,8 @@ fn status_code(s: Status) -> i32 {
         Status::MaxTime => status::MAX_TIME,
         Status::Cancelled => status::CANCELLED,
         Status::NumericalError => status::NUMERICAL_ERROR,
+        // The planner never sets `pause_at_central_point`.
+        Status::Paused => status::UNSOLVED,
     }
 }
 
