@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # One-shot S1–S6 against CasADi + IPOPT in one session, interleaved so that
 # both programs see the same host: horizon's criterion bench (solve_oneshot:
-# groups solve_scenario = the default adaptive clearance, nodes_only = the
-# thesis's nodes-only problem), then IPOPT with 3 check points per interval
+# groups solve_scenario = the default adaptive clearance, plan = the same
+# solves without the report's analysis (IPOPT's timing covers its solver
+# call only), nodes_only = the thesis's nodes-only problem), then IPOPT with 3 check points per interval
 # (its default) and at the nodes only (--checks 0: the same NLP as
 # nodes_only), then horizon's bench again. Prints the ratio table
 # (horizon criterion median, mean of the two horizon runs ÷ IPOPT median).
@@ -19,7 +20,7 @@ target=${CARGO_TARGET_DIR:-target}
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 scen=(data/scenarios/s{1,2,3,4,5,6}.toml)
-filter='(solve_scenario|nodes_only)/s[1-6]/(trapezoidal|hermite-simpson)$'
+filter='(solve_scenario|plan|nodes_only)/s[1-6]/(trapezoidal|hermite-simpson)$'
 
 horizon_bench() {
   nice cargo bench -q -p horizon-bench --bench solve_oneshot -- "$filter" > "$out/criterion.$1.txt" 2>&1
@@ -27,7 +28,7 @@ horizon_bench() {
 import json, os, sys
 root, dst = sys.argv[1], sys.argv[2]
 res = {}
-for group in ("solve_scenario", "nodes_only"):
+for group in ("solve_scenario", "plan", "nodes_only"):
     for s in range(1, 7):
         for m in ("trapezoidal", "hermite-simpson"):
             p = os.path.join(root, group, "s%d" % s, m, "new", "estimates.json")
@@ -68,12 +69,15 @@ print()
 print("Ratio = mean of horizon's two criterion medians / IPOPT's median solve time; J = objective (horizon / IPOPT):")
 print("a different J means a different local optimum, and the ratio is then not like for like.")
 print()
-print("| case | horizon default (ms, run 1 / 2) | IPOPT 3 checks (ms, iters, dense h) | J | ratio | horizon nodes-only (ms) | IPOPT nodes-only (ms, iters) | J | ratio |")
-print("|---|---|---|---|---|---|---|---|---|")
+print("plan = the same default solves without the report's analysis (like for like with IPOPT's solver-call timing).")
+print()
+print("| case | horizon default (ms, run 1 / 2) | IPOPT 3 checks (ms, iters, dense h) | J | ratio | horizon plan (ms) | ratio | horizon nodes-only (ms) | IPOPT nodes-only (ms, iters) | J | ratio |")
+print("|---|---|---|---|---|---|---|---|---|---|---|")
 for s in range(1, 7):
     for m in ("trapezoidal", "hermite-simpson"):
         k = "s%d" % s
         d1, d2 = h1.get("solve_scenario/%s/%s" % (k, m)), h2.get("solve_scenario/%s/%s" % (k, m))
+        p1, p2 = h1.get("plan/%s/%s" % (k, m)), h2.get("plan/%s/%s" % (k, m))
         n1, n2 = h1.get("nodes_only/%s/%s" % (k, m)), h2.get("nodes_only/%s/%s" % (k, m))
         a, b = i3.get((k, m)), i0.get((k, m))
         def cell(x1, x2, ip):
@@ -82,12 +86,13 @@ for s in range(1, 7):
             r = (x1 + x2) / 2 / ip["solve_ms"]["median"]
             return "%.2f / %.2f" % (x1, x2), "**%.3f**" % r
         dc, dr = cell(d1, d2, a)
+        pc, pr = cell(p1, p2, a)
         nc, nr = cell(n1, n2, b)
         ac = "%.1f, %d, %.3g" % (a["solve_ms"]["median"], a["iterations"], a["min_clearance_dense"]) if a else "-"
         bc = "%.1f, %d" % (b["solve_ms"]["median"], b["iterations"]) if b else "-"
         ja = "%s / %.5g" % (hj.get(("solve_scenario", k, m), "?"), a["objective"]) if a else "-"
         jb = "%s / %.5g" % (hj.get(("nodes_only", k, m), "?"), b["objective"]) if b else "-"
-        print("| %s %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (k.upper(), m, dc, ac, ja, dr, nc, bc, jb, nr))
+        print("| %s %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (k.upper(), m, dc, ac, ja, dr, pc, pr, nc, bc, jb, nr))
 PY
 echo
 echo "horizon's own table (rounds, iterations, J, pipeline time), run 2:"

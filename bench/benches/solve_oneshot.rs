@@ -4,6 +4,11 @@
 //! with its refinement rounds): the whole `solve_scenario` call, report
 //! included (group `solve_scenario`).
 //!
+//! Group `plan`: the same solves as `solve_scenario` through `plan_scenario`,
+//! the pipeline without the report's analysis (dense trajectory, replay,
+//! clearance summaries): like for like with the IPOPT baseline's timing,
+//! which covers its `solver(...)` call only.
+//!
 //! Group `baseline_set`: trapezoidal and Hermite-Simpson with exactly the
 //! CasADi + IPOPT baseline's constraint set (bench/baseline/casadi_ocp.py):
 //! 3 fixed check points per interval (s = ¼, ½, ¾), no refinement, one
@@ -20,7 +25,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use horizon_bench::scenario;
-use horizon_ocp::{solve_scenario, ClearanceMode, Method, SolveOptions};
+use horizon_ocp::{plan_scenario, solve_scenario, ClearanceMode, Method, SolveOptions};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -45,9 +50,17 @@ fn row(table: &mut Vec<String>, what: &str, name: &str, r: &horizon_ocp::Report)
     ));
 }
 
+/// What a group times: the whole `solve_scenario` call or `plan_scenario`
+/// (no report).
+#[derive(Clone, Copy, PartialEq)]
+enum Timed {
+    Report,
+    Plan,
+}
+
 /// One criterion group: every scenario × `methods`, with the scenario's own
 /// settings changed by `configure`; one untimed run per case goes into `table`.
-fn group(c: &mut Criterion, table: &mut Vec<String>, name: &str, methods: &[Method], configure: fn(&mut SolveOptions)) {
+fn group(c: &mut Criterion, table: &mut Vec<String>, name: &str, timed: Timed, methods: &[Method], configure: fn(&mut SolveOptions)) {
     let mut g = c.benchmark_group(name);
     for sc in SCENARIOS {
         let s = scenario(sc);
@@ -57,8 +70,9 @@ fn group(c: &mut Criterion, table: &mut Vec<String>, name: &str, methods: &[Meth
             configure(&mut opts);
             let r = solve_scenario(&s, &opts).expect("solve");
             row(table, name, sc, &r);
-            g.bench_with_input(BenchmarkId::new(sc, method.name()), &opts, |b, o| {
-                b.iter(|| solve_scenario(black_box(&s), o).expect("solve"))
+            g.bench_with_input(BenchmarkId::new(sc, method.name()), &opts, |b, o| match timed {
+                Timed::Report => b.iter(|| solve_scenario(black_box(&s), o).expect("solve")),
+                Timed::Plan => b.iter(|| plan_scenario(black_box(&s), o).expect("plan").objective),
             });
         }
     }
@@ -68,8 +82,9 @@ fn group(c: &mut Criterion, table: &mut Vec<String>, name: &str, methods: &[Meth
 fn oneshot(c: &mut Criterion) {
     let mut table = Vec::new();
     let collocation = [Method::Trapezoidal, Method::HermiteSimpson];
-    group(c, &mut table, "solve_scenario", &Method::ALL, |_| {});
-    group(c, &mut table, "baseline_set", &collocation, |o| {
+    group(c, &mut table, "solve_scenario", Timed::Report, &Method::ALL, |_| {});
+    group(c, &mut table, "plan", Timed::Plan, &collocation, |_| {});
+    group(c, &mut table, "baseline_set", Timed::Report, &collocation, |o| {
         o.clearance.mode = ClearanceMode::Fixed(3);
         o.clearance.refine_rounds = 0;
     });
@@ -77,7 +92,7 @@ fn oneshot(c: &mut Criterion) {
     // the same NLP as `casadi_ocp.py --checks 0`, for a like-for-like speed
     // comparison (the default mode above solves a harder problem than any
     // IPOPT run of the baseline: clearance along the whole trajectory).
-    group(c, &mut table, "nodes_only", &collocation, |o| o.clearance.mode = ClearanceMode::NodesOnly);
+    group(c, &mut table, "nodes_only", Timed::Report, &collocation, |o| o.clearance.mode = ClearanceMode::NodesOnly);
     println!("\nrounds, iterations and solver time per case (one run, Report::solve_time):");
     for l in table {
         println!("  {l}");
