@@ -88,3 +88,21 @@ fn s4_lgl() {
 fn s4_dmoc() {
     check(&solve(&s4(Method::Dmoc, 24)), 0.0198);
 }
+
+/// The nodes-only round's pause at its central point (on by default) moves
+/// on early when that trajectory already crosses the obstacle: the same
+/// problem solved, as good an optimum, fewer iterations (S1 trapezoidal:
+/// 58 without the pause, 53 with it; iteration counts are deterministic).
+#[test]
+fn homotopy_pause_saves_iterations_not_quality() {
+    let s = s1(Method::Trapezoidal, 12);
+    let on = SolveOptions::from_section(&s.solver);
+    assert!(on.clearance.homotopy_pause, "the pause is the default");
+    let mut off = on.clone();
+    off.clearance.homotopy_pause = false;
+    let (a, b) = (solve_scenario(&s, &on).unwrap(), solve_scenario(&s, &off).unwrap());
+    check(&a, 0.4866);
+    check(&b, 0.4866);
+    assert!(a.iterations < b.iterations, "iterations with the pause {} vs without {}", a.iterations, b.iterations);
+    assert!((a.objective - b.objective).abs() <= 1e-4 * b.objective, "J {} vs {}", a.objective, b.objective);
+}
