@@ -312,11 +312,7 @@ impl Solver {
     ) -> Info {
         let t0 = Instant::now();
         self.ev.reset();
-        let fact0 = self.kkt.factorizations;
-        let solves0 = self.kkt.solves;
-        self.time_factor = Duration::ZERO;
-        self.time_solve = Duration::ZERO;
-        self.resto_iters = 0;
+        let (fact0, solves0) = self.begin_call();
         self.central_valid = false;
         self.pause_pending = false;
         self.paused_iters = 0;
@@ -339,13 +335,18 @@ impl Solver {
             return self.info;
         }
         self.ev.reset_counts();
-        let fact0 = self.kkt.factorizations;
-        let solves0 = self.kkt.solves;
+        let (fact0, solves0) = self.begin_call();
+        let (status, iters) = self.iterate(problem, cancel, t0);
+        self.end_call(problem, status, iters, t0, fact0, solves0)
+    }
+
+    /// Per-call counters start at zero (`Info` reports one call); returns
+    /// the factorisation and solve counts to subtract at the end.
+    fn begin_call(&mut self) -> (usize, usize) {
         self.time_factor = Duration::ZERO;
         self.time_solve = Duration::ZERO;
         self.resto_iters = 0;
-        let (status, iters) = self.iterate(problem, cancel, t0);
-        self.end_call(problem, status, iters, t0, fact0, solves0)
+        (self.kkt.factorizations, self.kkt.solves)
     }
 
     fn end_call<P: NlpProblem + ?Sized>(
