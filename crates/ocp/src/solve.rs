@@ -33,7 +33,10 @@ pub struct SolveOptions {
     pub tolerance: f64,
     /// Absolute tolerance on constraint violation (and so on the defects).
     pub constraint_tolerance: f64,
+    /// Iteration limit of each interior-point solve (each refinement round).
     pub max_iterations: usize,
+    /// Wall-clock budget of each interior-point solve (each refinement
+    /// round; a round paused at its central point and resumed counts once).
     pub max_time: Option<Duration>,
     pub clearance: ClearanceOptions,
     /// Samples per interval of the dense trajectory in the report.
