@@ -52,7 +52,7 @@ fn row(table: &mut Vec<String>, what: &str, name: &str, r: &horizon_ocp::Report)
 
 /// What a group times: the whole `solve_scenario` call or `plan_scenario`
 /// (no report).
-#[derive(Clone, Copy, PartialEq)]
+#[derive(Clone, Copy)]
 enum Timed {
     Report,
     Plan,

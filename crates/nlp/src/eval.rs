@@ -36,9 +36,9 @@ impl Evaluator {
         self.time = Duration::ZERO;
     }
 
+    /// Zeroes the counters and the time, and the scaling.
     pub fn reset(&mut self) {
-        self.counts = Evaluations::default();
-        self.time = Duration::ZERO;
+        self.reset_counts();
         self.obj_scale = 1.0;
         self.con_scale.iter_mut().for_each(|d| *d = 1.0);
     }

@@ -494,6 +494,9 @@ impl Solver {
         (status, iter - iter0)
     }
 
+    /// The loop itself. It counts from `iter0` (the iterations before a
+    /// pause) so that `max_iter` covers the whole solve and every return
+    /// stays a plain `(status, iter)`; `iterate` subtracts `iter0`.
     fn iterate_from<P: NlpProblem + ?Sized>(
         &mut self,
         prob: &mut P,
