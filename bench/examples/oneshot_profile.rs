@@ -14,7 +14,9 @@
 //! NODES_ONLY=1 (clearance at the nodes only, one solve: the bench group
 //! `nodes_only`, the same NLP as `casadi_ocp.py --checks 0`);
 //! NODES_FIRST=0 (adaptive mode without the nodes-only first stage:
-//! `ClearanceOptions::nodes_first = false`).
+//! `ClearanceOptions::nodes_first = false`); HOMOTOPY_PAUSE=0 (the
+//! nodes-only stage runs to its optimum); CARRY_ORDERING=0 (AMD orders every
+//! round's KKT matrix: `SolveOptions::carry_ordering = false`).
 use horizon_bench::scenario;
 use horizon_ocp::{solve_scenario, ClearanceMode, Method, SolveOptions};
 use std::time::{Duration, Instant};
@@ -71,6 +73,9 @@ fn main() {
             // HOMOTOPY_PAUSE=0: the nodes-only stage runs to its optimum.
             if std::env::var("HOMOTOPY_PAUSE").is_ok_and(|v| v == "0") {
                 opts.clearance.homotopy_pause = false;
+            }
+            if std::env::var("CARRY_ORDERING").is_ok_and(|v| v == "0") {
+                opts.carry_ordering = false;
             }
             if std::env::var_os("NODES_ONLY").is_some() {
                 opts.clearance.mode = ClearanceMode::NodesOnly;

@@ -24,6 +24,7 @@ use faer::sparse::linalg::cholesky::{
     SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::perm::PermRef;
 use faer::{Conj, MatMut, Par, Side};
 
 use crate::SetupError;
@@ -345,15 +346,42 @@ impl FastLdl {
     }
 }
 
+/// The inverse of `fwd` if it is a permutation of `0..dim`.
+fn inverse_permutation(fwd: &[usize], dim: usize) -> Option<Vec<usize>> {
+    if fwd.len() != dim {
+        return None;
+    }
+    let mut inv = vec![usize::MAX; dim];
+    for (i, &o) in fwd.iter().enumerate() {
+        if o >= dim || inv[o] != usize::MAX {
+            return None;
+        }
+        inv[o] = i;
+    }
+    Some(inv)
+}
+
 impl Kkt {
     /// Builds pattern, scatter maps, ordering and symbolic factorisation.
+    /// `ordering` (KKT indices: variables `0..n`, then rows `n..n + m`; new
+    /// index i is old `ordering[i]`) replaces the AMD ordering.
     pub fn new(
         n: usize,
         m: usize,
         hess: &[(usize, usize)],
         jac: &[(usize, usize)],
+        ordering: Option<&[usize]>,
     ) -> Result<Self, SetupError> {
         let dim = n + m;
+        let inverse = match ordering {
+            None => None,
+            Some(fwd) => Some(inverse_permutation(fwd, dim).ok_or_else(|| {
+                SetupError::Structure(format!(
+                    "the KKT ordering is not a permutation of 0..{dim} (length {})",
+                    fwd.len()
+                ))
+            })?),
+        };
         // Upper-triangle entries (row, col) with row <= col, bucketed by
         // column (counting sort: a comparison sort of all entries was a
         // visible part of every refinement round's setup), then sorted and
@@ -428,10 +456,14 @@ impl Kkt {
         let diag: Vec<usize> = (0..dim).map(|k| find(k, k)).collect();
 
         let sym = SymbolicSparseColMatRef::new_checked(dim, dim, &col_ptr, None, &row_idx);
+        let order = match (ordering, &inverse) {
+            (Some(fwd), Some(inv)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, dim)),
+            _ => SymmetricOrdering::Amd,
+        };
         let symbolic = factorize_symbolic_cholesky(
             sym,
             Side::Upper,
-            SymmetricOrdering::Amd,
+            order,
             CholeskySymbolicParams::default(),
         )
         .map_err(|e| SetupError::Factorization(format!("{e:?}")))?;
@@ -490,6 +522,12 @@ impl Kkt {
     /// Number of entries in the L factor.
     pub fn factor_nnz(&self) -> usize {
         self.l_values.len()
+    }
+
+    /// The fill-reducing permutation in use (new index i is old `[i]`), or
+    /// `None` for the identity.
+    pub fn ordering(&self) -> Option<&[usize]> {
+        self.symbolic.perm().map(|p| p.arrays().0)
     }
 
     /// Sets which Hessian/Jacobian triplets enter the matrix: triplets touching
@@ -832,7 +870,7 @@ mod tests {
     fn small(h: f64) -> Kkt {
         let hess = [(0, 0), (1, 1)];
         let jac = [(0, 0), (0, 1)];
-        let mut k = Kkt::new(2, 1, &hess, &jac).unwrap();
+        let mut k = Kkt::new(2, 1, &hess, &jac, None).unwrap();
         k.assemble(Some(&[h, h]), &[1.0, 1.0], &[0.0, 0.0], &[0.0]);
         k
     }
@@ -863,7 +901,7 @@ mod tests {
         jac.sort_unstable();
         jac.dedup();
         jv.truncate(jac.len());
-        let mut k = Kkt::new(n, m, &hess, &jac).unwrap();
+        let mut k = Kkt::new(n, m, &hess, &jac, None).unwrap();
         assert!(k.fast.is_some());
         k.assemble(Some(&hv), &jv, &vec![0.1; n], &vec![-1e-3; m]);
         assert_eq!(k.factorize(0.0, 1e-8, 1e-8), Inertia::Correct);

@@ -185,6 +185,31 @@ impl Solver {
     /// the AMD ordering and the symbolic factorisation, and allocates all
     /// work memory. Bounds and values are read in every `solve`.
     pub fn new<P: NlpProblem + ?Sized>(problem: &P, settings: Settings) -> Result<Self, SetupError> {
+        Self::build(problem, settings, None)
+    }
+
+    /// As [`Solver::new`], but with a given fill-reducing ordering of the KKT
+    /// matrix instead of AMD (the ordering step is most of the setup). The
+    /// indices are the KKT's: variables `0..n`, then constraint rows
+    /// `n..n + m`; position i is eliminated i-th. A caller that solves a
+    /// sequence of related problems (the same variables, more rows) can
+    /// extend a previous [`Solver::kkt_ordering`] instead of ordering each
+    /// anew. The ordering changes only the factor's fill and rounding, never
+    /// the problem; an ordering that is not a permutation is a
+    /// `SetupError::Structure`.
+    pub fn with_ordering<P: NlpProblem + ?Sized>(
+        problem: &P,
+        settings: Settings,
+        ordering: &[usize],
+    ) -> Result<Self, SetupError> {
+        Self::build(problem, settings, Some(ordering))
+    }
+
+    fn build<P: NlpProblem + ?Sized>(
+        problem: &P,
+        settings: Settings,
+        ordering: Option<&[usize]>,
+    ) -> Result<Self, SetupError> {
         let n = problem.num_vars();
         let m = problem.num_cons();
         if n == 0 {
@@ -199,7 +224,7 @@ impl Solver {
                 )));
             }
         }
-        let kkt = Kkt::new(n, m, &hess_struct, &jac_struct)?;
+        let kkt = Kkt::new(n, m, &hess_struct, &jac_struct, ordering)?;
         let ev = Evaluator::new(m, &jac_struct);
         let cap = settings.filter_capacity;
         let vn = || vec![0.0; n];
@@ -420,6 +445,12 @@ impl Solver {
     /// Nonzeros of the (upper triangle of the) KKT matrix and of its factor.
     pub fn kkt_nonzeros(&self) -> (usize, usize) {
         (self.kkt.nnz(), self.kkt.factor_nnz())
+    }
+
+    /// The KKT ordering in use (see [`Solver::with_ordering`]); `None` when
+    /// the factorisation uses no permutation.
+    pub fn kkt_ordering(&self) -> Option<&[usize]> {
+        self.kkt.ordering()
     }
 
     // ------------------------------------------------------------------

@@ -293,3 +293,50 @@ fn pause_at_central_point_and_resume_take_the_unpaused_path() {
     // Nothing left to resume.
     assert_eq!(solver.resume(&mut p, &no).status, Status::Unsolved);
 }
+
+/// `Solver::with_ordering` given the ordering AMD chose is the same solver:
+/// the same factor size and bitwise the same path. A reversed ordering is a
+/// different factorisation of the same problem: the same optimum.
+#[test]
+fn given_ordering_is_used_and_changes_only_the_factor() {
+    let mut p = PointMass::rest_to_rest(16, 0.1, 20.0, 0.2, vec![([0.5, 0.05], 0.15)]);
+    let no = AtomicBool::new(false);
+    let x0 = p.straight_line();
+    let mut amd = Solver::new(&p, Settings::default()).unwrap();
+    let a = amd.solve(&mut p, &Start::Cold(&x0), &no);
+    assert_eq!(a.status, Status::Solved, "{a:?}");
+    let order = amd.kkt_ordering().expect("AMD permutes").to_vec();
+    assert_eq!(order.len(), p.num_vars() + p.num_cons());
+
+    let mut same = Solver::with_ordering(&p, Settings::default(), &order).unwrap();
+    assert_eq!(same.kkt_ordering(), Some(&order[..]));
+    assert_eq!(same.kkt_nonzeros(), amd.kkt_nonzeros());
+    let b = same.solve(&mut p, &Start::Cold(&x0), &no);
+    assert_eq!(b.iterations, a.iterations);
+    assert_eq!(same.solution().x, amd.solution().x, "same ordering, same bits");
+
+    let reversed: Vec<usize> = order.iter().rev().copied().collect();
+    let mut other = Solver::with_ordering(&p, Settings::default(), &reversed).unwrap();
+    assert_eq!(other.kkt_ordering(), Some(&reversed[..]));
+    assert_ne!(other.kkt_nonzeros().1, amd.kkt_nonzeros().1, "a different factor");
+    let c = other.solve(&mut p, &Start::Cold(&x0), &no);
+    assert_eq!(c.status, Status::Solved, "{c:?}");
+    assert!((c.objective - a.objective).abs() <= 1e-6 * a.objective.abs().max(1.0), "{} vs {}", c.objective, a.objective);
+}
+
+#[test]
+fn an_ordering_that_is_not_a_permutation_is_refused() {
+    let p = Hs071;
+    let dim = p.num_vars() + p.num_cons();
+    let short: Vec<usize> = (0..dim - 1).collect();
+    let mut repeated: Vec<usize> = (0..dim).collect();
+    repeated[1] = 0;
+    let mut out_of_range: Vec<usize> = (0..dim).collect();
+    out_of_range[0] = dim;
+    for bad in [short, repeated, out_of_range] {
+        match Solver::with_ordering(&p, Settings::default(), &bad) {
+            Err(e) => assert!(e.to_string().contains("not a permutation"), "{e}"),
+            Ok(_) => panic!("{bad:?} accepted"),
+        }
+    }
+}

@@ -48,6 +48,13 @@ pub struct SolveOptions {
     pub replay_step: f64,
     /// Print solver iterations to stderr.
     pub verbose: bool,
+    /// Order a refinement round's KKT matrix by extending the previous
+    /// round's ordering when that fills no more (see `carry_ordering`)
+    /// instead of running AMD again. It changes only the factor's rounding:
+    /// over the 24 one-shots the iterations and every J to 6 digits are the
+    /// same as with AMD every round, for 2.6 % fewer instructions on
+    /// S1/S2/S5 × trapezoidal/Hermite-Simpson (Dec 17). Off: AMD every round.
+    pub carry_ordering: bool,
 }
 
 impl Default for SolveOptions {
@@ -63,6 +70,7 @@ impl Default for SolveOptions {
             dense_samples: 20,
             replay_step: 1e-2,
             verbose: false,
+            carry_ordering: true,
         }
     }
 }
@@ -134,6 +142,61 @@ fn carry_over(prev: &Transcription, next: &Transcription, sol: &Solution) -> Sol
         }
     }
     Solution { x: sol.x.clone(), lambda, z_l: sol.z_l.clone(), z_u: sol.z_u.clone() }
+}
+
+/// Extends the KKT ordering of the previous round (`ordering`, over `prev`'s
+/// variables and rows) to `next`, or `None` when AMD should order `next`
+/// afresh.
+///
+/// The variables and the rows both rounds share keep their order, and the
+/// rows only `next` has are eliminated first. A new row is a clearance check
+/// whose Hessian term couples the blocks its point interpolates; eliminating
+/// it first fills nothing outside that block, so when `prev` already had a
+/// check between the same nodes for the same link (the block is already in
+/// the pattern) the factor's fill equals AMD's on the new matrix (measured
+/// on S1/S2/S5 × trapezoidal/Hermite-Simpson, Dec 17). From a nodes-only
+/// round it does not: the blocks are new, and the fill was 10 % above AMD's
+/// (S5 Hermite-Simpson), so that case keeps AMD.
+fn carry_ordering(prev: &Transcription, next: &Transcription, ordering: &[usize]) -> Option<Vec<usize>> {
+    let covered: std::collections::HashSet<(usize, usize)> =
+        prev.clearance.iter().filter(|c| !c.at_node).map(|c| (c.interval, c.link)).collect();
+    if !next.clearance.iter().filter(|c| !c.at_node).all(|c| covered.contains(&(c.interval, c.link))) {
+        return None;
+    }
+    let n = next.x_lo.len();
+    let first_prev = prev.clearance.first().map_or(prev.g_lo.len(), |c| c.row);
+    let first_next = next.clearance.first().map_or(next.g_lo.len(), |c| c.row);
+    if first_prev != first_next || ordering.len() != n + prev.g_lo.len() {
+        return None;
+    }
+    let mut map = vec![usize::MAX; prev.g_lo.len()];
+    let mut kept = vec![false; next.g_lo.len()];
+    for (r, m) in map.iter_mut().enumerate().take(first_prev) {
+        *m = r;
+        kept[r] = true;
+    }
+    for c in &next.clearance {
+        if let Some(p) = prev
+            .clearance
+            .iter()
+            .find(|p| p.link == c.link && p.obstacle_index == c.obstacle_index && (p.t - c.t).abs() < 1e-12)
+        {
+            map[p.row] = c.row;
+            kept[c.row] = true;
+        }
+    }
+    let mut out = Vec::with_capacity(n + next.g_lo.len());
+    out.extend(kept.iter().enumerate().filter(|(_, &k)| !k).map(|(r, _)| n + r));
+    for &o in ordering {
+        if o < n {
+            out.push(o);
+        } else if map[o - n] != usize::MAX {
+            out.push(n + map[o - n]);
+        }
+    }
+    // A row of `prev` that two rows of `next` matched (or none) would leave
+    // `out` short or long; AMD is the safe answer.
+    (out.len() == n + next.g_lo.len()).then_some(out)
 }
 
 /// Transcribes `plan`; in adaptive mode the rows at check points between
@@ -272,6 +335,9 @@ pub struct Plan {
     pub solve_time: Duration,
     /// The whole call: transcriptions, symbolic analyses, solves, checks.
     pub pipeline_time: Duration,
+    /// Rounds whose KKT ordering was carried over from the previous round
+    /// instead of computed by AMD (see [`SolveOptions::carry_ordering`]).
+    pub carried_orderings: usize,
     /// The last refinement check's (samples per interval, minimum clearance)
     /// on this trajectory, if one ran.
     dense_min: Option<(usize, f64)>,
@@ -349,6 +415,9 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
     // The previous round: its transcription, its solution and the point the
     // next round is warm-started from (see below).
     let mut prev: Option<(Transcription, Solution, Solution)> = None;
+    // The previous round's KKT ordering (see `carry_ordering`).
+    let mut prev_ordering: Option<Vec<usize>> = None;
+    let mut carried = 0;
     // The transcription of the current plan, when it is already built.
     let mut pending: Option<Transcription> = (plan.total() == 0).then_some(base);
     let debug = std::env::var_os("HORIZON_DEBUG_ROUNDS").is_some();
@@ -370,7 +439,19 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
         // relaxes (measured Dec 17: pausing every round 832 iterations over
         // the 24 one-shots, the homotopy stage only 820, none 870).
         round_settings.pause_at_central_point = first_of_homotopy && copts.homotopy_pause;
-        let mut solver = Solver::new(&tr, round_settings).map_err(|e| OcpError::Setup(e.to_string()))?;
+        let ordering = match (&prev, &prev_ordering) {
+            (Some((ptr, _, _)), Some(o)) if options.carry_ordering => carry_ordering(ptr, &tr, o),
+            _ => None,
+        };
+        carried += usize::from(ordering.is_some());
+        let mut solver = match &ordering {
+            Some(o) => Solver::with_ordering(&tr, round_settings, o),
+            None => Solver::new(&tr, round_settings),
+        }
+        .map_err(|e| OcpError::Setup(e.to_string()))?;
+        if debug {
+            eprintln!("  kkt nnz={:?} ordering={}", solver.kkt_nonzeros(), if ordering.is_some() { "carried" } else { "amd" });
+        }
         let mut info = match &prev {
             None => solver.solve(&mut tr, &Start::Cold(&x0), &cancel),
             Some((ptr, psol, pwarm)) => {
@@ -402,6 +483,7 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
                     }
                     plan = next_plan;
                     pending = Some(next);
+                    prev_ordering = solver.kkt_ordering().map(<[usize]>::to_vec);
                     prev = Some((tr, central.clone(), central));
                     continue;
                 }
@@ -452,6 +534,7 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
             break (next, info, x, dense_min);
         }
         pending = Some(next);
+        prev_ordering = solver.kkt_ordering().map(<[usize]>::to_vec);
         prev = Some((tr, sol, warm_sol));
     };
     let pipeline_time = started.elapsed();
@@ -466,6 +549,7 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
         evaluations: evals,
         solve_time: total_time,
         pipeline_time,
+        carried_orderings: carried + coarse.as_ref().map_or(0, |c| c.carried_orderings),
         dense_min,
     })
 }

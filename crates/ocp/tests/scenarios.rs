@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use horizon_ocp::{solve_scenario, Method, Report, SolveOptions};
+use horizon_ocp::{plan_scenario, solve_scenario, Method, Report, SolveOptions};
 
 fn solve(s: &horizon_scenario::Scenario) -> Report {
     let opts = SolveOptions::from_section(&s.solver);
@@ -105,4 +105,24 @@ fn homotopy_pause_saves_iterations_not_quality() {
     check(&b, 0.4866);
     assert!(a.iterations < b.iterations, "iterations with the pause {} vs without {}", a.iterations, b.iterations);
     assert!((a.objective - b.objective).abs() <= 1e-4 * b.objective, "J {} vs {}", a.objective, b.objective);
+}
+
+/// A refinement round whose new rows lie between nodes that already had
+/// checks reuses the previous round's KKT ordering (S1 Hermite-Simpson: the
+/// third round). It changes only the factor's rounding: the same optimum in
+/// about the same iterations as with AMD every round.
+#[test]
+fn carried_ordering_changes_only_rounding() {
+    let s = s1(Method::HermiteSimpson, 12);
+    let on = SolveOptions::from_section(&s.solver);
+    assert!(on.carry_ordering, "carrying is the default");
+    let mut off = on.clone();
+    off.carry_ordering = false;
+    let (a, b) = (plan_scenario(&s, &on).unwrap(), plan_scenario(&s, &off).unwrap());
+    assert!(a.is_success() && b.is_success(), "{:?} {:?}", a.status, b.status);
+    assert!(a.carried_orderings >= 1, "no round carried its ordering ({} rounds)", a.rounds);
+    assert_eq!(b.carried_orderings, 0);
+    assert_eq!(a.rounds, b.rounds);
+    assert!(a.iterations.abs_diff(b.iterations) <= 2, "iterations {} vs {}", a.iterations, b.iterations);
+    assert!((a.objective - b.objective).abs() <= 1e-6 * b.objective, "J {} vs {}", a.objective, b.objective);
 }
