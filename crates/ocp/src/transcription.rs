@@ -619,17 +619,62 @@ pub(crate) type FxMap<K, V> = rustc_hash::FxHashMap<K, V>;
 
 /// Unique entries of `raw` (in first-seen order) and, per raw entry, its
 /// slot << 1 | (whether it is that slot's first occurrence), see [`StoreSink`].
+///
+/// Entries are bucketed by row (a stable counting sort) and deduplicated per
+/// row with a column marker, then numbered in first-seen order: the same
+/// result as a hash map from entry to slot, but in two `u32` arrays of
+/// `raw.len()` instead of a table of 24-byte buckets. That table (over
+/// 128 KiB on S5 Hermite-Simpson) came from a fresh `mmap` in every
+/// round's transcription, and its first touch was 60 % of the one-shot's
+/// page faults (S5 Hermite-Simpson: 80 → 56 per one-shot, kernel time
+/// 72 → 36 ms over 300 runs; instructions +0.2 %).
 fn merge(raw: &[(usize, usize)]) -> (Vec<(usize, usize)>, Vec<usize>) {
-    let mut index: FxMap<(usize, usize), usize> = FxMap::with_capacity_and_hasher(raw.len(), Default::default());
+    let rows = raw.iter().map(|e| e.0 + 1).max().unwrap_or(0);
+    let cols = raw.iter().map(|e| e.1 + 1).max().unwrap_or(0);
+    assert!(raw.len() < u32::MAX as usize, "structure too large");
+    // Raw indices bucketed by row, in raw order within a row.
+    let mut start = vec![0u32; rows + 1];
+    for e in raw {
+        start[e.0 + 1] += 1;
+    }
+    for r in 0..rows {
+        start[r + 1] += start[r];
+    }
+    let mut order = vec![0u32; raw.len()];
+    {
+        let mut next = start.clone();
+        for (i, e) in raw.iter().enumerate() {
+            order[next[e.0] as usize] = i as u32;
+            next[e.0] += 1;
+        }
+    }
+    // first[i]: raw index of the first occurrence of raw[i].
+    let mut first = vec![0u32; raw.len()];
+    let mut seen_in = vec![u32::MAX; cols];
+    let mut seen_at = vec![0u32; cols];
+    for r in 0..rows {
+        for &i in &order[start[r] as usize..start[r + 1] as usize] {
+            let c = raw[i as usize].1;
+            if seen_in[c] != r as u32 {
+                seen_in[c] = r as u32;
+                seen_at[c] = i;
+            }
+            first[i as usize] = seen_at[c];
+        }
+    }
+    // Slots in first-seen order; `first` of a first occurrence becomes its
+    // slot (a later entry's first occurrence comes before it in raw order).
     let mut unique = Vec::new();
     let mut map = Vec::with_capacity(raw.len());
-    for &e in raw {
-        let seen = unique.len();
-        let k = *index.entry(e).or_insert_with(|| {
+    for (i, &e) in raw.iter().enumerate() {
+        let f = first[i] as usize;
+        if f == i {
+            first[i] = unique.len() as u32;
+            map.push(unique.len() << 1 | 1);
             unique.push(e);
-            unique.len() - 1
-        });
-        map.push(k << 1 | usize::from(k == seen));
+        } else {
+            map.push((first[f] as usize) << 1);
+        }
     }
     (unique, map)
 }
@@ -951,5 +996,24 @@ impl Transcription {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::merge;
+
+    /// Slots are numbered in first-seen order, every raw entry points at its
+    /// slot, and only an entry's first occurrence carries the flag.
+    #[test]
+    fn merge_numbers_unique_entries_in_first_seen_order() {
+        let raw = [(3, 1), (0, 2), (3, 1), (0, 0), (0, 2), (5, 4), (3, 1), (0, 0)];
+        let (unique, map) = merge(&raw);
+        assert_eq!(unique, vec![(3, 1), (0, 2), (0, 0), (5, 4)]);
+        assert_eq!(map, vec![0 << 1 | 1, 1 << 1 | 1, 0 << 1, 2 << 1 | 1, 1 << 1, 3 << 1 | 1, 0 << 1, 2 << 1]);
+        for (e, &m) in raw.iter().zip(&map) {
+            assert_eq!(unique[m >> 1], *e);
+        }
+        assert_eq!(merge(&[]), (vec![], vec![]));
     }
 }
