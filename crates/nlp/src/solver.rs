@@ -1021,7 +1021,9 @@ impl Solver {
         const KW_PLUS_BAR: f64 = 100.0;
         let st = self.settings.static_regularization;
         let mut dc = st;
-        let first = self.kkt.factorize(0.0, dc, st);
+        // An attempt that must stop at a zero pivot is not made: the outcome
+        // (`Singular`) and everything after it are the same without it.
+        let first = if self.kkt.zero_shift_fails() { Inertia::Singular } else { self.kkt.factorize(0.0, dc, st) };
         if first == Inertia::Correct {
             self.last_delta_w = 0.0;
             return true;
