@@ -134,6 +134,18 @@ pub(crate) struct ClearanceRow {
     pub at_node: bool,
 }
 
+/// Clearance rows whose points combine the same blocks (the same offsets in
+/// the same order): their Hessian terms add into one dense block, pushed
+/// once (see `visit_hessian`).
+#[derive(Clone, Debug)]
+pub(crate) struct ClearGroup {
+    pub offsets: Vec<usize>,
+    /// Joints per block: the largest link + 1 of the rows.
+    pub m: usize,
+    /// Indices into [`Transcription::clearance`].
+    pub rows: Vec<usize>,
+}
+
 /// One sparse NLP, ready for `horizon_nlp`.
 #[derive(Clone, Debug)]
 pub struct Transcription {
@@ -160,6 +172,11 @@ pub struct Transcription {
     /// rows, and their frames at the last evaluated x (refreshed on entry to
     /// every evaluation that reads them; allocated at build time).
     pub(crate) clear_points: Vec<Combo>,
+    /// The clearance rows grouped for the Hessian, and the dense block the
+    /// largest group needs (scratch of `visit_hessian`). Built in
+    /// `finalize`.
+    clear_groups: Vec<ClearGroup>,
+    clear_block: Vec<f64>,
     clear_point_index: FxMap<Vec<(usize, u64)>, usize>,
     clear_frames: Vec<Frames<f64>>,
     /// The x of `clear_frames` and `id_trig` (bitwise; empty: none yet). The
@@ -224,6 +241,8 @@ impl Transcription {
             clearance: Vec::new(),
             clear_points: Vec::new(),
             clear_point_index: FxMap::default(),
+            clear_groups: Vec::new(),
+            clear_block: Vec::new(),
             clear_frames: Vec::new(),
             clear_frames_x: Vec::new(),
             id_trig: Vec::new(),
@@ -393,6 +412,20 @@ impl Transcription {
         // Reserve the key's room even without tracking (`update` may add it).
         self.cost_frames_x.reserve(x.len());
         self.refresh_cost_frames(&x);
+        let mut index: FxMap<Vec<usize>, usize> = FxMap::default();
+        self.clear_groups.clear();
+        for (i, c) in self.clearance.iter().enumerate() {
+            let offsets: Vec<usize> = c.q.terms.iter().map(|t| t.0).collect();
+            let g = *index.entry(offsets.clone()).or_insert_with(|| {
+                self.clear_groups.push(ClearGroup { offsets, m: 0, rows: Vec::new() });
+                self.clear_groups.len() - 1
+            });
+            let group = &mut self.clear_groups[g];
+            group.m = group.m.max(c.link + 1);
+            group.rows.push(i);
+        }
+        let block = self.clear_groups.iter().map(|g| (g.offsets.len() * g.m).pow(2)).max().unwrap_or(0);
+        self.clear_block = vec![0.0; block];
         let lambda = vec![1.0; self.g_lo.len()];
         let mut raw = Vec::new();
         self.visit_jacobian(&x, &mut StructureSink { entries: &mut raw, lower: false });
@@ -400,7 +433,9 @@ impl Transcription {
         self.jac_struct = s;
         self.jac_map = m;
         let mut raw = Vec::new();
-        self.visit_hessian(&x, 1.0, &lambda, &mut StructureSink { entries: &mut raw, lower: true });
+        let mut block = std::mem::take(&mut self.clear_block);
+        self.visit_hessian(&x, 1.0, &lambda, &mut block, &mut StructureSink { entries: &mut raw, lower: true });
+        self.clear_block = block;
         let (s, m) = merge(&raw);
         self.hess_struct = s;
         self.hess_map = m;
@@ -548,7 +583,9 @@ impl Transcription {
         }
     }
 
-    fn visit_hessian<S: Sink>(&self, x: &[f64], sigma: f64, lambda: &[f64], sink: &mut S) {
+    /// `block`: scratch of at least the largest clearance group's dense block
+    /// (`clear_block`, taken out by the caller).
+    fn visit_hessian<S: Sink>(&self, x: &[f64], sigma: f64, lambda: &[f64], block: &mut [f64], sink: &mut S) {
         let n = self.n();
         let mut y = [0.0; MAX_LINKS];
         let mut g = [0.0; MAX_LINKS];
@@ -581,12 +618,45 @@ impl Transcription {
                 sink.push(self.id_var(r, a), self.id_var(r, b), out[p]);
             }
         }
-        // Clearance.
-        for c in &self.clearance {
-            let m = c.link + 1;
-            let l = lambda[c.row];
-            link_clearance_derivatives(&self.arm, &self.clear_frames[c.point], c.link, &c.obstacle, &mut g, Some(&mut h));
-            push_combo_hessian(sink, &c.q, &c.q, m, m, |j, k| l * h[j][k]);
+        // Clearance, one dense block per group of rows on the same blocks:
+        // Σ_rows λ_r Σ_{a,b} c_a c_b H_r at blocks (o_a, o_b). Pushing every
+        // row's terms instead made the clearance most of the Hessian's
+        // entries (S5 Hermite-Simpson: 3 600 of 4 400 pushes for 774 slots)
+        // and of its evaluation time.
+        for grp in &self.clear_groups {
+            let (t, m) = (grp.offsets.len(), grp.m);
+            let w = t * m;
+            let d = &mut block[..w * w];
+            d.iter_mut().for_each(|v| *v = 0.0);
+            for &ri in &grp.rows {
+                let c = &self.clearance[ri];
+                let mr = c.link + 1;
+                let l = lambda[c.row];
+                link_clearance_derivatives(&self.arm, &self.clear_frames[c.point], c.link, &c.obstacle, &mut g, Some(&mut h));
+                for (a, &(_, wa)) in c.q.terms.iter().enumerate() {
+                    for (b, &(_, wb)) in c.q.terms.iter().enumerate() {
+                        let f = l * wa * wb;
+                        for j in 0..mr {
+                            let rowp = (a * m + j) * w + b * m;
+                            for k in 0..mr {
+                                d[rowp + k] += f * h[j][k];
+                            }
+                        }
+                    }
+                }
+            }
+            for (a, &oa) in grp.offsets.iter().enumerate() {
+                for (b, &ob) in grp.offsets.iter().enumerate() {
+                    for j in 0..m {
+                        for k in 0..m {
+                            let (r, c) = (oa + j, ob + k);
+                            if r >= c {
+                                sink.push(r, c, d[(a * m + j) * w + b * m + k]);
+                            }
+                        }
+                    }
+                }
+            }
         }
         if let Some(d) = &self.dmoc {
             d.visit_hessian(&self.arm, x, lambda, sink);
@@ -809,9 +879,11 @@ impl NlpProblem for Transcription {
         self.refresh_frames(x);
         self.refresh_cost_frames(x);
         vals.iter_mut().for_each(|v| *v = 0.0);
+        let mut block = std::mem::take(&mut self.clear_block);
         let mut sink = AddSink { map: &self.hess_map, vals, k: 0 };
-        self.visit_hessian(x, obj_factor, lambda, &mut sink);
+        self.visit_hessian(x, obj_factor, lambda, &mut block, &mut sink);
         debug_assert_eq!(sink.k, self.hess_map.len());
+        self.clear_block = block;
     }
 }
 
