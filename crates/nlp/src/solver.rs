@@ -858,8 +858,12 @@ impl Solver {
         let a = self.ev.obj_scale;
         let (sigma, rho) = self.sigma_rho(self.resto);
         let it = &self.cur;
+        // The unscaled dual error is max |r| / a (or max |r|·d / a): divided
+        // once at the end, the same value (rounding is monotone) without a
+        // division per entry.
         let mut dual = 0.0f64;
         let mut dual_u = 0.0f64;
+        let mut dual_x = 0.0f64;
         let mut compl = 0.0f64;
         let mut primal = 0.0f64;
         let mut primal_u = 0.0f64;
@@ -875,7 +879,7 @@ impl Solver {
                 r += self.zeta * self.dr[j] * self.dr[j] * (it.x[j] - self.xr[j]);
             }
             dual = dual.max(r.abs());
-            dual_u = dual_u.max(r.abs() / a);
+            dual_x = dual_x.max(r.abs());
             if self.has_xl[j] {
                 compl = compl.max(((it.x[j] - self.xl[j]) * it.zl[j] - mu).abs());
                 zsum += it.zl[j];
@@ -898,7 +902,7 @@ impl Solver {
             if self.is_ineq(i) {
                 let r = -it.lam[i] - it.vl[i] + it.vu[i];
                 dual = dual.max(r.abs());
-                dual_u = dual_u.max(r.abs() * d / a);
+                dual_u = dual_u.max(r.abs() * d);
                 if self.has_gl[i] {
                     compl = compl.max(((it.s[i] - self.gl[i]) * it.vl[i] - mu).abs());
                     zsum += it.vl[i];
@@ -914,7 +918,7 @@ impl Solver {
                 let rp = rho - it.lam[i] - it.zp[i];
                 let rn = rho + it.lam[i] - it.zn[i];
                 dual = dual.max(rp.abs()).max(rn.abs());
-                dual_u = dual_u.max(rp.abs() * d / a).max(rn.abs() * d / a);
+                dual_u = dual_u.max(rp.abs() * d).max(rn.abs() * d);
                 compl = compl.max((it.p[i] * it.zp[i] - mu).abs());
                 compl = compl.max((it.nn[i] * it.zn[i] - mu).abs());
                 zsum += it.zp[i] + it.zn[i];
@@ -925,7 +929,9 @@ impl Solver {
         let s_c = (zsum / (zcount.max(1) as f64)).max(S_MAX) / S_MAX;
         Errors {
             overall: (dual / s_d).max(primal).max(compl / s_c),
-            dual_u,
+            // `dual_x` is max |r| over the variables, `dual_u` max |r|·d
+            // over the rows.
+            dual_u: (dual_x / a).max(dual_u / a),
             primal_u,
             compl_u: compl / a,
         }
