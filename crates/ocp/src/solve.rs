@@ -48,12 +48,12 @@ pub struct SolveOptions {
     pub replay_step: f64,
     /// Print solver iterations to stderr.
     pub verbose: bool,
-    /// Order a refinement round's KKT matrix by extending the previous
-    /// round's ordering when that fills no more (see `carry_ordering`)
-    /// instead of running AMD again. It changes only the factor's rounding:
-    /// over the 24 one-shots the iterations and every J to 6 digits are the
-    /// same as with AMD every round, for 2.6 % fewer instructions on
-    /// S1/S2/S5 × trapezoidal/Hermite-Simpson (Dec 17). Off: AMD every round.
+    /// Order every refinement round's KKT matrix by extending the previous
+    /// round's ordering (see `carry_ordering`) instead of running AMD again.
+    /// It changes only the factor's fill and rounding: over the 24 one-shots
+    /// the iterations and every J to 6 digits are the same as with AMD every
+    /// round, for 1–3.6 % fewer instructions on the refined cases (S2
+    /// trapezoidal +0.3 %; Dec 17). Off: AMD every round.
     pub carry_ordering: bool,
 }
 
@@ -145,24 +145,21 @@ fn carry_over(prev: &Transcription, next: &Transcription, sol: &Solution) -> Sol
 }
 
 /// Extends the KKT ordering of the previous round (`ordering`, over `prev`'s
-/// variables and rows) to `next`, or `None` when AMD should order `next`
-/// afresh.
+/// variables and rows) to `next`, or `None` when the rows do not line up
+/// (then AMD orders `next` afresh).
 ///
 /// The variables and the rows both rounds share keep their order, and the
 /// rows only `next` has are eliminated first. A new row is a clearance check
 /// whose Hessian term couples the blocks its point interpolates; eliminating
-/// it first fills nothing outside that block, so when `prev` already had a
-/// check between the same nodes for the same link (the block is already in
-/// the pattern) the factor's fill equals AMD's on the new matrix (measured
-/// on S1/S2/S5 × trapezoidal/Hermite-Simpson, Dec 17). From a nodes-only
-/// round it does not: the blocks are new, and the fill was 10 % above AMD's
-/// (S5 Hermite-Simpson), so that case keeps AMD.
+/// it first fills nothing outside that block. When `prev` already had a
+/// check between the same nodes for the same link, the block is already in
+/// the pattern and the factor's fill equals AMD's on the new matrix. From
+/// the nodes-only round the blocks are new and the fill is 0–11 % above
+/// AMD's, but the AMD it saves costs more: over the 24 one-shots, measured
+/// in instructions (Dec 17), carrying only between refined rounds saved
+/// 0–2.6 %, carrying from the nodes-only round too saves another 0.5–3 %
+/// (S2 trapezoidal +0.3 %), with the same iterations and optima.
 fn carry_ordering(prev: &Transcription, next: &Transcription, ordering: &[usize]) -> Option<Vec<usize>> {
-    let covered: std::collections::HashSet<(usize, usize)> =
-        prev.clearance.iter().filter(|c| !c.at_node).map(|c| (c.interval, c.link)).collect();
-    if !next.clearance.iter().filter(|c| !c.at_node).all(|c| covered.contains(&(c.interval, c.link))) {
-        return None;
-    }
     let n = next.x_lo.len();
     let first_prev = prev.clearance.first().map_or(prev.g_lo.len(), |c| c.row);
     let first_next = next.clearance.first().map_or(next.g_lo.len(), |c| c.row);

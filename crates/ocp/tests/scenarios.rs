@@ -107,10 +107,9 @@ fn homotopy_pause_saves_iterations_not_quality() {
     assert!((a.objective - b.objective).abs() <= 1e-4 * b.objective, "J {} vs {}", a.objective, b.objective);
 }
 
-/// A refinement round whose new rows lie between nodes that already had
-/// checks reuses the previous round's KKT ordering (S1 Hermite-Simpson: the
-/// third round). It changes only the factor's rounding: the same optimum in
-/// about the same iterations as with AMD every round.
+/// Every refinement round extends the previous round's KKT ordering instead
+/// of running AMD. It changes only the factor's fill and rounding: the same
+/// optimum in about the same iterations as with AMD every round.
 #[test]
 fn carried_ordering_changes_only_rounding() {
     let s = s1(Method::HermiteSimpson, 12);
@@ -120,7 +119,8 @@ fn carried_ordering_changes_only_rounding() {
     off.carry_ordering = false;
     let (a, b) = (plan_scenario(&s, &on).unwrap(), plan_scenario(&s, &off).unwrap());
     assert!(a.is_success() && b.is_success(), "{:?} {:?}", a.status, b.status);
-    assert!(a.carried_orderings >= 1, "no round carried its ordering ({} rounds)", a.rounds);
+    assert!(a.rounds >= 3, "S1 Hermite-Simpson refines twice ({} rounds)", a.rounds);
+    assert_eq!(a.carried_orderings, a.rounds - 1, "every round after the first carries");
     assert_eq!(b.carried_orderings, 0);
     assert_eq!(a.rounds, b.rounds);
     assert!(a.iterations.abs_diff(b.iterations) <= 2, "iterations {} vs {}", a.iterations, b.iterations);
