@@ -52,8 +52,8 @@ pub struct SolveOptions {
     /// round's ordering (see `carry_ordering`) instead of running AMD again.
     /// It changes only the factor's fill and rounding: over the 24 one-shots
     /// the iterations and every J to 6 digits are the same as with AMD every
-    /// round, for 1–3.6 % fewer instructions on the refined cases (S2
-    /// trapezoidal +0.3 %; Dec 17). Off: AMD every round.
+    /// round, for 1.2–7.1 % fewer instructions on the refined ones (S1, S2,
+    /// S5 × every method; Dec 17). Off: AMD every round.
     pub carry_ordering: bool,
 }
 
@@ -155,10 +155,10 @@ fn carry_over(prev: &Transcription, next: &Transcription, sol: &Solution) -> Sol
 /// check between the same nodes for the same link, the block is already in
 /// the pattern and the factor's fill equals AMD's on the new matrix. From
 /// the nodes-only round the blocks are new and the fill is 0–11 % above
-/// AMD's, but the AMD it saves costs more: over the 24 one-shots, measured
-/// in instructions (Dec 17), carrying only between refined rounds saved
-/// 0–2.6 %, carrying from the nodes-only round too saves another 0.5–3 %
-/// (S2 trapezoidal +0.3 %), with the same iterations and optima.
+/// AMD's, but the AMD it saves costs more. Over the 24 one-shots (Dec 17,
+/// instructions): against AMD every round, 1.2–7.1 % less on S1, S2 and S5
+/// × every method; of that, carrying from the nodes-only round is 0.5–3 %
+/// (S2 trapezoidal +0.3 %). The same iterations and optima.
 fn carry_ordering(prev: &Transcription, next: &Transcription, ordering: &[usize]) -> Option<Vec<usize>> {
     let n = next.x_lo.len();
     let first_prev = prev.clearance.first().map_or(prev.g_lo.len(), |c| c.row);
