@@ -19,6 +19,7 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, supernodal, CholeskySymbolicParams, LdltRef, SymbolicCholesky,
     SymbolicCholeskyRaw, SymmetricOrdering,
@@ -79,9 +80,9 @@ pub(crate) struct Kkt {
     delta_c: f64,
     /// Part of `delta_c` that iterative refinement removes again.
     static_c: f64,
-    symbolic: SymbolicCholesky<usize>,
+    /// faer's factorisation, when ours is not used (`fast` is `None`).
+    faer: Option<FaerLdl>,
     l_values: Vec<f64>,
-    buf: MemBuffer,
     res: Vec<f64>,
     corr: Vec<f64>,
     rhs0: Vec<f64>,
@@ -95,6 +96,31 @@ pub(crate) struct Kkt {
     /// Precomputed permutation/pattern data for the simplicial numeric LDLᵀ
     /// (None for a supernodal symbolic factorisation, which goes to faer).
     fast: Option<FastLdl>,
+}
+
+/// faer's symbolic factorisation for the supernodal case and its scratch.
+struct FaerLdl {
+    symbolic: SymbolicCholesky<usize>,
+    buf: MemBuffer,
+}
+
+impl FaerLdl {
+    fn new(a: SymbolicSparseColMatRef<'_, usize>, fwd: &[usize], inv: &[usize]) -> Result<Self, SetupError> {
+        let symbolic = factorize_symbolic_cholesky(
+            a,
+            Side::Upper,
+            SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, fwd.len())),
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| SetupError::Factorization(format!("{e:?}")))?;
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        let buf = MemBuffer::try_new(req)
+            .map_err(|_| SetupError::Factorization("out of memory for scratch".into()))?;
+        Ok(FaerLdl { symbolic, buf })
+    }
 }
 
 /// Everything faer's simplicial numeric LDLᵀ recomputes on every call
@@ -127,21 +153,13 @@ struct FastLdl {
 }
 
 impl FastLdl {
-    fn new(
-        symbolic: &SymbolicCholesky<usize>,
-        dim: usize,
-        col_ptr: &[usize],
-        row_idx: &[usize],
-    ) -> Option<Self> {
-        let s = match symbolic.raw() {
-            SymbolicCholeskyRaw::Simplicial(s) => s,
-            SymbolicCholeskyRaw::Supernodal(_) => return None,
-        };
-        // old index r -> new index inv[r] (faer: new i is old fwd[i]).
-        let (fwd, inv): (Vec<usize>, Vec<usize>) = match symbolic.perm() {
-            Some(p) => (p.arrays().0.to_vec(), p.arrays().1.to_vec()),
-            None => ((0..dim).collect(), (0..dim).collect()),
-        };
+    /// The symbolic analysis for the ordering `fwd` (new index i is old
+    /// `fwd[i]`, `inv` its inverse) of the upper-triangle pattern
+    /// (`col_ptr`, `row_idx`): P A Pᵀ, its elimination tree, the row
+    /// patterns of L in faer's `ereach` order and the column pattern of L,
+    /// the same as faer's simplicial symbolic factorisation (unit-tested),
+    /// which computed the permuted matrix and the reaches a second time.
+    fn new(dim: usize, col_ptr: &[usize], row_idx: &[usize], fwd: Vec<usize>, inv: &[usize]) -> Option<Self> {
         let mut cnt = vec![0usize; dim + 1];
         let mut tmp = Vec::with_capacity(row_idx.len());
         for c in 0..dim {
@@ -165,22 +183,28 @@ impl FastLdl {
             b_src[next[k]] = p;
             next[k] += 1;
         }
-        let l_col_ptr: Vec<usize> = s.col_ptr().to_vec();
-        let l_row: Vec<usize> = s.row_idx().to_vec();
+        // Elimination tree of P A Pᵀ (Liu's algorithm, path compression
+        // through `ancestor`).
+        let mut parent = vec![usize::MAX; dim];
+        let mut ancestor = vec![usize::MAX; dim];
+        for k in 0..dim {
+            for p in b_col_ptr[k]..b_col_ptr[k + 1] {
+                let mut i = b_row[p];
+                while i != usize::MAX && i < k {
+                    let up = ancestor[i];
+                    ancestor[i] = k;
+                    if up == usize::MAX {
+                        parent[i] = k;
+                    }
+                    i = up;
+                }
+            }
+        }
         // Row patterns in faer's `ereach` order (so the numeric factor is
         // bitwise identical to faer's): walk the elimination tree from every
         // entry of column k of P A Pᵀ up to k; later paths come first.
-        let parent: Vec<usize> = (0..dim)
-            .map(|j| {
-                if l_col_ptr[j + 1] > l_col_ptr[j] + 1 {
-                    l_row[l_col_ptr[j] + 1]
-                } else {
-                    usize::MAX
-                }
-            })
-            .collect();
         let mut r_ptr = vec![0usize; dim + 1];
-        let mut r_col = Vec::with_capacity(l_row.len().saturating_sub(dim));
+        let mut r_col = Vec::with_capacity(2 * row_idx.len());
         let mut visited = vec![usize::MAX; dim];
         let mut stack = vec![0usize; dim];
         let mut path = Vec::with_capacity(dim);
@@ -204,10 +228,28 @@ impl FastLdl {
             r_col.extend_from_slice(&stack[top..]);
             r_ptr[k + 1] = r_col.len();
         }
-        if r_col.len() + dim != l_row.len() {
-            return None;
+        // Column pattern of L: the diagonal, then the rows whose pattern
+        // holds the column, ascending (faer's simplicial layout).
+        let mut l_col_ptr = vec![1usize; dim + 1];
+        l_col_ptr[0] = 0;
+        for &j in &r_col {
+            l_col_ptr[j + 1] += 1;
+        }
+        for k in 0..dim {
+            l_col_ptr[k + 1] += l_col_ptr[k];
+        }
+        let mut l_row = vec![0usize; l_col_ptr[dim]];
+        let mut fill: Vec<usize> = l_col_ptr[..dim].to_vec();
+        for k in 0..dim {
+            l_row[fill[k]] = k;
+            fill[k] += 1;
+            for &j in &r_col[r_ptr[k]..r_ptr[k + 1]] {
+                l_row[fill[j]] = k;
+                fill[j] += 1;
+            }
         }
         let f = FastLdl {
+
             b_col_ptr,
             b_row,
             b_src,
@@ -221,13 +263,26 @@ impl FastLdl {
             cur: vec![0; dim],
         };
         // The numeric kernels below index without bounds checks; these are
-        // the invariants that make that sound. faer's symbolic output meets
-        // them; a violation means we cannot use the fast path.
+        // the invariants that make that sound (met by construction; checked
+        // once, as the kernels' soundness rests on them).
         if f.valid(dim) {
             Some(f)
         } else {
             None
         }
+    }
+
+    /// faer's rule for a supernodal factorisation (flops per entry of L
+    /// above 40, `SupernodalThreshold::AUTO`): dense enough that its blocked
+    /// kernels beat this column-by-column one.
+    fn supernodal_pays(&self) -> bool {
+        let (mut flops, mut nnz) = (0.0f64, 0.0f64);
+        for w in self.l_col_ptr.windows(2) {
+            let c = (w[1] - w[0]) as f64;
+            flops += c + c * (c + 1.0) / 2.0;
+            nnz += c;
+        }
+        flops / nnz.max(1.0) > 40.0
     }
 
     /// Every index the unchecked kernels use is in range.
@@ -460,25 +515,27 @@ impl Kkt {
         let diag: Vec<usize> = (0..dim).map(|k| find(k, k)).collect();
 
         let sym = SymbolicSparseColMatRef::new_checked(dim, dim, &col_ptr, None, &row_idx);
-        let order = match (ordering, &inverse) {
-            (Some(fwd), Some(inv)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, dim)),
-            _ => SymmetricOrdering::Amd,
+        // The fill-reducing ordering: the caller's, or faer's AMD (with the
+        // parameters faer's symbolic factorisation would pass it).
+        let (fwd, inv) = match (ordering, inverse) {
+            (Some(fwd), Some(inv)) => (fwd.to_vec(), inv),
+            _ => {
+                let (mut fwd, mut inv) = (vec![0usize; dim], vec![0usize; dim]);
+                let mut mem = MemBuffer::try_new(amd::order_maybe_unsorted_scratch::<usize>(dim, nnz))
+                    .map_err(|_| SetupError::Factorization("out of memory for the ordering".into()))?;
+                amd::order_maybe_unsorted(&mut fwd, &mut inv, sym, amd::Control::default(), MemStack::new(&mut mem))
+                    .map_err(|e| SetupError::Factorization(format!("{e:?}")))?;
+                (fwd, inv)
+            }
         };
-        let symbolic = factorize_symbolic_cholesky(
-            sym,
-            Side::Upper,
-            order,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| SetupError::Factorization(format!("{e:?}")))?;
-        let l_values = vec![0.0; symbolic.len_val()];
-        let req = StackReq::any_of(&[
-            symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
-            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
-        ]);
-        let buf = MemBuffer::try_new(req)
-            .map_err(|_| SetupError::Factorization("out of memory for scratch".into()))?;
-        let fast = FastLdl::new(&symbolic, dim, &col_ptr, &row_idx);
+        // Our own simplicial analysis, unless the factor is dense enough
+        // for faer's supernodal one (faer's rule).
+        let fast = FastLdl::new(dim, &col_ptr, &row_idx, fwd.clone(), &inv).filter(|f| !f.supernodal_pays());
+        let faer = match fast {
+            Some(_) => None,
+            None => Some(FaerLdl::new(sym, &fwd, &inv)?),
+        };
+        let l_values = vec![0.0; fast.as_ref().map_or_else(|| faer.as_ref().map_or(0, |f| f.symbolic.len_val()), |f| f.l_row.len())];
         let leaf_vars = match &fast {
             Some(f) => (0..dim).filter(|&i| f.r_ptr[i] == f.r_ptr[i + 1] && f.fwd[i] < n).map(|i| f.fwd[i]).collect(),
             None => Vec::new(),
@@ -507,9 +564,8 @@ impl Kkt {
             delta_w: 0.0,
             delta_c: 0.0,
             static_c: 0.0,
-            symbolic,
+            faer,
             l_values,
-            buf,
             res: vec![0.0; dim],
             corr: vec![0.0; dim],
             rhs0: vec![0.0; dim],
@@ -536,7 +592,11 @@ impl Kkt {
     /// The fill-reducing permutation in use (new index i is old `[i]`), or
     /// `None` for the identity.
     pub fn ordering(&self) -> Option<&[usize]> {
-        self.symbolic.perm().map(|p| p.arrays().0)
+        match (&self.fast, &self.faer) {
+            (Some(f), _) => Some(&f.fwd),
+            (None, Some(f)) => f.symbolic.perm().map(|p| p.arrays().0),
+            (None, None) => None,
+        }
     }
 
     /// Sets which Hessian/Jacobian triplets enter the matrix: triplets touching
@@ -729,8 +789,12 @@ impl Kkt {
             ),
             &self.values,
         );
-        let stack = MemStack::new(&mut self.buf);
-        let res = self.symbolic.factorize_numeric_ldlt(
+        let Some(faer) = self.faer.as_mut() else {
+            self.factored = false;
+            return Inertia::Singular;
+        };
+        let stack = MemStack::new(&mut faer.buf);
+        let res = faer.symbolic.factorize_numeric_ldlt(
             &mut self.l_values,
             a,
             Side::Upper,
@@ -771,7 +835,17 @@ impl Kkt {
                 neg += 1;
             }
         };
-        match self.symbolic.raw() {
+        let raw = match (&self.fast, &self.faer) {
+            (Some(f), _) => {
+                for k in 0..self.dim {
+                    count(self.l_values[f.l_col_ptr[k]]);
+                }
+                return (pos, neg, zero);
+            }
+            (None, Some(f)) => f.symbolic.raw(),
+            (None, None) => return (0, 0, self.dim),
+        };
+        match raw {
             SymbolicCholeskyRaw::Simplicial(s) => {
                 let cp = s.col_ptr();
                 for k in 0..self.dim {
@@ -830,8 +904,9 @@ impl Kkt {
             f.solve(&self.l_values, rhs, &mut self.work);
             return;
         }
-        let ldlt = LdltRef::<usize, f64>::new(&self.symbolic, &self.l_values);
-        let stack = MemStack::new(&mut self.buf);
+        let Some(faer) = self.faer.as_mut() else { return };
+        let ldlt = LdltRef::<usize, f64>::new(&faer.symbolic, &self.l_values);
+        let stack = MemStack::new(&mut faer.buf);
         ldlt.solve_in_place_with_conj(
             Conj::No,
             MatMut::from_column_major_slice_mut(rhs, self.dim, 1),
@@ -932,7 +1007,21 @@ mod tests {
         let mut b: Vec<f64> = (0..n + m).map(|i| (i as f64).sin()).collect();
         let mut b2 = b.clone();
         k.solve(&mut b, 0);
+        // faer's simplicial symbolic factorisation for the same ordering has
+        // our L pattern.
         let fast = k.fast.take();
+        let f = fast.as_ref().unwrap();
+        let inv = inverse_permutation(&f.fwd, n + m).unwrap();
+        let sym = SymbolicSparseColMatRef::new_checked(n + m, n + m, &k.col_ptr, None, &k.row_idx);
+        let faer = FaerLdl::new(sym, &f.fwd, &inv).unwrap();
+        match faer.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => {
+                assert_eq!(s.col_ptr(), &f.l_col_ptr[..]);
+                assert_eq!(s.row_idx(), &f.l_row[..]);
+            }
+            SymbolicCholeskyRaw::Supernodal(_) => panic!("faer chose supernodal"),
+        }
+        k.faer = Some(faer);
         assert_eq!(k.factorize(0.0, 1e-8, 1e-8), Inertia::Correct);
         for (a, r) in fast_l.iter().zip(&k.l_values) {
             assert_eq!(a.to_bits(), r.to_bits(), "{a} vs {r}");
