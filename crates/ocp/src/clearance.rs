@@ -258,9 +258,9 @@ pub(crate) fn adaptive_counts(tr: &Transcription, ocp: &Ocp, x: &[f64], opts: &C
     for (k, o) in out.iter_mut().enumerate() {
         let (t0, t1) = tr.interval_span(k);
         let mut tv = [0.0; MAX_LINKS];
-        let mut prev = tr.interpolate(x, k, 0.0).0;
+        let mut prev = tr.interpolate_q(x, k, 0.0);
         for s in 1..=sub {
-            let q = tr.interpolate(x, k, s as f64 / sub as f64).0;
+            let q = tr.interpolate_q(x, k, s as f64 / sub as f64);
             for i in 0..n {
                 tv[i] += (q[i] - prev[i]).abs();
             }
@@ -332,7 +332,7 @@ pub(crate) fn dense_violations(tr: &Transcription, ocp: &Ocp, x: &[f64], samples
     let mut fr = horizon_arm::kinematics::frames(&ocp.arm, &[0.0; MAX_LINKS][..ocp.arm.n()]);
     let mut h_at = |k: usize, s: f64| {
         let (t0, t1) = tr.interval_span(k);
-        let q = tr.interpolate(x, k, s).0;
+        let q = tr.interpolate_q(x, k, s);
         sample_clearance(ocp, &q, t0 + s * (t1 - t0), &mut fr)
     };
     // One sample buffer for the whole check (this runs after every
@@ -411,6 +411,25 @@ mod tests {
             0.0,
             0.6,
         )
+    }
+
+    /// The dense check's q-only interpolation is bitwise the full one's q.
+    #[test]
+    fn interpolate_q_is_interpolate_s_q() {
+        let o = ocp(&[(0.5, 0.5)]);
+        for method in Method::ALL {
+            let tr = transcribe_with(&o, method, 8, &CheckPlan::nodes_only(7), TranscribeOptions::default()).unwrap();
+            let x: Vec<f64> = (0..tr.x_lo.len()).map(|i| (i as f64 * 0.37).sin()).collect();
+            for k in 0..tr.num_intervals() {
+                for s in [0.0, 0.13, 0.5, 0.871, 1.0] {
+                    let full = tr.interpolate(&x, k, s).0;
+                    let q = tr.interpolate_q(&x, k, s);
+                    for i in 0..o.n() {
+                        assert_eq!(q[i].to_bits(), full[i].to_bits(), "{method:?} k={k} s={s} joint {i}");
+                    }
+                }
+            }
+        }
     }
 
     /// Adaptive mode puts `check_margin` on the rows between nodes only;

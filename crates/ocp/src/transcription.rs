@@ -908,6 +908,44 @@ impl Transcription {
     }
     /// (q, q̇, τ) at fraction s of interval k on the method's interpolant.
     /// (DMOC: q linear, q̇ the interval's constant velocity, τ held.)
+    /// q alone of [`Transcription::interpolate`] (bitwise the same): the
+    /// dense clearance check samples only q, and the full interpolation
+    /// (q̇ and τ too) was a third of its cost.
+    pub fn interpolate_q(&self, x: &[f64], k: usize, s: f64) -> Joints {
+        let n = self.n();
+        let mut q = Joints::zeros();
+        match self.method {
+            Method::Trapezoidal => {
+                let (a, b) = (&self.layout.points[k], &self.layout.points[k + 1]);
+                let h = b.t - a.t;
+                let sig = s * h;
+                let c = sig * sig / (2.0 * h);
+                for i in 0..n {
+                    let (va, vb) = (x[a.qd.unwrap() + i], x[b.qd.unwrap() + i]);
+                    q[i] = x[a.q + i] + va * sig + (vb - va) * c;
+                }
+            }
+            Method::HermiteSimpson => {
+                let (a, b) = (&self.layout.points[2 * k], &self.layout.points[2 * k + 2]);
+                let h = b.t - a.t;
+                let c = crate::hermite_simpson::hermite(s);
+                for i in 0..n {
+                    let (qa, qb) = (x[a.q + i], x[b.q + i]);
+                    let (va, vb) = (x[a.qd.unwrap() + i], x[b.qd.unwrap() + i]);
+                    q[i] = c[0] * qa + c[1] * h * va + c[2] * qb + c[3] * h * vb;
+                }
+            }
+            Method::Dmoc => {
+                let (a, b) = (&self.layout.points[k], &self.layout.points[k + 1]);
+                for i in 0..n {
+                    q[i] = (1.0 - s) * x[a.q + i] + s * x[b.q + i];
+                }
+            }
+            Method::Lgl => q = self.interpolate(x, k, s).0,
+        }
+        q
+    }
+
     pub fn interpolate(&self, x: &[f64], k: usize, s: f64) -> (Joints, Joints, Joints) {
         match self.method {
             Method::Trapezoidal => crate::trapezoidal::interpolate(&self.layout, x, k, s),
