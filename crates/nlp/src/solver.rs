@@ -870,58 +870,71 @@ impl Solver {
         let mut zsum = 0.0;
         let mut zcount = 0usize;
         let mut lsum = 0.0;
-        for j in 0..self.n {
-            if self.fixed[j] {
+        // Slices of the loop's length up front (bounds checks out of the
+        // loops, as in `solve_direction`).
+        let (n, m) = (self.n, self.m);
+        let (fixed, grad, jtl, has_xl, has_xu, xl, xu) =
+            (&self.fixed[..n], &self.grad[..n], &self.jtl[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let (x, zl, zu) = (&it.x[..n], &it.zl[..n], &it.zu[..n]);
+        for j in 0..n {
+            if fixed[j] {
                 continue;
             }
-            let mut r = sigma * self.grad[j] + self.jtl[j] - it.zl[j] + it.zu[j];
+            let mut r = sigma * grad[j] + jtl[j] - zl[j] + zu[j];
             if self.resto {
-                r += self.zeta * self.dr[j] * self.dr[j] * (it.x[j] - self.xr[j]);
+                r += self.zeta * self.dr[j] * self.dr[j] * (x[j] - self.xr[j]);
             }
             dual = dual.max(r.abs());
             dual_x = dual_x.max(r.abs());
-            if self.has_xl[j] {
-                compl = compl.max(((it.x[j] - self.xl[j]) * it.zl[j] - mu).abs());
-                zsum += it.zl[j];
+            if has_xl[j] {
+                compl = compl.max(((x[j] - xl[j]) * zl[j] - mu).abs());
+                zsum += zl[j];
                 zcount += 1;
             }
-            if self.has_xu[j] {
-                compl = compl.max(((self.xu[j] - it.x[j]) * it.zu[j] - mu).abs());
-                zsum += it.zu[j];
+            if has_xu[j] {
+                compl = compl.max(((xu[j] - x[j]) * zu[j] - mu).abs());
+                zsum += zu[j];
                 zcount += 1;
             }
         }
-        for i in 0..self.m {
-            if self.row_free[i] {
+        let (row_free, row_eq, row_elastic, con_scale, c) =
+            (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m], &self.ev.con_scale[..m], &self.c[..m]);
+        let (has_gl, has_gu, gl, gu) = (&self.has_gl[..m], &self.has_gu[..m], &self.gl[..m], &self.gu[..m]);
+        let (lam, s, vl, vu, p, nn, zp, zn) =
+            (&it.lam[..m], &it.s[..m], &it.vl[..m], &it.vu[..m], &it.p[..m], &it.nn[..m], &it.zp[..m], &it.zn[..m]);
+        for i in 0..m {
+            if row_free[i] {
                 continue;
             }
-            let d = self.ev.con_scale[i];
-            lsum += it.lam[i].abs();
-            primal = primal.max(self.c[i].abs());
-            primal_u = primal_u.max(self.c[i].abs() / d);
-            if self.is_ineq(i) {
-                let r = -it.lam[i] - it.vl[i] + it.vu[i];
+            let d = con_scale[i];
+            lsum += lam[i].abs();
+            primal = primal.max(c[i].abs());
+            primal_u = primal_u.max(c[i].abs() / d);
+            // `is_ineq(i)`; the row is not free here.
+            if !row_eq[i] {
+                let r = -lam[i] - vl[i] + vu[i];
                 dual = dual.max(r.abs());
                 dual_u = dual_u.max(r.abs() * d);
-                if self.has_gl[i] {
-                    compl = compl.max(((it.s[i] - self.gl[i]) * it.vl[i] - mu).abs());
-                    zsum += it.vl[i];
+                if has_gl[i] {
+                    compl = compl.max(((s[i] - gl[i]) * vl[i] - mu).abs());
+                    zsum += vl[i];
                     zcount += 1;
                 }
-                if self.has_gu[i] {
-                    compl = compl.max(((self.gu[i] - it.s[i]) * it.vu[i] - mu).abs());
-                    zsum += it.vu[i];
+                if has_gu[i] {
+                    compl = compl.max(((gu[i] - s[i]) * vu[i] - mu).abs());
+                    zsum += vu[i];
                     zcount += 1;
                 }
             }
-            if self.has_pn(i) {
-                let rp = rho - it.lam[i] - it.zp[i];
-                let rn = rho + it.lam[i] - it.zn[i];
+            // `has_pn(i)`; the row is not free here.
+            if self.resto || row_elastic[i] {
+                let rp = rho - lam[i] - zp[i];
+                let rn = rho + lam[i] - zn[i];
                 dual = dual.max(rp.abs()).max(rn.abs());
                 dual_u = dual_u.max(rp.abs() * d).max(rn.abs() * d);
-                compl = compl.max((it.p[i] * it.zp[i] - mu).abs());
-                compl = compl.max((it.nn[i] * it.zn[i] - mu).abs());
-                zsum += it.zp[i] + it.zn[i];
+                compl = compl.max((p[i] * zp[i] - mu).abs());
+                compl = compl.max((nn[i] * zn[i] - mu).abs());
+                zsum += zp[i] + zn[i];
                 zcount += 2;
             }
         }
@@ -1132,62 +1145,81 @@ impl Solver {
             std::mem::replace(&mut self.dir, Iterate::new(0, 0))
         };
         let it = &self.cur;
+        // Slices of the loop's length up front: the bounds checks leave the
+        // loops (one per array instead of one per entry and array).
+        let (fixed, has_xl, has_xu, xl, xu) = (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let (x, zl, zu, rx) = (&it.x[..n], &it.zl[..n], &it.zu[..n], &self.rhs[..n]);
+        let (dxv, dzl, dzu) = (&mut d.x[..n], &mut d.zl[..n], &mut d.zu[..n]);
         for j in 0..n {
-            let dx = if self.fixed[j] { 0.0 } else { self.rhs[j] };
-            d.x[j] = dx;
-            d.zl[j] = if self.has_xl[j] {
-                let sl = it.x[j] - self.xl[j];
-                mu / sl - it.zl[j] - it.zl[j] / sl * dx
+            let dx = if fixed[j] { 0.0 } else { rx[j] };
+            dxv[j] = dx;
+            dzl[j] = if has_xl[j] {
+                let sl = x[j] - xl[j];
+                mu / sl - zl[j] - zl[j] / sl * dx
             } else {
                 0.0
             };
-            d.zu[j] = if self.has_xu[j] {
-                let su = self.xu[j] - it.x[j];
-                mu / su - it.zu[j] + it.zu[j] / su * dx
+            dzu[j] = if has_xu[j] {
+                let su = xu[j] - x[j];
+                mu / su - zu[j] + zu[j] / su * dx
             } else {
                 0.0
             };
         }
-        for i in 0..self.m {
-            if self.row_free[i] {
-                d.lam[i] = 0.0;
-                d.s[i] = 0.0;
-                d.vl[i] = 0.0;
-                d.vu[i] = 0.0;
-                d.p[i] = 0.0;
-                d.nn[i] = 0.0;
-                d.zp[i] = 0.0;
-                d.zn[i] = 0.0;
+        let m = self.m;
+        let resto = self.resto;
+        let (row_free, row_eq, row_elastic) = (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m]);
+        let (has_gl, has_gu, gl, gu) = (&self.has_gl[..m], &self.has_gu[..m], &self.gl[..m], &self.gu[..m]);
+        let (q_s, sig_s, r_p, r_n, sig_p, sig_n) =
+            (&self.q_s[..m], &self.sig_s[..m], &self.r_p[..m], &self.r_n[..m], &self.sig_p[..m], &self.sig_n[..m]);
+        let (is, ivl, ivu, ip, inn, izp, izn) = (&it.s[..m], &it.vl[..m], &it.vu[..m], &it.p[..m], &it.nn[..m], &it.zp[..m], &it.zn[..m]);
+        let rl = &self.rhs[n..n + m];
+        let Iterate { lam: dlam, s: dsv, vl: dvl, vu: dvu, p: dpv, nn: dnv, zp: dzp, zn: dzn, .. } = &mut d;
+        let (dlam, dsv, dvl, dvu) = (&mut dlam[..m], &mut dsv[..m], &mut dvl[..m], &mut dvu[..m]);
+        let (dpv, dnv, dzp, dzn) = (&mut dpv[..m], &mut dnv[..m], &mut dzp[..m], &mut dzn[..m]);
+        for i in 0..m {
+            if row_free[i] {
+                dlam[i] = 0.0;
+                dsv[i] = 0.0;
+                dvl[i] = 0.0;
+                dvu[i] = 0.0;
+                dpv[i] = 0.0;
+                dnv[i] = 0.0;
+                dzp[i] = 0.0;
+                dzn[i] = 0.0;
                 continue;
             }
-            let dl = self.rhs[n + i];
-            d.lam[i] = dl;
-            let ds = if self.is_ineq(i) { (dl + self.q_s[i]) / self.sig_s[i] } else { 0.0 };
-            d.s[i] = ds;
-            d.vl[i] = if self.is_ineq(i) && self.has_gl[i] {
-                let el = it.s[i] - self.gl[i];
-                mu / el - it.vl[i] - it.vl[i] / el * ds
+            let dl = rl[i];
+            dlam[i] = dl;
+            // `is_ineq(i)`; the row is not free here.
+            let ineq = !row_eq[i];
+            let ds = if ineq { (dl + q_s[i]) / sig_s[i] } else { 0.0 };
+            dsv[i] = ds;
+            dvl[i] = if ineq && has_gl[i] {
+                let el = is[i] - gl[i];
+                mu / el - ivl[i] - ivl[i] / el * ds
             } else {
                 0.0
             };
-            d.vu[i] = if self.is_ineq(i) && self.has_gu[i] {
-                let eu = self.gu[i] - it.s[i];
-                mu / eu - it.vu[i] + it.vu[i] / eu * ds
+            dvu[i] = if ineq && has_gu[i] {
+                let eu = gu[i] - is[i];
+                mu / eu - ivu[i] + ivu[i] / eu * ds
             } else {
                 0.0
             };
-            if self.has_pn(i) {
-                let dp = (dl - self.r_p[i]) / self.sig_p[i];
-                let dn = (-dl - self.r_n[i]) / self.sig_n[i];
-                d.p[i] = dp;
-                d.nn[i] = dn;
-                d.zp[i] = mu / it.p[i] - it.zp[i] - it.zp[i] / it.p[i] * dp;
-                d.zn[i] = mu / it.nn[i] - it.zn[i] - it.zn[i] / it.nn[i] * dn;
+            // `has_pn(i)`; the row is not free here.
+            if resto || row_elastic[i] {
+                let dp = (dl - r_p[i]) / sig_p[i];
+                let dn = (-dl - r_n[i]) / sig_n[i];
+                dpv[i] = dp;
+                dnv[i] = dn;
+                dzp[i] = mu / ip[i] - izp[i] - izp[i] / ip[i] * dp;
+                dzn[i] = mu / inn[i] - izn[i] - izn[i] / inn[i] * dn;
             } else {
-                d.p[i] = 0.0;
-                d.nn[i] = 0.0;
-                d.zp[i] = 0.0;
-                d.zn[i] = 0.0;
+                dpv[i] = 0.0;
+                dnv[i] = 0.0;
+                dzp[i] = 0.0;
+                dzn[i] = 0.0;
             }
         }
         if soc {
