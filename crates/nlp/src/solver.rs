@@ -823,9 +823,24 @@ impl Solver {
     /// Recomputes `c = g − s − p + n`, θ = ‖c‖₁ and `Jᵀλ` at the current iterate.
     pub(crate) fn update_residuals(&mut self) {
         let mut theta = 0.0;
-        for i in 0..self.m {
-            self.c[i] = self.residual_row(i, &self.g, &self.cur, self.resto);
-            theta += self.c[i].abs();
+        let m = self.m;
+        let resto = self.resto;
+        // `residual_row` on pre-sliced arrays (bounds checks out of the loop).
+        let (row_free, row_elastic, g) = (&self.row_free[..m], &self.row_elastic[..m], &self.g[..m]);
+        let (s, p, nn) = (&self.cur.s[..m], &self.cur.p[..m], &self.cur.nn[..m]);
+        let c = &mut self.c[..m];
+        for i in 0..m {
+            let r = if row_free[i] {
+                0.0
+            } else {
+                let mut r = g[i] - s[i];
+                if resto || row_elastic[i] {
+                    r += nn[i] - p[i];
+                }
+                r
+            };
+            c[i] = r;
+            theta += r.abs();
         }
         self.theta = theta;
         self.jtl.iter_mut().for_each(|v| *v = 0.0);
@@ -970,54 +985,67 @@ impl Solver {
     /// Fills the diagonals (Σx, eliminated slack blocks) and assembles K.
     fn assemble_kkt(&mut self) {
         let it = &self.cur;
-        for j in 0..self.n {
-            if self.fixed[j] {
-                self.diag_x[j] = 1.0;
+        let (n, m) = (self.n, self.m);
+        // Slices of the loop's length up front (bounds checks out of the
+        // loops, as in `solve_direction`).
+        let (fixed, has_xl, has_xu, xl, xu) = (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let (x, zl, zu) = (&it.x[..n], &it.zl[..n], &it.zu[..n]);
+        let diag_x = &mut self.diag_x[..n];
+        for j in 0..n {
+            if fixed[j] {
+                diag_x[j] = 1.0;
                 continue;
             }
             let mut d = 0.0;
-            if self.has_xl[j] {
-                d += it.zl[j] / (it.x[j] - self.xl[j]);
+            if has_xl[j] {
+                d += zl[j] / (x[j] - xl[j]);
             }
-            if self.has_xu[j] {
-                d += it.zu[j] / (self.xu[j] - it.x[j]);
+            if has_xu[j] {
+                d += zu[j] / (xu[j] - x[j]);
             }
             if self.resto {
                 d += self.zeta * self.dr[j] * self.dr[j];
             }
-            self.diag_x[j] = d;
+            diag_x[j] = d;
         }
-        for i in 0..self.m {
-            if self.row_free[i] {
-                self.diag_c[i] = -1.0;
+        let (row_free, row_eq, row_elastic) = (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m]);
+        let (has_gl, has_gu, gl, gu) = (&self.has_gl[..m], &self.has_gu[..m], &self.gl[..m], &self.gu[..m]);
+        let (s, vl, vu, p, nn, zp, zn) = (&it.s[..m], &it.vl[..m], &it.vu[..m], &it.p[..m], &it.nn[..m], &it.zp[..m], &it.zn[..m]);
+        let (sig_s, sig_p, sig_n, diag_c) = (&mut self.sig_s[..m], &mut self.sig_p[..m], &mut self.sig_n[..m], &mut self.diag_c[..m]);
+        let resto = self.resto;
+        for i in 0..m {
+            if row_free[i] {
+                diag_c[i] = -1.0;
                 continue;
             }
             let mut dd = 0.0;
-            if self.is_ineq(i) {
+            // `is_ineq(i)`; the row is not free here.
+            if !row_eq[i] {
                 let mut sg = 0.0;
-                if self.has_gl[i] {
-                    sg += it.vl[i] / (it.s[i] - self.gl[i]);
+                if has_gl[i] {
+                    sg += vl[i] / (s[i] - gl[i]);
                 }
-                if self.has_gu[i] {
-                    sg += it.vu[i] / (self.gu[i] - it.s[i]);
+                if has_gu[i] {
+                    sg += vu[i] / (gu[i] - s[i]);
                 }
                 let sg = sg.max(1e-200);
-                self.sig_s[i] = sg;
+                sig_s[i] = sg;
                 dd += 1.0 / sg;
             } else {
-                self.sig_s[i] = 0.0;
+                sig_s[i] = 0.0;
             }
-            if self.has_pn(i) {
-                let sp = it.zp[i] / it.p[i];
-                let sn = it.zn[i] / it.nn[i];
-                self.sig_p[i] = sp;
-                self.sig_n[i] = sn;
+            // `has_pn(i)`; the row is not free here.
+            if resto || row_elastic[i] {
+                let sp = zp[i] / p[i];
+                let sn = zn[i] / nn[i];
+                sig_p[i] = sp;
+                sig_n[i] = sn;
                 dd += 1.0 / sp + 1.0 / sn;
             } else {
-                self.sig_p[i] = 0.0;
-                self.sig_n[i] = 0.0;
+                sig_p[i] = 0.0;
+                sig_n[i] = 0.0;
             }
-            self.diag_c[i] = -dd;
+            diag_c[i] = -dd;
         }
         let hess = if self.hess.is_empty() { None } else { Some(&self.hess[..]) };
         self.kkt.assemble(hess, &self.jac, &self.diag_x, &self.diag_c);
@@ -1073,50 +1101,53 @@ impl Solver {
         let mu = self.mu;
         let (sigma, rho) = self.sigma_rho(self.resto);
         let it = &self.cur;
-        for j in 0..self.n {
-            if self.fixed[j] {
-                self.r1[j] = 0.0;
+        let (n, m) = (self.n, self.m);
+        // Slices of the loop's length up front (bounds checks out of the
+        // loops, as in `solve_direction`).
+        let (fixed, grad, jtl, has_xl, has_xu, xl, xu) =
+            (&self.fixed[..n], &self.grad[..n], &self.jtl[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let x = &it.x[..n];
+        let r1 = &mut self.r1[..n];
+        for j in 0..n {
+            if fixed[j] {
+                r1[j] = 0.0;
                 continue;
             }
-            let mut r = sigma * self.grad[j] + self.jtl[j];
+            let mut r = sigma * grad[j] + jtl[j];
             if self.resto {
-                r += self.zeta * self.dr[j] * self.dr[j] * (it.x[j] - self.xr[j]);
+                r += self.zeta * self.dr[j] * self.dr[j] * (x[j] - self.xr[j]);
             }
-            r += self.barrier_grad_x(j, it, mu);
-            self.r1[j] = -r;
+            r += barrier_grad(x[j], xl[j], xu[j], has_xl[j], has_xu[j], mu);
+            r1[j] = -r;
         }
-        for i in 0..self.m {
-            if self.row_free[i] {
-                self.r2_extra[i] = 0.0;
+        let (row_free, row_eq, row_elastic) = (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m]);
+        let (has_gl, has_gu, gl, gu) = (&self.has_gl[..m], &self.has_gu[..m], &self.gl[..m], &self.gu[..m]);
+        let (lam, s, p, nn) = (&it.lam[..m], &it.s[..m], &it.p[..m], &it.nn[..m]);
+        let (sig_s, sig_p, sig_n) = (&self.sig_s[..m], &self.sig_p[..m], &self.sig_n[..m]);
+        let (q_s, r_p, r_n, r2) = (&mut self.q_s[..m], &mut self.r_p[..m], &mut self.r_n[..m], &mut self.r2_extra[..m]);
+        let resto = self.resto;
+        for i in 0..m {
+            if row_free[i] {
+                r2[i] = 0.0;
                 continue;
             }
             let mut e = 0.0;
-            if self.is_ineq(i) {
-                let q = it.lam[i] - self.barrier_grad_s(i, it, mu);
-                self.q_s[i] = q;
-                e += q / self.sig_s[i];
+            // `is_ineq(i)`; the row is not free here.
+            if !row_eq[i] {
+                let q = lam[i] - barrier_grad(s[i], gl[i], gu[i], has_gl[i], has_gu[i], mu);
+                q_s[i] = q;
+                e += q / sig_s[i];
             }
-            if self.has_pn(i) {
-                let rp = rho - it.lam[i] - mu / it.p[i];
-                let rn = rho + it.lam[i] - mu / it.nn[i];
-                self.r_p[i] = rp;
-                self.r_n[i] = rn;
-                e += -rp / self.sig_p[i] + rn / self.sig_n[i];
+            // `has_pn(i)`; the row is not free here.
+            if resto || row_elastic[i] {
+                let rp = rho - lam[i] - mu / p[i];
+                let rn = rho + lam[i] - mu / nn[i];
+                r_p[i] = rp;
+                r_n[i] = rn;
+                e += -rp / sig_p[i] + rn / sig_n[i];
             }
-            self.r2_extra[i] = e;
+            r2[i] = e;
         }
-    }
-
-    /// ∂/∂x_j of the barrier terms (incl. one-sided damping).
-    #[inline]
-    pub(crate) fn barrier_grad_x(&self, j: usize, it: &Iterate, mu: f64) -> f64 {
-        barrier_grad(it.x[j], self.xl[j], self.xu[j], self.has_xl[j], self.has_xu[j], mu)
-    }
-
-    /// ∂/∂s_i of the barrier terms (incl. one-sided damping).
-    #[inline]
-    pub(crate) fn barrier_grad_s(&self, i: usize, it: &Iterate, mu: f64) -> f64 {
-        barrier_grad(it.s[i], self.gl[i], self.gu[i], self.has_gl[i], self.has_gu[i], mu)
     }
 
     /// Solves for the full primal-dual direction into `dir` (or `dir_soc`
