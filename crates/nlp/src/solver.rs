@@ -864,7 +864,25 @@ impl Solver {
 
     /// θ = ‖g − s − p + n‖₁ of iterate `it` with values `g` in phase `resto`.
     pub(crate) fn theta_of(&self, g: &[f64], it: &Iterate, resto: bool) -> f64 {
-        (0..self.m).map(|i| self.residual_row(i, g, it, resto).abs()).sum()
+        // `residual_row` on pre-sliced arrays (bounds checks out of the
+        // loop), summed in the same order.
+        let m = self.m;
+        let (row_free, row_elastic, g) = (&self.row_free[..m], &self.row_elastic[..m], &g[..m]);
+        let (s, p, nn) = (&it.s[..m], &it.p[..m], &it.nn[..m]);
+        let mut theta = 0.0;
+        for i in 0..m {
+            let r = if row_free[i] {
+                0.0
+            } else {
+                let mut r = g[i] - s[i];
+                if resto || row_elastic[i] {
+                    r += nn[i] - p[i];
+                }
+                r
+            };
+            theta += r.abs();
+        }
+        theta
     }
 
     /// Optimality error of the current phase's barrier problem with
@@ -1315,29 +1333,40 @@ impl Solver {
             *z = z.clamp(mu / (KAPPA_SIGMA * d), KAPPA_SIGMA * mu / d);
         };
         let it = &mut self.cur;
-        for j in 0..self.n {
-            if self.fixed[j] {
+        let (n, m) = (self.n, self.m);
+        // Slices of the loop's length up front (bounds checks out of the
+        // loops, as in `solve_direction`).
+        let (fixed, has_xl, has_xu, xl, xu) = (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let Iterate { x, zl, zu, s, vl, vu, p, nn, zp, zn, .. } = it;
+        let (x, zl, zu) = (&x[..n], &mut zl[..n], &mut zu[..n]);
+        for j in 0..n {
+            if fixed[j] {
                 continue;
             }
-            if self.has_xl[j] {
-                clip(&mut it.zl[j], it.x[j] - self.xl[j]);
+            if has_xl[j] {
+                clip(&mut zl[j], x[j] - xl[j]);
             }
-            if self.has_xu[j] {
-                clip(&mut it.zu[j], self.xu[j] - it.x[j]);
+            if has_xu[j] {
+                clip(&mut zu[j], xu[j] - x[j]);
             }
         }
-        for i in 0..self.m {
-            if !self.row_eq[i] && !self.row_free[i] {
-                if self.has_gl[i] {
-                    clip(&mut it.vl[i], it.s[i] - self.gl[i]);
+        let (row_free, row_eq, row_elastic) = (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m]);
+        let (has_gl, has_gu, gl, gu) = (&self.has_gl[..m], &self.has_gu[..m], &self.gl[..m], &self.gu[..m]);
+        let (s, vl, vu) = (&s[..m], &mut vl[..m], &mut vu[..m]);
+        let (p, nn, zp, zn) = (&p[..m], &nn[..m], &mut zp[..m], &mut zn[..m]);
+        let resto = self.resto;
+        for i in 0..m {
+            if !row_eq[i] && !row_free[i] {
+                if has_gl[i] {
+                    clip(&mut vl[i], s[i] - gl[i]);
                 }
-                if self.has_gu[i] {
-                    clip(&mut it.vu[i], self.gu[i] - it.s[i]);
+                if has_gu[i] {
+                    clip(&mut vu[i], gu[i] - s[i]);
                 }
             }
-            if !self.row_free[i] && (self.resto || self.row_elastic[i]) {
-                clip(&mut it.zp[i], it.p[i]);
-                clip(&mut it.zn[i], it.nn[i]);
+            if !row_free[i] && (resto || row_elastic[i]) {
+                clip(&mut zp[i], p[i]);
+                clip(&mut zn[i], nn[i]);
             }
         }
     }
