@@ -683,15 +683,24 @@ impl Kkt {
                 for &p in &self.orphans {
                     values[p] = 0.0;
                 }
-                for &(k, e) in &self.hess_plan {
-                    let slot = &mut values[e >> 1];
-                    let base = if e & 1 != 0 { 0.0 } else { *slot };
-                    *slot = base + h[k];
-                }
-                for &(k, e) in &self.jac_plan {
-                    let slot = &mut values[e >> 1];
-                    let base = if e & 1 != 0 { 0.0 } else { *slot };
-                    *slot = base + jac[k];
+                assert_eq!(jac.len(), self.jac_map.len());
+                // SAFETY: every plan entry (k, slot << 1 | first) comes from
+                // `plan_assembly`: k < hess_map.len() == h.len() (the match
+                // guard) or k < jac_map.len() == jac.len() (asserted), and
+                // slot is a `find` position in the pattern, < values.len().
+                // These two loops run on every iteration; the checks were a
+                // visible part of them.
+                unsafe {
+                    for &(k, e) in &self.hess_plan {
+                        let slot = values.get_unchecked_mut(e >> 1);
+                        let base = if e & 1 != 0 { 0.0 } else { *slot };
+                        *slot = base + *h.get_unchecked(k);
+                    }
+                    for &(k, e) in &self.jac_plan {
+                        let slot = values.get_unchecked_mut(e >> 1);
+                        let base = if e & 1 != 0 { 0.0 } else { *slot };
+                        *slot = base + *jac.get_unchecked(k);
+                    }
                 }
                 let (diag, first) = (&self.diag[..], &self.diag_x_first[..]);
                 for j in 0..self.n {

@@ -844,8 +844,13 @@ impl Solver {
         }
         self.theta = theta;
         self.jtl.iter_mut().for_each(|v| *v = 0.0);
-        for (k, &(r, col)) in self.jac_struct.iter().enumerate() {
-            self.jtl[col] += self.jac[k] * self.cur.lam[r];
+        let (jtl, lam, jac) = (&mut self.jtl[..self.n], &self.cur.lam[..m], &self.jac[..self.jac_struct.len()]);
+        // SAFETY: `jac_struct` was checked in `Kkt::new` (every (r, col) has
+        // r < m and col < n), and `jac` is sliced to its length just above.
+        unsafe {
+            for (k, &(r, col)) in self.jac_struct.iter().enumerate() {
+                *jtl.get_unchecked_mut(col) += *jac.get_unchecked(k) * *lam.get_unchecked(r);
+            }
         }
     }
 
