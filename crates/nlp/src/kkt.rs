@@ -882,22 +882,24 @@ impl Kkt {
         y.iter_mut().for_each(|v| *v = 0.0);
         let (cp, ri, val) = (&self.col_ptr[..], &self.row_idx[..], &self.values[..]);
         // SAFETY: the pattern is built in `new`: col_ptr has dim + 1
-        // monotone entries ending at row_idx.len() == values.len(), and every
-        // row index is <= its column < dim.
+        // monotone entries ending at row_idx.len() == values.len(), every
+        // row index is <= its column < dim, and every column holds its
+        // diagonal (so `last` >= its start). Each column's rows are sorted,
+        // so the diagonal is its last entry: the strictly upper entries
+        // first, then the diagonal term, as the branch on r == c did.
         unsafe {
             for c in 0..dim {
                 let xc = *x.get_unchecked(c);
                 let mut acc = 0.0;
-                for p in *cp.get_unchecked(c)..*cp.get_unchecked(c + 1) {
+                let last = *cp.get_unchecked(c + 1) - 1;
+                for p in *cp.get_unchecked(c)..last {
                     let r = *ri.get_unchecked(p);
                     let v = *val.get_unchecked(p);
-                    if r == c {
-                        acc += v * xc;
-                    } else {
-                        *y.get_unchecked_mut(r) += v * xc;
-                        acc += v * *x.get_unchecked(r);
-                    }
+                    *y.get_unchecked_mut(r) += v * xc;
+                    acc += v * *x.get_unchecked(r);
                 }
+                debug_assert_eq!(*ri.get_unchecked(last), c);
+                acc += *val.get_unchecked(last) * xc;
                 *y.get_unchecked_mut(c) += acc;
             }
         }
@@ -937,18 +939,20 @@ impl Kkt {
         let bnorm = rhs0.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
         self.raw_solve(rhs);
         let mut rel = f64::INFINITY;
+        let dim = self.dim;
         for it in 0..=refine {
             self.matvec(rhs, &mut res);
             let mut rn = 0.0f64;
-            for k in 0..self.dim {
-                res[k] = rhs0[k] - res[k];
-                rn = rn.max(res[k].abs());
+            // Zipped slices: no bounds checks, the same operations in order.
+            for (r, &b) in res[..dim].iter_mut().zip(&rhs0[..dim]) {
+                *r = b - *r;
+                rn = rn.max(r.abs());
             }
             let new_rel = rn / bnorm;
             if !(new_rel < rel) && it > 0 {
                 // Refinement stopped helping: undo the last correction.
-                for k in 0..self.dim {
-                    rhs[k] -= corr[k];
+                for (v, &c) in rhs[..dim].iter_mut().zip(&corr[..dim]) {
+                    *v -= c;
                 }
                 break;
             }
@@ -958,8 +962,8 @@ impl Kkt {
             }
             corr.copy_from_slice(&res);
             self.raw_solve(&mut corr);
-            for k in 0..self.dim {
-                rhs[k] += corr[k];
+            for (v, &c) in rhs[..dim].iter_mut().zip(&corr[..dim]) {
+                *v += c;
             }
         }
         self.rhs0 = rhs0;
