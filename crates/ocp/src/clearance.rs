@@ -494,4 +494,29 @@ mod tests {
         // A different obstacle count is a structure change either way.
         assert!(matches!(all.update(&ocp(&[(0.0, 0.5), (0.4, 0.4)])), Err(OcpError::StructureChanged(_))));
     }
+
+    /// Switching a cost term with a Hessian block on or off (here the path
+    /// penalty, then the goal penalty as a whole) changes the Hessian's
+    /// structure: `update` refuses it, and the Hessian still has one value
+    /// per slot after an update it accepts.
+    #[test]
+    fn update_refuses_cost_terms_switched_on_or_off() {
+        let base = ocp(&[(0.5, 0.5)]);
+        let mut tr = transcribe_with(&base, Method::Trapezoidal, 8, &CheckPlan::nodes_only(7), TranscribeOptions::default()).unwrap();
+        let mut no_path = base.clone();
+        no_path.penalty.as_mut().unwrap().w_path = 0.0;
+        assert!(matches!(tr.update(&no_path), Err(OcpError::StructureChanged(_))));
+        let mut no_penalty = base.clone();
+        no_penalty.penalty = None;
+        assert!(matches!(tr.update(&no_penalty), Err(OcpError::StructureChanged(_))));
+        // Another weight of the same terms is fine.
+        let mut heavier = base.clone();
+        heavier.penalty.as_mut().unwrap().w_path = 80.0;
+        tr.update(&heavier).unwrap();
+        let x: Vec<f64> = (0..tr.x_lo.len()).map(|i| 0.1 * (i as f64).cos()).collect();
+        let lambda = vec![0.5; tr.g_lo.len()];
+        let mut h = vec![0.0f64; tr.hessian_nnz()];
+        horizon_nlp::NlpProblem::hessian_values(&mut tr, &x, 1.0, &lambda, &mut h);
+        assert!(h.iter().all(|v| v.is_finite()));
+    }
 }

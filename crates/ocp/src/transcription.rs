@@ -1054,6 +1054,18 @@ impl Transcription {
                 }
             }
         }
+        // The Hessian's structure has a q block per running-cost point with a
+        // tracking or path-penalty term and the terminal blocks with a goal
+        // penalty (`visit_hessian`): switching one on or off would shift
+        // every later value into the wrong slot.
+        let path = |pen: &Option<GoalPenalty>| pen.is_some_and(|pen| pen.w_path != 0.0);
+        let (old_path, new_path) = (path(&self.penalty), path(&ocp.penalty));
+        let blocks_differ = self.cost.iter().any(|p| (p.r.is_some() || old_path) != (ocp.reference_at(p.t).is_some() || new_path));
+        if blocks_differ || (self.terminal.is_some() && self.penalty.is_some() != ocp.penalty.is_some()) {
+            return Err(OcpError::StructureChanged(
+                "the cost's Hessian terms differ (tracking, path penalty or goal penalty switched on or off)".into(),
+            ));
+        }
         self.w_u = ocp.w_u;
         self.w_e = ocp.w_e;
         self.penalty = ocp.penalty;
