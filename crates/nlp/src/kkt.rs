@@ -1083,6 +1083,38 @@ mod tests {
         assert_eq!(k.factorize(2.0, 1e-8, 1e-8), Inertia::Correct);
     }
 
+    /// A dense factor goes to faer's supernodal factorisation (faer's rule):
+    /// the same inertia and a solve to the same accuracy.
+    #[test]
+    fn dense_factor_uses_faer_supernodal() {
+        let (n, m) = (150, 10);
+        let mut hess = Vec::new();
+        let mut hv = Vec::new();
+        for c in 0..n {
+            for r in c..n {
+                hess.push((r, c));
+                hv.push(if r == c { n as f64 } else { 0.5 / (1.0 + (r - c) as f64) });
+            }
+        }
+        let mut jac = Vec::new();
+        let mut jv = Vec::new();
+        for r in 0..m {
+            for c in 0..n {
+                jac.push((r, c));
+                jv.push(((r * n + c) as f64 * 0.37).sin());
+            }
+        }
+        let mut k = Kkt::new(n, m, &hess, &jac, None).unwrap();
+        assert!(k.fast.is_none() && k.faer.is_some(), "a dense factor is faer's");
+        assert_eq!(k.ordering().map(|o| o.len()), Some(n + m));
+        k.assemble(Some(&hv), &jv, &vec![0.0; n], &vec![-1e-3; m]);
+        assert_eq!(k.factorize(0.0, 1e-8, 1e-8), Inertia::Correct);
+        let b: Vec<f64> = (0..n + m).map(|i| (i as f64 * 0.7).cos()).collect();
+        let mut v = b.clone();
+        let rel = k.solve(&mut v, 2);
+        assert!(rel <= 1e-10, "relative residual {rel}");
+    }
+
     #[test]
     fn zero_shift_failure_is_predicted_exactly() {
         // Zero Hessian: some variable is eliminated first with a zero pivot.
