@@ -432,15 +432,6 @@ impl Kkt {
         ordering: Option<&[usize]>,
     ) -> Result<Self, SetupError> {
         let dim = n + m;
-        let inverse = match ordering {
-            None => None,
-            Some(fwd) => Some(inverse_permutation(fwd, dim).ok_or_else(|| {
-                SetupError::Structure(format!(
-                    "the KKT ordering is not a permutation of 0..{dim} (length {})",
-                    fwd.len()
-                ))
-            })?),
-        };
         // Upper-triangle entries (row, col) with row <= col, bucketed by
         // column (counting sort: a comparison sort of all entries was a
         // visible part of every refinement round's setup), then sorted and
@@ -517,9 +508,17 @@ impl Kkt {
         let sym = SymbolicSparseColMatRef::new_checked(dim, dim, &col_ptr, None, &row_idx);
         // The fill-reducing ordering: the caller's, or faer's AMD (with the
         // parameters faer's symbolic factorisation would pass it).
-        let (fwd, inv) = match (ordering, inverse) {
-            (Some(fwd), Some(inv)) => (fwd.to_vec(), inv),
-            _ => {
+        let (fwd, inv) = match ordering {
+            Some(fwd) => {
+                let inv = inverse_permutation(fwd, dim).ok_or_else(|| {
+                    SetupError::Structure(format!(
+                        "the KKT ordering is not a permutation of 0..{dim} (length {})",
+                        fwd.len()
+                    ))
+                })?;
+                (fwd.to_vec(), inv)
+            }
+            None => {
                 let (mut fwd, mut inv) = (vec![0usize; dim], vec![0usize; dim]);
                 let mut mem = MemBuffer::try_new(amd::order_maybe_unsorted_scratch::<usize>(dim, nnz))
                     .map_err(|_| SetupError::Factorization("out of memory for the ordering".into()))?;

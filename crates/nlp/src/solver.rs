@@ -825,20 +825,12 @@ impl Solver {
         let mut theta = 0.0;
         let m = self.m;
         let resto = self.resto;
-        // `residual_row` on pre-sliced arrays (bounds checks out of the loop).
+        // `row_residual` on pre-sliced arrays (bounds checks out of the loop).
         let (row_free, row_elastic, g) = (&self.row_free[..m], &self.row_elastic[..m], &self.g[..m]);
         let (s, p, nn) = (&self.cur.s[..m], &self.cur.p[..m], &self.cur.nn[..m]);
         let c = &mut self.c[..m];
         for i in 0..m {
-            let r = if row_free[i] {
-                0.0
-            } else {
-                let mut r = g[i] - s[i];
-                if resto || row_elastic[i] {
-                    r += nn[i] - p[i];
-                }
-                r
-            };
+            let r = row_residual(row_free[i], resto || row_elastic[i], g[i], s[i], p[i], nn[i]);
             c[i] = r;
             theta += r.abs();
         }
@@ -857,35 +849,19 @@ impl Solver {
     /// Constraint residual of row `i` for iterate `it` with values `g`.
     #[inline]
     pub(crate) fn residual_row(&self, i: usize, g: &[f64], it: &Iterate, resto: bool) -> f64 {
-        if self.row_free[i] {
-            return 0.0;
-        }
-        let mut r = g[i] - it.s[i];
-        if self.has_pn_in(i, resto) {
-            r += it.nn[i] - it.p[i];
-        }
-        r
+        row_residual(self.row_free[i], resto || self.row_elastic[i], g[i], it.s[i], it.p[i], it.nn[i])
     }
 
     /// θ = ‖g − s − p + n‖₁ of iterate `it` with values `g` in phase `resto`.
     pub(crate) fn theta_of(&self, g: &[f64], it: &Iterate, resto: bool) -> f64 {
-        // `residual_row` on pre-sliced arrays (bounds checks out of the
+        // `row_residual` on pre-sliced arrays (bounds checks out of the
         // loop), summed in the same order.
         let m = self.m;
         let (row_free, row_elastic, g) = (&self.row_free[..m], &self.row_elastic[..m], &g[..m]);
         let (s, p, nn) = (&it.s[..m], &it.p[..m], &it.nn[..m]);
         let mut theta = 0.0;
         for i in 0..m {
-            let r = if row_free[i] {
-                0.0
-            } else {
-                let mut r = g[i] - s[i];
-                if resto || row_elastic[i] {
-                    r += nn[i] - p[i];
-                }
-                r
-            };
-            theta += r.abs();
+            theta += row_residual(row_free[i], resto || row_elastic[i], g[i], s[i], p[i], nn[i]).abs();
         }
         theta
     }
@@ -1460,6 +1436,21 @@ impl Solver {
         }
         v.max(0.0)
     }
+}
+
+/// Constraint residual g − s (− p + n on a row with elastic variables) of
+/// one row; 0 on a free row. Shared by `residual_row`, `update_residuals`
+/// and `theta_of`.
+#[inline(always)]
+fn row_residual(free: bool, elastic: bool, g: f64, s: f64, p: f64, nn: f64) -> f64 {
+    if free {
+        return 0.0;
+    }
+    let mut r = g - s;
+    if elastic {
+        r += nn - p;
+    }
+    r
 }
 
 /// ∂/∂v of the barrier terms of one variable or slack `v` with bounds

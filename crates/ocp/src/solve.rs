@@ -128,20 +128,30 @@ pub fn solve_scenario(s: &Scenario, options: &SolveOptions) -> Result<Report, Oc
 /// solver's warm start that there is no estimate (it starts them on the
 /// central path, see [`Start::Warm`]).
 fn carry_over(prev: &Transcription, next: &Transcription, sol: &Solution) -> Solution {
+    let lambda = matched_rows(prev, next).iter().map(|m| m.map_or(f64::NAN, |p| sol.lambda[p])).collect();
+    Solution { x: sol.x.clone(), lambda, z_l: sol.z_l.clone(), z_u: sol.z_u.clone() }
+}
+
+/// For every row of `next`, the row of `prev` it continues, if any: the
+/// method's rows (before the first clearance row of either) by index, the
+/// clearance rows by link, obstacle and time.
+fn matched_rows(prev: &Transcription, next: &Transcription) -> Vec<Option<usize>> {
     let first_prev = prev.clearance.first().map_or(prev.g_lo.len(), |c| c.row);
     let first_next = next.clearance.first().map_or(next.g_lo.len(), |c| c.row);
-    let mut lambda = vec![f64::NAN; next.g_lo.len()];
-    lambda[..first_next.min(first_prev)].copy_from_slice(&sol.lambda[..first_next.min(first_prev)]);
+    let mut out = vec![None; next.g_lo.len()];
+    for (r, m) in out.iter_mut().enumerate().take(first_next.min(first_prev)) {
+        *m = Some(r);
+    }
     for c in &next.clearance {
         if let Some(p) = prev
             .clearance
             .iter()
             .find(|p| p.link == c.link && p.obstacle_index == c.obstacle_index && (p.t - c.t).abs() < 1e-12)
         {
-            lambda[c.row] = sol.lambda[p.row];
+            out[c.row] = Some(p.row);
         }
     }
-    Solution { x: sol.x.clone(), lambda, z_l: sol.z_l.clone(), z_u: sol.z_u.clone() }
+    out
 }
 
 /// Extends the KKT ordering of the previous round (`ordering`, over `prev`'s
@@ -166,22 +176,14 @@ fn carry_ordering(prev: &Transcription, next: &Transcription, ordering: &[usize]
     if first_prev != first_next || ordering.len() != n + prev.g_lo.len() {
         return None;
     }
+    let matched = matched_rows(prev, next);
     let mut map = vec![usize::MAX; prev.g_lo.len()];
-    let mut kept = vec![false; next.g_lo.len()];
-    for (r, m) in map.iter_mut().enumerate().take(first_prev) {
-        *m = r;
-        kept[r] = true;
-    }
-    for c in &next.clearance {
-        if let Some(p) = prev
-            .clearance
-            .iter()
-            .find(|p| p.link == c.link && p.obstacle_index == c.obstacle_index && (p.t - c.t).abs() < 1e-12)
-        {
-            map[p.row] = c.row;
-            kept[c.row] = true;
+    for (r, m) in matched.iter().enumerate() {
+        if let Some(p) = *m {
+            map[p] = r;
         }
     }
+    let kept: Vec<bool> = matched.iter().map(Option::is_some).collect();
     let mut out = Vec::with_capacity(n + next.g_lo.len());
     out.extend(kept.iter().enumerate().filter(|(_, &k)| !k).map(|(r, _)| n + r));
     for &o in ordering {
