@@ -1,0 +1,48 @@
+//! Seeded random experiments in closed loop on simulated time: 2–6 links,
+//! horizontal and vertical arms, static and crossing obstacles
+//! (`horizon_sim::random`). A case is kept when its one-shot solve is solved
+//! and clear between nodes (otherwise the task may be impossible as
+//! generated; skipped cases are counted and printed). Every kept case must
+//! reach and hold the goal and never collide. Deterministic: simulated time,
+//! a solve budget no solve reaches and a fixed plan delay, so a failing seed
+//! reproduces (`cargo run -p horizon-bench --example closed_loop_suite --
+//! --from SEED --count 1`).
+
+use horizon_sim::{run_suite, summary};
+
+/// Seeds 0..CASES: the fewest that keep at least `MIN_KEPT` (the designs
+/// cycle every 20 seeds, so whole blocks of 20 cover them evenly).
+const CASES: u64 = 140;
+const MIN_KEPT: usize = 100;
+
+/// Kept cases that fail with the planner as it is, by seed, with a note on
+/// why; they are reported but do not fail the test.
+const KNOWN_FAILURES: &[(u64, &str)] = &[];
+
+#[test]
+fn random_experiments_reach_and_hold_the_goal_without_collision() {
+    let seeds: Vec<u64> = (0..CASES).collect();
+    let started = std::time::Instant::now();
+    let cases = run_suite(&seeds, 2);
+    for c in &cases {
+        eprintln!("{c}");
+    }
+    let sum = summary(&cases);
+    eprintln!("\n{sum}");
+    eprintln!("({} cases in {:.1} s wall time, 2 threads)", cases.len(), started.elapsed().as_secs_f64());
+
+    let kept = cases.iter().filter(|c| c.kept()).count();
+    let mut failing = Vec::new();
+    for c in &cases {
+        let why = c.failures();
+        if why.is_empty() {
+            continue;
+        }
+        match KNOWN_FAILURES.iter().find(|(s, _)| *s == c.seed) {
+            Some((_, note)) => eprintln!("known failure, seed {}: {} ({note})", c.seed, why.join("; ")),
+            None => failing.push(format!("seed {}: {}", c.seed, why.join("; "))),
+        }
+    }
+    assert!(kept >= MIN_KEPT, "only {kept} of {CASES} cases kept (one-shot solved and clear); need {MIN_KEPT}");
+    assert!(failing.is_empty(), "{} of {kept} kept cases failed:\n{}", failing.len(), failing.join("\n"));
+}
