@@ -79,6 +79,28 @@ fn check_safe_and_at_goal(file: &str, r: &serde_json::Value) {
     }
 }
 
+/// The effort comparison (README): every key present; the executed effort
+/// positive and finite, compared on an interval that covers both the run
+/// and the task; where the one-shot was solved, the ratio is the quotient.
+fn check_effort(file: &str, r: &serde_json::Value) {
+    for key in ["executed_effort", "oneshot_effort", "oneshot_status", "effort_ratio", "effort_interval_s", "window_objective"] {
+        assert!(r.get(key).is_some(), "{file}: no {key}\n{r:#}");
+    }
+    let executed = r["executed_effort"].as_f64().unwrap_or_else(|| panic!("{file}: executed_effort\n{r:#}"));
+    assert!(executed > 0.0 && executed.is_finite(), "{file}: {r:#}");
+    let interval = r["effort_interval_s"].as_f64().unwrap();
+    assert!(interval >= r["goal_deadline"].as_f64().unwrap(), "{file}: {r:#}");
+    assert!(r["oneshot_status"].is_string(), "{file}: {r:#}");
+    match (r["oneshot_effort"].as_f64(), r["effort_ratio"].as_f64()) {
+        (Some(oneshot), Some(ratio)) => {
+            assert!(oneshot > 0.0 && oneshot.is_finite(), "{file}: {r:#}");
+            assert!((ratio - executed / oneshot).abs() <= 1e-9 * ratio.abs(), "{file}: ratio {ratio} != {executed} / {oneshot}");
+        }
+        (None, ratio) => assert!(ratio.is_none(), "{file}: a ratio without a one-shot effort\n{r:#}"),
+        (Some(_), None) => panic!("{file}: a one-shot effort without a ratio\n{r:#}"),
+    }
+}
+
 #[test]
 fn default_experiment_and_experiment_2_run_safely_to_the_goal() {
     // One after the other: all pin their controller to the same core. Also
@@ -92,6 +114,12 @@ fn default_experiment_and_experiment_2_run_safely_to_the_goal() {
     ] {
         let r = run_experiment(file);
         check_safe_and_at_goal(file, &r);
+        check_effort(file, &r);
+        if file.ends_with("default.toml") {
+            // Its one-shot is solvable: the comparison has both sides.
+            assert!(r["oneshot_effort"].as_f64().is_some_and(|e| e > 0.0), "{r:#}");
+            assert!(r["oneshot_status"].as_str().unwrap().contains("solved"), "{r:#}");
+        }
         if file.ends_with("gains.toml") {
             // Every plan carries gains and the controller applies them.
             assert_eq!(r["controller"]["law"], "planned-gains", "{r:#}");

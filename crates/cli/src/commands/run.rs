@@ -29,7 +29,9 @@ use crate::exit;
 as separate processes talking over iceoryx2, show live progress on stderr, stop them all \
 (at the end, once the goal is held, on Ctrl-C, or when any of them fails), and report \
 collisions, clearance, goal, per-hop latencies, controller lateness and deadline misses, \
-planner solve times, replans, preemptions and rejected horizons.\n\n\
+planner solve times, replans, preemptions and rejected horizons, and the effort \
+∫‖τ‖² dt of the executed motion beside the one-shot optimum of the whole task (solved after \
+the services have stopped; see the README).\n\n\
 The service binaries must be built: `cargo build --release --workspace`.\n\n\
 Examples:\n  \
 horizon run                                   # data/experiments/default.toml\n  \
@@ -270,6 +272,137 @@ fn goal_time(traj: &[(f64, Vec<f64>, Vec<f64>, Vec<f64>)], goal: &[f64]) -> Opti
     reached
 }
 
+/// ∫‖τ‖² dt of the executed motion (N²m²s) and the time of its last row.
+/// Row k holds the torque the plant applied over (t_{k−1}, t_k] (it records
+/// the torque of the step that ended at t_k; row 0 is the start, before any
+/// torque), so the rectangle rule over the rows is exact for the plant's
+/// zero-order hold. None without at least two rows.
+fn executed_effort(traj: &[(f64, Vec<f64>, Vec<f64>, Vec<f64>)]) -> Option<(f64, f64)> {
+    if traj.len() < 2 {
+        return None;
+    }
+    let effort = traj.windows(2).map(|w| w[1].3.iter().map(|x| x * x).sum::<f64>() * (w[1].0 - w[0].0)).sum();
+    Some((effort, traj[traj.len() - 1].0))
+}
+
+/// Wall-clock budget of each interior-point solve of the one-shot
+/// comparison: it runs after the services have stopped and must never hold
+/// the report up for long.
+const ONESHOT_BUDGET: Duration = Duration::from_secs(20);
+
+/// The one-shot optimum of the whole task, the problem `horizon solve` would
+/// solve from the experiment file (the goal as hard end conditions at
+/// task.duration, the file's `[solver]` section): ∫₀^T‖τ‖² dt of its torque
+/// interpolant sampled every millisecond (trapezoid rule), or None, and a
+/// status (`solved`, `almost_solved`, or why there is no figure). Never
+/// panics.
+fn oneshot_effort(s: &horizon_scenario::Scenario) -> (Option<f64>, String) {
+    let solved = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let mut o = horizon_ocp::SolveOptions::from_section(&s.solver);
+        o.max_time = Some(ONESHOT_BUDGET);
+        horizon_ocp::plan_scenario(s, &o)
+    }));
+    let plan = match solved {
+        Ok(Ok(plan)) => plan,
+        Ok(Err(e)) => return (None, format!("not posed: {e}")),
+        Err(_) => return (None, "not solved: the one-shot solve panicked".into()),
+    };
+    let status = snake_case(&format!("{:?}", plan.status));
+    if !plan.is_success() {
+        return (None, format!("not solved: {status} after {} iterations", plan.iterations));
+    }
+    let t_end = s.task.duration;
+    let steps = ((t_end / 1e-3).ceil() as usize).max(1);
+    let h = t_end / steps as f64;
+    let n = s.arm.n();
+    let sq = |t: f64| {
+        let tau = plan.transcription.torque_at(&plan.x, t);
+        (0..n).map(|i| tau[i] * tau[i]).sum::<f64>()
+    };
+    let effort = (0..steps).map(|k| 0.5 * (sq(k as f64 * h) + sq((k + 1) as f64 * h)) * h).sum::<f64>();
+    if effort.is_finite() {
+        (Some(effort), status)
+    } else {
+        (None, format!("not solved: {status} but its torque is not finite"))
+    }
+}
+
+/// `AlmostSolved` → `almost_solved` (the status names of `horizon solve`).
+fn snake_case(debug: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in debug.chars().enumerate() {
+        if c.is_uppercase() {
+            if i > 0 {
+                out.push('_');
+            }
+            out.extend(c.to_lowercase());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// JSON number or null (JSON has no infinity or NaN).
+fn num(x: Option<f64>) -> Value {
+    match x {
+        Some(x) if x.is_finite() => json!(x),
+        _ => Value::Null,
+    }
+}
+
+/// The effort comparison of the report: the executed motion against the
+/// one-shot optimum on one interval, max(run end, task.duration); the
+/// shorter side is extended by holding at the goal, ‖g(q_goal)‖² per second
+/// (zero for a horizontal arm), the executed side only if the goal was
+/// reached.
+fn effort_report(s: &horizon_scenario::Scenario, goal: &[f64], traj: &[(f64, Vec<f64>, Vec<f64>, Vec<f64>)], goal_reached: bool) -> Value {
+    let executed = executed_effort(traj);
+    let (oneshot, oneshot_status) = oneshot_effort(s);
+    let t_task = s.task.duration;
+    let interval = executed.map_or(t_task, |(_, end)| end.max(t_task));
+    let mut qg = horizon_arm::Joints::zeros();
+    qg.as_mut_slice()[..goal.len()].copy_from_slice(goal);
+    let g = s.arm.gravity_torque(&qg);
+    let hold = (0..s.arm.n()).map(|i| g[i] * g[i]).sum::<f64>();
+    let mut notes = Vec::new();
+    let executed_total = executed.map(|(e, end)| {
+        let gap = interval - end;
+        if gap <= 0.0 {
+            e
+        } else if goal_reached {
+            notes.push(format!("executed: run ended at {end:.3} s, extended by holding at the goal for {gap:.3} s"));
+            e + hold * gap
+        } else {
+            notes.push(format!("executed: run ended at {end:.3} s without reaching the goal: not extended (its effort covers {end:.3} s only)"));
+            e
+        }
+    });
+    let oneshot_total = oneshot.map(|e| {
+        let gap = interval - t_task;
+        if gap > 0.0 {
+            notes.push(format!("one-shot: ends at task.duration {t_task:.3} s, extended by holding at the goal for {gap:.3} s"));
+        }
+        e + hold * gap.max(0.0)
+    });
+    if executed.is_none() {
+        notes.push("executed: no trajectory rows (plant/trajectory.csv missing or empty)".into());
+    }
+    let ratio = match (executed_total, oneshot_total) {
+        (Some(a), Some(b)) if b > 0.0 => Some(a / b),
+        _ => None,
+    };
+    json!({
+        "executed_effort": num(executed_total),
+        "oneshot_effort": num(oneshot_total),
+        "oneshot_status": oneshot_status,
+        "effort_ratio": num(ratio),
+        "effort_interval_s": num(Some(interval)),
+        "effort_hold_torque_sq": num(Some(hold)),
+        "effort_notes": notes,
+    })
+}
+
 pub fn run(args: &Args) -> u8 {
     let scenario = match horizon_scenario::load(&args.experiment) {
         Ok(s) => s,
@@ -460,12 +593,15 @@ pub fn run(args: &Args) -> u8 {
 
     let traj = read_trajectory(&out.join("plant").join("trajectory.csv"), n);
     let time_to_goal = goal_time(&traj, &goal);
+    // The one-shot comparison solves now, with every service stopped, so it
+    // never competes with the run for the cores.
+    let effort = effort_report(&scenario, &goal, &traj, time_to_goal.is_some());
     let null = Value::Null;
     let plant = summaries.get("plant").unwrap_or(&null);
     let ctl = summaries.get("controller").unwrap_or(&null);
     let planner = summaries.get("planner").unwrap_or(&null);
     let obstacles = summaries.get("obstacles").unwrap_or(&null);
-    let report = json!({
+    let mut report = json!({
         "experiment": args.experiment.display().to_string(),
         "run_id": run_id,
         "stop": stop_reason,
@@ -526,7 +662,12 @@ pub fn run(args: &Args) -> u8 {
         "rt": { "controller": pick(ctl, &["rt"]), "plant": pick(plant, &["rt"]) },
         "leftover_iceoryx2": leftover,
         "stalls": stalls.iter().map(|s| json!({ "service": s.service, "at": s.at, "ms": s.ms, "injected": s.done })).collect::<Vec<_>>(),
+        // The planner's objective over its windows, as the planner gives it (when it does).
+        "window_objective": planner.get("window_objective").cloned().unwrap_or(Value::Null),
     });
+    if let (Value::Object(r), Value::Object(e)) = (&mut report, effort) {
+        r.extend(e);
+    }
 
     if !scratch {
         let _ = std::fs::write(out.join("report.json"), format!("{report:#}\n"));
@@ -568,6 +709,20 @@ fn print_table(r: &Value) {
     println!("collisions        {}", f(&r["collisions"]));
     println!("min clearance     {}", f(&r["min_clearance"]));
     println!("goal reached      {} (at {} s; due {} s)", r["goal_reached"], f(&r["time_to_goal"]), f(&r["goal_deadline"]));
+    println!(
+        "effort            executed {} N²m²s, one-shot {} (ratio {}) over {} s{}",
+        f(&r["executed_effort"]),
+        f(&r["oneshot_effort"]),
+        f(&r["effort_ratio"]),
+        f(&r["effort_interval_s"]),
+        if r["oneshot_effort"].is_null() { format!("; one-shot {}", r["oneshot_status"].as_str().unwrap_or("?")) } else { String::new() }
+    );
+    for note in r["effort_notes"].as_array().into_iter().flatten() {
+        println!("                  {}", note.as_str().unwrap_or(""));
+    }
+    if !r["window_objective"].is_null() {
+        println!("window objective  {}", r["window_objective"]);
+    }
     println!("latency (µs)");
     for k in ["state_to_controller", "torque_to_plant", "horizon_to_controller", "state_to_planner", "obstacles_to_planner"] {
         println!("  {k:<22}{}", p(&r["latency_us"][k]));
@@ -612,4 +767,27 @@ fn print_table(r: &Value) {
         r["rejected_by_reason"],
         f(&r["accepted_relaxed_horizons"])
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn executed_effort_is_the_rectangle_rule_over_the_rows() {
+        // Row 0 is the start (no torque applied yet); row k's torque was
+        // applied over (t_{k-1}, t_k].
+        let row = |t: f64, tau: [f64; 2]| (t, vec![0.0; 2], vec![0.0; 2], tau.to_vec());
+        let traj = [row(0.0, [0.0, 0.0]), row(0.001, [3.0, 4.0]), row(0.003, [1.0, 0.0])];
+        let (e, end) = executed_effort(&traj).unwrap();
+        assert!((e - (25.0 * 0.001 + 1.0 * 0.002)).abs() < 1e-15, "{e}");
+        assert_eq!(end, 0.003);
+        assert!(executed_effort(&traj[..1]).is_none());
+    }
+
+    #[test]
+    fn snake_case_names_statuses_like_solve() {
+        assert_eq!(snake_case("AlmostSolved"), "almost_solved");
+        assert_eq!(snake_case("Solved"), "solved");
+    }
 }
