@@ -120,7 +120,7 @@ pub struct RecedingHorizon {
 impl RecedingHorizon {
     pub fn ocp(scenario: &Scenario, start: ArmState, time: f64, horizon: f64) -> Ocp {
         let goal = scenario.task.goal.q.expect("exp2 has a goal q");
-        let penalty = GoalPenalty { q: goal, qd: horizon_arm::Joints::zeros(), w_path: 50.0, w_terminal: 200.0, w_terminal_qd: 10.0 };
+        let penalty = GoalPenalty::soft(goal, horizon_arm::Joints::zeros(), 50.0, 200.0, 10.0);
         Ocp::from_parts(
             scenario.arm.clone(),
             start,

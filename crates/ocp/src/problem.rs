@@ -3,6 +3,7 @@
 //! ```text
 //!   minimise   ½∫₀ᵀ W_u‖τ‖² + W_e‖p_tip(q) − p_ref(t₀+t)‖² + W_g‖q − q_g‖² dt
 //!              + ½ W_T‖q(T) − q_g‖² + ½ W_V‖q̇(T) − q̇_g‖²
+//!              + ½ (x(T) − x*)ᵀ P (x(T) − x*)          (x = (q, q̇); optional)
 //!   subject to M(q)q̈ + C(q,q̇)q̇ + g(q) = τ
 //!              h_L(q(t), o_j(t₀+t)) >= 0   for every non-passive link L, obstacle j
 //!              q, q̇, τ within the arm's limits
@@ -12,8 +13,16 @@
 //! `t₀` (`time_offset`) shifts the obstacles' motion and the reference for
 //! receding-horizon use; the W_g, W_T, W_V terms (a [`GoalPenalty`]) are for
 //! receding-horizon and point-to-point use and are absent for a plain scenario.
+//! W_g applies from the problem time `path_from` on (the whole horizon by
+//! default), and the optional full terminal quadratic ([`TerminalQuadratic`])
+//! is a cost-to-go the receding-horizon planner puts at the horizon's end.
+//!
+//! With a torque reference τ_r(t) ([`Ocp::tau_reference`]) the effort term is
+//! ½ W_u‖τ − τ_r(t)‖²: the planner passes gravity compensation along its warm
+//! start, so that holding an arm up costs nothing. Empty: τ_r = 0, the
+//! thesis's ‖τ‖².
 
-use horizon_arm::{Arm, ArmState, Joints, Obstacle, Point};
+use horizon_arm::{Arm, ArmState, Joints, Obstacle, Point, MAX_LINKS};
 use horizon_scenario::{Goal, MovingObstacle, Reference, Scenario};
 
 use crate::OcpError;
@@ -31,6 +40,33 @@ pub struct GoalPenalty {
     pub w_terminal: f64,
     /// W_V: terminal weight on ‖q̇(T) − q̇_g‖².
     pub w_terminal_qd: f64,
+    /// Problem time from which W_g applies (running points at t ≥
+    /// `path_from`); `f64::NEG_INFINITY` for the whole horizon. Moving it
+    /// between re-solves keeps the structure (the Hessian block is there
+    /// whenever W_g ≠ 0).
+    pub path_from: f64,
+    /// A full terminal quadratic on the end state, besides W_T and W_V.
+    pub cost_to_go: Option<TerminalQuadratic>,
+}
+
+impl GoalPenalty {
+    /// The soft goal terms alone: W_g over the whole horizon, W_T and W_V,
+    /// no terminal quadratic.
+    pub fn soft(q: Joints, qd: Joints, w_path: f64, w_terminal: f64, w_terminal_qd: f64) -> Self {
+        GoalPenalty { q, qd, w_path, w_terminal, w_terminal_qd, path_from: f64::NEG_INFINITY, cost_to_go: None }
+    }
+}
+
+/// ½ (x − x*)ᵀ P (x − x*) on the end state x = (q(T), q̇(T)): P is 2n × 2n,
+/// symmetric positive semi-definite, stored in the top-left corner (q rows
+/// and columns first, then q̇).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TerminalQuadratic {
+    /// x*'s q part.
+    pub q: Joints,
+    /// x*'s q̇ part.
+    pub qd: Joints,
+    pub p: [[f64; 2 * MAX_LINKS]; 2 * MAX_LINKS],
 }
 
 /// One continuous OCP over [0, duration].
@@ -57,6 +93,9 @@ pub struct Ocp {
     pub duration: f64,
     /// Optional soft goal terms.
     pub penalty: Option<GoalPenalty>,
+    /// τ_r(t) of the effort term ½ W_u‖τ − τ_r(t)‖² as samples (problem
+    /// time, torque), linear between them and held outside; empty: τ_r = 0.
+    pub tau_reference: Vec<(f64, Joints)>,
 }
 
 impl Ocp {
@@ -74,6 +113,7 @@ impl Ocp {
             time_offset: 0.0,
             duration: s.task.duration,
             penalty: None,
+            tau_reference: Vec::new(),
         }
     }
 
@@ -97,7 +137,23 @@ impl Ocp {
             Some((r, d)) => (Some(r), d),
             None => (None, duration),
         };
-        Ocp { arm, start, goal, w_u, w_e, reference, reference_duration, obstacles, time_offset, duration, penalty }
+        Ocp { arm, start, goal, w_u, w_e, reference, reference_duration, obstacles, time_offset, duration, penalty, tau_reference: Vec::new() }
+    }
+
+    /// τ_r at problem time t ([`Ocp::tau_reference`]; zero without samples).
+    pub fn tau_reference_at(&self, t: f64) -> Joints {
+        let r = &self.tau_reference;
+        match r.len() {
+            0 => Joints::zeros(),
+            _ if t <= r[0].0 => r[0].1,
+            _ if t >= r[r.len() - 1].0 => r[r.len() - 1].1,
+            _ => {
+                let k = r.partition_point(|s| s.0 <= t).clamp(1, r.len() - 1);
+                let ((t0, a), (t1, b)) = (r[k - 1], r[k]);
+                let s = if t1 > t0 { (t - t0) / (t1 - t0) } else { 1.0 };
+                a * (1.0 - s) + b * s
+            }
+        }
     }
 
     /// Number of links.

@@ -161,6 +161,9 @@ pub struct Transcription {
     pub(crate) g_hi: Vec<f64>,
     // Elements.
     pub(crate) cost: Vec<CostPoint>,
+    /// τ_r at every running-cost point ([`crate::Ocp::tau_reference`]);
+    /// empty: zero (the thesis's ‖τ‖²). Refreshed by `set_tau_reference`.
+    pub(crate) cost_tau_ref: Vec<Joints>,
     pub(crate) terminal: Option<Terminal>,
     pub(crate) lin_rows: Vec<usize>,
     pub(crate) lin_start: Vec<usize>,
@@ -232,6 +235,7 @@ impl Transcription {
             g_lo: Vec::new(),
             g_hi: Vec::new(),
             cost: Vec::new(),
+            cost_tau_ref: Vec::new(),
             terminal: None,
             lin_rows: Vec::new(),
             lin_start: vec![0],
@@ -507,6 +511,27 @@ impl Transcription {
         }
     }
 
+    /// W_g at running-cost point p: the penalty's, from its `path_from` time on.
+    #[inline]
+    fn path_weight(&self, p: &CostPoint) -> f64 {
+        match &self.penalty {
+            Some(pen) if p.t >= pen.path_from => pen.w_path,
+            _ => 0.0,
+        }
+    }
+
+    /// τ_r at every running-cost point from `ocp` (no allocation after the
+    /// first call with a reference).
+    pub fn set_tau_reference(&mut self, ocp: &crate::problem::Ocp) {
+        self.cost_tau_ref.clear();
+        if !ocp.tau_reference.is_empty() {
+            self.cost_tau_ref.resize(self.cost.len(), Joints::zeros());
+            for (r, p) in self.cost_tau_ref.iter_mut().zip(&self.cost) {
+                *r = ocp.tau_reference_at(p.t);
+            }
+        }
+    }
+
     /// `fr`: the frames of y (used for the tracking term only).
     fn cost_q_grad_hess(&self, p: &CostPoint, y: &[f64], fr: &Frames<f64>, grad: &mut [f64], hess: Option<&mut [[f64; MAX_LINKS]; MAX_LINKS]>) {
         let n = self.n();
@@ -521,9 +546,11 @@ impl Transcription {
                 grad[j] += self.w_e * gt[j];
             }
         }
-        if let Some(pen) = &self.penalty {
+        let w_path = self.path_weight(p);
+        if w_path != 0.0 {
+            let pen = self.penalty.as_ref().expect("a path weight comes from a penalty");
             for j in 0..n {
-                grad[j] += pen.w_path * (y[j] - pen.q[j]);
+                grad[j] += w_path * (y[j] - pen.q[j]);
             }
         }
         if let Some(h) = hess {
@@ -533,10 +560,8 @@ impl Transcription {
                     if p.r.is_some() {
                         v += self.w_e * ht[j][k];
                     }
-                    if let Some(pen) = &self.penalty {
-                        if j == k {
-                            v += pen.w_path;
-                        }
+                    if j == k {
+                        v += w_path;
                     }
                     h[j][k] = v;
                     h[k][j] = v;
@@ -606,8 +631,21 @@ impl Transcription {
         }
         // Terminal penalty (constant Hessian).
         if let (Some(tm), Some(pen)) = (&self.terminal, &self.penalty) {
-            push_combo_hessian(sink, &tm.q, &tm.q, n, n, |j, k| if j == k { sigma * pen.w_terminal } else { 0.0 });
-            push_combo_hessian(sink, &tm.qd, &tm.qd, n, n, |j, k| if j == k { sigma * pen.w_terminal_qd } else { 0.0 });
+            match &pen.cost_to_go {
+                None => {
+                    push_combo_hessian(sink, &tm.q, &tm.q, n, n, |j, k| if j == k { sigma * pen.w_terminal } else { 0.0 });
+                    push_combo_hessian(sink, &tm.qd, &tm.qd, n, n, |j, k| if j == k { sigma * pen.w_terminal_qd } else { 0.0 });
+                }
+                Some(c) => {
+                    // Every ordered pair of the q and q̇ combinations: the
+                    // lower triangle of Lᵀ P L (L maps x to the end state).
+                    let d = |j: usize, k: usize, w: f64| if j == k { w } else { 0.0 };
+                    push_combo_hessian(sink, &tm.q, &tm.q, n, n, |j, k| sigma * (c.p[j][k] + d(j, k, pen.w_terminal)));
+                    push_combo_hessian(sink, &tm.q, &tm.qd, n, n, |j, k| sigma * c.p[j][n + k]);
+                    push_combo_hessian(sink, &tm.qd, &tm.q, n, n, |j, k| sigma * c.p[n + j][k]);
+                    push_combo_hessian(sink, &tm.qd, &tm.qd, n, n, |j, k| sigma * (c.p[n + j][n + k] + d(j, k, pen.w_terminal_qd)));
+                }
+            }
         }
         // Inverse dynamics.
         let mut out = [0.0; ZMAX * ZMAX];
@@ -662,6 +700,27 @@ impl Transcription {
             d.visit_hessian(&self.arm, x, lambda, sink);
         }
     }
+}
+
+/// x(T) − x* of a terminal quadratic from the end state's q and q̇.
+#[inline]
+fn terminal_error(c: &crate::problem::TerminalQuadratic, q: &[f64], qd: &[f64], n: usize) -> [f64; 2 * MAX_LINKS] {
+    let mut e = [0.0; 2 * MAX_LINKS];
+    for i in 0..n {
+        e[i] = q[i] - c.q[i];
+        e[n + i] = qd[i] - c.qd[i];
+    }
+    e
+}
+
+/// P e on the leading 2n entries.
+#[inline]
+fn quad_apply(c: &crate::problem::TerminalQuadratic, e: &[f64; 2 * MAX_LINKS], n: usize) -> [f64; 2 * MAX_LINKS] {
+    let mut out = [0.0; 2 * MAX_LINKS];
+    for (i, o) in out.iter_mut().enumerate().take(2 * n) {
+        *o = (0..2 * n).map(|j| c.p[i][j] * e[j]).sum();
+    }
+    out
 }
 
 /// Pushes the lower triangle of Σ_{a,b} c_a c_b H placed at blocks (o_a, o_b),
@@ -776,11 +835,14 @@ impl NlpProblem for Transcription {
         self.refresh_cost_frames(x);
         let mut f = 0.0;
         let mut y = [0.0; MAX_LINKS];
-        for (p, fr) in self.cost.iter().zip(&self.cost_frames) {
+        for (i, (p, fr)) in self.cost.iter().zip(&self.cost_frames).enumerate() {
             let mut l = 0.0;
             if let Some(t) = p.tau {
                 let tau = &x[t..t + n];
-                l += 0.5 * self.w_u * tau.iter().map(|v| v * v).sum::<f64>();
+                l += 0.5 * self.w_u * match self.cost_tau_ref.get(i) {
+                    None => tau.iter().map(|v| v * v).sum::<f64>(),
+                    Some(r) => tau.iter().zip(r.iter()).map(|(v, r)| (v - r) * (v - r)).sum::<f64>(),
+                };
             }
             if p.r.is_some() || self.penalty.is_some() {
                 p.q.eval(x, n, &mut y);
@@ -791,8 +853,10 @@ impl NlpProblem for Transcription {
                     let (dx, dy) = (tip[0] - r[0], tip[1] - r[1]);
                     l += self.w_e * ((dx * dx + dy * dy) * 0.5);
                 }
-                if let Some(pen) = &self.penalty {
-                    l += 0.5 * pen.w_path * (0..n).map(|i| (y[i] - pen.q[i]).powi(2)).sum::<f64>();
+                let w_path = self.path_weight(p);
+                if w_path != 0.0 {
+                    let pen = self.penalty.as_ref().expect("a path weight comes from a penalty");
+                    l += 0.5 * w_path * (0..n).map(|i| (y[i] - pen.q[i]).powi(2)).sum::<f64>();
                 }
             }
             f += p.w * l;
@@ -800,8 +864,14 @@ impl NlpProblem for Transcription {
         if let (Some(tm), Some(pen)) = (&self.terminal, &self.penalty) {
             tm.q.eval(x, n, &mut y);
             f += 0.5 * pen.w_terminal * (0..n).map(|i| (y[i] - pen.q[i]).powi(2)).sum::<f64>();
-            tm.qd.eval(x, n, &mut y);
-            f += 0.5 * pen.w_terminal_qd * (0..n).map(|i| (y[i] - pen.qd[i]).powi(2)).sum::<f64>();
+            let mut yd = [0.0; MAX_LINKS];
+            tm.qd.eval(x, n, &mut yd);
+            f += 0.5 * pen.w_terminal_qd * (0..n).map(|i| (yd[i] - pen.qd[i]).powi(2)).sum::<f64>();
+            if let Some(c) = &pen.cost_to_go {
+                let e = terminal_error(c, &y, &yd, n);
+                let pe = quad_apply(c, &e, n);
+                f += 0.5 * (0..2 * n).map(|i| e[i] * pe[i]).sum::<f64>();
+            }
         }
         f
     }
@@ -812,10 +882,19 @@ impl NlpProblem for Transcription {
         grad.iter_mut().for_each(|g| *g = 0.0);
         let mut y = [0.0; MAX_LINKS];
         let mut g = [0.0; MAX_LINKS];
-        for (p, fr) in self.cost.iter().zip(&self.cost_frames) {
+        for (k, (p, fr)) in self.cost.iter().zip(&self.cost_frames).enumerate() {
             if let Some(t) = p.tau {
-                for i in 0..n {
-                    grad[t + i] += p.w * self.w_u * x[t + i];
+                match self.cost_tau_ref.get(k) {
+                    None => {
+                        for i in 0..n {
+                            grad[t + i] += p.w * self.w_u * x[t + i];
+                        }
+                    }
+                    Some(r) => {
+                        for i in 0..n {
+                            grad[t + i] += p.w * self.w_u * (x[t + i] - r[i]);
+                        }
+                    }
                 }
             }
             if p.r.is_some() || self.penalty.is_some() {
@@ -835,10 +914,25 @@ impl NlpProblem for Transcription {
                     grad[o + i] += c * pen.w_terminal * (y[i] - pen.q[i]);
                 }
             }
-            tm.qd.eval(x, n, &mut y);
+            let mut yd = [0.0; MAX_LINKS];
+            tm.qd.eval(x, n, &mut yd);
             for &(o, c) in &tm.qd.terms {
                 for i in 0..n {
-                    grad[o + i] += c * pen.w_terminal_qd * (y[i] - pen.qd[i]);
+                    grad[o + i] += c * pen.w_terminal_qd * (yd[i] - pen.qd[i]);
+                }
+            }
+            if let Some(ctg) = &pen.cost_to_go {
+                tm.q.eval(x, n, &mut y);
+                let pe = quad_apply(ctg, &terminal_error(ctg, &y, &yd, n), n);
+                for &(o, c) in &tm.q.terms {
+                    for i in 0..n {
+                        grad[o + i] += c * pe[i];
+                    }
+                }
+                for &(o, c) in &tm.qd.terms {
+                    for i in 0..n {
+                        grad[o + i] += c * pe[n + i];
+                    }
                 }
             }
         }
@@ -1061,7 +1155,9 @@ impl Transcription {
         let path = |pen: &Option<GoalPenalty>| pen.is_some_and(|pen| pen.w_path != 0.0);
         let (old_path, new_path) = (path(&self.penalty), path(&ocp.penalty));
         let blocks_differ = self.cost.iter().any(|p| (p.r.is_some() || old_path) != (ocp.reference_at(p.t).is_some() || new_path));
-        if blocks_differ || (self.terminal.is_some() && self.penalty.is_some() != ocp.penalty.is_some()) {
+        let ctg = |pen: &Option<GoalPenalty>| pen.is_some_and(|pen| pen.cost_to_go.is_some());
+        let terminal_differs = self.terminal.is_some() && (self.penalty.is_some() != ocp.penalty.is_some() || ctg(&self.penalty) != ctg(&ocp.penalty));
+        if blocks_differ || terminal_differs {
             return Err(OcpError::StructureChanged(
                 "the cost's Hessian terms differ (tracking, path penalty or goal penalty switched on or off)".into(),
             ));
@@ -1080,6 +1176,7 @@ impl Transcription {
         // Which points have a tracking term may have changed.
         self.cost_frames_x.clear();
         self.cost_tracking = self.cost.iter().any(|p| p.r.is_some());
+        self.set_tau_reference(ocp);
         for c in self.clearance.iter_mut() {
             c.obstacle = ocp.obstacle_at(c.obstacle_index, c.t);
         }

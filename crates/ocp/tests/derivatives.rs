@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use horizon_arm::{ArmState, Joints, Point};
 use horizon_nlp::NlpProblem;
-use horizon_ocp::{transcribe, CheckPlan, GoalPenalty, Method, Ocp, Transcription};
+use horizon_ocp::{transcribe, CheckPlan, GoalPenalty, Method, Ocp, TerminalQuadratic, Transcription};
 use horizon_scenario::{Goal, MovingObstacle, Profile, Reference};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
@@ -118,30 +118,41 @@ fn two_link_ocp() -> Ocp {
         radius: 0.02,
         path: vec![(1.0, Point::new(0.2, 0.35)), (1.5, Point::new(0.1, 0.4))],
     });
-    ocp.penalty = Some(GoalPenalty {
-        q: joints(&[0.3, 0.8]),
-        qd: joints(&[0.1, -0.1]),
-        w_path: 2.0,
-        w_terminal: 5.0,
-        w_terminal_qd: 3.0,
-    });
+    ocp.penalty = Some(GoalPenalty::soft(joints(&[0.3, 0.8]), joints(&[0.1, -0.1]), 2.0, 5.0, 3.0));
     ocp
 }
 
-/// 3-link with gravity, tracking, an obstacle in reach of every link, a goal.
+/// 3-link with gravity, tracking, an obstacle in reach of every link, a goal,
+/// and the receding-horizon planner's terms: a full terminal quadratic (with
+/// q–q̇ coupling), the running goal weight from mid-horizon on, and a torque
+/// reference.
 fn three_link_ocp() -> Ocp {
-    Ocp::from_parts(
+    let mut rng = SmallRng::seed_from_u64(5);
+    let mut p = [[0.0; 16]; 16];
+    // P = AᵀA + I: symmetric positive definite, every entry nonzero.
+    let a: Vec<Vec<f64>> = (0..6).map(|_| (0..6).map(|_| rng.random_range(-1.0..1.0)).collect()).collect();
+    for i in 0..6 {
+        for j in 0..6 {
+            p[i][j] = (0..6).map(|k| a[k][i] * a[k][j]).sum::<f64>() + if i == j { 1.0 } else { 0.0 };
+        }
+    }
+    let mut penalty = GoalPenalty::soft(joints(&[0.4, 0.1, -0.2]), Joints::zeros(), 1.0, 2.0, 1.0);
+    penalty.path_from = 0.9;
+    penalty.cost_to_go = Some(TerminalQuadratic { q: joints(&[0.3, 0.2, -0.1]), qd: joints(&[0.05, 0.0, -0.05]), p });
+    let mut ocp = Ocp::from_parts(
         three_link(9.81),
         ArmState::new(joints(&[0.1, 0.2, 0.3]), Joints::zeros()),
         Goal { q: Some(joints(&[0.4, 0.1, -0.2])), qd: Some(Joints::zeros()) },
-        Some(GoalPenalty { q: joints(&[0.4, 0.1, -0.2]), qd: Joints::zeros(), w_path: 1.0, w_terminal: 2.0, w_terminal_qd: 1.0 }),
+        Some(penalty),
         1.0,
         50.0,
         Some((Reference { from: Point::new(1.2, 0.3), to: Point::new(1.0, -0.2), profile: Profile::Linear }, 1.8)),
         vec![obstacle(0.6, 0.2), obstacle(0.96, 0.25)],
         0.0,
         1.8,
-    )
+    );
+    ocp.tau_reference = vec![(0.0, joints(&[3.0, 1.0, 0.2])), (1.8, joints(&[2.0, -1.0, 0.4]))];
+    ocp
 }
 
 fn run(method: Method, nodes: usize) {

@@ -24,7 +24,7 @@ fn horizon_ocp(start: ArmState) -> Ocp {
         two_link(),
         start,
         Goal::default(),
-        Some(GoalPenalty { q: goal, qd: Joints::zeros(), w_path: 50.0, w_terminal: 200.0, w_terminal_qd: 10.0 }),
+        Some(GoalPenalty::soft(goal, Joints::zeros(), 50.0, 200.0, 10.0)),
         1.0,
         0.0,
         None,

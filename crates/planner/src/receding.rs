@@ -3,10 +3,10 @@
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
-use horizon_arm::{Arm, ArmState, Joints};
+use horizon_arm::{Arm, ArmState, JointMatrix, Joints, MAX_LINKS};
 use horizon_nlp::{Barrier, NlpProblem, Settings, Solution, Solver, Start, Status};
-use horizon_ocp::{guess, transcribe_with, CheckPlan, GoalPenalty, Method, Ocp, OcpError, TranscribeOptions, Transcription};
-use horizon_scenario::{Goal, Scenario};
+use horizon_ocp::{guess, transcribe_with, CheckPlan, GoalPenalty, Method, Ocp, OcpError, TerminalQuadratic, TranscribeOptions, Transcription};
+use horizon_scenario::{Goal, Scenario, WindowObjective};
 
 use crate::plan::{Plan, PlanOutcome, PlanStats};
 use crate::prediction::ObstacleEstimate;
@@ -16,6 +16,11 @@ use crate::prediction::ObstacleEstimate;
 /// Samples per interval of the check that a `SolvedElastic` plan stays clear
 /// of the obstacles themselves ([`Plan::clear_of_obstacles`]).
 const CLEAR_CHECKS_PER_INTERVAL: usize = 8;
+
+/// `EffortToGo` aims to arrive at this share of the task's duration: a
+/// minimum-effort approach creeps onto the goal, and the report counts the
+/// goal as reached only within 0.02 rad and at rest (|q̇| < 0.05 rad/s).
+const ARRIVAL_SHARE: f64 = 0.975;
 
 #[derive(Clone, Debug)]
 pub struct PlannerSettings {
@@ -42,7 +47,24 @@ pub struct PlannerSettings {
     /// plan; otherwise the plan is published with status `SolvedElastic`
     /// ([`Plan::retried`](crate::Plan::retried)), which no controller executes.
     pub retry_share: f64,
-    /// Soft goal weights: running, terminal position, terminal velocity.
+    /// What each window minimises ([`WindowObjective`]; the experiment's
+    /// `[rhc] objective`, default `EffortToGo`).
+    pub objective: WindowObjective,
+    /// `EffortToGo`: absolute (run) time by which the plan aims to be at rest
+    /// on the goal (97.5 % of the task's `duration`, the time the goal is
+    /// due).
+    pub deadline: f64,
+    /// `EffortToGo`: the shortest time-to-go the cost-to-go is evaluated for
+    /// (s). Once the deadline is closer than the window's end plus this, the
+    /// window's end state is charged what reaching the goal in `settle`
+    /// seconds would cost: a finite, stiff pull instead of 12/T³ → ∞.
+    pub settle: f64,
+    /// `EffortToGo`: bandwidth ω (rad/s) of the hold term ½·W_u·m²ω⁴‖q − q_g‖²
+    /// on the points after the deadline (m: the largest eigenvalue of M at
+    /// the goal), i.e. a position error costs what the torque M ω² e of an
+    /// ω-bandwidth correction would.
+    pub hold_bandwidth: f64,
+    /// `SoftGoal` weights: running, terminal position, terminal velocity.
     pub w_goal_path: f64,
     pub w_goal_terminal: f64,
     pub w_goal_terminal_qd: f64,
@@ -85,6 +107,10 @@ impl PlannerSettings {
             PlannerError::Config(format!("{}: an experiment needs an [rhc] table", s.source.display()))
         })?;
         Ok(PlannerSettings {
+            objective: rhc.objective,
+            deadline: ARRIVAL_SHARE * s.task.duration,
+            settle: 0.3,
+            hold_bandwidth: 2.0 * std::f64::consts::PI * 3.0,
             method: s.solver.method,
             nodes: rhc.nodes,
             prediction: rhc.prediction,
@@ -124,6 +150,9 @@ pub struct RecedingHorizon {
     goal: Joints,
     goal_qd: Joints,
     w_u: f64,
+    /// M̃² and λ_max(M̃), M̃ = M(q_g) with an inertia floor (the cost-to-go's
+    /// and the hold term's inertia, [`goal_inertia`]).
+    goal_inertia: (JointMatrix, f64),
     tr: Transcription,
     solver: Solver,
     /// The last successful solution and the absolute time of its first node.
@@ -148,22 +177,16 @@ impl RecedingHorizon {
             .iter()
             .map(|o| ObstacleEstimate::fixed(o.position(0.0), o.radius))
             .collect();
-        let ocp = Self::ocp_for(
-            &scenario.arm,
-            &settings,
-            goal,
-            goal_qd,
-            scenario.task.w_u,
-            &scenario.task.start,
-            0.0,
-            &estimates,
-        );
+        let goal_inertia = goal_inertia(&scenario.arm, &goal);
+        let window = Window { arm: &scenario.arm, s: &settings, goal, goal_qd, w_u: scenario.task.w_u, inertia: &goal_inertia };
+        let ocp = window.ocp(&scenario.task.start, 0.0, &estimates);
         let tr = Self::build(&ocp, &settings, false)?;
         let solver = Solver::new(&tr, Self::solver_settings(&settings))?;
         Ok(RecedingHorizon {
             arm: scenario.arm.clone(),
             goal,
             goal_qd,
+            goal_inertia,
             w_u: scenario.task.w_u,
             tr,
             solver,
@@ -196,46 +219,26 @@ impl RecedingHorizon {
         transcribe_with(ocp, s.method, s.nodes, &CheckPlan::uniform(s.nodes - 1, s.clearance_points), opts)
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn ocp_for(
-        arm: &Arm,
-        s: &PlannerSettings,
-        goal: Joints,
-        goal_qd: Joints,
-        w_u: f64,
-        state: &ArmState,
-        t_now: f64,
-        obstacles: &[ObstacleEstimate],
-    ) -> Ocp {
-        let mut start = *state;
-        // The measured state may sit a hair outside a limit; the OCP's start
-        // is a fixed variable and must lie within its bounds.
-        for i in 0..arm.n() {
-            let l = arm.link(i);
-            start.q[i] = l.q.clamp(start.q[i]);
-            start.qd[i] = l.qd.clamp(start.qd[i]);
+    /// The straight-line guess. `SoftGoal` runs it to the goal within the
+    /// window; `EffortToGo` only as far as an even pace to the deadline
+    /// would get in the window: a whole motion squeezed into 0.6 s is far
+    /// from the slow minimum-effort window and cost a 6-link arm its
+    /// iteration limit.
+    fn cold_guess(&self, ocp: &Ocp, t_now: f64) -> Vec<f64> {
+        if self.settings.objective == WindowObjective::SoftGoal {
+            return guess::straight_line(&self.tr, ocp);
         }
-        Ocp::from_parts(
-            arm.clone(),
-            start,
-            Goal::default(),
-            Some(GoalPenalty {
-                q: goal,
-                qd: goal_qd,
-                w_path: s.w_goal_path,
-                w_terminal: s.w_goal_terminal,
-                w_terminal_qd: s.w_goal_terminal_qd,
-            }),
-            w_u,
-            0.0,
-            None,
-            obstacles
-                .iter()
-                .map(|o| ObstacleEstimate { radius: o.radius + s.clearance_margin, ..*o }.predict(t_now, s.prediction))
-                .collect(),
-            t_now,
-            s.prediction,
-        )
+        let left = self.settings.deadline - t_now;
+        let share = if left > self.settings.prediction { self.settings.prediction / left } else { 1.0 };
+        let mut paced = ocp.clone();
+        if let Some(p) = paced.penalty.as_mut() {
+            p.q = ocp.start.q + (self.goal - ocp.start.q) * share;
+        }
+        guess::straight_line(&self.tr, &paced)
+    }
+
+    fn window(&self) -> Window<'_> {
+        Window { arm: &self.arm, s: &self.settings, goal: self.goal, goal_qd: self.goal_qd, w_u: self.w_u, inertia: &self.goal_inertia }
     }
 
     /// Counters so far.
@@ -257,7 +260,7 @@ impl RecedingHorizon {
     pub fn plan(&mut self, t_now: f64, state: &ArmState, obstacles: &[ObstacleEstimate], cancel: &AtomicBool) -> PlanOutcome {
         self.stats.replans += 1;
         let started = Instant::now();
-        let ocp = Self::ocp_for(&self.arm, &self.settings, self.goal, self.goal_qd, self.w_u, state, t_now, obstacles);
+        let mut ocp = self.window().ocp(state, t_now, obstacles);
         match self.tr.update(&ocp) {
             Ok(()) => {}
             Err(_) => {
@@ -306,20 +309,33 @@ impl RecedingHorizon {
         let retry = !invaded && self.settings.retry_share > 0.0;
         self.solver.settings_mut().max_time =
             Some(if retry { self.settings.budget.mul_f64(1.0 - self.settings.retry_share.min(0.9)) } else { self.settings.budget });
-        let mut x0_cold = None;
-        let info = match (&warm, &primal) {
-            (Some(w), _) => self.solver.solve(&mut self.tr, &Start::Warm(w), cancel),
-            (None, Some(x0)) => {
+        let x0_cold = match (&warm, &primal) {
+            (None, None) => Some(self.cold_guess(&ocp, t_now)),
+            _ => None,
+        };
+        if self.settings.objective == WindowObjective::EffortToGo {
+            // Gravity compensation along the trajectory the solve starts
+            // from, frozen for this solve: exact once consecutive plans agree,
+            // and the effort term keeps its constant diagonal Hessian.
+            let x0 = match (&warm, &primal, &x0_cold) {
+                (Some(w), _, _) => &w.x,
+                (None, Some(x), _) | (None, None, Some(x)) => x,
+                (None, None, None) => unreachable!("every solve has a start"),
+            };
+            ocp.tau_reference = self.tr.node_states(x0).into_iter().map(|(t, q, _, _)| (t, self.arm.gravity_torque(&q))).collect();
+            self.tr.set_tau_reference(&ocp);
+        }
+        let info = match (&warm, &primal, &x0_cold) {
+            (Some(w), _, _) => self.solver.solve(&mut self.tr, &Start::Warm(w), cancel),
+            (None, Some(x0), _) => {
                 self.stats.primal_warm_starts += 1;
                 self.solver.solve(&mut self.tr, &Start::Cold(x0), cancel)
             }
-            (None, None) => {
+            (None, None, Some(x0)) => {
                 self.stats.cold_starts += 1;
-                let x0 = guess::straight_line(&self.tr, &ocp);
-                let info = self.solver.solve(&mut self.tr, &Start::Cold(&x0), cancel);
-                x0_cold = Some(x0);
-                info
+                self.solver.solve(&mut self.tr, &Start::Cold(x0), cancel)
             }
+            (None, None, None) => unreachable!("every solve has a start"),
         };
         let mut info = info;
         let mut iterations = info.iterations;
@@ -402,5 +418,125 @@ impl RecedingHorizon {
             iterations,
             solve_time: started.elapsed().as_secs_f64(),
         })
+    }
+}
+
+/// Added to M(q_g)'s diagonal, as a share of its largest eigenvalue, before
+/// it weighs the cost-to-go. The light distal links of a long arm have
+/// almost no inertia of their own, so M(q_g)² charged nearly nothing for
+/// their errors: with the window's effort at a minimum they were left to
+/// flail, driven by the inner links' motion (a 6-link arm swept its last
+/// joints to their limits and back). 0.05–0.3 all cured it; 0.1 costs the
+/// least effort on the shipped experiments.
+const INERTIA_FLOOR: f64 = 0.1;
+
+/// (M̃², λ_max(M̃)) with M̃ = M(q_g) + [`INERTIA_FLOOR`]·λ_max(M(q_g))·I.
+fn goal_inertia(arm: &Arm, goal: &Joints) -> (JointMatrix, f64) {
+    let n = arm.n();
+    let m = arm.mass_matrix(goal);
+    // M is symmetric positive definite: its largest eigenvalue by power
+    // iteration on the n × n block (M's padding past n is zero).
+    let mut v = Joints::zeros();
+    v.as_mut_slice()[..n].iter_mut().for_each(|x| *x = 1.0);
+    let mut lambda = 0.0;
+    for _ in 0..200 {
+        let w = m * v;
+        let norm = w.norm();
+        if !(norm > 0.0) {
+            break;
+        }
+        lambda = v.dot(&w) / v.dot(&v);
+        v = w / norm;
+    }
+    let mut mt = m;
+    for i in 0..n {
+        mt[(i, i)] += INERTIA_FLOOR * lambda;
+    }
+    (mt * mt, lambda * (1.0 + INERTIA_FLOOR))
+}
+
+/// One window's problem: what [`RecedingHorizon::plan`] solves from a
+/// measured state at a time.
+struct Window<'a> {
+    arm: &'a Arm,
+    s: &'a PlannerSettings,
+    goal: Joints,
+    goal_qd: Joints,
+    w_u: f64,
+    inertia: &'a (JointMatrix, f64),
+}
+
+impl Window<'_> {
+    fn ocp(&self, state: &ArmState, t_now: f64, obstacles: &[ObstacleEstimate]) -> Ocp {
+        let (arm, s) = (self.arm, self.s);
+        let mut start = *state;
+        // The measured state may sit a hair outside a limit; the OCP's start
+        // is a fixed variable and must lie within its bounds.
+        for i in 0..arm.n() {
+            let l = arm.link(i);
+            start.q[i] = l.q.clamp(start.q[i]);
+            start.qd[i] = l.qd.clamp(start.qd[i]);
+        }
+        Ocp::from_parts(
+            arm.clone(),
+            start,
+            Goal::default(),
+            Some(self.penalty(t_now)),
+            self.w_u,
+            0.0,
+            None,
+            obstacles
+                .iter()
+                .map(|o| ObstacleEstimate { radius: o.radius + s.clearance_margin, ..*o }.predict(t_now, s.prediction))
+                .collect(),
+            t_now,
+            s.prediction,
+        )
+    }
+
+    /// The goal terms of the window starting at `t_now`.
+    ///
+    /// `EffortToGo`: with u = τ − g(q) and the arm linearised at the goal
+    /// (M̄ q̈ = u, M̄ = M(q_g), Coriolis neglected), the least ½W_u∫‖u‖² that
+    /// takes the end state x = (q, q̇) to (q_g, q̇_g) in time T is
+    ///
+    ///   ½ (x − x*)ᵀ P (x − x*),  P = W_u [[12/T³, 6/T²], [6/T², 4/T]] ⊗ M̄²,
+    ///   x* = (q_g − q̇_g T, q̇_g),
+    ///
+    /// (the double integrator's inverse controllability Gramian in M̄q
+    /// coordinates), with M̄ floored ([`INERTIA_FLOOR`]). T is the time from
+    /// the window's end to the deadline, at least `settle`. Points after the
+    /// deadline also pay the hold term.
+    fn penalty(&self, t_now: f64) -> GoalPenalty {
+        let s = self.s;
+        match s.objective {
+            WindowObjective::SoftGoal => GoalPenalty::soft(self.goal, self.goal_qd, s.w_goal_path, s.w_goal_terminal, s.w_goal_terminal_qd),
+            WindowObjective::EffortToGo => {
+                let n = self.arm.n();
+                let (m2, m_max) = self.inertia;
+                let t = (s.deadline - (t_now + s.prediction)).max(s.settle);
+                let (a, b, c) = (12.0 / t.powi(3), 6.0 / t.powi(2), 4.0 / t);
+                let mut p = [[0.0; 2 * MAX_LINKS]; 2 * MAX_LINKS];
+                for i in 0..n {
+                    for j in 0..n {
+                        let w = self.w_u * m2[(i, j)];
+                        p[i][j] = a * w;
+                        p[i][n + j] = b * w;
+                        p[n + i][j] = b * w;
+                        p[n + i][n + j] = c * w;
+                    }
+                }
+                let w_hold = self.w_u * (m_max * m_max) * s.hold_bandwidth.powi(4);
+                GoalPenalty {
+                    q: self.goal,
+                    qd: self.goal_qd,
+                    w_path: w_hold,
+                    w_terminal: 0.0,
+                    w_terminal_qd: 0.0,
+                    path_from: s.deadline - t_now,
+                    cost_to_go: Some(TerminalQuadratic { q: self.goal - self.goal_qd * t, qd: self.goal_qd, p }),
+                }
+            }
+        }
     }
 }

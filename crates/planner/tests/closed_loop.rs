@@ -11,7 +11,7 @@ use std::sync::atomic::AtomicBool;
 use horizon_arm::{ArmState, Integrator, Joints};
 use horizon_nlp::Status;
 use horizon_planner::{ObstacleEstimate, Plan, PlanOutcome, PlanStats, PlannerSettings, RecedingHorizon};
-use horizon_scenario::Scenario;
+use horizon_scenario::{Scenario, WindowObjective};
 
 fn data(path: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../data").join(path)
@@ -144,11 +144,17 @@ fn unbounded(s: &Scenario, retry_share: f64) -> PlannerSettings {
 /// ends Infeasible or at its iteration limit), while the obstacle is not yet
 /// inside an ellipse, so no escape either. Without the retry the planner
 /// fails every replan of that stretch.
+///
+/// The window objective is pinned to the thesis's soft-goal terms, which
+/// hurry the arm into the passage within 0.26 s; the default effort-to-go
+/// window paces the sweep to the task's 4 s and meets the obstacle
+/// elsewhere (its closed loop is `orbit_walk_plans_every_replan_through_the_passage`).
 #[test]
 fn orbit_walk_without_retry_fails_in_the_passage() {
     let s = orbit_walk();
     let mut failed = Vec::new();
-    let o = closed_loop(&s, unbounded(&s, 0.0), 0.6, |t, out| {
+    let settings = PlannerSettings { objective: WindowObjective::SoftGoal, ..unbounded(&s, 0.0) };
+    let o = closed_loop(&s, settings, 0.6, |t, out| {
         if let PlanOutcome::Failed { status, .. } = out {
             assert!(matches!(status, Status::Infeasible | Status::MaxIterations | Status::RestorationFailed), "t={t}: {status:?}");
             failed.push(t);

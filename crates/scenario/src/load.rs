@@ -636,10 +636,21 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
                 );
             }
             let nodes = c.count_at_least("rhc.nodes", r.nodes, 2)?;
+            let objective = match &r.objective {
+                None => WindowObjective::default(),
+                Some(o) => match WindowObjective::from_name(o) {
+                    Some(o) => o,
+                    None => {
+                        let names: Vec<String> = WindowObjective::ALL.iter().map(|o| format!("\"{}\"", o.name())).collect();
+                        return c.err("rhc.objective", format!("expected one of {}, got {o:?}", names.join(", ")));
+                    }
+                },
+            };
             Some(Rhc {
                 prediction,
                 control,
                 nodes,
+                objective,
                 controller: controller_section(&c, raw.controller.as_ref())?,
             })
         }

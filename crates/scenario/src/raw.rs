@@ -135,6 +135,7 @@ pub(crate) struct RawRhc {
     pub prediction: f64,
     pub control: f64,
     pub nodes: usize,
+    pub objective: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]

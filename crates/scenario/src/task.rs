@@ -155,9 +155,41 @@ pub struct Rhc {
     /// Control horizon (s): how long a plan stays valid at the controller.
     pub control: f64,
     pub nodes: usize,
+    /// `objective`: what each window of the receding horizon minimises.
+    pub objective: WindowObjective,
     /// The experiment's `[controller]` table (defaults when absent). Kept
     /// here because it exists only in experiment files, which have `[rhc]`.
     pub controller: ControllerSection,
+}
+
+/// `[rhc] objective`: what each receding-horizon window minimises (the
+/// one-shot problem of `horizon solve` is always the thesis's).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum WindowObjective {
+    /// ½W_u‖τ − g(q)‖² over the window (effort beyond gravity compensation)
+    /// plus the minimum-effort cost-to-go from the window's end state to the
+    /// goal at rest by the task's deadline, and a hold term on the goal after
+    /// the deadline: reaches and holds the goal on any arm, gravity or not
+    /// (the default; see the planner crate's docs).
+    #[default]
+    EffortToGo,
+    /// The thesis's ½W_u‖τ‖² with soft goal terms (running, terminal q and
+    /// q̇): stops short of the goal under gravity, kept for comparison.
+    SoftGoal,
+}
+
+impl WindowObjective {
+    pub const ALL: [WindowObjective; 2] = [WindowObjective::EffortToGo, WindowObjective::SoftGoal];
+    /// The name used in files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            WindowObjective::EffortToGo => "effort-to-go",
+            WindowObjective::SoftGoal => "soft-goal",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<WindowObjective> {
+        WindowObjective::ALL.into_iter().find(|o| o.name() == s)
+    }
 }
 
 /// `[controller] law`: how the controller tracks a plan.
