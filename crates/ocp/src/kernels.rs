@@ -337,6 +337,29 @@ impl IdKernel {
         }
     }
 
+    /// Gravity torque g(q) = ID(q, 0, 0) and, with `dg`, its Jacobian
+    /// `dg[i][k] = ∂g_i/∂q_k`, with `t = self.trig(q)`.
+    pub fn gravity_trig(&self, t: &Trig, dg: Option<&mut [[f64; MAX_LINKS]; MAX_LINKS]>) -> [f64; MAX_LINKS] {
+        let z = [0.0; MAX_LINKS];
+        let n = self.n;
+        match dg {
+            None => self.dynamics.inverse_dynamics_trig(t, &z[..n], &z[..n]),
+            Some(dq) => {
+                let (mut dqd, mut dqdd) = ([[0.0; MAX_LINKS]; MAX_LINKS], [[0.0; MAX_LINKS]; MAX_LINKS]);
+                self.dynamics.jacobian_trig(t, &z[..n], &z[..n], dq, &mut dqd, &mut dqdd)
+            }
+        }
+    }
+
+    /// `h[j][k] = Σ_i λ_i ∂²g_i/∂q_j∂q_k` (the q–q block of λᵀID at rest).
+    pub fn gravity_hessian_trig(&self, t: &Trig, lambda: &[f64], h: &mut [[f64; MAX_LINKS]; MAX_LINKS]) {
+        let z = [0.0; MAX_LINKS];
+        let n = self.n;
+        let mut rest = [[[0.0; MAX_LINKS]; MAX_LINKS]; 3];
+        let [hvq, hvv, haq] = &mut rest;
+        self.dynamics.hessian_trig(t, &z[..n], &z[..n], &lambda[..n], h, hvq, hvv, haq);
+    }
+
     /// The Jacobian by one `Dual64` RNEA pass per column (reference implementation).
     #[allow(dead_code)]
     pub fn jacobian_passes(&self, arm: &Arm, z: &[f64], jac: &mut [[f64; MAX_LINKS]; ZMAX]) {

@@ -130,7 +130,7 @@ pub mod transcription;
 pub use clearance::{CheckPlan, ClearanceMode, ClearanceOptions};
 pub use horizon_scenario::Method;
 pub use layout::{Combo, Layout, PointVars};
-pub use problem::{GoalPenalty, Ocp, TerminalQuadratic};
+pub use problem::{Effort, GoalPenalty, Ocp, TerminalQuadratic};
 pub use report::{Replay, Report, Sample};
 pub use solve::{plan_ocp, plan_scenario, solve_ocp, solve_scenario, Plan, SolveOptions};
 pub use transcription::Transcription;
@@ -206,8 +206,8 @@ pub fn transcribe_with(ocp: &Ocp, method: Method, nodes: usize, plan: &CheckPlan
         )));
     }
     tr.all_links = opts.all_links;
+    tr.effort_gravity = ocp.effort == problem::Effort::BeyondGravity && ocp.arm.gravity() != 0.0;
     clearance::add_rows(&mut tr, ocp, plan, opts.node_rows);
     tr.finalize();
-    tr.set_tau_reference(ocp);
     Ok(tr)
 }

@@ -17,10 +17,10 @@
 //! default), and the optional full terminal quadratic ([`TerminalQuadratic`])
 //! is a cost-to-go the receding-horizon planner puts at the horizon's end.
 //!
-//! With a torque reference τ_r(t) ([`Ocp::tau_reference`]) the effort term is
-//! ½ W_u‖τ − τ_r(t)‖²: the planner passes gravity compensation along its warm
-//! start, so that holding an arm up costs nothing. Empty: τ_r = 0, the
-//! thesis's ‖τ‖².
+//! With [`Effort::BeyondGravity`] the effort term is ½ W_u‖τ − g(q)‖²: only
+//! the torque beyond gravity compensation is charged, so that holding an arm
+//! up costs nothing (the receding-horizon planner's window). The default,
+//! [`Effort::Torque`], is the thesis's ½ W_u‖τ‖².
 
 use horizon_arm::{Arm, ArmState, Joints, Obstacle, Point, MAX_LINKS};
 use horizon_scenario::{Goal, MovingObstacle, Reference, Scenario};
@@ -93,9 +93,19 @@ pub struct Ocp {
     pub duration: f64,
     /// Optional soft goal terms.
     pub penalty: Option<GoalPenalty>,
-    /// τ_r(t) of the effort term ½ W_u‖τ − τ_r(t)‖² as samples (problem
-    /// time, torque), linear between them and held outside; empty: τ_r = 0.
-    pub tau_reference: Vec<(f64, Joints)>,
+    /// What the effort term charges.
+    pub effort: Effort,
+}
+
+/// The effort term of the running cost.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Effort {
+    /// ½ W_u‖τ‖² (the thesis's).
+    #[default]
+    Torque,
+    /// ½ W_u‖τ − g(q)‖²: torque beyond gravity compensation (the same as
+    /// `Torque` for an arm without gravity).
+    BeyondGravity,
 }
 
 impl Ocp {
@@ -113,7 +123,7 @@ impl Ocp {
             time_offset: 0.0,
             duration: s.task.duration,
             penalty: None,
-            tau_reference: Vec::new(),
+            effort: Effort::Torque,
         }
     }
 
@@ -137,23 +147,7 @@ impl Ocp {
             Some((r, d)) => (Some(r), d),
             None => (None, duration),
         };
-        Ocp { arm, start, goal, w_u, w_e, reference, reference_duration, obstacles, time_offset, duration, penalty, tau_reference: Vec::new() }
-    }
-
-    /// τ_r at problem time t ([`Ocp::tau_reference`]; zero without samples).
-    pub fn tau_reference_at(&self, t: f64) -> Joints {
-        let r = &self.tau_reference;
-        match r.len() {
-            0 => Joints::zeros(),
-            _ if t <= r[0].0 => r[0].1,
-            _ if t >= r[r.len() - 1].0 => r[r.len() - 1].1,
-            _ => {
-                let k = r.partition_point(|s| s.0 <= t).clamp(1, r.len() - 1);
-                let ((t0, a), (t1, b)) = (r[k - 1], r[k]);
-                let s = if t1 > t0 { (t - t0) / (t1 - t0) } else { 1.0 };
-                a * (1.0 - s) + b * s
-            }
-        }
+        Ocp { arm, start, goal, w_u, w_e, reference, reference_duration, obstacles, time_offset, duration, penalty, effort: Effort::Torque }
     }
 
     /// Number of links.

@@ -161,9 +161,9 @@ pub struct Transcription {
     pub(crate) g_hi: Vec<f64>,
     // Elements.
     pub(crate) cost: Vec<CostPoint>,
-    /// τ_r at every running-cost point ([`crate::Ocp::tau_reference`]);
-    /// empty: zero (the thesis's ‖τ‖²). Refreshed by `set_tau_reference`.
-    pub(crate) cost_tau_ref: Vec<Joints>,
+    /// The effort term is ½W_u‖τ − g(q)‖² ([`crate::problem::Effort`]; only
+    /// for an arm with gravity: without, it is the thesis's ½W_u‖τ‖²).
+    pub(crate) effort_gravity: bool,
     pub(crate) terminal: Option<Terminal>,
     pub(crate) lin_rows: Vec<usize>,
     pub(crate) lin_start: Vec<usize>,
@@ -235,7 +235,7 @@ impl Transcription {
             g_lo: Vec::new(),
             g_hi: Vec::new(),
             cost: Vec::new(),
-            cost_tau_ref: Vec::new(),
+            effort_gravity: false,
             terminal: None,
             lin_rows: Vec::new(),
             lin_start: vec![0],
@@ -520,16 +520,26 @@ impl Transcription {
         }
     }
 
-    /// τ_r at every running-cost point from `ocp` (no allocation after the
-    /// first call with a reference).
-    pub fn set_tau_reference(&mut self, ocp: &crate::problem::Ocp) {
-        self.cost_tau_ref.clear();
-        if !ocp.tau_reference.is_empty() {
-            self.cost_tau_ref.resize(self.cost.len(), Joints::zeros());
-            for (r, p) in self.cost_tau_ref.iter_mut().zip(&self.cost) {
-                *r = ocp.tau_reference_at(p.t);
-            }
+    /// Whether the running cost at p has a q block in the Hessian: tracking,
+    /// a goal path weight (at any time: `path_from` may move), or effort
+    /// beyond gravity (g depends on q).
+    #[inline]
+    fn cost_has_q_block(&self, p: &CostPoint) -> bool {
+        p.r.is_some() || self.penalty.is_some_and(|pen| pen.w_path != 0.0) || (self.effort_gravity && p.tau.is_some())
+    }
+
+    /// Effort beyond gravity at a cost point with q = y: (r = τ − g(q), and
+    /// with `dg` its Jacobian ∂g/∂q).
+    #[inline]
+    fn gravity_residual(&self, y: &[f64], tau: &[f64], dg: Option<&mut [[f64; MAX_LINKS]; MAX_LINKS]>) -> ([f64; MAX_LINKS], horizon_arm::planar::Trig) {
+        let n = self.n();
+        let t = self.id_kernel.trig(y);
+        let g = self.id_kernel.gravity_trig(&t, dg);
+        let mut r = [0.0; MAX_LINKS];
+        for i in 0..n {
+            r[i] = tau[i] - g[i];
         }
+        (r, t)
     }
 
     /// `fr`: the frames of y (used for the tracking term only).
@@ -623,9 +633,32 @@ impl Transcription {
                     sink.push(t + i, t + i, sigma * p.w * self.w_u);
                 }
             }
-            if p.r.is_some() || self.penalty.is_some_and(|pen| pen.w_path != 0.0) {
+            if self.cost_has_q_block(p) {
                 p.q.eval(x, n, &mut y);
                 self.cost_q_grad_hess(p, &y[..n], fr, &mut g, Some(&mut h));
+                if let (true, Some(t)) = (self.effort_gravity, p.tau) {
+                    // ½W_u‖τ − g(q)‖²: the τ–q block −W_u ∂g/∂q, and in the
+                    // q–q block W_u (GᵀG − Σ_i r_i ∇²g_i).
+                    let mut dg = [[0.0; MAX_LINKS]; MAX_LINKS];
+                    let (r, trig) = self.gravity_residual(&y[..n], &x[t..t + n], Some(&mut dg));
+                    let mut hg = [[0.0; MAX_LINKS]; MAX_LINKS];
+                    let minus_r: [f64; MAX_LINKS] = std::array::from_fn(|i| -r[i]);
+                    self.id_kernel.gravity_hessian_trig(&trig, &minus_r[..n], &mut hg);
+                    for j in 0..n {
+                        for k in 0..=j {
+                            let gtg: f64 = (0..n).map(|i| dg[i][j] * dg[i][k]).sum();
+                            h[j][k] += self.w_u * (gtg + hg[j][k]);
+                            h[k][j] = h[j][k];
+                        }
+                    }
+                    for &(o, c) in &p.q.terms {
+                        for i in 0..n {
+                            for k in 0..n {
+                                sink.push(t + i, o + k, -sigma * p.w * c * self.w_u * dg[i][k]);
+                            }
+                        }
+                    }
+                }
                 push_combo_hessian(sink, &p.q, &p.q, n, n, |j, k| sigma * p.w * h[j][k]);
             }
         }
@@ -835,14 +868,17 @@ impl NlpProblem for Transcription {
         self.refresh_cost_frames(x);
         let mut f = 0.0;
         let mut y = [0.0; MAX_LINKS];
-        for (i, (p, fr)) in self.cost.iter().zip(&self.cost_frames).enumerate() {
+        for (p, fr) in self.cost.iter().zip(&self.cost_frames) {
             let mut l = 0.0;
             if let Some(t) = p.tau {
                 let tau = &x[t..t + n];
-                l += 0.5 * self.w_u * match self.cost_tau_ref.get(i) {
-                    None => tau.iter().map(|v| v * v).sum::<f64>(),
-                    Some(r) => tau.iter().zip(r.iter()).map(|(v, r)| (v - r) * (v - r)).sum::<f64>(),
-                };
+                if self.effort_gravity {
+                    p.q.eval(x, n, &mut y);
+                    let (r, _) = self.gravity_residual(&y[..n], tau, None);
+                    l += 0.5 * self.w_u * r[..n].iter().map(|v| v * v).sum::<f64>();
+                } else {
+                    l += 0.5 * self.w_u * tau.iter().map(|v| v * v).sum::<f64>();
+                }
             }
             if p.r.is_some() || self.penalty.is_some() {
                 p.q.eval(x, n, &mut y);
@@ -882,18 +918,25 @@ impl NlpProblem for Transcription {
         grad.iter_mut().for_each(|g| *g = 0.0);
         let mut y = [0.0; MAX_LINKS];
         let mut g = [0.0; MAX_LINKS];
-        for (k, (p, fr)) in self.cost.iter().zip(&self.cost_frames).enumerate() {
+        for (p, fr) in self.cost.iter().zip(&self.cost_frames) {
             if let Some(t) = p.tau {
-                match self.cost_tau_ref.get(k) {
-                    None => {
-                        for i in 0..n {
-                            grad[t + i] += p.w * self.w_u * x[t + i];
+                if self.effort_gravity {
+                    // ∂/∂τ = W_u r, ∂/∂q = −W_u (∂g/∂q)ᵀ r.
+                    p.q.eval(x, n, &mut y);
+                    let mut dg = [[0.0; MAX_LINKS]; MAX_LINKS];
+                    let (r, _) = self.gravity_residual(&y[..n], &x[t..t + n], Some(&mut dg));
+                    for i in 0..n {
+                        grad[t + i] += p.w * self.w_u * r[i];
+                    }
+                    for &(o, c) in &p.q.terms {
+                        for k in 0..n {
+                            let gk: f64 = (0..n).map(|i| dg[i][k] * r[i]).sum();
+                            grad[o + k] -= p.w * c * self.w_u * gk;
                         }
                     }
-                    Some(r) => {
-                        for i in 0..n {
-                            grad[t + i] += p.w * self.w_u * (x[t + i] - r[i]);
-                        }
+                } else {
+                    for i in 0..n {
+                        grad[t + i] += p.w * self.w_u * x[t + i];
                     }
                 }
             }
@@ -1154,7 +1197,8 @@ impl Transcription {
         // every later value into the wrong slot.
         let path = |pen: &Option<GoalPenalty>| pen.is_some_and(|pen| pen.w_path != 0.0);
         let (old_path, new_path) = (path(&self.penalty), path(&ocp.penalty));
-        let blocks_differ = self.cost.iter().any(|p| (p.r.is_some() || old_path) != (ocp.reference_at(p.t).is_some() || new_path));
+        let blocks_differ = self.cost.iter().any(|p| (p.r.is_some() || old_path) != (ocp.reference_at(p.t).is_some() || new_path))
+            || self.effort_gravity != (ocp.effort == crate::problem::Effort::BeyondGravity && ocp.arm.gravity() != 0.0);
         let ctg = |pen: &Option<GoalPenalty>| pen.is_some_and(|pen| pen.cost_to_go.is_some());
         let terminal_differs = self.terminal.is_some() && (self.penalty.is_some() != ocp.penalty.is_some() || ctg(&self.penalty) != ctg(&ocp.penalty));
         if blocks_differ || terminal_differs {
@@ -1176,7 +1220,6 @@ impl Transcription {
         // Which points have a tracking term may have changed.
         self.cost_frames_x.clear();
         self.cost_tracking = self.cost.iter().any(|p| p.r.is_some());
-        self.set_tau_reference(ocp);
         for c in self.clearance.iter_mut() {
             c.obstacle = ocp.obstacle_at(c.obstacle_index, c.t);
         }

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use horizon_arm::{ArmState, Joints, Point};
 use horizon_nlp::NlpProblem;
-use horizon_ocp::{transcribe, CheckPlan, GoalPenalty, Method, Ocp, TerminalQuadratic, Transcription};
+use horizon_ocp::{transcribe, CheckPlan, Effort, GoalPenalty, Method, Ocp, TerminalQuadratic, Transcription};
 use horizon_scenario::{Goal, MovingObstacle, Profile, Reference};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
@@ -125,7 +125,7 @@ fn two_link_ocp() -> Ocp {
 /// 3-link with gravity, tracking, an obstacle in reach of every link, a goal,
 /// and the receding-horizon planner's terms: a full terminal quadratic (with
 /// q–q̇ coupling), the running goal weight from mid-horizon on, and a torque
-/// reference.
+/// effort beyond gravity.
 fn three_link_ocp() -> Ocp {
     let mut rng = SmallRng::seed_from_u64(5);
     let mut p = [[0.0; 16]; 16];
@@ -151,7 +151,7 @@ fn three_link_ocp() -> Ocp {
         0.0,
         1.8,
     );
-    ocp.tau_reference = vec![(0.0, joints(&[3.0, 1.0, 0.2])), (1.8, joints(&[2.0, -1.0, 0.4]))];
+    ocp.effort = Effort::BeyondGravity;
     ocp
 }
 

@@ -59,6 +59,62 @@ fn evaluation_does_not_allocate() {
     }
 }
 
+/// The planner's effort-to-go window on a gravity arm (effort beyond
+/// gravity, a full terminal quadratic, the goal weight from mid-window on):
+/// its evaluation allocates nothing either.
+#[test]
+fn effort_to_go_evaluation_does_not_allocate() {
+    let goal = joints(&[0.4, 0.1, -0.2]);
+    let mut penalty = GoalPenalty::soft(goal, Joints::zeros(), 1e3, 0.0, 0.0);
+    penalty.path_from = 0.3;
+    let mut p = [[0.0; 16]; 16];
+    for (i, row) in p.iter_mut().enumerate().take(6) {
+        row[i] = 2.0;
+        row[(i + 3) % 6] += 0.5;
+    }
+    for i in 0..6 {
+        for j in 0..i {
+            let v = 0.5 * (p[i][j] + p[j][i]);
+            p[i][j] = v;
+            p[j][i] = v;
+        }
+    }
+    penalty.cost_to_go = Some(horizon_ocp::TerminalQuadratic { q: goal, qd: Joints::zeros(), p });
+    for method in horizon_ocp::Method::ALL {
+        let mut ocp = Ocp::from_parts(
+            three_link(9.81),
+            ArmState::new(joints(&[0.1, 0.2, 0.3]), Joints::zeros()),
+            Goal::default(),
+            Some(penalty),
+            1.0,
+            0.0,
+            None,
+            vec![obstacle(0.6, 0.2)],
+            0.0,
+            0.6,
+        );
+        ocp.effort = horizon_ocp::Effort::BeyondGravity;
+        let mut tr = transcribe(&ocp, method, 8, &CheckPlan::uniform(7, 2), true).unwrap();
+        let x = guess::straight_line(&tr, &ocp);
+        let (nv, m) = (tr.num_vars(), tr.num_cons());
+        let mut grad = vec![0.0; nv];
+        let mut g = vec![0.0; m];
+        let mut jac = vec![0.0; tr.jacobian_structure().len()];
+        let mut hess = vec![0.0; tr.hessian_structure().len()];
+        let lambda = vec![0.5; m];
+        let (f, allocations) = horizon_alloc_count::count(|| {
+            let f = tr.objective(&x);
+            tr.gradient(&x, &mut grad);
+            tr.constraints(&x, &mut g);
+            tr.jacobian_values(&x, &mut jac);
+            tr.hessian_values(&x, 1.0, &lambda, &mut hess);
+            f
+        });
+        assert!(f.is_finite() && f > 0.0);
+        assert_eq!(allocations, 0, "{}: evaluation allocated {allocations} times", method.name());
+    }
+}
+
 #[test]
 fn warm_receding_horizon_resolves() {
     let start = ArmState::new(joints(&[0.0, PI / 3.0]), Joints::zeros());

@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use horizon_arm::{Arm, ArmState, JointMatrix, Joints, MAX_LINKS};
 use horizon_nlp::{Barrier, NlpProblem, Settings, Solution, Solver, Start, Status};
-use horizon_ocp::{guess, transcribe_with, CheckPlan, GoalPenalty, Method, Ocp, OcpError, TerminalQuadratic, TranscribeOptions, Transcription};
+use horizon_ocp::{guess, transcribe_with, CheckPlan, Effort, GoalPenalty, Method, Ocp, OcpError, TerminalQuadratic, TranscribeOptions, Transcription};
 use horizon_scenario::{Goal, Scenario, WindowObjective};
 
 use crate::plan::{Plan, PlanOutcome, PlanStats};
@@ -260,7 +260,7 @@ impl RecedingHorizon {
     pub fn plan(&mut self, t_now: f64, state: &ArmState, obstacles: &[ObstacleEstimate], cancel: &AtomicBool) -> PlanOutcome {
         self.stats.replans += 1;
         let started = Instant::now();
-        let mut ocp = self.window().ocp(state, t_now, obstacles);
+        let ocp = self.window().ocp(state, t_now, obstacles);
         match self.tr.update(&ocp) {
             Ok(()) => {}
             Err(_) => {
@@ -313,18 +313,6 @@ impl RecedingHorizon {
             (None, None) => Some(self.cold_guess(&ocp, t_now)),
             _ => None,
         };
-        if self.settings.objective == WindowObjective::EffortToGo {
-            // Gravity compensation along the trajectory the solve starts
-            // from, frozen for this solve: exact once consecutive plans agree,
-            // and the effort term keeps its constant diagonal Hessian.
-            let x0 = match (&warm, &primal, &x0_cold) {
-                (Some(w), _, _) => &w.x,
-                (None, Some(x), _) | (None, None, Some(x)) => x,
-                (None, None, None) => unreachable!("every solve has a start"),
-            };
-            ocp.tau_reference = self.tr.node_states(x0).into_iter().map(|(t, q, _, _)| (t, self.arm.gravity_torque(&q))).collect();
-            self.tr.set_tau_reference(&ocp);
-        }
         let info = match (&warm, &primal, &x0_cold) {
             (Some(w), _, _) => self.solver.solve(&mut self.tr, &Start::Warm(w), cancel),
             (None, Some(x0), _) => {
@@ -477,7 +465,7 @@ impl Window<'_> {
             start.q[i] = l.q.clamp(start.q[i]);
             start.qd[i] = l.qd.clamp(start.qd[i]);
         }
-        Ocp::from_parts(
+        let mut ocp = Ocp::from_parts(
             arm.clone(),
             start,
             Goal::default(),
@@ -491,7 +479,11 @@ impl Window<'_> {
                 .collect(),
             t_now,
             s.prediction,
-        )
+        );
+        if s.objective == WindowObjective::EffortToGo {
+            ocp.effort = Effort::BeyondGravity;
+        }
+        ocp
     }
 
     /// The goal terms of the window starting at `t_now`.

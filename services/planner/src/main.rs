@@ -143,7 +143,11 @@ fn main() {
     let prediction = settings.prediction;
     let controller_section = scenario.rhc.map(|r| r.controller).unwrap_or_default();
     let with_gains = args.gains || controller_section.law == TrackingLaw::PlannedGains;
+    let objective_name = settings.objective.name();
     let mut planner = RecedingHorizon::new(scenario, settings).unwrap_or_else(|e| fail(e));
+    // The windows' own objective values (what each solve minimised), to set
+    // beside the executed effort: (count, sum, min, max, last).
+    let mut window = (0u64, 0.0f64, f64::INFINITY, f64::NEG_INFINITY, f64::NAN);
     let mut lqr = with_gains.then(|| TvLqr::new(&scenario.arm, controller_section.lqr, msg::MAX_NODES));
     let mut gains_time = Latency::new("gains");
     let mut gains_failed = 0u64;
@@ -224,6 +228,9 @@ fn main() {
         match outcome {
             PlanOutcome::Planned(plan) => {
                 seq += 1;
+                if plan.objective.is_finite() {
+                    window = (window.0 + 1, window.1 + plan.objective, window.2.min(plan.objective), window.3.max(plan.objective), plan.objective);
+                }
                 let gains = match lqr.as_mut() {
                     Some(g) => {
                         let t_gains = monotonic_ns();
@@ -273,6 +280,14 @@ fn main() {
         "obstacle_sets_received": shared.received.load(Ordering::Relaxed),
         "replan_rate_hz": if run_s > 0.0 { stats.replans as f64 / run_s } else { 0.0 },
         "solve_us": solve.summary_us(),
+        "window_objective": {
+            "objective": objective_name,
+            "plans": window.0,
+            "mean": if window.0 > 0 { Some(window.1 / window.0 as f64) } else { None },
+            "min": (window.0 > 0).then_some(window.2),
+            "max": (window.0 > 0).then_some(window.3),
+            "last": (window.0 > 0).then_some(window.4),
+        },
         "gains": with_gains,
         "gains_us": gains_time.summary_us(),
         "gains_failed": gains_failed,

@@ -720,8 +720,15 @@ fn print_table(r: &Value) {
     for note in r["effort_notes"].as_array().into_iter().flatten() {
         println!("                  {}", note.as_str().unwrap_or(""));
     }
-    if !r["window_objective"].is_null() {
-        println!("window objective  {}", r["window_objective"]);
+    let w = &r["window_objective"];
+    if !w.is_null() {
+        println!(
+            "window objective  {} over {} plans: mean {}, last {} (each window's own cost, not comparable to effort)",
+            w["objective"].as_str().unwrap_or("?"),
+            f(&w["plans"]),
+            f(&w["mean"]),
+            f(&w["last"])
+        );
     }
     println!("latency (µs)");
     for k in ["state_to_controller", "torque_to_plant", "horizon_to_controller", "state_to_planner", "obstacles_to_planner"] {
