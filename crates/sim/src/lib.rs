@@ -21,4 +21,4 @@ pub mod suite;
 
 pub use closed_loop::{closed_loop, SimOptions, SimOutcome, Step, STEP};
 pub use oneshot::{oneshot, OneShot};
-pub use suite::{run_suite, summary, Case, Row, Spread, Summary};
+pub use suite::{run_suite, summary, Case, Row, Spread, Summary, SUITE_CASES, SUITE_MIN_KEPT};

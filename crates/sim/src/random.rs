@@ -52,7 +52,10 @@ pub fn design(seed: u64) -> Design {
     Design {
         links: 2 + (seed % 5) as usize,
         gravity: (seed / 5) % 2 == 1,
-        obstacle: if (seed / 10) % 2 == 0 { ObstacleKind::Static } else { ObstacleKind::Crossing },
+        obstacle: match (seed / 10) % 2 {
+            0 => ObstacleKind::Static,
+            _ => ObstacleKind::Crossing,
+        },
     }
 }
 
@@ -124,7 +127,9 @@ fn draw(seed: u64, sub: u64) -> Result<String, String> {
     let length: Vec<f64> = shares.iter().map(|w| reach * w / total).collect();
     let mass: Vec<f64> = (0..n).map(|_| rng.random_range(0.5..3.0)).collect();
     // Joint limits ±π at the base (just wider, so that ±π poses are
-    // allowed, as in the shipped arms), ±2.8 inboard.
+    // allowed, as in the shipped arms), ±2.8 at the other joints (no link
+    // folds back onto the previous one).
+    #[allow(clippy::approx_constant)]
     let q_lim: Vec<f64> = (0..n).map(|i| if i == 0 { 3.1416 } else { 2.8 }).collect();
     // Torque limits: 2–3 × the worst static gravity torque at the joint
     // (the arm stretched horizontally), floor 3 N m. Computed with g = 9.81

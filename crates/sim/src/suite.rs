@@ -8,6 +8,13 @@ use serde_json::{json, Value};
 use crate::random::{self, Design, ObstacleKind};
 use crate::{closed_loop, oneshot, OneShot, SimOptions, SimOutcome};
 
+/// The random suite's seeds are 0..SUITE_CASES: the fewest whole blocks of
+/// 20 (the design cycle of [`random::design`]) that keep at least
+/// [`SUITE_MIN_KEPT`] cases (one-shot solved and clear). Shared by the test
+/// (`tests/random_suite.rs`) and the bench (`closed_loop_suite`).
+pub const SUITE_CASES: u64 = 140;
+pub const SUITE_MIN_KEPT: usize = 100;
+
 /// One random experiment and what became of it.
 #[derive(Clone, Debug)]
 pub struct Case {
@@ -91,6 +98,31 @@ impl Case {
         let executed = o.effort + self.hold_power * (t - d).max(0.0);
         let reference = one.effort + self.hold_power * (d - t).max(0.0);
         Some(executed / reference)
+    }
+
+    /// The case as one JSON object (per-case lines of the bench).
+    pub fn to_json(&self) -> Value {
+        let d = &self.design;
+        let sim = self.sim().map(|o| {
+            json!({
+                "time_to_goal": o.time_to_goal, "held": o.held, "left_goal": o.left_goal,
+                "final_error": o.final_error, "min_clearance": o.min_clearance, "collisions": o.collisions,
+                "effort": o.effort, "mean_window_objective": o.mean_objective,
+                "replans": o.planner.replans, "planned": o.planner.planned, "failed": o.planner.failed,
+                "relaxed": o.planner.relaxed, "rejected": o.controller.rejected_total(),
+            })
+        });
+        json!({
+            "seed": self.seed, "links": d.links, "gravity": d.gravity, "obstacle": d.obstacle.name(),
+            "task_duration": self.task_duration, "kept": self.kept(),
+            "oneshot": self.oneshot.as_ref().map(|o| json!({
+                "status": format!("{:?}", o.status), "solved_clear": o.solved_clear,
+                "continuous_clearance": o.continuous_clearance, "effort": o.effort,
+            })),
+            "closed_loop": sim,
+            "time_ratio": self.time_ratio(), "effort_ratio": self.effort_ratio(),
+            "failures": self.failures(),
+        })
     }
 
     fn describe(&self) -> String {

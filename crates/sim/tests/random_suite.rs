@@ -8,12 +8,7 @@
 //! reproduces (`cargo run -p horizon-bench --example closed_loop_suite --
 //! --from SEED --count 1`).
 
-use horizon_sim::{run_suite, summary};
-
-/// Seeds 0..CASES: the fewest that keep at least `MIN_KEPT` (the designs
-/// cycle every 20 seeds, so whole blocks of 20 cover them evenly).
-const CASES: u64 = 140;
-const MIN_KEPT: usize = 100;
+use horizon_sim::{run_suite, summary, SUITE_CASES as CASES, SUITE_MIN_KEPT as MIN_KEPT};
 
 /// Kept cases that fail with the planner as it is, by seed, with a note on
 /// why; they are reported but do not fail the test.
