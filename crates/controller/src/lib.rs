@@ -438,10 +438,10 @@ impl Controller {
             let (tau, law_bits) = if self.uses_gains() {
                 self.counters.gains_ticks += 1;
                 (self.track_gains(&r, q, qd), mode::GAINS)
-            } else if self.cfg.law == Law::Workspace {
-                (self.track(&r, q, qd), mode::WORKSPACE)
             } else {
-                (self.track(&r, q, qd), 0)
+                let (tau, limited) = self.track(&r, q, qd);
+                let law = if self.cfg.law == Law::Workspace { mode::WORKSPACE } else { 0 };
+                (tau, if limited { law | mode::SATURATED } else { law })
             };
             (tau, mode::TRACKING | law_bits, self.active.header.seq)
         } else {
@@ -504,7 +504,8 @@ impl Controller {
         tau
     }
 
-    fn track(&self, r: &RefPoint, q: &Joints, qd: &Joints) -> Joints {
+    /// The computed-torque law's torque, and whether it was beyond the limits.
+    fn track(&self, r: &RefPoint, q: &Joints, qd: &Joints) -> (Joints, bool) {
         let n = self.arm.n();
         let mut e = Joints::zeros();
         for i in 0..n {
@@ -542,7 +543,12 @@ impl Controller {
                 task + null * e
             }
         };
-        m * qdd_cmd + b
+        // Beyond the limits, the nearest feasible acceleration in the
+        // kinetic-energy metric, not a joint-by-joint clip: the clip drops
+        // the coupling torques the unsaturated joints rely on, and a long
+        // arm under gravity whipped its light outer links past 100 rad/s
+        // (a 6-link random case of crates/sim's suite).
+        self.feasible_torque(&m, &b, &qdd_cmd)
     }
 
     fn brake_or_hold(&mut self, q: &Joints, qd: &Joints) -> (Joints, u32) {

@@ -113,4 +113,11 @@ pub struct PlanStats {
     pub primal_warm_starts: u64,
     /// Transcription + solver rebuilds (passive-link set or shape changed).
     pub rebuilds: u64,
+    /// Whole-task guides solved ([`crate::PlannerSettings::guide`]), and of
+    /// them those not solved or not clear (the windows then aim at the goal).
+    pub guides: u64,
+    pub guide_failed: u64,
+    /// Of the guides: those solved after a stall (at rest away from the goal
+    /// past the deadline), each moving the deadline on.
+    pub reguides: u64,
 }

@@ -64,6 +64,16 @@ pub struct PlannerSettings {
     /// the goal), i.e. a position error costs what the torque M ω² e of an
     /// ω-bandwidth correction would.
     pub hold_bandwidth: f64,
+    /// `EffortToGo`: the whole task solved once, at the first replan, from
+    /// the measured state to the goal at the deadline (the thesis's one-shot
+    /// problem, with these options, against the obstacles as first estimated
+    /// and predicted at constant velocity); each window's cost-to-go then
+    /// charges the deviation from this guide at its end rather than the
+    /// distance to the goal. Without it, a window whose straight way to the
+    /// goal is blocked settles in front of the obstacle (a local minimum of
+    /// every 0.6 s window); the guide goes around. `None`, or a guide that is
+    /// not solved and clear: the cost-to-go aims at the goal.
+    pub guide: Option<horizon_ocp::SolveOptions>,
     /// `SoftGoal` weights: running, terminal position, terminal velocity.
     pub w_goal_path: f64,
     pub w_goal_terminal: f64,
@@ -111,6 +121,12 @@ impl PlannerSettings {
             deadline: ARRIVAL_SHARE * s.task.duration,
             settle: 0.3,
             hold_bandwidth: 2.0 * std::f64::consts::PI * 3.0,
+            guide: Some(horizon_ocp::SolveOptions {
+                // The guide blocks its replan: a budget, not the scenario's
+                // iteration count alone, bounds the wait.
+                max_time: Some(Duration::from_millis(1000)),
+                ..horizon_ocp::SolveOptions::from_section(&s.solver)
+            }),
             method: s.solver.method,
             nodes: rhc.nodes,
             prediction: rhc.prediction,
@@ -155,6 +171,17 @@ pub struct RecedingHorizon {
     goal_inertia: (JointMatrix, f64),
     tr: Transcription,
     solver: Solver,
+    /// The whole-task guide ([`PlannerSettings::guide`]) and whether it
+    /// was tried.
+    guide: Option<Guide>,
+    guide_tried: bool,
+    /// The time the windows aim to arrive by: `settings.deadline`, moved on
+    /// by a re-guide after a stall.
+    deadline: f64,
+    /// Since when the arm has been at rest away from the goal, past the
+    /// deadline (a stall), and when the last guide was solved.
+    stalled_since: Option<f64>,
+    last_guide: f64,
     /// The last successful solution and the absolute time of its first node.
     previous: Option<(Solution, f64)>,
     /// The last successful plan's primal point and time, kept after a failed
@@ -178,7 +205,7 @@ impl RecedingHorizon {
             .map(|o| ObstacleEstimate::fixed(o.position(0.0), o.radius))
             .collect();
         let goal_inertia = goal_inertia(&scenario.arm, &goal);
-        let window = Window { arm: &scenario.arm, s: &settings, goal, goal_qd, w_u: scenario.task.w_u, inertia: &goal_inertia };
+        let window = Window { arm: &scenario.arm, s: &settings, goal, goal_qd, w_u: scenario.task.w_u, inertia: &goal_inertia, guide: None, deadline: settings.deadline };
         let ocp = window.ocp(&scenario.task.start, 0.0, &estimates);
         let tr = Self::build(&ocp, &settings, false)?;
         let solver = Solver::new(&tr, Self::solver_settings(&settings))?;
@@ -190,6 +217,11 @@ impl RecedingHorizon {
             w_u: scenario.task.w_u,
             tr,
             solver,
+            guide: None,
+            guide_tried: false,
+            deadline: settings.deadline,
+            stalled_since: None,
+            last_guide: f64::NEG_INFINITY,
             previous: None,
             last_good: None,
             stats: PlanStats::default(),
@@ -228,7 +260,7 @@ impl RecedingHorizon {
         if self.settings.objective == WindowObjective::SoftGoal {
             return guess::straight_line(&self.tr, ocp);
         }
-        let left = self.settings.deadline - t_now;
+        let left = self.deadline - t_now;
         let share = if left > self.settings.prediction { self.settings.prediction / left } else { 1.0 };
         let mut paced = ocp.clone();
         if let Some(p) = paced.penalty.as_mut() {
@@ -238,7 +270,81 @@ impl RecedingHorizon {
     }
 
     fn window(&self) -> Window<'_> {
-        Window { arm: &self.arm, s: &self.settings, goal: self.goal, goal_qd: self.goal_qd, w_u: self.w_u, inertia: &self.goal_inertia }
+        Window {
+            arm: &self.arm,
+            s: &self.settings,
+            goal: self.goal,
+            goal_qd: self.goal_qd,
+            w_u: self.w_u,
+            inertia: &self.goal_inertia,
+            guide: self.guide.as_ref(),
+            deadline: self.deadline,
+        }
+    }
+
+    /// Whether the arm is stalled: at rest away from the goal, past the
+    /// deadline, for [`STALL_TIME`]; then a new guide from where it is
+    /// (at most one per [`STALL_TIME`]·2.5) moves the deadline on.
+    fn stalled(&mut self, t_now: f64, state: &ArmState) -> bool {
+        let n = self.arm.n();
+        let err = (0..n).map(|i| (state.q[i] - self.goal[i]).abs()).fold(0.0, f64::max);
+        let at_rest = (0..n).all(|i| state.qd[i].abs() < STALL_SPEED);
+        if t_now <= self.deadline || err <= STALL_ERROR || !at_rest {
+            self.stalled_since = None;
+            return false;
+        }
+        let since = *self.stalled_since.get_or_insert(t_now);
+        t_now - since >= STALL_TIME && t_now - self.last_guide >= 2.5 * STALL_TIME
+    }
+
+    /// Solves the guide from `state` at `t_now` ([`PlannerSettings::guide`]).
+    fn make_guide(&mut self, t_now: f64, state: &ArmState, obstacles: &[ObstacleEstimate]) {
+        self.guide_tried = true;
+        let Some(options) = self.settings.guide.clone() else { return };
+        if self.settings.objective != WindowObjective::EffortToGo {
+            return;
+        }
+        if t_now >= self.deadline {
+            // A re-guide after a stall: the remaining motion gets a share of
+            // the task's time, at least a second.
+            self.deadline = t_now + (REGUIDE_SHARE * self.settings.deadline).max(REGUIDE_MIN);
+            self.stats.reguides += 1;
+        }
+        self.last_guide = t_now;
+        self.stalled_since = None;
+        let duration = self.deadline - t_now;
+        if duration < self.settings.prediction {
+            return;
+        }
+        let s = &self.settings;
+        let mut start = *state;
+        for i in 0..self.arm.n() {
+            let l = self.arm.link(i);
+            start.q[i] = l.q.clamp(start.q[i]);
+            start.qd[i] = l.qd.clamp(start.qd[i]);
+        }
+        let ocp = Ocp::from_parts(
+            self.arm.clone(),
+            start,
+            Goal { q: Some(self.goal), qd: Some(self.goal_qd) },
+            None,
+            self.w_u,
+            0.0,
+            None,
+            obstacles.iter().map(|o| ObstacleEstimate { radius: o.radius + s.clearance_margin, ..*o }.predict(t_now, duration)).collect(),
+            t_now,
+            duration,
+        );
+        self.stats.guides += 1;
+        match horizon_ocp::plan_ocp(&ocp, &options) {
+            Ok(p) if p.is_success() && horizon_ocp::report::continuous_clearance(&p.transcription, &ocp, &p.x, CLEAR_CHECKS_PER_INTERVAL) >= 0.0 => {
+                self.guide = Some(Guide { tr: p.transcription, x: p.x, t0: t_now, duration });
+            }
+            _ => {
+                self.guide = None;
+                self.stats.guide_failed += 1;
+            }
+        }
     }
 
     /// Counters so far.
@@ -260,6 +366,9 @@ impl RecedingHorizon {
     pub fn plan(&mut self, t_now: f64, state: &ArmState, obstacles: &[ObstacleEstimate], cancel: &AtomicBool) -> PlanOutcome {
         self.stats.replans += 1;
         let started = Instant::now();
+        if !self.guide_tried || self.stalled(t_now, state) {
+            self.make_guide(t_now, state, obstacles);
+        }
         let ocp = self.window().ocp(state, t_now, obstacles);
         match self.tr.update(&ocp) {
             Ok(()) => {}
@@ -452,6 +561,37 @@ struct Window<'a> {
     goal_qd: Joints,
     w_u: f64,
     inertia: &'a (JointMatrix, f64),
+    guide: Option<&'a Guide>,
+    deadline: f64,
+}
+
+/// A stall ([`RecedingHorizon::stalled`]): at rest (every |q̇| below this,
+/// rad/s) for this long (s) past the deadline, further than this (rad) from
+/// the goal in some joint. The arm then holds still, so the replan that
+/// solves the new guide blocks nothing that moves.
+const STALL_SPEED: f64 = 0.05;
+const STALL_TIME: f64 = 0.15;
+const STALL_ERROR: f64 = 0.05;
+/// A re-guide's time to the goal, as a share of the task's (at least 1 s).
+const REGUIDE_SHARE: f64 = 0.3;
+const REGUIDE_MIN: f64 = 0.8;
+
+/// The whole-task plan of [`PlannerSettings::guide`].
+struct Guide {
+    tr: Transcription,
+    x: Vec<f64>,
+    /// Absolute time of its start and its duration.
+    t0: f64,
+    duration: f64,
+}
+
+impl Guide {
+    /// (q, q̇) at absolute time t (the goal at rest after its end).
+    fn state_at(&self, t: f64) -> (Joints, Joints) {
+        let (k, s) = self.tr.locate((t - self.t0).clamp(0.0, self.duration));
+        let (q, qd, _) = self.tr.interpolate(&self.x, k, s);
+        (q, qd)
+    }
 }
 
 impl Window<'_> {
@@ -506,7 +646,11 @@ impl Window<'_> {
             WindowObjective::EffortToGo => {
                 let n = self.arm.n();
                 let (m2, m_max) = self.inertia;
-                let t = (s.deadline - (t_now + s.prediction)).max(s.settle);
+                let t_end = t_now + s.prediction;
+                let t = match self.guide {
+                    None => (self.deadline - t_end).max(s.settle),
+                    Some(_) => s.settle,
+                };
                 let (a, b, c) = (12.0 / t.powi(3), 6.0 / t.powi(2), 4.0 / t);
                 let mut p = [[0.0; 2 * MAX_LINKS]; 2 * MAX_LINKS];
                 for i in 0..n {
@@ -525,8 +669,15 @@ impl Window<'_> {
                     w_path: w_hold,
                     w_terminal: 0.0,
                     w_terminal_qd: 0.0,
-                    path_from: s.deadline - t_now,
-                    cost_to_go: Some(TerminalQuadratic { q: self.goal - self.goal_qd * t, qd: self.goal_qd, p }),
+                    path_from: self.deadline - t_now,
+                    cost_to_go: Some(match self.guide {
+                        None => TerminalQuadratic { q: self.goal - self.goal_qd * t, qd: self.goal_qd, p },
+                        Some(g) if t_end < g.t0 + g.duration => {
+                            let (q, qd) = g.state_at(t_end);
+                            TerminalQuadratic { q, qd, p }
+                        }
+                        Some(_) => TerminalQuadratic { q: self.goal, qd: self.goal_qd, p },
+                    }),
                 }
             }
         }

@@ -111,6 +111,9 @@ pub fn closed_loop(s: &Scenario, opts: &SimOptions) -> Result<SimOutcome, Planne
     let mut settings = PlannerSettings::from_scenario(s)?;
     // No solve reaches it: iteration limits, not the machine's load, decide.
     settings.budget = Duration::from_secs(3600);
+    if let Some(g) = settings.guide.as_mut() {
+        g.max_time = None;
+    }
     (opts.tune)(&mut settings);
     let mut planner = RecedingHorizon::new(s, settings)?;
     let rhc = s.rhc.ok_or_else(|| PlannerError::Config("no [rhc] table".into()))?;

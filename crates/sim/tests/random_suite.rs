@@ -10,9 +10,14 @@
 
 use horizon_sim::{run_suite, summary, SUITE_CASES as CASES, SUITE_MIN_KEPT as MIN_KEPT};
 
-/// Kept cases that fail with the planner as it is, by seed, with a note on
-/// why; they are reported but do not fail the test.
+/// The suite's notes: kept cases that fail with the planner as it is, by
+/// seed, with why. Each is reported and stays in the suite (the rate below
+/// counts it); a failure not listed here fails the test. None today
+/// (planner of Dec 18: the effort-to-go window with a guide and re-guides).
 const KNOWN_FAILURES: &[(u64, &str)] = &[];
+
+/// Share of kept cases that must reach and hold the goal (issue #12).
+const MIN_RATE: f64 = 0.98;
 
 #[test]
 fn random_experiments_reach_and_hold_the_goal_without_collision() {
@@ -39,5 +44,13 @@ fn random_experiments_reach_and_hold_the_goal_without_collision() {
         }
     }
     assert!(kept >= MIN_KEPT, "only {kept} of {CASES} cases kept (one-shot solved and clear); need {MIN_KEPT}");
+    assert_eq!(sum.collision_steps, 0, "collisions in kept cases");
+    let held = sum.rows[0].held;
+    assert!(held as f64 >= MIN_RATE * kept as f64, "{held} of {kept} kept cases reached and held the goal; need {:.0} %", MIN_RATE * 100.0);
+    for (seed, note) in KNOWN_FAILURES {
+        if cases.iter().any(|c| c.seed == *seed && c.kept() && c.failures().is_empty()) {
+            eprintln!("seed {seed} is listed as a known failure ({note}) but passes now: take it off the list");
+        }
+    }
     assert!(failing.is_empty(), "{} of {kept} kept cases failed:\n{}", failing.len(), failing.join("\n"));
 }
