@@ -118,6 +118,10 @@ pub struct PlanStats {
     pub guides: u64,
     pub guide_failed: u64,
     /// Of the guides: those solved after a stall (at rest away from the goal
-    /// past the deadline), each moving the deadline on.
+    /// past the deadline), each moving the deadline on, or because the
+    /// obstacle data moved on from what the last one was planned with.
     pub reguides: u64,
+    /// Guides solved elsewhere that arrived too far from the arm and were
+    /// dropped (`GUIDE_ACCEPT`).
+    pub guide_dropped: u64,
 }

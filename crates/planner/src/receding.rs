@@ -74,6 +74,15 @@ pub struct PlannerSettings {
     /// every 0.6 s window); the guide goes around. `None`, or a guide that is
     /// not solved and clear: the cost-to-go aims at the goal.
     pub guide: Option<horizon_ocp::SolveOptions>,
+    /// Solve the guide inside the replan that needs it (true: deterministic,
+    /// for simulated time; that replan then takes the guide's time too), or
+    /// hand it out ([`RecedingHorizon::take_guide_request`]) for the caller
+    /// to solve off its replan loop (the planner service: a worker thread),
+    /// the windows aiming at the goal meanwhile.
+    pub guide_inline: bool,
+    /// How far ahead (s) a guide solved elsewhere starts on the current plan
+    /// (its expected solve time; default 0.1 s).
+    pub guide_lead: f64,
     /// `SoftGoal` weights: running, terminal position, terminal velocity.
     pub w_goal_path: f64,
     pub w_goal_terminal: f64,
@@ -127,6 +136,8 @@ impl PlannerSettings {
                 max_time: Some(Duration::from_millis(1000)),
                 ..horizon_ocp::SolveOptions::from_section(&s.solver)
             }),
+            guide_inline: true,
+            guide_lead: 0.1,
             method: s.solver.method,
             nodes: rhc.nodes,
             prediction: rhc.prediction,
@@ -175,6 +186,13 @@ pub struct RecedingHorizon {
     /// was tried.
     guide: Option<Guide>,
     guide_tried: bool,
+    /// A guide request not yet taken by the caller, and whether one is out.
+    guide_queued: Option<GuideRequest>,
+    guide_pending: bool,
+    /// When the last guide was asked for, and the obstacle estimates it used.
+    guide_from: Option<(f64, Vec<ObstacleEstimate>)>,
+    /// A guide solved elsewhere, not yet compared with the arm.
+    guide_unchecked: bool,
     /// The time the windows aim to arrive by: `settings.deadline`, moved on
     /// by a re-guide after a stall.
     deadline: f64,
@@ -219,6 +237,10 @@ impl RecedingHorizon {
             solver,
             guide: None,
             guide_tried: false,
+            guide_queued: None,
+            guide_pending: false,
+            guide_from: None,
+            guide_unchecked: false,
             deadline: settings.deadline,
             stalled_since: None,
             last_guide: f64::NEG_INFINITY,
@@ -297,24 +319,63 @@ impl RecedingHorizon {
         t_now - since >= STALL_TIME && t_now - self.last_guide >= 2.5 * STALL_TIME
     }
 
-    /// Solves the guide from `state` at `t_now` ([`PlannerSettings::guide`]).
-    fn make_guide(&mut self, t_now: f64, state: &ArmState, obstacles: &[ObstacleEstimate]) {
-        self.guide_tried = true;
-        let Some(options) = self.settings.guide.clone() else { return };
-        if self.settings.objective != WindowObjective::EffortToGo {
+    /// A guide that arrived from elsewhere must start near where the arm is:
+    /// one that took longer than its lead leaves the arm behind it, and
+    /// pulling the arm onto it costs more than it saves. It is dropped (and
+    /// counted) and the next replan asks for a new one.
+    fn check_new_guide(&mut self, t_now: f64, state: &ArmState) {
+        if !std::mem::take(&mut self.guide_unchecked) {
             return;
+        }
+        let Some(g) = &self.guide else { return };
+        let (q, _) = g.state_at(t_now);
+        let off = (0..self.arm.n()).map(|i| (q[i] - state.q[i]).abs()).fold(0.0, f64::max);
+        if off > GUIDE_ACCEPT {
+            self.guide = None;
+            self.stats.guide_dropped += 1;
+            // Stale now: the next replan asks again (after `REGUIDE_GAP`).
+            self.guide_from = self.guide_from.take().map(|(t, _)| (t, Vec::new()));
+        }
+    }
+
+    /// Whether the obstacle data has moved on from what the last guide was
+    /// planned with (by more than [`REGUIDE_DISTANCE`] now or at the guide's
+    /// end, [`is_stale`]): the guide may lead into an obstacle it did not
+    /// foresee. Only while the deadline is a window or more away.
+    fn guide_stale(&self, t_now: f64, obstacles: &[ObstacleEstimate]) -> bool {
+        let Some((t0, planned)) = &self.guide_from else { return false };
+        let left = self.deadline - t_now;
+        left > self.settings.prediction
+            && t_now - self.last_guide >= REGUIDE_GAP
+            && crate::prediction::is_stale(planned, obstacles, t_now - t0, left, REGUIDE_DISTANCE)
+    }
+
+    /// The guide due now ([`PlannerSettings::guide`]) from `state` at
+    /// `t_now`, as a solve to run (here, or on another thread).
+    /// `t_start`, `state`: where the guide starts (`t_now` and the measured
+    /// state, or a little ahead on the current plan when it is solved
+    /// elsewhere, [`PlannerSettings::guide_lead`]).
+    fn guide_request(&mut self, t_now: f64, t_start: f64, state: &ArmState, obstacles: &[ObstacleEstimate]) -> Option<GuideRequest> {
+        let first = !self.guide_tried;
+        self.guide_tried = true;
+        let options = self.settings.guide.clone()?;
+        if self.settings.objective != WindowObjective::EffortToGo {
+            return None;
+        }
+        if !first {
+            self.stats.reguides += 1;
         }
         if t_now >= self.deadline {
             // A re-guide after a stall: the remaining motion gets a share of
-            // the task's time, at least a second.
+            // the task's time, at least `REGUIDE_MIN`.
             self.deadline = t_now + (REGUIDE_SHARE * self.settings.deadline).max(REGUIDE_MIN);
-            self.stats.reguides += 1;
         }
         self.last_guide = t_now;
         self.stalled_since = None;
-        let duration = self.deadline - t_now;
+        self.guide_from = Some((t_now, obstacles.to_vec()));
+        let duration = self.deadline - t_start;
         if duration < self.settings.prediction {
-            return;
+            return None;
         }
         let s = &self.settings;
         let mut start = *state;
@@ -323,6 +384,11 @@ impl RecedingHorizon {
             start.q[i] = l.q.clamp(start.q[i]);
             start.qd[i] = l.qd.clamp(start.qd[i]);
         }
+        // The windows' safety margin, unless the arm is already inside it
+        // (after an escape): the guide's start must be clear.
+        let inflated: Vec<_> = obstacles.iter().map(|o| ObstacleEstimate { radius: o.radius + s.clearance_margin, ..*o }).collect();
+        let now: Vec<_> = inflated.iter().map(|o| horizon_arm::Obstacle { at: o.at, radius: o.radius }).collect();
+        let margin = if self.arm.clearance(&start.q, &now).value >= 0.0 { s.clearance_margin } else { 0.0 };
         let ocp = Ocp::from_parts(
             self.arm.clone(),
             start,
@@ -331,16 +397,33 @@ impl RecedingHorizon {
             self.w_u,
             0.0,
             None,
-            obstacles.iter().map(|o| ObstacleEstimate { radius: o.radius + s.clearance_margin, ..*o }.predict(t_now, duration)).collect(),
-            t_now,
+            obstacles.iter().map(|o| ObstacleEstimate { radius: o.radius + margin, ..*o }.predict(t_now, self.deadline - t_now)).collect(),
+            t_start,
             duration,
         );
+        Some(GuideRequest { ocp, options, t0: t_start, duration })
+    }
+
+    /// A guide solve handed out to the caller
+    /// ([`PlannerSettings::guide_inline`] false): solve it
+    /// ([`GuideRequest::solve`], on any thread) and give the result back
+    /// with [`RecedingHorizon::set_guide`]. Until then the windows aim at the
+    /// goal.
+    pub fn take_guide_request(&mut self) -> Option<GuideRequest> {
+        self.guide_queued.take()
+    }
+
+    /// Installs a solved guide (or its failure). A guide solved elsewhere is
+    /// checked against the arm at the next replan ([`GUIDE_ACCEPT`]).
+    pub fn set_guide(&mut self, g: GuideSolution) {
+        self.guide_pending = false;
         self.stats.guides += 1;
-        match horizon_ocp::plan_ocp(&ocp, &options) {
-            Ok(p) if p.is_success() && horizon_ocp::report::continuous_clearance(&p.transcription, &ocp, &p.x, CLEAR_CHECKS_PER_INTERVAL) >= 0.0 => {
-                self.guide = Some(Guide { tr: p.transcription, x: p.x, t0: t_now, duration });
+        match g.0 {
+            Some(g) => {
+                self.guide = Some(g);
+                self.guide_unchecked = !self.settings.guide_inline;
             }
-            _ => {
+            None => {
                 self.guide = None;
                 self.stats.guide_failed += 1;
             }
@@ -366,8 +449,12 @@ impl RecedingHorizon {
     pub fn plan(&mut self, t_now: f64, state: &ArmState, obstacles: &[ObstacleEstimate], cancel: &AtomicBool) -> PlanOutcome {
         self.stats.replans += 1;
         let started = Instant::now();
-        if !self.guide_tried || self.stalled(t_now, state) {
-            self.make_guide(t_now, state, obstacles);
+        self.check_new_guide(t_now, state);
+        let want_guide = !self.guide_pending && (!self.guide_tried || self.stalled(t_now, state) || self.guide_stale(t_now, obstacles));
+        if want_guide && self.settings.guide_inline {
+            if let Some(req) = self.guide_request(t_now, t_now, state, obstacles) {
+                self.set_guide(req.solve());
+            }
         }
         let ocp = self.window().ocp(state, t_now, obstacles);
         match self.tr.update(&ocp) {
@@ -475,6 +562,17 @@ impl RecedingHorizon {
             return PlanOutcome::Failed { status: info.status, iterations };
         }
         let x = self.solver.solution().x.clone();
+        if want_guide && !self.settings.guide_inline {
+            // The guide will arrive about `guide_lead` from now: it starts
+            // where this plan will have taken the arm by then.
+            let lead = self.settings.guide_lead.clamp(0.0, self.settings.prediction);
+            let (k, sk) = self.tr.locate(lead);
+            let (q, qd, _) = self.tr.interpolate(&x, k, sk);
+            if let Some(req) = self.guide_request(t_now, t_now + lead, &ArmState::new(q, qd), obstacles) {
+                self.guide_queued = Some(req);
+                self.guide_pending = true;
+            }
+        }
         let nodes = self.tr.node_states(&x);
         // A least-violating plan is a good primal start for the next replan,
         // but its multipliers (≈ the elastic penalty on the violated rows)
@@ -572,9 +670,48 @@ struct Window<'a> {
 const STALL_SPEED: f64 = 0.05;
 const STALL_TIME: f64 = 0.15;
 const STALL_ERROR: f64 = 0.05;
-/// A re-guide's time to the goal, as a share of the task's (at least 1 s).
+/// Obstacle data that moves a predicted obstacle by more than this (m) from
+/// what the guide was planned with makes the guide stale; guides are at
+/// least `REGUIDE_GAP` (s) apart.
+const REGUIDE_DISTANCE: f64 = 0.05;
+/// The least normalised clearance a guide may have along its dense
+/// trajectory, against the margin-inflated obstacles: a guide is a route,
+/// the windows keep the clearance; a solved guide that grazes the margin
+/// between its nodes (−0.002 on a random 2-link case) is still the way
+/// around.
+const GUIDE_MIN_CLEARANCE: f64 = -0.1;
+/// A guide solved elsewhere is dropped when the arm is further than this
+/// (rad, in some joint) from it at the replan after its arrival.
+const GUIDE_ACCEPT: f64 = 0.3;
+const REGUIDE_GAP: f64 = 0.2;
+/// A re-guide's time to the goal after a stall, as a share of the task's
+/// (at least `REGUIDE_MIN`).
 const REGUIDE_SHARE: f64 = 0.3;
 const REGUIDE_MIN: f64 = 0.8;
+
+/// A guide to solve ([`RecedingHorizon::take_guide_request`]).
+pub struct GuideRequest {
+    ocp: Ocp,
+    options: horizon_ocp::SolveOptions,
+    t0: f64,
+    duration: f64,
+}
+
+impl GuideRequest {
+    /// The whole-task solve: a guide when it is solved and clear along its
+    /// dense trajectory.
+    pub fn solve(self) -> GuideSolution {
+        GuideSolution(match horizon_ocp::plan_ocp(&self.ocp, &self.options) {
+            Ok(p) if p.is_success() && horizon_ocp::report::continuous_clearance(&p.transcription, &self.ocp, &p.x, CLEAR_CHECKS_PER_INTERVAL) >= GUIDE_MIN_CLEARANCE => {
+                Some(Guide { tr: p.transcription, x: p.x, t0: self.t0, duration: self.duration })
+            }
+            _ => None,
+        })
+    }
+}
+
+/// The outcome of [`GuideRequest::solve`], for [`RecedingHorizon::set_guide`].
+pub struct GuideSolution(Option<Guide>);
 
 /// The whole-task plan of [`PlannerSettings::guide`].
 struct Guide {

@@ -38,6 +38,11 @@ pub struct SimOptions {
     /// the controller (s). Fixed, not the solve's wall time, so that the run
     /// does not depend on the machine.
     pub plan_delay: f64,
+    /// Simulated time from a whole-task guide's request to its arrival at
+    /// the planner (s), as the planner service solves it on a worker thread
+    /// while the windows go on (`PlannerSettings::guide_inline` off);
+    /// `None`: solved inside the replan that asks for it.
+    pub guide_delay: Option<f64>,
     /// Applied to the planner settings after [`PlannerSettings::from_scenario`]
     /// and the unreachable budget: the hook to study other settings.
     pub tune: fn(&mut PlannerSettings),
@@ -48,7 +53,9 @@ pub struct SimOptions {
 
 impl Default for SimOptions {
     fn default() -> Self {
-        SimOptions { duration: None, replan_period: 0.01, plan_delay: 0.002, tune: |_| {}, record: true }
+        // 100 ms: a release-build whole-task solve of a 2–6 link task on this
+        // kind of machine takes 20–300 ms.
+        SimOptions { duration: None, replan_period: 0.01, plan_delay: 0.002, guide_delay: Some(0.1), tune: |_| {}, record: true }
     }
 }
 
@@ -114,6 +121,7 @@ pub fn closed_loop(s: &Scenario, opts: &SimOptions) -> Result<SimOutcome, Planne
     if let Some(g) = settings.guide.as_mut() {
         g.max_time = None;
     }
+    settings.guide_inline = opts.guide_delay.is_none();
     (opts.tune)(&mut settings);
     let mut planner = RecedingHorizon::new(s, settings)?;
     let rhc = s.rhc.ok_or_else(|| PlannerError::Config("no [rhc] table".into()))?;
@@ -139,13 +147,25 @@ pub fn closed_loop(s: &Scenario, opts: &SimOptions) -> Result<SimOutcome, Planne
     let (mut min_clearance, mut collisions, mut effort) = (f64::INFINITY, 0u64, 0.0);
     let (mut reached, mut left_goal, mut final_error) = (None, 0u32, f64::NAN);
     let mut trajectory = Vec::with_capacity(if opts.record { steps } else { 0 });
+    let guide_delay = opts.guide_delay.map(|d| (d / STEP).round() as usize).unwrap_or(0);
+    // A guide solved at once, delivered `guide_delay` steps later.
+    let mut guide_in_flight: Option<(usize, horizon_planner::GuideSolution)> = None;
 
     for k in 0..steps {
         let t = k as f64 * STEP;
         let now = BASE_NS + k as u64 * STEP_NS;
+        if guide_in_flight.as_ref().is_some_and(|(due, _)| *due <= k) {
+            if let Some((_, g)) = guide_in_flight.take() {
+                planner.set_guide(g);
+            }
+        }
         if k % period == 0 {
             let obstacles: Vec<ObstacleEstimate> = s.obstacles.iter().map(|o| ObstacleEstimate::sampled(o, t, 0.01)).collect();
-            if let PlanOutcome::Planned(p) = planner.plan(t, &state, &obstacles, &cancel) {
+            let outcome = planner.plan(t, &state, &obstacles, &cancel);
+            if let Some(req) = planner.take_guide_request() {
+                guide_in_flight = Some((k + guide_delay, req.solve()));
+            }
+            if let PlanOutcome::Planned(p) = outcome {
                 // Failed outcomes publish nothing (the planner's counters say
                 // how many); nothing raises `cancel`, so nothing is preempted.
                 objective_sum += p.objective;

@@ -5,8 +5,9 @@
 //!   as the services run them (plans written into `horizon_messages::Horizon`
 //!   and offered to the controller, gains when the law is `planned-gains`),
 //!   but on a simulated 1 kHz clock: a replan every 10 ms from the state at
-//!   that time, delivered a fixed 2 ms later, and a solve budget no solve
-//!   reaches. Nothing depends on wall time or machine load, so a run is a
+//!   that time, delivered a fixed 2 ms later, the planner's whole-task guide
+//!   delivered a fixed 100 ms after it is asked for (the service solves it
+//!   on a worker thread), and a solve budget no solve reaches. Nothing depends on wall time or machine load, so a run is a
 //!   pure function of the scenario and the options and a failure reproduces.
 //! * [`oneshot`]: the whole task solved as `horizon solve` does — the
 //!   reference for effort, and the filter for tasks that are feasible at all.

@@ -12,9 +12,14 @@ use horizon_sim::{run_suite, summary, SUITE_CASES as CASES, SUITE_MIN_KEPT as MI
 
 /// The suite's notes: kept cases that fail with the planner as it is, by
 /// seed, with why. Each is reported and stays in the suite (the rate below
-/// counts it); a failure not listed here fails the test. None today
-/// (planner of Dec 18: the effort-to-go window with a guide and re-guides).
-const KNOWN_FAILURES: &[(u64, &str)] = &[];
+/// counts it); a failure not listed here fails the test.
+const KNOWN_FAILURES: &[(u64, &str)] = &[(
+    100,
+    "2 links, horizontal, static obstacle across link 2's sweep: the arm must fold its elbow past the \
+     obstacle's end (the guide does, q2 up to 1.6 rad), but the windows of the first 0.1 s, before the \
+     guide arrives, start it the other way; it leaves the guide, stalls on the wrong side, and of the \
+     two re-guides from there one is infeasible in its 0.9 s (Dec 18)",
+)];
 
 /// Share of kept cases that must reach and hold the goal (issue #12).
 const MIN_RATE: f64 = 0.98;

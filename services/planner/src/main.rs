@@ -144,7 +144,22 @@ fn main() {
     let controller_section = scenario.rhc.map(|r| r.controller).unwrap_or_default();
     let with_gains = args.gains || controller_section.law == TrackingLaw::PlannedGains;
     let objective_name = settings.objective.name();
+    // The whole-task guide is solved on a worker thread, never in a replan:
+    // it takes 20 ms to a second, and the windows must keep coming.
+    settings.guide_inline = false;
     let mut planner = RecedingHorizon::new(scenario, settings).unwrap_or_else(|e| fail(e));
+    let (guide_tx, guide_rx) = std::sync::mpsc::channel::<horizon_planner::GuideRequest>();
+    let (solved_tx, solved_rx) = std::sync::mpsc::channel();
+    std::thread::Builder::new()
+        .name("guide".into())
+        .spawn(move || {
+            for req in guide_rx {
+                if solved_tx.send(req.solve()).is_err() {
+                    break;
+                }
+            }
+        })
+        .unwrap_or_else(|e| fail(format!("cannot start the guide thread: {e}")));
     // The windows' own objective values (what each solve minimised), to set
     // beside the executed effort: (count, sum, min, max, last).
     let mut window = (0u64, 0.0f64, f64::INFINITY, f64::NEG_INFINITY, f64::NAN);
@@ -221,8 +236,14 @@ fn main() {
             est.iter().map(|o| ObstacleEstimate { at: o.at + o.velocity * lag, ..*o }).collect();
         shared.cancel.store(false, Ordering::Relaxed);
         *shared.in_flight.lock().unwrap() = Some((st.t, est_now.clone()));
+        while let Ok(g) = solved_rx.try_recv() {
+            planner.set_guide(g);
+        }
         let t_solve = monotonic_ns();
         let outcome = planner.plan(st.t, &arm_state, &est_now, &shared.cancel);
+        if let Some(req) = planner.take_guide_request() {
+            let _ = guide_tx.send(req);
+        }
         *shared.in_flight.lock().unwrap() = None;
         solve.record(monotonic_ns() - t_solve);
         match outcome {
@@ -276,6 +297,9 @@ fn main() {
         "cold_starts": stats.cold_starts,
         "primal_warm_starts": stats.primal_warm_starts,
         "rebuilds": stats.rebuilds,
+        "guides": stats.guides,
+        "guide_failed": stats.guide_failed,
+        "reguides": stats.reguides,
         "send_failures": send_failures,
         "obstacle_sets_received": shared.received.load(Ordering::Relaxed),
         "replan_rate_hz": if run_s > 0.0 { stats.replans as f64 / run_s } else { 0.0 },
