@@ -44,16 +44,6 @@ fn vertical_experiments_raise_the_arm_past_the_obstacle_and_hold_the_goal() {
             "{file}: stop {}, time_to_goal {} s (due {} s), executed effort {}, one-shot {} ({}), ratio {}",
             r["stop"], r["time_to_goal"], r["goal_deadline"], r["executed_effort"], r["oneshot_effort"], r["oneshot_status"], r["effort_ratio"]
         );
-        // With dev-profile binaries the 6-link run is not reliable: the
-        // planner's slowest solve (the first replan, which solves the
-        // whole-task guide, bounded at 1 s) took 1.4-2.1 s against 30-50 ms
-        // in release, and the arm reached the goal in 3 of 7 runs (never a
-        // collision). There only what holds either way is asserted;
-        // `cargo test --release` (release binaries) asserts everything.
-        if cfg!(debug_assertions) && file.ends_with("six-link-vertical.toml") {
-            check_safe(file, &r);
-            continue;
-        }
         check_safe_and_at_goal(file, &r);
         check_safe(file, &r);
         check_goal_held_in_time(file, &r);
