@@ -7,7 +7,9 @@
 //! on Experiment 2 (2-link, horizontal) and on the vertical 2-link sweep
 //! (data/experiments/vertical.toml, gravity). Each replan's wall time
 //! (`Plan::solve_time`: update, warm start, solve) is pooled over the passes;
-//! the first replan of each run (a cold start) is left out.
+//! the first replan of each run (a cold start) is left out, and the
+//! effort-to-go planner's whole-task guides are solved between replans, not
+//! in them (the service solves them on a worker thread).
 //! Run: cargo bench -p horizon-bench --bench window_objective [-- PASSES]
 
 use std::path::PathBuf;
@@ -25,6 +27,9 @@ fn run(s: &Scenario, objective: WindowObjective) -> (Vec<f64>, Vec<usize>) {
     settings.objective = objective;
     // A budget no replan reaches: iteration counts, not the load, end solves.
     settings.budget = Duration::from_secs(3600);
+    // The whole-task guide is solved outside the timed replans, as the
+    // planner service solves it on its worker thread.
+    settings.guide_inline = false;
     let mut planner = RecedingHorizon::new(s, settings).expect("planner");
     let arm = s.arm.clone();
     let integ = Integrator::new(4);
@@ -37,7 +42,11 @@ fn run(s: &Scenario, objective: WindowObjective) -> (Vec<f64>, Vec<usize>) {
         let t = k as f64 * 1e-3;
         if k % 10 == 0 {
             let est: Vec<ObstacleEstimate> = s.obstacles.iter().map(|o| ObstacleEstimate::sampled(o, t, 0.01)).collect();
-            if let PlanOutcome::Planned(p) = planner.plan(t, &state, &est, &cancel) {
+            let outcome = planner.plan(t, &state, &est, &cancel);
+            if let Some(req) = planner.take_guide_request() {
+                planner.set_guide(req.solve());
+            }
+            if let PlanOutcome::Planned(p) = outcome {
                 if k > 0 {
                     times.push(p.solve_time * 1e6);
                     iters.push(p.iterations);

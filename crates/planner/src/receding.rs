@@ -339,15 +339,15 @@ impl RecedingHorizon {
     }
 
     /// Whether the obstacle data has moved on from what the last guide was
-    /// planned with (by more than [`REGUIDE_DISTANCE`] now or at the guide's
-    /// end, [`is_stale`]): the guide may lead into an obstacle it did not
-    /// foresee. Only while the deadline is a window or more away.
+    /// planned with (by more than [`REGUIDE_DISTANCE`] now or
+    /// [`REGUIDE_HORIZON`] ahead, [`is_stale`]): the guide may lead into an
+    /// obstacle it did not foresee. Only while the deadline is a window or more away.
     fn guide_stale(&self, t_now: f64, obstacles: &[ObstacleEstimate]) -> bool {
         let Some((t0, planned)) = &self.guide_from else { return false };
         let left = self.deadline - t_now;
         left > self.settings.prediction
             && t_now - self.last_guide >= REGUIDE_GAP
-            && crate::prediction::is_stale(planned, obstacles, t_now - t0, left, REGUIDE_DISTANCE)
+            && crate::prediction::is_stale(planned, obstacles, t_now - t0, left.min(REGUIDE_HORIZON), REGUIDE_DISTANCE)
     }
 
     /// The guide due now ([`PlannerSettings::guide`]) from `state` at
@@ -674,6 +674,12 @@ const STALL_ERROR: f64 = 0.05;
 /// what the guide was planned with makes the guide stale; guides are at
 /// least `REGUIDE_GAP` (s) apart.
 const REGUIDE_DISTANCE: f64 = 0.05;
+/// How far ahead (s) the guide's obstacle prediction is compared with the
+/// fresh one: over the whole remaining task a 1 cm wobble in a track's
+/// position becomes a velocity error that moves the far end by centimetres
+/// (the replayed crossing of csv-replay.toml re-guided 3 times and cost 4×
+/// the effort of the scripted one).
+const REGUIDE_HORIZON: f64 = 1.0;
 /// The least normalised clearance a guide may have along its dense
 /// trajectory, against the margin-inflated obstacles: a guide is a route,
 /// the windows keep the clearance; a solved guide that grazes the margin
