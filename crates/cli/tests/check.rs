@@ -74,7 +74,7 @@ fn every_shipped_file_checks_ok() {
         text(&out.stderr)
     );
     assert!(
-        text(&out.stdout).contains("rhc        prediction 0.6 s, control 0.3 s, 16 nodes; run 6 s")
+        text(&out.stdout).contains("rhc        prediction 0.6 s, control 0.3 s, 16 nodes, window objective effort-to-go; run 6 s")
     );
 }
 

@@ -1,9 +1,9 @@
 //! The experiment's `[controller]` table: law and LQR weights, defaults,
-//! keyed errors.
+//! keyed errors; and `[rhc] objective`.
 
 use std::path::{Path, PathBuf};
 
-use horizon_scenario::{load, load_str, LqrWeights, TrackingLaw};
+use horizon_scenario::{load, load_str, LqrWeights, TrackingLaw, WindowObjective};
 
 fn repo_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().expect("repo root")
@@ -51,4 +51,26 @@ fn bad_values_name_the_file_key_and_expected() {
     let s1 = std::fs::read_to_string(repo_root().join("data/scenarios/s1.toml")).unwrap();
     let e = load_str(&format!("{s1}\n[controller]\nlaw = \"joint\"\n"), repo_root().join("data/scenarios/s1.toml")).unwrap_err();
     assert_eq!(e.key(), Some("controller"), "{e}");
+}
+
+/// `[rhc] objective`: effort-to-go by default, soft-goal on request, and a
+/// keyed error naming the choices otherwise.
+#[test]
+fn window_objective_default_choice_and_error() {
+    let base = std::fs::read_to_string(file()).unwrap();
+    assert_eq!(load(file()).unwrap().rhc.unwrap().objective, WindowObjective::EffortToGo);
+    let with = |v: &str| base.replace("[rhc]\n", &format!("[rhc]\nobjective = {v}\n"));
+    assert!(with("\"x\"").contains("objective = \"x\""), "the fixture has an [rhc] table");
+    let s = load_str(&with("\"soft-goal\""), file()).unwrap();
+    assert_eq!(s.rhc.unwrap().objective, WindowObjective::SoftGoal);
+    for (v, what) in [
+        ("\"fast\"", "expected one of \"effort-to-go\", \"soft-goal\", got \"fast\""),
+        ("3", "rhc.objective"),
+    ] {
+        let e = load_str(&with(v), file()).unwrap_err();
+        let text = e.to_string();
+        assert_eq!(e.key(), Some("rhc.objective"), "{text}");
+        assert!(text.starts_with(&file().display().to_string()), "{text}");
+        assert!(text.contains(what), "{what:?} in {text}");
+    }
 }

@@ -177,7 +177,7 @@ fn check_scenario(file: &Path) -> Report {
             "nodes_only": s.solver.nodes_only,
             "max_iterations": s.solver.max_iterations,
         },
-        "rhc": s.rhc.map(|r| json!({"prediction": r.prediction, "control": r.control, "nodes": r.nodes})),
+        "rhc": s.rhc.map(|r| json!({"prediction": r.prediction, "control": r.control, "nodes": r.nodes, "objective": r.objective.name()})),
         "controller": s.rhc.map(|r| json!({
             "law": r.controller.law.name(),
             "lqr": {"q": r.controller.lqr.q, "qd": r.controller.lqr.qd, "r": r.controller.lqr.r, "step": r.controller.lqr.step},
@@ -419,10 +419,11 @@ fn summary(
     if let (Some(r), Some(run)) = (&s.rhc, &s.run) {
         let _ = writeln!(
             o,
-            "  rhc        prediction {} s, control {} s, {} nodes; run {} s",
+            "  rhc        prediction {} s, control {} s, {} nodes, window objective {}; run {} s",
             num(r.prediction),
             num(r.control),
             r.nodes,
+            r.objective.name(),
             num(run.duration)
         );
         let c = r.controller;
