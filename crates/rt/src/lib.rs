@@ -802,6 +802,107 @@ pub mod cli {
     use super::*;
     use horizon_messages as msg;
 
+    // ------------------------------------------------------------ bounds
+
+    /// The longest run a service (and `horizon run --duration`) accepts: 24 h
+    /// (s). A run records at most 2 M plant rows (33 min at 1 kHz) and keeps
+    /// fixed-size histograms, so its memory does not grow with the length;
+    /// past a day a run is a soak, not an experiment.
+    pub const MAX_DURATION_S: f64 = 86_400.0;
+    /// `--epoch-ns` may lie at most this far in the future (ns): `horizon
+    /// run` sets it 2 s ahead; an epoch an hour away would only hang.
+    pub const MAX_EPOCH_AHEAD_NS: u64 = 60 * 1_000 * MS;
+    /// The largest spin margin (µs): one period at 1 kHz.
+    pub const MAX_SPIN_US: u64 = 1_000;
+    /// The largest CPU number accepted by the parser; the machine's own count
+    /// ([`online_cpus`]) is checked at setup.
+    pub const MAX_CORE: u64 = 4_095;
+
+    /// A number in the flag's messages and `--help`: 86400, 0.5, 1e-12.
+    pub fn show_number(x: f64) -> String {
+        if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e7) {
+            format!("{x:e}")
+        } else {
+            format!("{x}")
+        }
+    }
+
+    /// A clap `value_parser` for a real-valued flag: a finite number in
+    /// `[min, max]` (`(min, max]` with `min_open`); anything else is refused
+    /// with `expected WHAT in RANGE`, which clap prints after the flag's name
+    /// (exit 2). Pair it with `allow_hyphen_values = true` so that a negative
+    /// value reaches this message instead of clap's "unexpected argument".
+    pub fn real(min: f64, min_open: bool, max: f64, what: &'static str) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
+        move |s: &str| {
+            let range = format!("{}{}, {}]", if min_open { "(" } else { "[" }, show_number(min), show_number(max));
+            let bad = || format!("expected {what} in {range}");
+            let x: f64 = s.trim().parse().map_err(|_| bad())?;
+            if !x.is_finite() || x < min || (min_open && x <= min) || x > max {
+                return Err(bad());
+            }
+            Ok(x)
+        }
+    }
+
+    /// A clap `value_parser` for a whole-number flag in `min..=max`; anything
+    /// else (a sign, a fraction, too large) is refused with `expected WHAT
+    /// from MIN to MAX` (exit 2). Pair it with `allow_hyphen_values = true`.
+    pub fn whole<T>(min: u64, max: u64, what: &'static str) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static
+    where
+        T: TryFrom<u64> + Clone + Send + Sync + 'static,
+    {
+        move |s: &str| {
+            let bad = || format!("expected {what} from {min} to {max}");
+            let x: i128 = s.trim().parse().map_err(|_| bad())?;
+            if x < min as i128 || x > max as i128 {
+                return Err(bad());
+            }
+            T::try_from(x as u64).map_err(|_| bad())
+        }
+    }
+
+    /// The number of online CPUs (`sysconf(_SC_NPROCESSORS_ONLN)`, at least 1).
+    pub fn online_cpus() -> usize {
+        // SAFETY: sysconf has no preconditions.
+        let n = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) };
+        if n >= 1 {
+            n as usize
+        } else {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        }
+    }
+
+    /// The SCHED_FIFO priority range of this machine
+    /// (`sched_get_priority_min/max`; 1..=99 on Linux, the POSIX range if
+    /// the calls fail).
+    pub fn fifo_priorities() -> (i32, i32) {
+        // SAFETY: plain queries with no preconditions.
+        let (lo, hi) = unsafe { (libc::sched_get_priority_min(libc::SCHED_FIFO), libc::sched_get_priority_max(libc::SCHED_FIFO)) };
+        if lo >= 1 && hi >= lo {
+            (lo, hi)
+        } else {
+            (1, 99)
+        }
+    }
+
+    /// Whether `core` names an online CPU of this machine.
+    pub fn check_core(core: usize) -> Result<(), String> {
+        let n = online_cpus();
+        if core >= n {
+            return Err(format!("expected a CPU from 0 to {} (this machine has {n} online CPUs), got {core}", n - 1));
+        }
+        Ok(())
+    }
+
+    /// Whether `priority` is a SCHED_FIFO priority of this machine.
+    pub fn check_priority(priority: i32) -> Result<(), String> {
+        let (lo, hi) = fifo_priorities();
+        if !(lo..=hi).contains(&priority) {
+            return Err(format!("expected a SCHED_FIFO priority from {lo} to {hi}, got {priority}"));
+        }
+        Ok(())
+    }
+
     #[derive(clap::Args, Debug, Clone)]
     pub struct CommonArgs {
         /// Experiment: a TOML file, or `builtin:safe`.
@@ -810,24 +911,25 @@ pub mod cli {
         /// Run id: the namespace of this run's services (`horizon/<id>/…`).
         #[arg(long, default_value = "default")]
         pub run_id: String,
-        /// Run length (s) after the epoch; default: the experiment's `[run] duration`.
-        #[arg(long)]
+        /// Run length (s) after the epoch, in (0, 86400] (24 h); default: the
+        /// experiment's `[run] duration`.
+        #[arg(long, value_name = "S", allow_hyphen_values = true, value_parser = real(0.0, true, MAX_DURATION_S, "a run length in seconds"))]
         pub duration: Option<f64>,
-        /// CLOCK_MONOTONIC ns of run time 0, shared by every service of a run;
-        /// default: 200 ms after this process starts.
-        #[arg(long)]
+        /// CLOCK_MONOTONIC ns of run time 0, shared by every service of a run,
+        /// at most 60 s ahead; default: 200 ms after this process starts.
+        #[arg(long, value_name = "NS", allow_hyphen_values = true, value_parser = whole::<u64>(0, u64::MAX, "a CLOCK_MONOTONIC time in ns"))]
         pub epoch_ns: Option<u64>,
-        /// Pin the loop thread to this CPU.
-        #[arg(long)]
+        /// Pin the loop thread to this CPU (0 to the number of online CPUs − 1).
+        #[arg(long, value_name = "CPU", allow_hyphen_values = true, value_parser = whole::<usize>(0, MAX_CORE, "a CPU number"))]
         pub core: Option<usize>,
-        /// SCHED_FIFO priority (1-99) of the loop thread.
-        #[arg(long)]
+        /// SCHED_FIFO priority of the loop thread (1-99: sched_get_priority_min/max).
+        #[arg(long, value_name = "P", allow_hyphen_values = true, value_parser = whole::<i32>(1, 99, "a SCHED_FIFO priority"))]
         pub priority: Option<i32>,
         /// mlockall(MCL_CURRENT|MCL_FUTURE).
         #[arg(long)]
         pub lock_memory: bool,
-        /// Spin margin before each deadline (µs).
-        #[arg(long, default_value_t = 80)]
+        /// Spin margin before each deadline (µs, 0-1000).
+        #[arg(long, default_value_t = 80, allow_hyphen_values = true, value_parser = whole::<u64>(0, MAX_SPIN_US, "a spin margin in µs"))]
         pub spin_us: u64,
         /// Overrun policy: skip-missed | catch-up.
         #[arg(long, default_value = "skip-missed")]
@@ -843,6 +945,27 @@ pub mod cli {
         }
         pub fn epoch(&self, start_ns: u64) -> u64 {
             self.epoch_ns.unwrap_or(start_ns + 200 * MS)
+        }
+        /// The checks that need the machine or the clock: `--core` is an
+        /// online CPU, `--priority` a SCHED_FIFO priority of this kernel,
+        /// `--epoch-ns` at most 60 s ahead of `start_ns`. (The ranges that
+        /// need neither are checked by the parser.)
+        pub fn check(&self, start_ns: u64) -> Result<(), String> {
+            if let Some(core) = self.core {
+                check_core(core).map_err(|e| format!("--core: {e}"))?;
+            }
+            if let Some(p) = self.priority {
+                check_priority(p).map_err(|e| format!("--priority: {e}"))?;
+            }
+            if let Some(e) = self.epoch_ns {
+                if e > start_ns.saturating_add(MAX_EPOCH_AHEAD_NS) {
+                    return Err(format!(
+                        "--epoch-ns: expected a CLOCK_MONOTONIC time at most {} s ahead (now {start_ns}), got {e}",
+                        MAX_EPOCH_AHEAD_NS / (1_000 * MS)
+                    ));
+                }
+            }
+            Ok(())
         }
         pub fn policy(&self) -> Result<OverrunPolicy, String> {
             OverrunPolicy::from_name(&self.overrun).ok_or_else(|| format!("--overrun: expected skip-missed or catch-up, got {:?}", self.overrun))
@@ -891,7 +1014,8 @@ pub mod cli {
         pub experiment: E,
     }
 
-    /// [`Setup`] for `service` (e.g. `"plant"`): checks `--run-id` and
+    /// [`Setup`] for `service` (e.g. `"plant"`): checks `--core`,
+    /// `--priority` and `--epoch-ns` ([`CommonArgs::check`]), `--run-id` and
     /// `--overrun` and loads `--experiment` with `load` (the services pass
     /// `horizon_obstacles::experiment::load`, which knows the built-ins).
     pub fn setup<E, X: std::fmt::Display>(
@@ -900,6 +1024,7 @@ pub mod cli {
         start_ns: u64,
         load: impl FnOnce(&str) -> Result<E, X>,
     ) -> Setup<E> {
+        common.check(start_ns).unwrap_or_else(|e| fail(service, e));
         let policy = common.policy().unwrap_or_else(|e| fail(service, e));
         let names = msg::ServiceNames::new(&common.run_id).unwrap_or_else(|e| fail(service, e));
         let experiment = load(&common.experiment).unwrap_or_else(|e| fail(service, e));

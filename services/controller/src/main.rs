@@ -46,8 +46,8 @@ use horizon_alloc_count::set_phase as phase;
 struct Args {
     #[command(flatten)]
     common: cli::CommonArgs,
-    /// Tick period (µs).
-    #[arg(long, default_value_t = 1000)]
+    /// Tick period (µs, 100-100000: 10 kHz to 10 Hz).
+    #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = cli::whole::<u64>(100, 100_000, "a tick period in µs"))]
     period_us: u64,
     /// Tracking law: joint | workspace (thesis eq. 5.3) | planned-gains (the
     /// planner's time-varying LQR gains, τ = τ_plan + K·e; joint PD for a
@@ -55,24 +55,24 @@ struct Args {
     /// else joint.
     #[arg(long)]
     law: Option<String>,
-    /// Joint-space PD gains (1/s², 1/s).
-    #[arg(long, default_value_t = 400.0)]
+    /// Joint-space PD gains (1/s², 1/s; each in [0, 1e6]).
+    #[arg(long, default_value_t = 400.0, allow_hyphen_values = true, value_parser = cli::real(0.0, false, 1e6, "a gain"))]
     kp: f64,
-    #[arg(long, default_value_t = 40.0)]
+    #[arg(long, default_value_t = 40.0, allow_hyphen_values = true, value_parser = cli::real(0.0, false, 1e6, "a gain"))]
     kd: f64,
-    /// Validity of a horizon without `valid_until` (ms); default: the experiment's control horizon.
-    #[arg(long)]
+    /// Validity of a horizon without `valid_until` (ms, in (0, 10000]); default: the experiment's control horizon.
+    #[arg(long, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 10_000.0, "a validity in ms"))]
     validity_ms: Option<f64>,
-    /// Far-state thresholds: max |q_plan(now) − q| (rad) and |q̇_plan(now) − q̇| (rad/s).
-    #[arg(long, default_value_t = 0.15)]
+    /// Far-state thresholds: max |q_plan(now) − q| (rad, in (0, 10]) and |q̇_plan(now) − q̇| (rad/s, in (0, 100]).
+    #[arg(long, default_value_t = 0.15, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 10.0, "an angle in rad"))]
     max_q_error: f64,
-    #[arg(long, default_value_t = 1.5)]
+    #[arg(long, default_value_t = 1.5, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 100.0, "a speed in rad/s"))]
     max_qd_error: f64,
-    /// Braking rate (1/s).
-    #[arg(long, default_value_t = 10.0)]
+    /// Braking rate (1/s, in (0, 1000]).
+    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 1_000.0, "a braking rate in 1/s"))]
     brake_rate: f64,
-    /// A joint state older than this counts as missing (ms).
-    #[arg(long, default_value_t = 5.0)]
+    /// A joint state older than this counts as missing (ms, in (0, 10000]).
+    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 10_000.0, "a timeout in ms"))]
     state_timeout_ms: f64,
     /// Tick schedule: `poll` (default): wake at the plant's publish time and
     /// busy-poll (≤ `--state-wait-us`) for the new state, then compute and
@@ -82,16 +82,16 @@ struct Args {
     schedule: String,
     /// Phase of the ticks after the plant's (µs) on the same grid; default 0
     /// with `poll` (the loop's spin margin already wakes it early), 250 with
-    /// `legacy` (the state is read this long after the plant published it).
-    #[arg(long)]
+    /// `legacy` (the state is read this long after the plant published it). 0-100000.
+    #[arg(long, allow_hyphen_values = true, value_parser = cli::whole::<u64>(0, 100_000, "a phase in µs"))]
     phase_us: Option<u64>,
     /// `poll` schedule: the longest busy-poll for a new state after the
     /// tick's deadline (µs; clamped to half the period). On timeout the tick
-    /// runs on the previous state (`state_wait_timeouts`).
-    #[arg(long, default_value_t = 200)]
+    /// runs on the previous state (`state_wait_timeouts`). 0-100000.
+    #[arg(long, default_value_t = 200, allow_hyphen_values = true, value_parser = cli::whole::<u64>(0, 100_000, "a wait in µs"))]
     state_wait_us: u64,
-    /// Ticks of the bare floor loop before the run (0: none).
-    #[arg(long, default_value_t = 1000)]
+    /// Ticks of the bare floor loop before the run (0: none; at most 100000).
+    #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = cli::whole::<u64>(0, 100_000, "a tick count"))]
     floor_ticks: u64,
     /// Run only horizons solved as posed: brake instead of executing a
     /// least-violating (elastic) plan, even one the planner found clear of

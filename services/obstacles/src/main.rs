@@ -18,8 +18,8 @@ use serde_json::json;
 struct Args {
     #[command(flatten)]
     common: cli::CommonArgs,
-    /// Publish rate (Hz).
-    #[arg(long, default_value_t = 100.0)]
+    /// Publish rate (Hz, in (0, 10000]).
+    #[arg(long, default_value_t = 100.0, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 10_000.0, "a publish rate in Hz"))]
     rate: f64,
     #[arg(
         long = "obstacle",
@@ -41,9 +41,6 @@ fn main() {
     let mut script = ObstacleScript::from_scenario(scenario);
     for spec in &args.obstacles {
         script.add_spec(spec).unwrap_or_else(|e| fail(e.to_string()));
-    }
-    if !(args.rate > 0.0 && args.rate <= 10_000.0) {
-        fail(format!("--rate: expected a rate in (0, 10000] Hz, got {}", args.rate));
     }
     let duration = c.run_duration(scenario.run.map(|r| r.duration), scenario.task.duration + 1.0);
     let period_ns = (1e9 / args.rate) as u64;

@@ -36,15 +36,15 @@ use serde_json::json;
 struct Args {
     #[command(flatten)]
     common: cli::CommonArgs,
-    /// Replan period (ms); new obstacle data also triggers a replan.
-    #[arg(long, default_value_t = 10.0)]
+    /// Replan period (ms, in (0, 1000]); new obstacle data also triggers a replan.
+    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 1_000.0, "a replan period in ms"))]
     period_ms: f64,
     /// Wall-clock budget of one replan (ms): the solve, and the elastic retry
-    /// in its last 30 % when the solve fails.
-    #[arg(long, default_value_t = 50.0)]
+    /// in its last 30 % when the solve fails; in (0, 10000].
+    #[arg(long, default_value_t = 50.0, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 10_000.0, "a replan budget in ms"))]
     budget_ms: f64,
-    /// Obstacle change (m) that makes a solve in flight stale.
-    #[arg(long, default_value_t = 0.01)]
+    /// Obstacle change (m, in [0, 10]) that makes a solve in flight stale.
+    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true, value_parser = cli::real(0.0, false, 10.0, "a distance in m"))]
     preempt_m: f64,
     /// Also compute time-varying LQR feedback gains for every plan (weights:
     /// the experiment's `[controller] lqr_q`, `lqr_qd`, `lqr_r`, `lqr_step`).
@@ -134,9 +134,6 @@ fn main() {
     let setup = cli::setup("planner", c, start_ns, experiment::load);
     let (names, scenario) = (&setup.names, &setup.experiment);
     let mut settings = PlannerSettings::from_scenario(scenario).unwrap_or_else(|e| fail(e));
-    if !(args.budget_ms > 0.0 && args.period_ms > 0.0) {
-        fail(format!("--budget-ms and --period-ms must be > 0, got {} and {}", args.budget_ms, args.period_ms));
-    }
     settings.budget = Duration::from_secs_f64(args.budget_ms * 1e-3);
     settings.preempt_distance = args.preempt_m;
     let control = scenario.rhc.map(|r| r.control).unwrap_or(settings.prediction / 2.0);

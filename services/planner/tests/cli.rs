@@ -6,3 +6,15 @@
 include!("../../common/cli_tests.rs");
 
 service_cli_tests!(env!("CARGO_BIN_EXE_horizon-planner"), "planner-cli-test", ["--period-ms", "--budget-ms", "--preempt-m", "--gains"]);
+
+service_bound_tests!(
+    env!("CARGO_BIN_EXE_horizon-planner"),
+    "planner-cli-test",
+    [
+        ("--budget-ms", "-1", "(0, 10000]"),
+        ("--budget-ms", "1e9", "(0, 10000]"),
+        ("--period-ms", "0", "(0, 1000]"),
+        ("--period-ms", "-10", "(0, 1000]"),
+        ("--preempt-m", "-0.01", "[0, 10]"),
+    ]
+);

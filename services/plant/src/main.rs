@@ -23,20 +23,20 @@ use serde_json::json;
 struct Args {
     #[command(flatten)]
     common: cli::CommonArgs,
-    /// Step period (µs).
-    #[arg(long, default_value_t = 1000)]
+    /// Step period (µs, 100-100000: 10 kHz to 10 Hz).
+    #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = cli::whole::<u64>(100, 100_000, "a step period in µs"))]
     period_us: u64,
-    /// RK4 substeps per step.
-    #[arg(long, default_value_t = 4)]
+    /// RK4 substeps per step (1-100).
+    #[arg(long, default_value_t = 4, allow_hyphen_values = true, value_parser = cli::whole::<usize>(1, 100, "a substep count"))]
     substeps: usize,
-    /// A torque command older than this is not applied (zero torque instead).
-    #[arg(long, default_value_t = 5.0)]
+    /// A torque command older than this (ms, in (0, 10000]) is not applied (zero torque instead).
+    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 10_000.0, "a timeout in ms"))]
     torque_timeout_ms: f64,
     /// Extra scripted obstacles (circle:…, walk:…, point:…), also given to the obstacle service.
     #[arg(long = "obstacle")]
     obstacles: Vec<String>,
-    /// Start state override: q1,q2,… (rad).
-    #[arg(long, value_delimiter = ',')]
+    /// Start state override: q1,q2,… (rad, each in [-100, 100]).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = cli::real(-100.0, false, 100.0, "a joint angle in rad"))]
     start_q: Option<Vec<f64>>,
     /// Tick schedule: `poll` (default): publish the state at the deadline,
     /// busy-poll for the controller's answer to it (≤ `--torque-wait-us`),
@@ -46,8 +46,8 @@ struct Args {
     schedule: String,
     /// `poll` schedule: the longest busy-poll for the torque answering the
     /// state just published (µs; clamped to half the period). On timeout the
-    /// newest fresh torque is used (`torque_wait_timeouts`).
-    #[arg(long, default_value_t = 300)]
+    /// newest fresh torque is used (`torque_wait_timeouts`). 0-100000.
+    #[arg(long, default_value_t = 300, allow_hyphen_values = true, value_parser = cli::whole::<u64>(0, 100_000, "a wait in µs"))]
     torque_wait_us: u64,
 }
 

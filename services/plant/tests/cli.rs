@@ -8,3 +8,15 @@
 include!("../../common/cli_tests.rs");
 
 service_cli_tests!(env!("CARGO_BIN_EXE_horizon-plant"), "plant-cli-test", []);
+
+service_bound_tests!(
+    env!("CARGO_BIN_EXE_horizon-plant"),
+    "plant-cli-test",
+    [
+        ("--period-us", "-1000", "from 100 to 100000"),
+        ("--substeps", "100000000", "from 1 to 100"),
+        ("--torque-timeout-ms", "-5", "(0, 10000]"),
+        ("--torque-wait-us", "-300", "from 0 to 100000"),
+        ("--start-q", "-0.5,1e300", "[-100, 100]"),
+    ]
+);
