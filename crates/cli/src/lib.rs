@@ -4,6 +4,7 @@
 //! module per command under [`commands`]; each command returns the process
 //! exit status.
 pub mod commands;
+pub mod limits;
 
 /// Exit statuses shared by all commands.
 pub mod exit {

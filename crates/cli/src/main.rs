@@ -21,8 +21,11 @@ horizon check data/scenarios/*.toml data/experiments/*.toml --json\n  \
 horizon solve data/scenarios/s1.toml --method hermite-simpson --nodes 24 --out out/s1\n  \
 horizon compare data/scenarios/s1.toml data/scenarios/s4.toml --out out/compare\n  \
 horizon run data/experiments/default.toml --out out/run\n\n\
-Exit status: 0 success; 1 a problem is impossible or a task failed; 2 a file or \
-the command line is invalid; 3 the solver did not succeed. Reasons go to stderr."
+Exit status: 0 success (a solve that ends almost_solved included: see `horizon solve \
+--help`); 1 a well-formed problem is impossible or a task failed; 2 a file or the \
+command line is invalid (every count, duration and rate has a bound, given in each \
+command's --help, refused naming the flag or key and the bound); 3 the solver did not \
+succeed. Reasons go to stderr."
 )]
 struct Cli {
     #[command(subcommand)]

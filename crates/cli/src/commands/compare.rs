@@ -24,6 +24,7 @@ use serde_json::{json, Value};
 
 use super::solve::{self as solve_cmd, check_nodes, status_name, MethodArg, NOT_SOLVED};
 use crate::exit;
+use crate::limits::{self, whole};
 
 /// Compare the transcription methods on scenarios, against a fine reference solution.
 #[derive(clap::Args, Debug)]
@@ -56,6 +57,8 @@ horizon compare\n  \
 horizon compare data/scenarios/s1.toml --methods trapezoidal,dmoc --nodes 8,16,32\n  \
 horizon compare data/scenarios/s4.toml --reference-method lgl --reference-nodes 64 --out out/cmp\n  \
 horizon compare --json | jq '.scenarios[0].results[] | [.method, .nodes, .replay_q_error]'\n\n\
+Bounds (exit 2, naming the flag and the bound): --nodes at most 32 counts, each from 2 to \
+2500 (lgl: at most 200), --reference-nodes 2 to 5000 (lgl: at most 200).\n\n\
 Exit status: 0 all references solved (a compared solve that fails is a result: it is \
 marked in the table and reported on stderr); 1 impossible problem or output not written; \
 2 invalid file or command line; 3 a reference solve did not succeed."
@@ -67,15 +70,21 @@ pub struct Args {
     /// Methods to compare.
     #[arg(long, value_enum, value_delimiter = ',', default_values = ["trapezoidal", "hermite-simpson", "lgl", "dmoc"])]
     pub methods: Vec<MethodArg>,
-    /// Node counts to compare (both ends included).
-    #[arg(long, value_name = "N,...", value_delimiter = ',', default_values = ["8", "12", "16", "24", "32", "48", "64"])]
+    /// Node counts to compare (both ends included): at most 32 counts, each
+    /// from 2 to 2500 (the default reference solves on twice the largest; lgl:
+    /// at most 200; lgl and dmoc: at least 3).
+    #[arg(long, value_name = "N,...", value_delimiter = ',', default_values = ["8", "12", "16", "24", "32", "48", "64"],
+          allow_hyphen_values = true,
+          value_parser = whole::<usize>(limits::MIN_NODES as u64, limits::MAX_COMPARE_NODES as u64, "a node count"))]
     pub nodes: Vec<usize>,
     /// Method of the reference solution.
     #[arg(long, value_enum, default_value = "hermite-simpson")]
     pub reference_method: MethodArg,
     /// Nodes of the reference solution [default: the best of max(128, 2 x the largest --nodes)
-    /// and up to two successive 3/4 fractions above the largest --nodes].
-    #[arg(long, value_name = "N")]
+    /// and up to two successive 3/4 fractions above the largest --nodes]; 2 to
+    /// 5000 (lgl: at most 200).
+    #[arg(long, value_name = "N", allow_hyphen_values = true,
+          value_parser = whole::<usize>(limits::MIN_NODES as u64, limits::MAX_SOLVER_NODES as u64, "a node count"))]
     pub reference_nodes: Option<usize>,
     /// Check clearance at the nodes only (the thesis's formulation) in every solve.
     #[arg(long)]
@@ -159,13 +168,22 @@ fn run_inner(args: &Args) -> Result<u8, (u8, Vec<String>)> {
     let mut nodes = args.nodes.clone();
     nodes.sort_unstable();
     nodes.dedup();
+    if nodes.len() > limits::MAX_COMPARE_COUNTS {
+        return Err(bad(format!("--nodes: expected at most {} node counts, got {}", limits::MAX_COMPARE_COUNTS, nodes.len())));
+    }
     for &m in &methods {
         check_nodes(m, nodes[0], "--nodes").map_err(bad)?;
+        check_nodes(m, nodes[nodes.len() - 1], "--nodes").map_err(bad)?;
     }
     let ref_method: Method = args.reference_method.into();
     let candidates = reference_candidates(args.reference_nodes, nodes[nodes.len() - 1]);
     for &c in &candidates {
-        check_nodes(ref_method, c, "--reference-nodes").map_err(bad)?;
+        let what = if args.reference_nodes.is_some() {
+            "--reference-nodes".to_string()
+        } else {
+            format!("the reference (on max(128, 2 x the largest --nodes) = {} nodes; give --reference-nodes)", candidates[0])
+        };
+        check_nodes(ref_method, c, &what).map_err(bad)?;
     }
 
     // Load and pre-check every file before any solve.
@@ -175,7 +193,7 @@ fn run_inner(args: &Args) -> Result<u8, (u8, Vec<String>)> {
         scenarios.push((f.clone(), s));
     }
     if let Some(dir) = &args.out {
-        solve_cmd::create_dir(dir).map_err(|e| (exit::FAILED, vec![e]))?;
+        solve_cmd::create_dir(dir).map_err(|e| (exit::BAD_INPUT, vec![e]))?;
     }
 
     let mut status = exit::OK;

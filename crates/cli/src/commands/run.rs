@@ -21,6 +21,7 @@ use serde::Deserialize;
 use serde_json::{json, Value};
 
 use crate::exit;
+use crate::limits::{self, real};
 
 #[derive(clap::Args, Debug)]
 #[command(
@@ -36,14 +37,24 @@ The service binaries must be built: `cargo build --release --workspace`.\n\n\
 Examples:\n  \
 horizon run                                   # data/experiments/default.toml\n  \
 horizon run data/experiments/exp2.toml --json\n  \
-horizon run data/experiments/default.toml --duration 4 --out out/run1"
+horizon run data/experiments/default.toml --duration 4 --out out/run1\n\n\
+Everything is checked before any process starts, and refused with exit 2 naming the \
+file or flag, the key and the bound: the experiment (it needs task.goal.q), --duration \
+in (0, 86400] s, each --stall (SERVICE@AT:MS with AT within the run, MS in (0, 10000], \
+at most 64), and the graph file: each service's core must be an online CPU of this \
+machine (0 to the number of online CPUs - 1) and its priority a SCHED_FIFO priority \
+(sched_get_priority_min/max: 1 to 99 on Linux).\n\n\
+Exit status: 0 the run went through (see the report for collisions and the goal); 1 a \
+well-formed task that is impossible (the pre-check) or a failed run (a service failed, \
+resources left behind, interrupted); 2 a bad file, graph or command line."
 )]
 pub struct Args {
     /// Experiment file (TOML with [rhc] and [run]).
     #[arg(value_name = "EXPERIMENT", default_value = "data/experiments/default.toml")]
     pub experiment: PathBuf,
-    /// Run length (s); default: the file's [run] duration.
-    #[arg(long)]
+    /// Run length (s), in (0, 86400] (24 h); default: the file's [run] duration.
+    #[arg(long, value_name = "S", allow_hyphen_values = true,
+          value_parser = real(0.0, true, limits::MAX_RUN_S, "a run length in seconds"))]
     pub duration: Option<f64>,
     /// Write HdrHistogram logs, the executed trajectory (CSV), plots and report.json here.
     #[arg(long, value_name = "DIR")]
@@ -65,8 +76,9 @@ pub struct Args {
     pub no_early_stop: bool,
     /// Fault injection: freeze SERVICE (SIGSTOP) at run time AT seconds for MS
     /// milliseconds, then resume it (SIGCONT) — a host stall of one vCPU.
+    /// AT within the run's duration, MS in (0, 10000]; at most 64.
     /// Repeatable, e.g. `--stall controller@1.0:30 --stall plant@1.5:30`.
-    #[arg(long, value_name = "SERVICE@AT:MS")]
+    #[arg(long, value_name = "SERVICE@AT:MS", allow_hyphen_values = true)]
     pub stall: Vec<String>,
 }
 
@@ -79,13 +91,20 @@ struct Stall {
     done: bool,
 }
 
-fn parse_stall(spec: &str) -> Result<Stall, String> {
-    let bad = || format!("--stall {spec:?}: expected SERVICE@AT:MS with SERVICE one of {SERVICES:?}, AT seconds >= 0, MS in (0, 10000]");
+/// One `--stall` spec of a run of `duration` seconds.
+fn parse_stall(spec: &str, duration: f64) -> Result<Stall, String> {
+    let bad = || {
+        format!(
+            "--stall {spec:?}: expected SERVICE@AT:MS with SERVICE one of {SERVICES:?}, AT in [0, {}) s (within the run's duration), MS in (0, {}]",
+            limits::show_number(duration),
+            limits::show_number(limits::MAX_STALL_MS)
+        )
+    };
     let (service, rest) = spec.split_once('@').ok_or_else(bad)?;
     let (at, ms) = rest.split_once(':').ok_or_else(bad)?;
-    let at: f64 = at.parse().map_err(|_| bad())?;
-    let ms: f64 = ms.parse().map_err(|_| bad())?;
-    if !SERVICES.contains(&service) || !(at >= 0.0 && at.is_finite()) || !(ms > 0.0 && ms <= 10_000.0) {
+    let at: f64 = at.trim().parse().map_err(|_| bad())?;
+    let ms: f64 = ms.trim().parse().map_err(|_| bad())?;
+    if !SERVICES.contains(&service) || !(at >= 0.0 && at < duration) || !(ms > 0.0 && ms <= limits::MAX_STALL_MS) {
         return Err(bad());
     }
     Ok(Stall { service: service.to_string(), at, ms, done: false })
@@ -94,8 +113,9 @@ fn parse_stall(spec: &str) -> Result<Stall, String> {
 #[derive(Deserialize, Default, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 struct Placement {
-    core: Option<usize>,
-    priority: Option<i32>,
+    // Signed, so that a negative value gets our message, not serde's.
+    core: Option<i64>,
+    priority: Option<i64>,
     #[serde(default)]
     lock_memory: bool,
     #[serde(default)]
@@ -132,17 +152,71 @@ fn fail(code: u8, m: impl std::fmt::Display) -> u8 {
 /// The default placement file, used when `--graph` is not given.
 const DEFAULT_GRAPH: &str = "ops/graph.toml";
 
+/// Largest graph file (bytes): a placement file is a few hundred bytes.
+const MAX_GRAPH_BYTES: u64 = 1 << 20;
+
 fn load_graph(given: Option<&Path>) -> Result<Graph, String> {
     let path = match given {
-        Some(p) if !p.is_file() => return Err(format!("--graph {}: no such file", p.display())),
+        Some(p) if !p.exists() => return Err(format!("--graph {}: no such file", p.display())),
         Some(p) => p,
         // No default graph file (run from outside the repository): no
         // pinning, no priorities (a plain default).
         None if !Path::new(DEFAULT_GRAPH).is_file() => return Ok(Graph::default()),
         None => Path::new(DEFAULT_GRAPH),
     };
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    let text = read_small_file(path, MAX_GRAPH_BYTES).map_err(|e| format!("{}: {e}", path.display()))?;
+    let graph: Graph = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    check_graph(&graph).map_err(|errors| errors.iter().map(|e| format!("{}: {e}", path.display())).collect::<Vec<_>>().join("\nhorizon run: "))?;
+    Ok(graph)
+}
+
+/// A regular file of at most `cap` bytes, as text: a FIFO, a device or a
+/// directory is refused before it is opened (a FIFO would block, /dev/zero
+/// never ends), and the read itself stops after `cap` + 1 bytes.
+fn read_small_file(path: &Path, cap: u64) -> Result<String, String> {
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("expected a regular file (not a directory, FIFO or device)".into());
+    }
+    if meta.len() > cap {
+        return Err(format!("expected a file of at most {cap} bytes, got {}", meta.len()));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path).and_then(|f| f.take(cap + 1).read_to_end(&mut bytes)).map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > cap {
+        return Err(format!("expected a file of at most {cap} bytes, got more"));
+    }
+    String::from_utf8(bytes).map_err(|_| "expected UTF-8 text".to_string())
+}
+
+/// Each service's core and priority against this machine: the core an
+/// online CPU, the priority within SCHED_FIFO's range.
+fn check_graph(g: &Graph) -> Result<(), Vec<String>> {
+    let mut errors = Vec::new();
+    let cpus = horizon_rt::cli::online_cpus();
+    let (lo, hi) = horizon_rt::cli::fifo_priorities();
+    for (name, p) in [("plant", &g.plant), ("obstacles", &g.obstacles), ("planner", &g.planner), ("controller", &g.controller)] {
+        if let Some(core) = p.core {
+            if !(0..cpus as i64).contains(&core) {
+                errors.push(format!(
+                    "[{name}] core = {core}: expected a CPU from 0 to {} (this machine has {cpus} online CPUs)",
+                    cpus - 1
+                ));
+            }
+        }
+        if let Some(prio) = p.priority {
+            if !(lo as i64..=hi as i64).contains(&prio) {
+                errors.push(format!(
+                    "[{name}] priority = {prio}: expected a SCHED_FIFO priority from {lo} to {hi} (sched_get_priority_min/max)"
+                ));
+            }
+        }
+    }
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(errors)
+    }
 }
 
 fn bin_dir(args: &Args) -> Result<PathBuf, String> {
@@ -414,24 +488,34 @@ pub fn run(args: &Args) -> u8 {
             format!("{}: an experiment needs [rhc] and [run] tables (this is a one-shot scenario: use `horizon solve`)", args.experiment.display()),
         );
     }
-    if let Err(problems) = horizon_scenario::precheck(&scenario) {
-        for p in problems {
-            eprintln!("horizon run: {}: {p}", args.experiment.display());
-        }
-        return exit::FAILED;
-    }
+    // Bad input first (exit 2), then the impossible (exit 1): the goal is
+    // part of the file's form for `horizon run` (the planner refuses an
+    // experiment without one at its setup), so its absence is bad input.
     let Some(goal) = scenario.task.goal.q else {
-        return fail(exit::BAD_INPUT, format!("{}: task.goal.q: an experiment needs a goal to reach", args.experiment.display()));
+        return fail(
+            exit::BAD_INPUT,
+            format!(
+                "{}: task.goal.q: missing; `horizon run` needs a goal to reach and hold (expected task.goal = {{ q = [...] }}, one angle per joint)",
+                args.experiment.display()
+            ),
+        );
     };
     let n = scenario.arm.n();
     let goal: Vec<f64> = goal.as_slice()[..n].to_vec();
+    // --duration is bounded by its parser; the file's [run] duration by the loader.
     let duration = args.duration.unwrap_or(scenario.run.unwrap().duration);
-    if !(duration.is_finite() && duration > 0.0) {
-        return fail(exit::BAD_INPUT, format!("--duration: expected a positive number of seconds, got {duration}"));
+    if !(duration.is_finite() && duration > 0.0 && duration <= limits::MAX_RUN_S) {
+        return fail(
+            exit::BAD_INPUT,
+            format!("{}: run.duration: expected a run length in seconds in (0, {}], got {duration}", args.experiment.display(), limits::MAX_RUN_S),
+        );
+    }
+    if args.stall.len() > limits::MAX_STALLS {
+        return fail(exit::BAD_INPUT, format!("--stall: expected at most {} stalls, got {}", limits::MAX_STALLS, args.stall.len()));
     }
     let mut stalls = Vec::new();
     for spec in &args.stall {
-        match parse_stall(spec) {
+        match parse_stall(spec, duration) {
             Ok(st) => stalls.push(st),
             Err(e) => return fail(exit::BAD_INPUT, e),
         }
@@ -440,6 +524,12 @@ pub fn run(args: &Args) -> u8 {
         Ok(g) => g,
         Err(e) => return fail(exit::BAD_INPUT, e),
     };
+    if let Err(problems) = horizon_scenario::precheck(&scenario) {
+        for p in problems {
+            eprintln!("horizon run: {}: {p}", args.experiment.display());
+        }
+        return exit::FAILED;
+    }
     let bins = match bin_dir(args) {
         Ok(d) => d,
         Err(e) => return fail(exit::FAILED, e),
@@ -448,7 +538,8 @@ pub fn run(args: &Args) -> u8 {
     let scratch = args.out.is_none();
     let out = args.out.clone().unwrap_or_else(|| std::env::temp_dir().join(format!("horizon-run-{}", std::process::id())));
     if let Err(e) = std::fs::create_dir_all(&out) {
-        return fail(exit::FAILED, format!("{}: {e}", out.display()));
+        // --out that cannot be a directory is bad input; our scratch folder a failure.
+        return fail(if scratch { exit::FAILED } else { exit::BAD_INPUT }, format!("{}: cannot create the output directory: {e}", out.display()));
     }
 
     shutdown::install();

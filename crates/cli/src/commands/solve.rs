@@ -17,6 +17,7 @@ use horizon_scenario::Scenario;
 use serde_json::{json, Value};
 
 use crate::exit;
+use crate::limits::{self, real, whole};
 
 /// Exit status when the files loaded and the problem was posed, but the
 /// solver did not succeed (its status goes to stderr).
@@ -80,8 +81,15 @@ horizon solve data/scenarios/s1.toml\n  \
 horizon solve data/scenarios/s1.toml --method hermite-simpson --nodes 24 --out out/s1-hs\n  \
 horizon solve data/scenarios/s1.toml --nodes-only        # the thesis's flaw: see continuous clearance\n  \
 horizon solve data/scenarios/s4.toml --json | jq .objective\n\n\
-Exit status: 0 solved; 1 impossible problem (pre-check) or output could not be written; \
-2 invalid file or command line; 3 the solver did not succeed (the report is still printed, \
+Status almost_solved: the solver stopped at its acceptable level (scaled optimality error \
+<= 1e-6 for 15 iterations in a row, constraint violation <= 1e-2) instead of the requested \
+tolerance; it is a success (exit 0), said so in the table and on stderr, with the max \
+violation beside it.\n\n\
+Bounds (exit 2, naming the flag and the bound): --nodes 2 to 5000 (lgl: at most 200), \
+--clearance-points 0 to 32 and (N - 1)·K <= 100000, --tolerance in [1e-12, 0.1], \
+--max-iterations 1 to 10000 (the same as the file's [solver] keys; see docs/limits.md).\n\n\
+Exit status: 0 solved (or almost_solved); 1 impossible problem (pre-check) or output could not be written; \
+2 invalid file or command line (an --out that cannot be created too); 3 the solver did not succeed (the report is still printed, \
 the status goes to stderr). For several methods and node counts, see `horizon compare`."
 )]
 pub struct Args {
@@ -91,20 +99,28 @@ pub struct Args {
     /// Transcription method [default: the file's solver.method].
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
-    /// Number of nodes, both ends included [default: the file's solver.nodes].
-    #[arg(long, value_name = "N")]
+    /// Number of nodes, both ends included: 2 to 5000 (lgl: 3 to 200; dmoc: at
+    /// least 3) [default: the file's solver.nodes].
+    #[arg(long, value_name = "N", allow_hyphen_values = true,
+          value_parser = whole::<usize>(limits::MIN_NODES as u64, limits::MAX_SOLVER_NODES as u64, "a node count"))]
     pub nodes: Option<usize>,
     /// Check clearance at the nodes only (the thesis's formulation, for comparison).
     #[arg(long, conflicts_with = "clearance_points")]
     pub nodes_only: bool,
-    /// K fixed clearance check points inside every interval instead of the adaptive count.
-    #[arg(long, value_name = "K")]
+    /// K fixed clearance check points inside every interval instead of the
+    /// adaptive count: 0 to 32, and (N − 1)·K at most 100000 in all.
+    #[arg(long, value_name = "K", allow_hyphen_values = true,
+          value_parser = whole::<usize>(0, limits::MAX_CLEARANCE_POINTS as u64, "a number of check points per interval"))]
     pub clearance_points: Option<usize>,
-    /// Solver tolerance (scaled optimality error) [default: the file's solver.tolerance].
-    #[arg(long, value_name = "TOL")]
+    /// Solver tolerance (scaled optimality error), in [1e-12, 0.1] [default:
+    /// the file's solver.tolerance].
+    #[arg(long, value_name = "TOL", allow_hyphen_values = true,
+          value_parser = real(limits::MIN_TOLERANCE, false, limits::MAX_TOLERANCE, "a tolerance"))]
     pub tolerance: Option<f64>,
-    /// Most solver iterations per solve [default: the file's solver.max_iterations].
-    #[arg(long, value_name = "N")]
+    /// Most solver iterations per solve, 1 to 10000 [default: the file's
+    /// solver.max_iterations].
+    #[arg(long, value_name = "N", allow_hyphen_values = true,
+          value_parser = whole::<usize>(1, limits::MAX_ITERATIONS as u64, "an iteration count"))]
     pub max_iterations: Option<usize>,
     /// Write trajectory.csv, dense.csv, report.json and SVG plots into DIR.
     #[arg(long, value_name = "DIR")]
@@ -152,16 +168,11 @@ pub fn options(s: &Scenario, args: &Args) -> Result<SolveOptions, Failure> {
     if let Some(n) = args.nodes {
         o.nodes = n;
     }
+    // The parser bounds --tolerance and --max-iterations (clap exits 2).
     if let Some(t) = args.tolerance {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(Failure::new(exit::BAD_INPUT, format!("--tolerance: expected a positive number, got {t}")));
-        }
         o.tolerance = t;
     }
     if let Some(i) = args.max_iterations {
-        if i == 0 {
-            return Err(Failure::new(exit::BAD_INPUT, "--max-iterations: expected at least 1, got 0"));
-        }
         o.max_iterations = i;
     }
     if args.nodes_only {
@@ -170,26 +181,67 @@ pub fn options(s: &Scenario, args: &Args) -> Result<SolveOptions, Failure> {
         o.clearance.mode = ClearanceMode::Fixed(k);
     }
     o.verbose = args.verbose;
-    check_nodes(o.method, o.nodes, if args.nodes.is_some() { "--nodes" } else { "solver.nodes" })
+    let nodes_from = if args.nodes.is_some() { "--nodes" } else { "solver.nodes" };
+    check_nodes(o.method, o.nodes, nodes_from)
         .map_err(|m| Failure::new(exit::BAD_INPUT, format!("{}: {m}", s.source.display())))?;
+    if let ClearanceMode::Fixed(k) = o.clearance.mode {
+        let total = o.nodes.saturating_sub(1).saturating_mul(k);
+        if total > limits::MAX_CHECK_POINTS {
+            return Err(Failure::new(
+                exit::BAD_INPUT,
+                format!(
+                    "{}: --clearance-points {k} with {nodes_from} {}: expected at most {} check points in all ((N - 1) x K), got {total}",
+                    s.source.display(),
+                    o.nodes,
+                    limits::MAX_CHECK_POINTS
+                ),
+            ));
+        }
+    }
     Ok(o)
 }
 
-/// Whether `method` accepts `nodes` nodes; `what` names the setting.
+/// Whether `method` accepts `nodes` nodes (at least [`horizon_ocp::min_nodes`],
+/// at most [`limits::max_nodes`]); `what` names the setting.
 pub fn check_nodes(method: Method, nodes: usize, what: &str) -> Result<(), String> {
-    let min = horizon_ocp::min_nodes(method);
+    let (min, max) = (horizon_ocp::min_nodes(method), limits::max_nodes(method));
     if nodes < min {
         return Err(format!("{what}: {} needs at least {min} nodes, got {nodes}", method.name()));
+    }
+    if nodes > max {
+        return Err(format!("{what}: {} takes at most {max} nodes, got {nodes}", method.name()));
     }
     Ok(())
 }
 
-/// Solves with `options`; a problem that cannot be posed is exit 2.
+/// What `almost_solved` means, for the table and stderr: the solver stopped
+/// at its acceptable level, not at the requested tolerance. It counts as a
+/// success (exit 0): the point is a near local optimum with its constraint
+/// violation reported beside it.
+pub fn almost_solved_note(o: &SolveOptions) -> String {
+    let st = o.settings();
+    format!(
+        "the solver stopped at its acceptable level (scaled optimality error <= {} for {} iterations in a row, \
+         constraint violation <= {}), not at the requested tolerance {}: a success, see max violation",
+        limits::show_number(st.acceptable_tolerance),
+        st.acceptable_iter,
+        limits::show_number(st.acceptable_constr_viol_tol),
+        limits::show_number(o.tolerance)
+    )
+}
+
+/// Whether the solve ended `almost_solved`.
+pub fn is_almost_solved(r: &Report) -> bool {
+    r.status == horizon_nlp::Status::AlmostSolved
+}
+
+/// Solves with `options`; a problem that cannot be posed is exit 2, a solver
+/// that cannot be set up (the file loaded and passed the pre-check) exit 3.
 pub fn solve(s: &Scenario, options: &SolveOptions) -> Result<Report, Failure> {
     horizon_ocp::solve_scenario(s, options).map_err(|e| {
         let status = match e {
             horizon_ocp::OcpError::Invalid(_) => exit::BAD_INPUT,
-            _ => exit::FAILED,
+            _ => NOT_SOLVED,
         };
         Failure::new(status, format!("{}: {e}", s.source.display()))
     })
@@ -211,6 +263,10 @@ pub fn run(args: &Args) -> u8 {
 fn run_inner(args: &Args) -> Result<u8, Failure> {
     let s = load_checked(&args.scenario)?;
     let o = options(&s, args)?;
+    // An --out that cannot be a directory is bad input, found before the solve.
+    if let Some(dir) = &args.out {
+        create_dir(dir).map_err(|e| Failure::new(exit::BAD_INPUT, e))?;
+    }
     let r = solve(&s, &o)?;
     let json = report_json(&s, &args.scenario, &o, &r);
     if let Some(dir) = &args.out {
@@ -222,6 +278,9 @@ fn run_inner(args: &Args) -> Result<u8, Failure> {
         print!("{}", table(&s, &args.scenario, &o, &r, args.out.as_deref()));
     }
     if r.is_success() {
+        if is_almost_solved(&r) {
+            eprintln!("note: {}: almost_solved: {}", args.scenario.display(), almost_solved_note(&o));
+        }
         Ok(exit::OK)
     } else {
         eprintln!(
@@ -355,7 +414,11 @@ pub fn table(s: &Scenario, file: &Path, o: &SolveOptions, r: &Report, out: Optio
     row("nodes", format!("{} ({} intervals, T = {} s)", r.nodes, r.nodes.saturating_sub(1), s.task.duration));
     row(
         "status",
-        format!("{}{}", status_name(r), if r.is_success() { "" } else { "  (NOT SOLVED)" }),
+        if is_almost_solved(r) {
+            format!("{}  ({})", status_name(r), almost_solved_note(o))
+        } else {
+            format!("{}{}", status_name(r), if r.is_success() { "" } else { "  (NOT SOLVED)" })
+        },
     );
     row("objective", fixed(r.objective, 6));
     row("iterations", format!("{} ({} solve{})", r.iterations, r.rounds, if r.rounds == 1 { "" } else { "s" }));
