@@ -174,13 +174,19 @@ impl Ocp {
     }
 
     /// Positions an obstacle passes through over [t0, t1] (problem time):
-    /// the end points and every waypoint in between, in order.
+    /// the end points and every waypoint in between, in order. O(log N + the
+    /// waypoints returned): the waypoint times are strictly increasing, so
+    /// the window is found by binary search.
     pub fn obstacle_polyline(&self, j: usize, t0: f64, t1: f64) -> Vec<Point> {
         let o = &self.obstacles[j];
         let mut pts = vec![o.position(self.time_offset + t0)];
-        for &(tk, pk) in &o.path {
+        let first = o.path.partition_point(|&(tk, _)| tk - self.time_offset <= t0);
+        for &(tk, pk) in &o.path[first..] {
             let tk = tk - self.time_offset;
-            if tk > t0 && tk < t1 {
+            if tk >= t1 || t1.is_nan() {
+                break;
+            }
+            if tk > t0 {
                 pts.push(pk);
             }
         }

@@ -33,7 +33,17 @@ pub struct Replay {
     pub clearance: f64,
     /// Integrated state at every node.
     pub states: Vec<ArmState>,
+    /// The longest RK4 step used (s): the requested `max_step`, or coarser
+    /// when that would take more than [`MAX_REPLAY_STEPS`] steps in all.
+    pub step: f64,
 }
+
+/// Most RK4 steps a [`replay`] takes in all (over every interval and
+/// sample). Beyond it the steps get coarser, so a long task (or a tiny
+/// `max_step`) cannot make the report run for minutes: 200 000 steps of a
+/// six-link arm take well under a second. A 600 s task (the longest a
+/// scenario may set) at the default 10 ms step takes 60 000.
+pub const MAX_REPLAY_STEPS: usize = 200_000;
 
 /// The result of [`crate::solve_scenario`] / [`crate::solve_ocp`].
 #[derive(Clone, Debug)]
@@ -134,6 +144,41 @@ pub fn continuous_clearance(tr: &Transcription, ocp: &Ocp, x: &[f64], per_interv
 /// steps of at most `max_step` s) from the start state; compares with the
 /// plan at the nodes and samples clearance `per_interval` times per interval.
 pub fn replay(tr: &Transcription, ocp: &Ocp, x: &[f64], per_interval: usize, max_step: f64) -> Replay {
+    let per_interval = per_interval.max(1);
+    let m = tr.num_intervals();
+    // RK4 substeps per sample of interval k with steps of at most `step`.
+    let substeps = |k: usize, step: f64| -> usize {
+        let (t0, t1) = tr.interval_span(k);
+        let dt = (t1 - t0) / per_interval as f64;
+        let sub = (dt / step).ceil();
+        if sub.is_finite() && sub >= 1.0 {
+            sub.min(MAX_REPLAY_STEPS as f64) as usize
+        } else {
+            1
+        }
+    };
+    let total = |step: f64| -> usize { (0..m).map(|k| substeps(k, step).saturating_mul(per_interval)).fold(0usize, usize::saturating_add) };
+    // One sample is one step at least, so the floor is m · per_interval.
+    let mut step = max_step;
+    if !(step.is_finite() && step > 0.0) {
+        step = f64::INFINITY;
+    }
+    for _ in 0..8 {
+        let steps = total(step);
+        if steps <= MAX_REPLAY_STEPS {
+            break;
+        }
+        let samples = m.saturating_mul(per_interval);
+        if samples >= MAX_REPLAY_STEPS {
+            step = f64::INFINITY;
+            break;
+        }
+        // Scale the step by the excess (with room for the ceilings).
+        step *= steps as f64 / (MAX_REPLAY_STEPS - samples) as f64;
+    }
+    if total(step) > MAX_REPLAY_STEPS {
+        step = f64::INFINITY; // one step per sample
+    }
     let nodes = node_trajectory(tr, x);
     let mut state = ocp.start;
     let mut states = vec![state];
@@ -143,8 +188,7 @@ pub fn replay(tr: &Transcription, ocp: &Ocp, x: &[f64], per_interval: usize, max
     for k in 0..tr.num_intervals() {
         let (t0, t1) = tr.interval_span(k);
         let dt = (t1 - t0) / per_interval as f64;
-        let sub = ((dt / max_step).ceil() as usize).max(1);
-        let integ = Integrator::new(sub);
+        let integ = Integrator::new(substeps(k, step));
         for j in 0..per_interval {
             let ta = t0 + j as f64 * dt;
             // Torque of this interval only (the control is discontinuous at nodes for DMOC).
@@ -166,5 +210,12 @@ pub fn replay(tr: &Transcription, ocp: &Ocp, x: &[f64], per_interval: usize, max
         }
         states.push(state);
     }
-    Replay { q_error: q_err, qd_error: qd_err, clearance: clear, states }
+    // The longest step actually taken.
+    let step = (0..m)
+        .map(|k| {
+            let (t0, t1) = tr.interval_span(k);
+            (t1 - t0) / per_interval as f64 / substeps(k, step) as f64
+        })
+        .fold(0.0, f64::max);
+    Replay { q_error: q_err, qd_error: qd_err, clearance: clear, states, step }
 }

@@ -24,16 +24,23 @@
 //! ```text
 //! exp.toml: obstacle[0].csv: crossing.csv line 4: expected t strictly increasing, got t = 0.5 after t = 0.5
 //! ```
+//!
+//! Limits ([`crate::limits`]): a regular file of at most
+//! [`crate::limits::MAX_CSV_BYTES`] (64 MiB), at most [`MAX_ROWS`] rows,
+//! times t <= [`crate::limits::MAX_TIME_S`], |x|, |y| <=
+//! [`crate::limits::MAX_POSITION_M`], radius <= [`crate::limits::MAX_OBSTACLE_SIZE_M`].
 
 use std::path::Path;
 
 use horizon_arm::Point;
 
 use crate::error::LoadError;
+use crate::limits::{num, MAX_CSV_BYTES, MAX_OBSTACLE_SIZE_M, MAX_POSITION_M, MAX_TIME_S};
 use crate::task::MovingObstacle;
 
-/// Most rows a CSV obstacle may have (a 10-minute run at 1 kHz).
-pub const MAX_ROWS: usize = 600_000;
+/// Most rows a CSV obstacle may have (a 10-minute run at 1 kHz;
+/// [`crate::limits::MAX_WAYPOINTS`]).
+pub const MAX_ROWS: usize = crate::limits::MAX_WAYPOINTS;
 
 /// Reads the CSV `csv` (relative to `file`'s directory) into an obstacle.
 /// `key` is the experiment key (`obstacle[i].csv`), `radius` the obstacle's
@@ -45,7 +52,7 @@ pub fn load_obstacle(file: &Path, key: &str, csv: &str, radius: Option<f64>) -> 
     }
     let path = file.parent().unwrap_or_else(|| Path::new("")).join(csv);
     let shown = path.display().to_string();
-    let text = match std::fs::read_to_string(&path) {
+    let text = match crate::input::read_text(&path, MAX_CSV_BYTES) {
         Ok(t) => t,
         Err(e) => return err(format!("expected a readable CSV file of t, x, y[, radius] rows, but {shown} cannot be read: {e}")),
     };
@@ -91,32 +98,45 @@ fn parse(text: &str) -> Result<(Vec<(f64, Point)>, Option<f64>), (usize, String)
         if cells.len() != names.len() {
             return Err((line, format!("expected {} comma-separated numbers ({header}), got {} fields", names.len(), cells.len())));
         }
-        let num = |c: usize| -> Result<f64, (usize, String)> {
+        let cell = |c: usize| -> Result<f64, (usize, String)> {
             match cells[c].parse::<f64>() {
                 Ok(v) if v.is_finite() => Ok(v),
                 _ => Err((line, format!("expected a finite number in column `{}`, got `{}`", names[c], cells[c]))),
             }
         };
-        let (t, x, y) = (num(ct)?, num(cx)?, num(cy)?);
+        let (t, x, y) = (cell(ct)?, cell(cx)?, cell(cy)?);
         if t < 0.0 {
-            return Err((line, format!("expected a time t >= 0, got t = {t}")));
+            return Err((line, format!("expected a time t >= 0, got t = {}", num(t))));
+        }
+        if t > MAX_TIME_S {
+            return Err((line, format!("expected a time t <= {} s, got t = {}", num(MAX_TIME_S), num(t))));
+        }
+        if x.abs() > MAX_POSITION_M || y.abs() > MAX_POSITION_M {
+            return Err((
+                line,
+                format!("expected a position x, y within ±{} m, got x = {}, y = {}", num(MAX_POSITION_M), num(x), num(y)),
+            ));
         }
         if let Some(&(tp, _)) = rows.last() {
             if t <= tp {
-                return Err((line, format!("expected t strictly increasing, got t = {t} after t = {tp}")));
+                return Err((line, format!("expected t strictly increasing, got t = {} after t = {}", num(t), num(tp))));
             }
         }
         if let Some(c) = cr {
-            let r = num(c)?;
-            if r < 0.0 {
-                return Err((line, format!("expected a radius >= 0, got {r}")));
+            let r = cell(c)?;
+            if !(0.0..=MAX_OBSTACLE_SIZE_M).contains(&r) {
+                return Err((line, format!("expected a radius >= 0 and <= {} m, got {}", num(MAX_OBSTACLE_SIZE_M), num(r))));
             }
             match radius {
                 None => radius = Some((line, r)),
                 Some((l0, r0)) if r0 != r => {
                     return Err((
                         line,
-                        format!("expected the same radius on every row (an obstacle has one radius), got {r} here and {r0} on line {l0}"),
+                        format!(
+                            "expected the same radius on every row (an obstacle has one radius), got {} here and {} on line {l0}",
+                            num(r),
+                            num(r0)
+                        ),
                     ))
                 }
                 _ => {}

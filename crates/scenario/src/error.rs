@@ -97,7 +97,7 @@ pub(crate) fn reword_serde_message(msg: &str) -> String {
     for prefix in ["invalid type: ", "invalid value: "] {
         if let Some(rest) = msg.strip_prefix(prefix) {
             if let Some((got, expected)) = rest.rsplit_once(", expected ") {
-                return format!("expected {}, got {}", friendly_type(expected), got);
+                return format!("expected {}, got {}", friendly_type(expected), short_number(got));
             }
         }
     }
@@ -107,6 +107,16 @@ pub(crate) fn reword_serde_message(msg: &str) -> String {
         }
     }
     msg.to_string()
+}
+
+/// serde's "floating point `1000…0.0`" (a 1e300 written out) → "floating point `1e300`".
+fn short_number(got: &str) -> String {
+    if let Some(inner) = got.strip_prefix("floating point `").and_then(|r| r.strip_suffix('`')) {
+        if let Ok(x) = inner.parse::<f64>() {
+            return format!("floating point `{}`", crate::limits::num(x));
+        }
+    }
+    got.to_string()
 }
 
 fn friendly_type(expected: &str) -> String {

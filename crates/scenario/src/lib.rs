@@ -5,6 +5,11 @@
 //!   Unknown keys are errors; every [`LoadError`] names the file, the key
 //!   path and what was expected. An obstacle's `csv = "FILE"` replays its
 //!   motion from a CSV file ([`csv`]), read and checked at load time.
+//! * [`limits`]: the bound on every count, size, duration and rate a file
+//!   can set (table with reasons there and in `docs/limits.md`), checked at
+//!   load; input files are regular files under a size cap, read through a
+//!   bounded reader ([`input`]): a FIFO, a device or a directory is refused
+//!   at once.
 //! * [`precheck`]: impossible problems (start in collision, goal out of reach,
 //!   boundary conditions outside the limits, …) as [`PrecheckError`]s, before
 //!   any solve.
@@ -18,6 +23,8 @@
 //! ```
 pub mod csv;
 pub mod error;
+pub mod input;
+pub mod limits;
 pub mod load;
 pub mod motion;
 pub mod precheck;

@@ -10,6 +10,8 @@ use horizon_arm::{Arm, ArmError, ArmState, Ellipse, Joints, Limits, Link, Point,
 use serde::de::DeserializeOwned;
 
 use crate::error::{line_column, reword_serde_message, LoadError};
+use crate::input::read_text;
+use crate::limits::{self, num};
 use crate::raw::*;
 use crate::task::*;
 
@@ -66,9 +68,10 @@ pub fn load_arm_named(path: impl AsRef<Path>) -> Result<(String, Arm), LoadError
     build_arm(file, "", raw, file)
 }
 
-/// Guesses what a file is from its top-level keys (`None`: unreadable or not TOML).
+/// Guesses what a file is from its top-level keys (`None`: unreadable —
+/// not a regular file, larger than [`limits::MAX_TOML_BYTES`] — or not TOML).
 pub fn sniff(path: impl AsRef<Path>) -> Option<FileKind> {
-    let text = std::fs::read_to_string(path).ok()?;
+    let text = read_text(path.as_ref(), limits::MAX_TOML_BYTES).ok()?;
     let table: toml::Table = text.parse().ok()?;
     if table.contains_key("task") {
         if table.contains_key("rhc") || table.contains_key("run") {
@@ -83,10 +86,11 @@ pub fn sniff(path: impl AsRef<Path>) -> Option<FileKind> {
     }
 }
 
+/// A TOML input file: a regular file of at most [`limits::MAX_TOML_BYTES`].
 fn read(file: &Path) -> Result<String, LoadError> {
-    std::fs::read_to_string(file).map_err(|source| LoadError::Read {
+    read_text(file, limits::MAX_TOML_BYTES).map_err(|e| LoadError::Read {
         file: file.to_path_buf(),
-        source,
+        source: e.into(),
     })
 }
 
@@ -101,7 +105,7 @@ fn parse<T: DeserializeOwned>(text: &str, file: &Path) -> Result<T, LoadError> {
             file: file.to_path_buf(),
             line,
             column,
-            message: one_line(e.message()),
+            message: syntax_message(text, e.message(), e.span()),
         }
     })?;
     serde_path_to_error::deserialize::<_, T>(de).map_err(|e| {
@@ -116,6 +120,22 @@ fn parse<T: DeserializeOwned>(text: &str, file: &Path) -> Result<T, LoadError> {
             line,
         }
     })
+}
+
+/// The parser's message, on one line, with the key named where the parser
+/// gives only its position (`duplicate key` → "duplicate key `nodes` …").
+fn syntax_message(text: &str, message: &str, span: Option<std::ops::Range<usize>>) -> String {
+    let m = one_line(message);
+    if m == "duplicate key" || m.starts_with("duplicate key;") {
+        let name = span
+            .and_then(|s| text.get(s))
+            .map(|k| k.trim().trim_matches(|c| c == '[' || c == ']').trim())
+            .filter(|k| !k.is_empty() && k.len() <= 200 && !k.contains('\n'));
+        if let Some(k) = name {
+            return format!("duplicate key `{k}`: it is already set in this table (give each key once)");
+        }
+    }
+    m
 }
 
 fn one_line(s: &str) -> String {
@@ -174,7 +194,15 @@ fn describe_serde_error(path: &str, msg: &str) -> (String, String) {
     } else {
         path.to_string()
     };
-    (key, reword_serde_message(&msg))
+    let mut message = reword_serde_message(&msg);
+    // A type error on a bounded key states the key's real rule, not the
+    // serde type's ("a whole number >= 0" for `nodes = -3`).
+    if let (Some(rule), Some(got)) = (limits::rule(&key), message.split_once(", got ").map(|(_, g)| g.to_string())) {
+        if message.starts_with("expected ") {
+            message = format!("expected {rule}, got {got}");
+        }
+    }
+    (key, message)
 }
 
 // ---------------------------------------------------------------- helpers
@@ -187,7 +215,16 @@ struct Check<'a> {
 type R<T> = Result<T, LoadError>;
 
 fn fmt_num(x: f64) -> String {
-    format!("{x}")
+    num(x)
+}
+
+/// The lower end of a range.
+#[derive(Clone, Copy)]
+enum Lo {
+    /// x > value
+    Gt(f64),
+    /// x >= value
+    Ge(f64),
 }
 
 fn fmt_list(v: &[f64]) -> String {
@@ -269,18 +306,83 @@ impl<'a> Check<'a> {
             return self.err(
                 key,
                 format!(
-                    "expected limits [lo, hi] with lo <= hi (±inf allowed), got {}",
+                    "expected limits [lo, hi] with lo <= hi{}, got {}",
+                    if key.ends_with(".q") { " (±inf allowed)" } else { "" },
                     fmt_list(v)
                 ),
             );
         }
         Ok(Limits::new(v[0], v[1]))
     }
-    fn count_at_least(&self, key: &str, x: usize, min: usize) -> R<usize> {
-        if x >= min {
+    /// Velocity or torque limits: `limits`, finite, within ±`max`.
+    fn finite_limits(&self, key: &str, v: &[f64], max: f64, unit: &str) -> R<Limits> {
+        let l = self.limits(key, v)?;
+        if !(l.lo.is_finite() && l.hi.is_finite() && l.lo >= -max && l.hi <= max) {
+            return self.err(
+                key,
+                format!(
+                    "expected finite limits [lo, hi] with -{m} <= lo <= hi <= {m}{unit}, got {}",
+                    fmt_list(v),
+                    m = fmt_num(max)
+                ),
+            );
+        }
+        Ok(l)
+    }
+    /// A finite number in a range; `unit` (" s", " kg", …) follows the upper bound.
+    fn range(&self, key: &str, x: f64, lo: Lo, hi: f64, unit: &str) -> R<f64> {
+        let (ok, lo_text) = match lo {
+            Lo::Gt(l) => (x > l, format!("> {}", fmt_num(l))),
+            Lo::Ge(l) => (x >= l, format!(">= {}", fmt_num(l))),
+        };
+        if x.is_finite() && ok && x <= hi {
             Ok(x)
         } else {
-            self.err(key, format!("expected a whole number >= {min}, got {x}"))
+            self.err(
+                key,
+                format!("expected a finite number {lo_text} and <= {}{unit}, got {}", fmt_num(hi), fmt_num(x)),
+            )
+        }
+    }
+    /// A point whose coordinates are within ±[`limits::MAX_POSITION_M`].
+    fn position(&self, key: &str, v: &[f64]) -> R<Point> {
+        let p = self.point(key, v)?;
+        for (i, x) in [p.x, p.y].into_iter().enumerate() {
+            self.coordinate(&format!("{key}[{i}]"), x)?;
+        }
+        Ok(p)
+    }
+    fn coordinate(&self, key: &str, x: f64) -> R<f64> {
+        let m = limits::MAX_POSITION_M;
+        self.range(key, x, Lo::Ge(-m), m, " m")
+    }
+    /// A radius, orbit or step: 0 ..= [`limits::MAX_OBSTACLE_SIZE_M`].
+    fn size(&self, key: &str, x: f64) -> R<f64> {
+        self.range(key, x, Lo::Ge(0.0), limits::MAX_OBSTACLE_SIZE_M, " m")
+    }
+    /// A time in a track: 0 < t <= [`limits::MAX_TIME_S`].
+    fn until(&self, key: &str, x: f64) -> R<f64> {
+        self.range(key, x, Lo::Gt(0.0), limits::MAX_TIME_S, " s")
+    }
+    /// `so_far` + `more` track points, within [`limits::MAX_TRACK_POINTS`].
+    fn track_points(&self, key: &str, so_far: usize, more: usize) -> R<usize> {
+        let total = so_far.saturating_add(more);
+        if total > limits::MAX_TRACK_POINTS {
+            return self.err(
+                key,
+                format!(
+                    "expected at most {} track points over all obstacles, got {total} with this one ({more} points)",
+                    limits::MAX_TRACK_POINTS
+                ),
+            );
+        }
+        Ok(total)
+    }
+    fn count(&self, key: &str, x: usize, min: usize, max: usize) -> R<usize> {
+        if (min..=max).contains(&x) {
+            Ok(x)
+        } else {
+            self.err(key, format!("expected a whole number >= {min} and <= {max}, got {x}"))
         }
     }
 }
@@ -291,7 +393,8 @@ impl<'a> Check<'a> {
 fn build_arm(file: &Path, prefix: &str, raw: RawArm, name_fallback: &Path) -> R<(String, Arm)> {
     let c = Check { file };
     let k = |s: &str| format!("{prefix}{s}");
-    let gravity = c.finite(&k("gravity"), raw.gravity.unwrap_or(0.0))?;
+    let g = limits::MAX_GRAVITY;
+    let gravity = c.range(&k("gravity"), raw.gravity.unwrap_or(0.0), Lo::Ge(-g), g, " m/s^2")?;
     if raw.link.is_empty() || raw.link.len() > MAX_LINKS {
         return c.err(
             k("link"),
@@ -302,21 +405,34 @@ fn build_arm(file: &Path, prefix: &str, raw: RawArm, name_fallback: &Path) -> R<
         );
     }
     let mut links = Vec::with_capacity(raw.link.len());
+    let max_len = limits::MAX_LENGTH_M;
     for (i, l) in raw.link.iter().enumerate() {
         let lk = |s: &str| k(&format!("link[{i}].{s}"));
+        let length = c.range(&lk("length"), l.length, Lo::Gt(0.0), max_len, " m")?;
+        let mass = c.range(&lk("mass"), l.mass, Lo::Gt(0.0), limits::MAX_MASS_KG, " kg")?;
+        let inertia = c.range(&lk("inertia"), l.inertia, Lo::Gt(0.0), limits::MAX_INERTIA, " kg m^2")?;
+        if !(l.com.is_finite() && l.com >= 0.0 && l.com <= length) {
+            return c.err(
+                lk("com"),
+                format!(
+                    "expected a finite number >= 0 and <= the link's length ({} m): the centre of mass lies on the link, got {}",
+                    fmt_num(length),
+                    fmt_num(l.com)
+                ),
+            );
+        }
+        let center = c.range(&lk("ellipse.center"), l.ellipse.center, Lo::Ge(-max_len), max_len, " m")?;
+        let a = c.range(&lk("ellipse.a"), l.ellipse.a, Lo::Gt(0.0), max_len, " m")?;
+        let b = c.range(&lk("ellipse.b"), l.ellipse.b, Lo::Gt(0.0), max_len, " m")?;
         links.push(Link {
-            length: l.length,
-            mass: l.mass,
-            inertia: l.inertia,
+            length,
+            mass,
+            inertia,
             com: l.com,
-            ellipse: Ellipse {
-                center: l.ellipse.center,
-                a: l.ellipse.a,
-                b: l.ellipse.b,
-            },
+            ellipse: Ellipse { center, a, b },
             q: c.limits(&lk("q"), &l.q)?,
-            qd: c.limits(&lk("qd"), &l.qd)?,
-            tau: c.limits(&lk("tau"), &l.tau)?,
+            qd: c.finite_limits(&lk("qd"), &l.qd, limits::MAX_JOINT_SPEED, " rad/s")?,
+            tau: c.finite_limits(&lk("tau"), &l.tau, limits::MAX_TORQUE, " N m")?,
         });
     }
     let arm = Arm::new(&links, gravity).map_err(|e| match e {
@@ -392,7 +508,7 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
             let arm_path_raw = base.join(&p);
             let arm_path = normalize(&arm_path_raw); // for messages only
 
-            let (name, arm) = match std::fs::read_to_string(&arm_path_raw) {
+            let (name, arm) = match read_text(&arm_path_raw, limits::MAX_TOML_BYTES) {
                 Ok(t) => {
                     let raw_arm: RawArm = parse(&t, &arm_path).map_err(|e| LoadError::Arm {
                         file: file.to_path_buf(),
@@ -427,7 +543,14 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
 
     // [task]
     let t = &raw.task;
-    let duration = c.positive("task.duration", t.duration)?;
+    let duration = c.range("task.duration", t.duration, Lo::Gt(0.0), limits::MAX_TASK_S, " s")?;
+    // [run] first: its duration sets how long scripted motions are sampled.
+    let run = match &raw.run {
+        None => None,
+        Some(r) => Some(Run {
+            duration: c.range("run.duration", r.duration, Lo::Gt(0.0), limits::MAX_RUN_S, " s (24 h)")?,
+        }),
+    };
     let start_q = c.joints("task.start.q", &t.start.q, n)?;
     let start_qd = match &t.start.qd {
         Some(v) => c.joints("task.start.qd", v, n)?,
@@ -451,8 +574,8 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
     let reference = match &t.reference {
         None => None,
         Some(r) => {
-            let from = c.point("task.reference.from", &r.from)?;
-            let to = c.point("task.reference.to", &r.to)?;
+            let from = c.position("task.reference.from", &r.from)?;
+            let to = c.position("task.reference.to", &r.to)?;
             let profile = match r.profile.as_str() {
                 "linear" => Profile::Linear,
                 "cosine" => Profile::Cosine,
@@ -476,7 +599,19 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
     };
 
     // [[obstacle]]
-    let mut obstacles = Vec::with_capacity(raw.obstacle.len());
+    if raw.obstacle.len() > limits::MAX_OBSTACLES {
+        return c.err(
+            format!("obstacle[{}]", limits::MAX_OBSTACLES),
+            format!(
+                "expected at most {} [[obstacle]] tables (an obstacle message holds {}), got {}",
+                limits::MAX_OBSTACLES,
+                limits::MAX_OBSTACLES,
+                raw.obstacle.len()
+            ),
+        );
+    }
+    let mut obstacles: Vec<MovingObstacle> = Vec::with_capacity(raw.obstacle.len());
+    let mut track_points = 0usize;
     for (i, o) in raw.obstacle.iter().enumerate() {
         let key = |s: &str| format!("obstacle[{i}].{s}");
         if let Some(csv) = &o.csv {
@@ -488,14 +623,16 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
                     );
                 }
             }
-            let radius = o.radius.map(|r| c.non_negative(&key("radius"), r)).transpose()?;
-            obstacles.push(crate::csv::load_obstacle(file, &key("csv"), csv, radius)?);
+            let radius = o.radius.map(|r| c.size(&key("radius"), r)).transpose()?;
+            let mo = crate::csv::load_obstacle(file, &key("csv"), csv, radius)?;
+            track_points = c.track_points(&key("csv"), track_points, mo.path.len())?;
+            obstacles.push(mo);
             continue;
         }
         // Scripted motions become piecewise-linear paths here, so every
         // consumer (planner, plant, obstacle service, one-shot solve) replays
         // exactly the same track.
-        let default_until = raw.run.as_ref().map_or(duration, |r| r.duration.max(duration)) + 1.0;
+        let default_until = run.as_ref().map_or(duration, |r| r.duration.max(duration)) + 1.0;
         if let Some(circle) = &o.circle {
             for (given, name) in [(o.at.is_some(), "at"), (!o.path.is_empty(), "path"), (o.walk.is_some(), "walk")] {
                 if given {
@@ -505,13 +642,33 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
                     );
                 }
             }
-            let center = c.point(&key("circle.center"), &circle.center)?;
-            let orbit = c.non_negative(&key("circle.orbit"), circle.orbit)?;
+            let center = c.position(&key("circle.center"), &circle.center)?;
+            let orbit = c.size(&key("circle.orbit"), circle.orbit)?;
             let period = c.positive(&key("circle.period"), circle.period)?;
             let phase = c.finite(&key("circle.phase"), circle.phase.unwrap_or(0.0))?;
-            let until = c.positive(&key("circle.until"), circle.until.unwrap_or(default_until))?;
-            let radius = c.non_negative(&key("radius"), o.radius.unwrap_or(0.0))?;
+            let until = match circle.until {
+                Some(u) => c.until(&key("circle.until"), u)?,
+                None => default_until,
+            };
+            let segments = until / period * crate::motion::CIRCLE_SEGMENTS as f64;
+            if segments.is_nan() || segments > limits::MAX_MOTION_SEGMENTS as f64 {
+                let min_period = until * crate::motion::CIRCLE_SEGMENTS as f64 / limits::MAX_MOTION_SEGMENTS as f64;
+                return c.err(
+                    key("circle.period"),
+                    format!(
+                        "expected at most {} segments ({} per turn) up to `until` = {} s, i.e. a period >= {} s \
+                         (or a shorter `until`), got period = {} s",
+                        limits::MAX_MOTION_SEGMENTS,
+                        crate::motion::CIRCLE_SEGMENTS,
+                        fmt_num(until),
+                        fmt_num(min_period),
+                        fmt_num(period)
+                    ),
+                );
+            }
+            let radius = c.size(&key("radius"), o.radius.unwrap_or(0.0))?;
             let (at, path) = crate::motion::circle(center, orbit, period, phase, until);
+            track_points = c.track_points(&key("circle"), track_points, path.len())?;
             obstacles.push(MovingObstacle { at, radius, path });
             continue;
         }
@@ -522,20 +679,40 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
             if !o.path.is_empty() {
                 return c.err(key("path"), format!("unexpected; obstacle[{i}].walk sets the motion from `at` on, so give either `walk` or `path`"));
             }
-            let at = c.point(&key("at"), at_raw)?;
-            let step = c.non_negative(&key("walk.step"), walk.step)?;
+            let at = c.position(&key("at"), at_raw)?;
+            let step = c.size(&key("walk.step"), walk.step)?;
             let every = c.positive(&key("walk.every"), walk.every.unwrap_or(0.25))?;
-            let until = c.positive(&key("walk.until"), walk.until.unwrap_or(default_until))?;
-            if until / every > 100_000.0 {
-                return c.err(key("walk.every"), format!("expected at most 100000 knots up to `until` = {until} s, got every = {every} s"));
+            let until = match walk.until {
+                Some(u) => c.until(&key("walk.until"), u)?,
+                None => default_until,
+            };
+            let max = limits::MAX_MOTION_SEGMENTS;
+            if until / every > max as f64 {
+                return c.err(
+                    key("walk.every"),
+                    format!(
+                        "expected at most {max} knots up to `until` = {} s, i.e. every >= {} s, got every = {} s",
+                        fmt_num(until),
+                        fmt_num(until / max as f64),
+                        fmt_num(every)
+                    ),
+                );
             }
-            let radius = c.non_negative(&key("radius"), o.radius.unwrap_or(0.0))?;
+            let radius = c.size(&key("radius"), o.radius.unwrap_or(0.0))?;
             let path = crate::motion::walk(walk.seed, at, step, every, until);
+            track_points = c.track_points(&key("walk"), track_points, path.len())?;
             obstacles.push(MovingObstacle { at, radius, path });
             continue;
         }
-        let at = c.point(&key("at"), at_raw)?;
-        let radius = c.non_negative(&key("radius"), o.radius.unwrap_or(0.0))?;
+        let at = c.position(&key("at"), at_raw)?;
+        let radius = c.size(&key("radius"), o.radius.unwrap_or(0.0))?;
+        if o.path.len() > limits::MAX_WAYPOINTS {
+            return c.err(
+                key("path"),
+                format!("expected at most {} waypoints, got {}", limits::MAX_WAYPOINTS, o.path.len()),
+            );
+        }
+        track_points = c.track_points(&key("path"), track_points, o.path.len())?;
         let mut path = Vec::with_capacity(o.path.len());
         let mut t_prev: Option<f64> = None;
         for (j, wp) in o.path.iter().enumerate() {
@@ -553,6 +730,23 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
                 return c.err(
                     &pk,
                     format!("expected finite numbers [t, x, y], got {}", fmt_list(wp)),
+                );
+            }
+            if wp[0] > limits::MAX_TIME_S {
+                return c.err(
+                    &pk,
+                    format!(
+                        "expected a time t <= {} s (first entry), got {}",
+                        fmt_num(limits::MAX_TIME_S),
+                        fmt_num(wp[0])
+                    ),
+                );
+            }
+            let m = limits::MAX_POSITION_M;
+            if wp[1].abs() > m || wp[2].abs() > m {
+                return c.err(
+                    &pk,
+                    format!("expected a position x, y within ±{} m, got {}", fmt_num(m), fmt_list(wp)),
                 );
             }
             let tj = wp[0];
@@ -599,13 +793,42 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
             }
         }
         if let Some(nodes) = s.nodes {
-            solver.nodes = c.count_at_least("solver.nodes", nodes, 2)?;
+            let max = limits::max_nodes(solver.method);
+            if !(limits::MIN_NODES..=max).contains(&nodes) {
+                return c.err(
+                    "solver.nodes",
+                    format!(
+                        "expected a whole number >= {} and <= {max}{}, got {nodes}",
+                        limits::MIN_NODES,
+                        if solver.method == Method::Lgl {
+                            " with method \"lgl\" (one dense polynomial over all nodes)".to_string()
+                        } else {
+                            format!(" (<= {} with method \"lgl\")", limits::MAX_LGL_NODES)
+                        }
+                    ),
+                );
+            }
+            solver.nodes = nodes;
         }
         if let Some(tol) = s.tolerance {
-            solver.tolerance = c.positive("solver.tolerance", tol)?;
+            solver.tolerance = c.range("solver.tolerance", tol, Lo::Ge(limits::MIN_TOLERANCE), limits::MAX_TOLERANCE, "")?;
         }
         if let Some(it) = s.max_iterations {
-            solver.max_iterations = c.count_at_least("solver.max_iterations", it, 1)?;
+            solver.max_iterations = c.count("solver.max_iterations", it, 1, limits::MAX_ITERATIONS)?;
+        }
+        if let Some(p) = s.clearance_points {
+            c.count("solver.clearance_points", p, 0, limits::MAX_CLEARANCE_POINTS)?;
+            let total = (solver.nodes - 1).saturating_mul(p);
+            if total > limits::MAX_CHECK_POINTS {
+                return c.err(
+                    "solver.clearance_points",
+                    format!(
+                        "expected at most {} check points in all ((nodes - 1) × clearance_points), got {} × {p} = {total}",
+                        limits::MAX_CHECK_POINTS,
+                        solver.nodes - 1
+                    ),
+                );
+            }
         }
         solver.clearance_points = s.clearance_points;
         solver.nodes_only = s.nodes_only.unwrap_or(false);
@@ -623,8 +846,9 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
     let rhc = match &raw.rhc {
         None => None,
         Some(r) => {
-            let prediction = c.positive("rhc.prediction", r.prediction)?;
-            let control = c.positive("rhc.control", r.control)?;
+            let h = limits::MAX_HORIZON_S;
+            let prediction = c.range("rhc.prediction", r.prediction, Lo::Gt(0.0), h, " s")?;
+            let control = c.range("rhc.control", r.control, Lo::Gt(0.0), h, " s")?;
             if control > prediction {
                 return c.err(
                     "rhc.control",
@@ -635,7 +859,19 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
                     ),
                 );
             }
-            let nodes = c.count_at_least("rhc.nodes", r.nodes, 2)?;
+            if !(limits::MIN_NODES..=limits::MAX_RHC_NODES).contains(&r.nodes) {
+                return c.err(
+                    "rhc.nodes",
+                    format!(
+                        "expected a whole number >= {} and <= {} (a horizon message holds at most {} nodes), got {}",
+                        limits::MIN_NODES,
+                        limits::MAX_RHC_NODES,
+                        limits::MAX_RHC_NODES,
+                        r.nodes
+                    ),
+                );
+            }
+            let nodes = r.nodes;
             let objective = match &r.objective {
                 None => WindowObjective::default(),
                 Some(o) => match WindowObjective::from_name(o) {
@@ -654,12 +890,6 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
                 controller: controller_section(&c, raw.controller.as_ref())?,
             })
         }
-    };
-    let run = match &raw.run {
-        None => None,
-        Some(r) => Some(Run {
-            duration: c.positive("run.duration", r.duration)?,
-        }),
     };
     if raw.controller.is_some() && rhc.is_none() {
         return c.err(

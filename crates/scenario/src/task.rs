@@ -91,22 +91,20 @@ pub struct MovingObstacle {
 }
 
 impl MovingObstacle {
-    /// Position at time t.
+    /// Position at time t: O(log N) in the number of waypoints (a binary
+    /// search for the segment; the times are strictly increasing).
     pub fn position(&self, t: f64) -> Point {
-        let mut t_prev = 0.0;
-        let mut p_prev = self.at;
-        for &(tk, pk) in &self.path {
-            if t < tk {
-                if tk <= t_prev {
-                    return pk;
-                }
-                let s = ((t - t_prev) / (tk - t_prev)).clamp(0.0, 1.0);
-                return p_prev + (pk - p_prev) * s;
-            }
-            t_prev = tk;
-            p_prev = pk;
+        // The first waypoint with t < t_k (all of them when t is NaN: held last).
+        let k = self.path.partition_point(|&(tk, _)| t >= tk || t.is_nan());
+        let Some(&(tk, pk)) = self.path.get(k) else {
+            return self.path.last().map_or(self.at, |&(_, p)| p);
+        };
+        let (t_prev, p_prev) = if k == 0 { (0.0, self.at) } else { self.path[k - 1] };
+        if tk <= t_prev {
+            return pk;
         }
-        p_prev
+        let s = ((t - t_prev) / (tk - t_prev)).clamp(0.0, 1.0);
+        p_prev + (pk - p_prev) * s
     }
     /// The obstacle as it is at time t.
     pub fn at_time(&self, t: f64) -> Obstacle {

@@ -222,7 +222,7 @@ fn negative_mass_names_the_arm_file_and_link() {
         "names the arm file: {msg}"
     );
     assert!(
-        msg.contains("link[1].mass: expected a finite number > 0, got -3.529"),
+        msg.contains("link[1].mass: expected a finite number > 0 and <= 1000 kg, got -3.529"),
         "{msg}"
     );
     assert_eq!(e.file(), arm.as_path());
@@ -308,13 +308,14 @@ fn nodes_zero() {
         "nodes",
         &edit("nodes = 12", "nodes = 0"),
         "solver.nodes",
-        &["expected a whole number >= 2, got 0"],
+        &["expected a whole number >= 2 and <= 5000", "got 0"],
     );
     expect_load_error(
         "nodes-neg",
         &edit("nodes = 12", "nodes = -3"),
         "solver.nodes",
-        &["expected a whole number"],
+        // The real rule, not serde's "a whole number >= 0".
+        &["expected a whole number >= 2 and <= 5000", "-3"],
     );
 }
 
@@ -356,13 +357,13 @@ fn other_bad_values() {
         "tol",
         &edit("tolerance = 1e-6", "tolerance = 0.0"),
         "solver.tolerance",
-        &["expected a finite number > 0"],
+        &["expected a finite number >= 1e-12 and <= 0.1, got 0"],
     );
     expect_load_error(
         "dur",
         &edit("duration = 2.0", "duration = -2.0"),
         "task.duration",
-        &["> 0, got -2"],
+        &["> 0 and <= 600 s, got -2"],
     );
     expect_load_error(
         "inf",
