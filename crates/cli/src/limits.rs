@@ -31,22 +31,12 @@
 
 use horizon_ocp::Method;
 
-/// Fewest nodes of any transcription (LGL and DMOC need 3: [`horizon_ocp::min_nodes`]).
-pub const MIN_NODES: usize = 2;
-/// Most nodes with a sparse method (trapezoidal, Hermite-Simpson, DMOC).
-pub const MAX_SOLVER_NODES: usize = 5000;
-/// Most nodes with LGL (one global polynomial: dense rows over the nodes).
-pub const MAX_LGL_NODES: usize = 200;
-/// Most fixed clearance check points per interval (`--clearance-points`).
-pub const MAX_CLEARANCE_POINTS: usize = 32;
-/// Most fixed clearance check points in all: (nodes − 1) × points per interval.
-pub const MAX_CHECK_POINTS: usize = 100_000;
-/// Most solver iterations (`--max-iterations`).
-pub const MAX_ITERATIONS: usize = 10_000;
-/// Smallest solver tolerance.
-pub const MIN_TOLERANCE: f64 = 1e-12;
-/// Largest solver tolerance.
-pub const MAX_TOLERANCE: f64 = 0.1;
+// The solver bounds are the files' (`solver.nodes`, `solver.clearance_points`,
+// `solver.max_iterations`, `solver.tolerance`): one source of truth.
+pub use horizon_scenario::limits::{
+    MAX_CHECK_POINTS, MAX_CLEARANCE_POINTS, MAX_ITERATIONS, MAX_LGL_NODES, MAX_SOLVER_NODES, MAX_TOLERANCE, MIN_NODES,
+    MIN_TOLERANCE,
+};
 /// Largest node count of `horizon compare --nodes` (the default reference
 /// solves on twice the largest).
 pub const MAX_COMPARE_NODES: usize = MAX_SOLVER_NODES / 2;
@@ -68,3 +58,19 @@ pub fn max_nodes(method: Method) -> usize {
 }
 
 pub use horizon_rt::cli::{real, show_number, whole};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_command_line_and_the_files_share_their_bounds() {
+        // `horizon run --duration` and the services' `--duration` are `[run] duration`'s bound.
+        assert_eq!(MAX_RUN_S, horizon_scenario::limits::MAX_RUN_S);
+        // LGL's cap is the files' per-method cap.
+        assert_eq!(max_nodes(Method::Lgl), horizon_scenario::limits::max_nodes(horizon_scenario::Method::Lgl));
+        assert_eq!(max_nodes(Method::Trapezoidal), horizon_scenario::limits::max_nodes(horizon_scenario::Method::Trapezoidal));
+        // compare's default reference (twice the largest count) stays within the solver's bound.
+        assert!(2 * MAX_COMPARE_NODES <= MAX_SOLVER_NODES);
+    }
+}
