@@ -219,3 +219,58 @@ pub fn replay(tr: &Transcription, ocp: &Ocp, x: &[f64], per_interval: usize, max
         .fold(0.0, f64::max);
     Replay { q_error: q_err, qd_error: qd_err, clearance: clear, states, step }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::PI;
+
+    use horizon_arm::{Arm, ArmState, Joints};
+    use horizon_scenario::{Goal, Method};
+
+    use super::*;
+    use crate::clearance::CheckPlan;
+    use crate::{transcribe_with, Ocp, TranscribeOptions};
+
+    fn ocp(duration: f64) -> Ocp {
+        let mut start = ArmState::default();
+        start.q[1] = PI / 3.0;
+        let mut goal = Joints::zeros();
+        goal[0] = PI / 4.0;
+        Ocp::from_parts(
+            Arm::thesis_two_link(0.0),
+            start,
+            Goal { q: Some(goal), qd: Some(Joints::zeros()) },
+            None,
+            1.0,
+            0.0,
+            None,
+            Vec::new(),
+            0.0,
+            duration,
+        )
+    }
+
+    /// The replay takes at most `MAX_REPLAY_STEPS` RK4 steps in all however
+    /// small the step asked for; a replay under the cap keeps its step.
+    #[test]
+    fn replay_steps_are_bounded() {
+        let o = ocp(2.0);
+        let tr = transcribe_with(&o, Method::Trapezoidal, 12, &CheckPlan::nodes_only(11), TranscribeOptions::default()).unwrap();
+        let x: Vec<f64> = (0..tr.x_lo.len()).map(|i| 1e-3 * (i as f64).sin()).collect();
+        // Under the cap: the step asked for (2 s / 11 / 20 samples = 9.1 ms > 1e-3: 10 substeps).
+        let r = replay(&tr, &o, &x, 20, 1e-3);
+        assert!(r.step <= 1e-3 && r.step > 0.9e-3, "{}", r.step);
+        // 1e-12 would be 2e12 steps: coarser steps instead, within the cap, at once.
+        let t0 = std::time::Instant::now();
+        let r = replay(&tr, &o, &x, 20, 1e-12);
+        let steps = 2.0 / r.step;
+        assert!(steps <= MAX_REPLAY_STEPS as f64 * 1.001 && steps > MAX_REPLAY_STEPS as f64 / 2.0, "{steps}");
+        assert!(t0.elapsed() < std::time::Duration::from_secs(20), "{:?}", t0.elapsed());
+        assert_eq!(r.states.len(), 12);
+        // Nonsense steps do not loop or panic.
+        for step in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let r = replay(&tr, &o, &x, 20, step);
+            assert_eq!(r.states.len(), 12, "{step}");
+        }
+    }
+}

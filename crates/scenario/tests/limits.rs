@@ -308,6 +308,14 @@ fn messages_name_duplicate_keys_and_give_the_real_rule() {
     let f = write(&dir, "exp2.toml", &edit(&g, "duration = 6.0", "duration = 6.0\nduration = 7.0"));
     let msg = load(&f).unwrap_err().to_string();
     assert!(msg.contains("duplicate key `duration`"), "{msg}");
+    for (tag, text, part) in [
+        ("dup-table", edit(&g, "[run]\n", "[solver]\n[run]\n"), "duplicate key `solver`"),
+        ("dup-inline", edit(&g, "start = { q = [0.0, 1.0471976] }", "start = { q = [0.0, 1.0471976], q = [0.0, 0.0] }"), "duplicate key `q`"),
+    ] {
+        let f = write(&dir, &format!("{tag}.toml"), &text);
+        let msg = load(&f).unwrap_err().to_string();
+        assert!(msg.contains(part), "{tag}: {part:?} in {msg}");
+    }
     // A type error on a bounded key states the key's rule.
     let msg = refused("dur-type", &edit(&g, "duration = 2.0", "duration = \"two\""), "task.duration", &["expected a number > 0 and <= 600 s"]);
     assert!(msg.contains("string"), "{msg}");
