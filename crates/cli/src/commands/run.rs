@@ -155,6 +155,12 @@ const DEFAULT_GRAPH: &str = "ops/graph.toml";
 /// Largest graph file (bytes): a placement file is a few hundred bytes.
 const MAX_GRAPH_BYTES: u64 = 1 << 20;
 
+/// Loads and checks a graph file as `horizon run --graph FILE` does, before
+/// anything starts (for tests: the mutation fuzz goes through it).
+pub fn check_graph_file(path: &Path) -> Result<(), String> {
+    load_graph(Some(path)).map(|_| ())
+}
+
 fn load_graph(given: Option<&Path>) -> Result<Graph, String> {
     let path = match given {
         Some(p) if !p.exists() => return Err(format!("--graph {}: no such file", p.display())),
