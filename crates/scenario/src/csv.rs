@@ -34,7 +34,7 @@ use std::path::Path;
 
 use horizon_arm::Point;
 
-use crate::error::LoadError;
+use crate::error::{clip, LoadError};
 use crate::limits::{num, MAX_CSV_BYTES, MAX_OBSTACLE_SIZE_M, MAX_POSITION_M, MAX_TIME_S};
 use crate::task::MovingObstacle;
 
@@ -51,7 +51,7 @@ pub fn load_obstacle(file: &Path, key: &str, csv: &str, radius: Option<f64>) -> 
         return err("expected a path to a CSV file (relative to this file), got an empty string".into());
     }
     let path = file.parent().unwrap_or_else(|| Path::new("")).join(csv);
-    let shown = path.display().to_string();
+    let shown = clip(&path.display().to_string(), 300).into_owned();
     let text = match crate::input::read_text(&path, MAX_CSV_BYTES) {
         Ok(t) => t,
         Err(e) => return err(format!("expected a readable CSV file of t, x, y[, radius] rows, but {shown} cannot be read: {e}")),
@@ -83,7 +83,7 @@ fn parse(text: &str) -> Result<(Vec<(f64, Point)>, Option<f64>), (usize, String)
     let names: Vec<&str> = header.split(',').map(str::trim).collect();
     let col = |name: &str| names.iter().position(|c| *c == name);
     let bad_header = || {
-        Err((hline, format!("expected a header line naming the columns t, x, y and optionally radius (e.g. `t,x,y`), got `{header}`")))
+        Err((hline, format!("expected a header line naming the columns t, x, y and optionally radius (e.g. `t,x,y`), got `{}`", clip(header, 80))))
     };
     let (Some(ct), Some(cx), Some(cy)) = (col("t"), col("x"), col("y")) else { return bad_header() };
     let cr = col("radius");
@@ -96,12 +96,12 @@ fn parse(text: &str) -> Result<(Vec<(f64, Point)>, Option<f64>), (usize, String)
     for (line, l) in lines {
         let cells: Vec<&str> = l.split(',').map(str::trim).collect();
         if cells.len() != names.len() {
-            return Err((line, format!("expected {} comma-separated numbers ({header}), got {} fields", names.len(), cells.len())));
+            return Err((line, format!("expected {} comma-separated numbers ({}), got {} fields", names.len(), clip(header, 80), cells.len())));
         }
         let cell = |c: usize| -> Result<f64, (usize, String)> {
             match cells[c].parse::<f64>() {
                 Ok(v) if v.is_finite() => Ok(v),
-                _ => Err((line, format!("expected a finite number in column `{}`, got `{}`", names[c], cells[c]))),
+                _ => Err((line, format!("expected a finite number in column `{}`, got `{}`", names[c], clip(cells[c], 40)))),
             }
         };
         let (t, x, y) = (cell(ct)?, cell(cx)?, cell(cy)?);

@@ -103,10 +103,19 @@ pub(crate) fn reword_serde_message(msg: &str) -> String {
     }
     if let Some(rest) = msg.strip_prefix("invalid length ") {
         if let Some((got, expected)) = rest.split_once(", expected ") {
-            return format!("expected {expected}, got {got} entries");
+            return format!("expected {expected}, got {} entries", clip(got, 40));
         }
     }
-    msg.to_string()
+    clip(msg, 300).into_owned()
+}
+
+/// `s` cut to at most `max` characters (with "…"), for echoing input in a
+/// message: a 10 MB string or CSV cell must not become a 10 MB message.
+pub fn clip(s: &str, max: usize) -> std::borrow::Cow<'_, str> {
+    match s.char_indices().nth(max) {
+        None => s.into(),
+        Some((end, _)) => format!("{}…", &s[..end]).into(),
+    }
 }
 
 /// serde's "floating point `1000…0.0`" (a 1e300 written out) → "floating point `1e300`".
@@ -116,7 +125,7 @@ fn short_number(got: &str) -> String {
             return format!("floating point `{}`", crate::limits::num(x));
         }
     }
-    got.to_string()
+    clip(got, 80).into_owned()
 }
 
 fn friendly_type(expected: &str) -> String {

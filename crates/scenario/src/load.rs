@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use horizon_arm::{Arm, ArmError, ArmState, Ellipse, Joints, Limits, Link, Point, MAX_LINKS};
 use serde::de::DeserializeOwned;
 
-use crate::error::{line_column, reword_serde_message, LoadError};
+use crate::error::{clip, line_column, reword_serde_message, LoadError};
 use crate::input::read_text;
 use crate::limits::{self, num};
 use crate::raw::*;
@@ -522,12 +522,13 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
                 Err(err) => return c.err(
                     "arm",
                     format!(
-                        "expected a readable arm file (path relative to this file), but `{p}`{} \
+                        "expected a readable arm file (path relative to this file), but `{}`{} \
                              cannot be read: {err}",
+                        clip(&p, 300),
                         if arm_path == Path::new(&p) {
                             String::new()
                         } else {
-                            format!(" (resolved to {})", arm_path.display())
+                            format!(" (resolved to {})", clip(&arm_path.display().to_string(), 300))
                         }
                     ),
                 ),
@@ -582,7 +583,7 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
                 other => {
                     return c.err(
                         "task.reference.profile",
-                        format!("expected \"linear\" or \"cosine\", got {other:?}"),
+                        format!("expected \"linear\" or \"cosine\", got {:?}", clip(other, 40)),
                     )
                 }
             };
@@ -787,7 +788,7 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
                         .collect();
                     return c.err(
                         "solver.method",
-                        format!("expected one of {}, got {m:?}", names.join(", ")),
+                        format!("expected one of {}, got {:?}", names.join(", "), clip(m, 40)),
                     );
                 }
             }
@@ -878,7 +879,7 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
                     Some(o) => o,
                     None => {
                         let names: Vec<String> = WindowObjective::ALL.iter().map(|o| format!("\"{}\"", o.name())).collect();
-                        return c.err("rhc.objective", format!("expected one of {}, got {o:?}", names.join(", ")));
+                        return c.err("rhc.objective", format!("expected one of {}, got {:?}", names.join(", "), clip(o, 40)));
                     }
                 },
             };
@@ -936,7 +937,7 @@ fn controller_section(c: &Check, raw: Option<&RawController>) -> R<ControllerSec
             Some(l) => l,
             None => {
                 let names: Vec<String> = TrackingLaw::ALL.iter().map(|l| format!("\"{}\"", l.name())).collect();
-                return c.err("controller.law", format!("expected one of {}, got {l:?}", names.join(", ")));
+                return c.err("controller.law", format!("expected one of {}, got {:?}", names.join(", "), clip(l, 40)));
             }
         };
     }

@@ -530,3 +530,21 @@ fn errors_are_load_errors() {
     let e = load("/dev/null/x.toml").unwrap_err();
     assert!(matches!(e, LoadError::Read { .. }), "{e}");
 }
+
+#[test]
+fn echoed_input_is_clipped() {
+    let g = good();
+    let long = "x".repeat(1_000_000);
+    for (tag, text, key) in [
+        ("method", edit(&g, "method = \"trapezoidal\"", &format!("method = \"{long}\"")), "solver.method"),
+        ("type", edit(&g, "duration = 2.0", &format!("duration = \"{long}\"")), "task.duration"),
+    ] {
+        let msg = refused(tag, &text, key, &["…"]);
+        assert!(msg.len() < 400, "{tag}: {}", msg.len());
+    }
+    let dir = temp_dir("csv-clip");
+    write(&dir, "wide.csv", &format!("t,x,y\n0,2,{long}\n"));
+    let f = write(&dir, "exp.toml", &edit(&g, "at = [0.43, 0.0]\nradius = 0.0\n", "csv = \"wide.csv\"\n"));
+    let msg = load(&f).unwrap_err().to_string();
+    assert!(msg.contains("expected a finite number in column `y`") && msg.len() < 400, "{}", &msg[..msg.len().min(500)]);
+}
