@@ -73,4 +73,11 @@ mod tests {
         // compare's default reference (twice the largest count) stays within the solver's bound.
         assert!(2 * MAX_COMPARE_NODES <= MAX_SOLVER_NODES);
     }
+
+    #[test]
+    fn the_file_bounds_are_the_messages_capacities() {
+        // A horizon or an obstacle set the loader accepts fits in its message.
+        assert_eq!(horizon_scenario::limits::MAX_RHC_NODES, horizon_messages::MAX_NODES);
+        assert_eq!(horizon_scenario::limits::MAX_OBSTACLES, horizon_messages::MAX_OBSTACLES);
+    }
 }
