@@ -11,8 +11,6 @@ use horizon_scenario::{Goal, Scenario, WindowObjective};
 use crate::plan::{Plan, PlanOutcome, PlanStats};
 use crate::prediction::ObstacleEstimate;
 
-/// How the planner plans.
-
 /// Samples per interval of the check that a `SolvedElastic` plan stays clear
 /// of the obstacles themselves ([`Plan::clear_of_obstacles`]).
 const CLEAR_CHECKS_PER_INTERVAL: usize = 8;
@@ -22,6 +20,7 @@ const CLEAR_CHECKS_PER_INTERVAL: usize = 8;
 /// goal as reached only within 0.02 rad and at rest (|q̇| < 0.05 rad/s).
 const ARRIVAL_SHARE: f64 = 0.975;
 
+/// How the planner plans.
 #[derive(Clone, Debug)]
 pub struct PlannerSettings {
     pub method: Method,
@@ -637,7 +636,7 @@ fn goal_inertia(arm: &Arm, goal: &Joints) -> (JointMatrix, f64) {
     for _ in 0..200 {
         let w = m * v;
         let norm = w.norm();
-        if !(norm > 0.0) {
+        if norm.is_nan() || norm <= 0.0 {
             break;
         }
         lambda = v.dot(&w) / v.dot(&v);
