@@ -34,26 +34,32 @@ fn horizon_ocp(start: ArmState) -> Ocp {
     )
 }
 
+/// Every evaluation the solver asks for, once, at the straight-line guess:
+/// (the objective there, the heap allocations they made).
+fn evaluate_counting(tr: &mut horizon_ocp::Transcription, ocp: &Ocp) -> (f64, u64) {
+    let x = guess::straight_line(tr, ocp);
+    let (nv, m) = (tr.num_vars(), tr.num_cons());
+    let mut grad = vec![0.0; nv];
+    let mut g = vec![0.0; m];
+    let mut jac = vec![0.0; tr.jacobian_structure().len()];
+    let mut hess = vec![0.0; tr.hessian_structure().len()];
+    let lambda = vec![0.5; m];
+    horizon_alloc_count::count(|| {
+        let f = tr.objective(&x);
+        tr.gradient(&x, &mut grad);
+        tr.constraints(&x, &mut g);
+        tr.jacobian_values(&x, &mut jac);
+        tr.hessian_values(&x, 1.0, &lambda, &mut hess);
+        f
+    })
+}
+
 #[test]
 fn evaluation_does_not_allocate() {
     for method in horizon_ocp::Method::ALL {
         let ocp = horizon_ocp::Ocp::from_scenario(&s1(method, 8));
         let mut tr = transcribe(&ocp, method, 8, &CheckPlan::uniform(7, 2), true).unwrap();
-        let x = guess::straight_line(&tr, &ocp);
-        let (nv, m) = (tr.num_vars(), tr.num_cons());
-        let mut grad = vec![0.0; nv];
-        let mut g = vec![0.0; m];
-        let mut jac = vec![0.0; tr.jacobian_structure().len()];
-        let mut hess = vec![0.0; tr.hessian_structure().len()];
-        let lambda = vec![0.5; m];
-        let (f, allocations) = horizon_alloc_count::count(|| {
-            let f = tr.objective(&x);
-            tr.gradient(&x, &mut grad);
-            tr.constraints(&x, &mut g);
-            tr.jacobian_values(&x, &mut jac);
-            tr.hessian_values(&x, 1.0, &lambda, &mut hess);
-            f
-        });
+        let (f, allocations) = evaluate_counting(&mut tr, &ocp);
         assert!(f.is_finite());
         assert_eq!(allocations, 0, "{}: evaluation allocated {allocations} times", method.name());
     }
@@ -95,21 +101,7 @@ fn effort_to_go_evaluation_does_not_allocate() {
         );
         ocp.effort = horizon_ocp::Effort::BeyondGravity;
         let mut tr = transcribe(&ocp, method, 8, &CheckPlan::uniform(7, 2), true).unwrap();
-        let x = guess::straight_line(&tr, &ocp);
-        let (nv, m) = (tr.num_vars(), tr.num_cons());
-        let mut grad = vec![0.0; nv];
-        let mut g = vec![0.0; m];
-        let mut jac = vec![0.0; tr.jacobian_structure().len()];
-        let mut hess = vec![0.0; tr.hessian_structure().len()];
-        let lambda = vec![0.5; m];
-        let (f, allocations) = horizon_alloc_count::count(|| {
-            let f = tr.objective(&x);
-            tr.gradient(&x, &mut grad);
-            tr.constraints(&x, &mut g);
-            tr.jacobian_values(&x, &mut jac);
-            tr.hessian_values(&x, 1.0, &lambda, &mut hess);
-            f
-        });
+        let (f, allocations) = evaluate_counting(&mut tr, &ocp);
         assert!(f.is_finite() && f > 0.0);
         assert_eq!(allocations, 0, "{}: evaluation allocated {allocations} times", method.name());
     }

@@ -377,12 +377,7 @@ impl RecedingHorizon {
             return None;
         }
         let s = &self.settings;
-        let mut start = *state;
-        for i in 0..self.arm.n() {
-            let l = self.arm.link(i);
-            start.q[i] = l.q.clamp(start.q[i]);
-            start.qd[i] = l.qd.clamp(start.qd[i]);
-        }
+        let start = within_limits(&self.arm, state);
         // The windows' safety margin, unless the arm is already inside it
         // (after an escape): the guide's start must be clear.
         let inflated: Vec<_> = obstacles.iter().map(|o| ObstacleEstimate { radius: o.radius + s.clearance_margin, ..*o }).collect();
@@ -624,6 +619,19 @@ impl RecedingHorizon {
 /// least effort on the shipped experiments.
 const INERTIA_FLOOR: f64 = 0.1;
 
+/// `state` clamped into the arm's joint and velocity limits: a measured
+/// state may sit a hair outside one, and an OCP's start is a fixed variable
+/// that must lie within its bounds.
+fn within_limits(arm: &Arm, state: &ArmState) -> ArmState {
+    let mut start = *state;
+    for i in 0..arm.n() {
+        let l = arm.link(i);
+        start.q[i] = l.q.clamp(start.q[i]);
+        start.qd[i] = l.qd.clamp(start.qd[i]);
+    }
+    start
+}
+
 /// (M̃², λ_max(M̃)) with M̃ = M(q_g) + [`INERTIA_FLOOR`]·λ_max(M(q_g))·I.
 fn goal_inertia(arm: &Arm, goal: &Joints) -> (JointMatrix, f64) {
     let n = arm.n();
@@ -739,14 +747,7 @@ impl Guide {
 impl Window<'_> {
     fn ocp(&self, state: &ArmState, t_now: f64, obstacles: &[ObstacleEstimate]) -> Ocp {
         let (arm, s) = (self.arm, self.s);
-        let mut start = *state;
-        // The measured state may sit a hair outside a limit; the OCP's start
-        // is a fixed variable and must lie within its bounds.
-        for i in 0..arm.n() {
-            let l = arm.link(i);
-            start.q[i] = l.q.clamp(start.q[i]);
-            start.qd[i] = l.qd.clamp(start.qd[i]);
-        }
+        let start = within_limits(arm, state);
         let mut ocp = Ocp::from_parts(
             arm.clone(),
             start,

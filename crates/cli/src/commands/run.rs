@@ -387,7 +387,7 @@ fn oneshot_effort(s: &horizon_scenario::Scenario) -> (Option<f64>, String) {
         Ok(Err(e)) => return (None, format!("not posed: {e}")),
         Err(_) => return (None, "not solved: the one-shot solve panicked".into()),
     };
-    let status = snake_case(&format!("{:?}", plan.status));
+    let status = super::solve::snake_case(&format!("{:?}", plan.status));
     if !plan.is_success() {
         return (None, format!("not solved: {status} after {} iterations", plan.iterations));
     }
@@ -407,21 +407,6 @@ fn oneshot_effort(s: &horizon_scenario::Scenario) -> (Option<f64>, String) {
     }
 }
 
-/// `AlmostSolved` → `almost_solved` (the status names of `horizon solve`).
-fn snake_case(debug: &str) -> String {
-    let mut out = String::new();
-    for (i, c) in debug.chars().enumerate() {
-        if c.is_uppercase() {
-            if i > 0 {
-                out.push('_');
-            }
-            out.extend(c.to_lowercase());
-        } else {
-            out.push(c);
-        }
-    }
-    out
-}
 
 /// JSON number or null (JSON has no infinity or NaN).
 fn num(x: Option<f64>) -> Value {
@@ -891,6 +876,7 @@ mod tests {
 
     #[test]
     fn snake_case_names_statuses_like_solve() {
+        use crate::commands::solve::snake_case;
         assert_eq!(snake_case("AlmostSolved"), "almost_solved");
         assert_eq!(snake_case("Solved"), "solved");
     }

@@ -298,7 +298,12 @@ fn run_inner(args: &Args) -> Result<u8, Failure> {
 
 /// The solver status as a snake_case name (`solved`, `almost_solved`, `max_iterations`, …).
 pub fn status_name(r: &Report) -> String {
-    let debug = format!("{:?}", r.status);
+    snake_case(&format!("{:?}", r.status))
+}
+
+/// `AlmostSolved` → `almost_solved`: a status's `Debug` name as the
+/// snake_case name the commands print.
+pub fn snake_case(debug: &str) -> String {
     let mut out = String::new();
     for (i, c) in debug.chars().enumerate() {
         if c.is_uppercase() {
