@@ -42,7 +42,11 @@ fn scaling(c: &mut Criterion) {
     println!("\nscaling in N (2-link trapezoidal, cold solve, mean of 5):");
     for (k, &(n, t, it)) in rows.iter().enumerate() {
         let ratio = if k > 0 { format!("{:.2}", t / rows[k - 1].1) } else { "-".into() };
-        println!("  N={n:>3}: {:>9.3} ms  iters {it:>3}  ratio/doubling {ratio}  per-iter {:.1} µs", t * 1e3, t * 1e6 / it as f64);
+        println!(
+            "  N={n:>3}: {:>9.3} ms  iters {it:>3}  ratio/doubling {ratio}  per-iter {:.1} µs",
+            t * 1e3,
+            t * 1e6 / it as f64
+        );
     }
 
     let mut g = c.benchmark_group("scaling_links_N16_trapezoidal");

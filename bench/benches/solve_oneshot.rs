@@ -60,7 +60,14 @@ enum Timed {
 
 /// One criterion group: every scenario × `methods`, with the scenario's own
 /// settings changed by `configure`; one untimed run per case goes into `table`.
-fn group(c: &mut Criterion, table: &mut Vec<String>, name: &str, timed: Timed, methods: &[Method], configure: fn(&mut SolveOptions)) {
+fn group(
+    c: &mut Criterion,
+    table: &mut Vec<String>,
+    name: &str,
+    timed: Timed,
+    methods: &[Method],
+    configure: fn(&mut SolveOptions),
+) {
     let mut g = c.benchmark_group(name);
     for sc in SCENARIOS {
         let s = scenario(sc);

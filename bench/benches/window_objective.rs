@@ -41,7 +41,8 @@ fn run(s: &Scenario, objective: WindowObjective) -> (Vec<f64>, Vec<usize>) {
     for k in 0..steps as usize {
         let t = k as f64 * 1e-3;
         if k % 10 == 0 {
-            let est: Vec<ObstacleEstimate> = s.obstacles.iter().map(|o| ObstacleEstimate::sampled(o, t, 0.01)).collect();
+            let est: Vec<ObstacleEstimate> =
+                s.obstacles.iter().map(|o| ObstacleEstimate::sampled(o, t, 0.01)).collect();
             let outcome = planner.plan(t, &state, &est, &cancel);
             if let Some(req) = planner.take_guide_request() {
                 planner.set_guide(req.solve());
@@ -60,7 +61,8 @@ fn run(s: &Scenario, objective: WindowObjective) -> (Vec<f64>, Vec<usize>) {
                 let j = p.t.partition_point(|&tk| tk <= s_rel).clamp(1, p.t.len() - 1) - 1;
                 let u = (s_rel - p.t[j]) / (p.t[j + 1] - p.t[j]);
                 let lerp = |a: &horizon_arm::Joints, b: &horizon_arm::Joints| a * (1.0 - u) + b * u;
-                let (q, qd, tau) = (lerp(&p.q[j], &p.q[j + 1]), lerp(&p.qd[j], &p.qd[j + 1]), lerp(&p.tau[j], &p.tau[j + 1]));
+                let (q, qd, tau) =
+                    (lerp(&p.q[j], &p.q[j + 1]), lerp(&p.qd[j], &p.qd[j + 1]), lerp(&p.tau[j], &p.tau[j + 1]));
                 tau + arm.mass_matrix(&state.q) * ((q - state.q) * 400.0 + (qd - state.qd) * 40.0)
             }
             None => arm.gravity_torque(&state.q),

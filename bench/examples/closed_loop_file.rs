@@ -24,14 +24,29 @@ fn main() {
         }
     };
     let one = horizon_sim::oneshot(&s);
-    println!("{file}: goal at {:?} (due {}), held {}, final error {:.4} rad", o.time_to_goal, s.task.duration, o.held, o.final_error);
-    println!("collision steps {}, min clearance {:.4}, effort {:.3} (one-shot {:?})", o.collisions, o.min_clearance, o.effort, one.map(|x| x.effort));
+    println!(
+        "{file}: goal at {:?} (due {}), held {}, final error {:.4} rad",
+        o.time_to_goal, s.task.duration, o.held, o.final_error
+    );
+    println!(
+        "collision steps {}, min clearance {:.4}, effort {:.3} (one-shot {:?})",
+        o.collisions,
+        o.min_clearance,
+        o.effort,
+        one.map(|x| x.effort)
+    );
     println!("planner {:?}", o.planner);
     println!("controller {:?}", o.controller);
     if args.iter().any(|a| a == "--trace") {
         let n = s.arm.n();
         for st in o.trajectory.iter().step_by(100) {
-            println!("t={:.2} q={:.3?} qd={:.2?} tau={:.2?}", st.t, &st.q.as_slice()[..n], &st.qd.as_slice()[..n], &st.tau.as_slice()[..n]);
+            println!(
+                "t={:.2} q={:.3?} qd={:.2?} tau={:.2?}",
+                st.t,
+                &st.q.as_slice()[..n],
+                &st.qd.as_slice()[..n],
+                &st.tau.as_slice()[..n]
+            );
         }
     }
 }

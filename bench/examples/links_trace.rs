@@ -94,7 +94,14 @@ fn apply(s: &mut Settings, spec: &str) {
 }
 
 /// See `BLOCKING` in the module documentation.
-fn blocking(solver: &mut Solver, tr: &mut horizon_ocp::Transcription, x0: &[f64], n: usize, iters: usize, cancel: &AtomicBool) {
+fn blocking(
+    solver: &mut Solver,
+    tr: &mut horizon_ocp::Transcription,
+    x0: &[f64],
+    n: usize,
+    iters: usize,
+    cancel: &AtomicBool,
+) {
     let verbose = solver.settings().verbose;
     solver.settings_mut().verbose = false;
     let max_iter = solver.settings().max_iter;
@@ -145,7 +152,15 @@ fn blocking(solver: &mut Solver, tr: &mut horizon_ocp::Transcription, x0: &[f64]
                 totals[b] += count[b];
             }
             nodes.truncate(6);
-            eprintln!("#blk n={n} iter {:>4}: q {} qd {} qdd {} tau {}  e.g. {}", k + 1, count[0], count[1], count[2], count[3], nodes.join(" "));
+            eprintln!(
+                "#blk n={n} iter {:>4}: q {} qd {} qdd {} tau {}  e.g. {}",
+                k + 1,
+                count[0],
+                count[1],
+                count[2],
+                count[3],
+                nodes.join(" ")
+            );
         }
         prev = next;
     }
@@ -184,7 +199,20 @@ fn main() {
     println!("# tau_max {tau_max} gravity {gravity} goal_scale {goal_scale} q_max {q_max} qd_max {qd_max}");
     println!(
         "{:<44} {:>2} {:<13} {:>5} {:>5} {:>5} {:>5} {:>8} {:>11} {:>4} {:>6} {:>8} {:>8} {:>9}",
-        "variant", "n", "status", "iters", "resto", "xfact", "rej", "mu", "objective", "act", "clamp0", "|g|0", "rows>100", "min_rowsc"
+        "variant",
+        "n",
+        "status",
+        "iters",
+        "resto",
+        "xfact",
+        "rej",
+        "mu",
+        "objective",
+        "act",
+        "clamp0",
+        "|g|0",
+        "rows>100",
+        "min_rowsc"
     );
     for spec in &variants {
         for &n in &links {
@@ -192,7 +220,11 @@ fn main() {
             apply(&mut settings, spec);
             settings.verbose = trace;
             // The problem of benches/scaling.rs (b).
-            let arm = if split { horizon_bench::split_arm(n) } else { horizon_bench::uniform_arm_with(n, tau_max, gravity, q_max, qd_max) };
+            let arm = if split {
+                horizon_bench::split_arm(n)
+            } else {
+                horizon_bench::uniform_arm_with(n, tau_max, gravity, q_max, qd_max)
+            };
             let mut q0 = joints(n, 0.0);
             q0[0] = base0;
             let start = ArmState::new(q0, joints(n, 0.0));
@@ -233,9 +265,15 @@ fn main() {
             let x = solver.solution().x.clone();
             let act = tau_of(&x).iter().filter(|t| t.abs() >= tau_max - 1e-3).count();
             let blk_max = |off: fn(&horizon_ocp::PointVars) -> Option<usize>| -> f64 {
-                tr.layout.points.iter().filter_map(off).flat_map(|o| x[o..o + n].to_vec()).fold(0.0f64, |a, v| a.max(v.abs()))
+                tr.layout
+                    .points
+                    .iter()
+                    .filter_map(off)
+                    .flat_map(|o| x[o..o + n].to_vec())
+                    .fold(0.0f64, |a, v| a.max(v.abs()))
             };
-            let (qmax, qdmax, qddmax, taumax) = (blk_max(|p| Some(p.q)), blk_max(|p| p.qd), blk_max(|p| p.a), blk_max(|p| p.tau));
+            let (qmax, qdmax, qddmax, taumax) =
+                (blk_max(|p| Some(p.q)), blk_max(|p| p.qd), blk_max(|p| p.a), blk_max(|p| p.tau));
             let (lo, hi) = tr.variable_bounds();
             let near = |off: fn(&horizon_ocp::PointVars) -> Option<usize>| -> usize {
                 tr.layout

@@ -21,7 +21,9 @@ fn main() {
         let secs: f64 = std::env::args().nth(3).and_then(|v| v.parse().ok()).unwrap_or(5.0);
         // HORIZON_ALL_LINKS=never / always / after runs only that policy (e.g. under callgrind).
         let only = std::env::var("HORIZON_ALL_LINKS").ok();
-        for (name, policy) in [("never", AllLinks::Never), ("always", AllLinks::Always), ("after", AllLinks::AfterFirstChange)] {
+        for (name, policy) in
+            [("never", AllLinks::Never), ("always", AllLinks::Always), ("after", AllLinks::AfterFirstChange)]
+        {
             if only.as_deref().is_none_or(|o| o == name) {
                 planner_loop(&exp, secs, policy);
             }
@@ -112,7 +114,9 @@ fn planner_loop(exp: &str, secs: f64, all_links: AllLinks) {
     let mut times = Vec::new();
     let mut iters = Vec::new();
     let mut min_clearance = f64::INFINITY;
-    let estimates = |t: f64| -> Vec<ObstacleEstimate> { s.obstacles.iter().map(|o| ObstacleEstimate::sampled(o, t, 0.01)).collect() };
+    let estimates = |t: f64| -> Vec<ObstacleEstimate> {
+        s.obstacles.iter().map(|o| ObstacleEstimate::sampled(o, t, 0.01)).collect()
+    };
     let steps = (secs / 1e-3).round() as usize;
     for k in 0..steps {
         let t = k as f64 * 1e-3;
@@ -136,8 +140,12 @@ fn planner_loop(exp: &str, secs: f64, all_links: AllLinks) {
                 let j = p.t.partition_point(|&tk| tk <= sp).clamp(1, p.t.len() - 1) - 1;
                 let h = p.t[j + 1] - p.t[j];
                 let u = (sp - p.t[j]) / h;
-                let (h00, h10, h01, h11) =
-                    (2.0 * u.powi(3) - 3.0 * u * u + 1.0, u.powi(3) - 2.0 * u * u + u, -2.0 * u.powi(3) + 3.0 * u * u, u.powi(3) - u * u);
+                let (h00, h10, h01, h11) = (
+                    2.0 * u.powi(3) - 3.0 * u * u + 1.0,
+                    u.powi(3) - 2.0 * u * u + u,
+                    -2.0 * u.powi(3) + 3.0 * u * u,
+                    u.powi(3) - u * u,
+                );
                 let q_ref: Joints = p.q[j] * h00 + p.qd[j] * (h10 * h) + p.q[j + 1] * h01 + p.qd[j + 1] * (h11 * h);
                 let qd_ref = p.qd[j] * (1.0 - u) + p.qd[j + 1] * u;
                 let tau_ref = p.tau[j] * (1.0 - u) + p.tau[j + 1] * u;

@@ -65,7 +65,9 @@ use std::time::{Duration, Instant};
 
 use horizon_arm::{ArmState, Integrator};
 use horizon_nlp::{Info, NlpProblem, Settings, Solution, Solver, Start};
-use horizon_ocp::{guess, transcribe, transcribe_with, CheckPlan, GoalPenalty, Method, Ocp, TranscribeOptions, Transcription};
+use horizon_ocp::{
+    guess, transcribe, transcribe_with, CheckPlan, GoalPenalty, Method, Ocp, TranscribeOptions, Transcription,
+};
 use horizon_scenario::{Goal, Scenario};
 
 /// The workspace's `data/` directory.
@@ -158,7 +160,20 @@ impl RecedingHorizon {
         let x0 = guess::straight_line(&tr, &ocp);
         let info = solver.solve(&mut tr, &Start::Cold(&x0), &cancel);
         assert!(info.status.is_success(), "cold solve: {:?}", info.status);
-        RecedingHorizon { scenario, nodes, horizon, dt, checks, tr, solver, state, time: 0.0, rebuilds: 0, all_links, cancel }
+        RecedingHorizon {
+            scenario,
+            nodes,
+            horizon,
+            dt,
+            checks,
+            tr,
+            solver,
+            state,
+            time: 0.0,
+            rebuilds: 0,
+            all_links,
+            cancel,
+        }
     }
 
     /// Advances the plant by dt and prepares the shifted warm start (not timed).

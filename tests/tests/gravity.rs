@@ -42,7 +42,13 @@ fn vertical_experiments_raise_the_arm_past_the_obstacle_and_hold_the_goal() {
         assert_eq!(r["window_objective"]["objective"], "effort-to-go", "{file}: {r:#}");
         eprintln!(
             "{file}: stop {}, time_to_goal {} s (due {} s), executed effort {}, one-shot {} ({}), ratio {}",
-            r["stop"], r["time_to_goal"], r["goal_deadline"], r["executed_effort"], r["oneshot_effort"], r["oneshot_status"], r["effort_ratio"]
+            r["stop"],
+            r["time_to_goal"],
+            r["goal_deadline"],
+            r["executed_effort"],
+            r["oneshot_effort"],
+            r["oneshot_status"],
+            r["effort_ratio"]
         );
         check_safe_and_at_goal(file, &r);
         check_safe(file, &r);

@@ -34,7 +34,10 @@ fn default_experiment_and_experiment_2_run_safely_to_the_goal() {
             let tracking = r["controller"]["modes"]["tracking"].as_u64().unwrap();
             let gains = r["controller"]["modes"]["gains"].as_u64().unwrap();
             let failed = r["planner"]["gains_failed"].as_u64().unwrap();
-            assert!(tracking > 500 && gains > 0 && (gains == tracking || failed > 0), "gains on {gains} of {tracking} tracking ticks: {r:#}");
+            assert!(
+                tracking > 500 && gains > 0 && (gains == tracking || failed > 0),
+                "gains on {gains} of {tracking} tracking ticks: {r:#}"
+            );
         } else {
             assert_eq!(r["controller"]["law"], "joint", "{r:#}");
             assert_eq!(r["controller"]["modes"]["gains"], 0, "{r:#}");
@@ -65,7 +68,17 @@ fn thirty_ms_stalls_never_give_torque_beyond_limits_or_a_collision() {
     // what a host that deschedules a vCPU does to us.
     let file = "data/experiments/default.toml";
     let out = horizon()
-        .args(["run", file, "--json", "--stall", "controller@0.6:30", "--stall", "plant@0.9:30", "--stall", "planner@1.2:30"])
+        .args([
+            "run",
+            file,
+            "--json",
+            "--stall",
+            "controller@0.6:30",
+            "--stall",
+            "plant@0.9:30",
+            "--stall",
+            "planner@1.2:30",
+        ])
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);

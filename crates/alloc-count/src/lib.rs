@@ -85,10 +85,8 @@ struct Pool {
 // sound.
 unsafe impl Sync for Pool {}
 
-static POOL: Pool = Pool {
-    blocks: [const { Block(UnsafeCell::new([0; POOL_BLOCK])) }; POOL_BLOCKS],
-    free: AtomicU64::new(u64::MAX),
-};
+static POOL: Pool =
+    Pool { blocks: [const { Block(UnsafeCell::new([0; POOL_BLOCK])) }; POOL_BLOCKS], free: AtomicU64::new(u64::MAX) };
 
 impl Pool {
     fn base(&self) -> usize {

@@ -14,8 +14,8 @@
 //! `h` is "normalised clearance": −1 at the ellipse centre, 0 on its boundary.
 
 use crate::kinematics::{frames, Frames, Scalar};
-use crate::{Arm, Joints, Point, MAX_LINKS};
 use crate::model::annulus;
+use crate::{Arm, Joints, Point, MAX_LINKS};
 
 /// A point obstacle with an optional radius.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -146,7 +146,12 @@ impl Arm {
         (h, grad)
     }
     /// h, its gradient and its Hessian ∂²h/∂q² (zero past `link`).
-    pub fn link_clearance_hessian(&self, q: &Joints, link: usize, obstacle: &Obstacle) -> (f64, Joints, crate::JointMatrix) {
+    pub fn link_clearance_hessian(
+        &self,
+        q: &Joints,
+        link: usize,
+        obstacle: &Obstacle,
+    ) -> (f64, Joints, crate::JointMatrix) {
         let f = self.frames_of(q);
         let mut grad = Joints::zeros();
         let mut h = [[0.0; MAX_LINKS]; MAX_LINKS];

@@ -25,7 +25,14 @@ pub fn inverse_dynamics_generic<D: Scalar>(arm: &Arm, q: &[D], qd: &[D], qdd: &[
 /// dynamics passes the values its mass matrix's frames already hold (the
 /// same `sin_cos` of the same φ, so the result is bitwise the same).
 #[inline]
-fn rnea<D: Scalar>(arm: &Arm, q: &[D], qd: &[D], qdd: &[D], gravity: f64, sin_cos: impl Fn(usize, D) -> (D, D)) -> [D; MAX_LINKS] {
+fn rnea<D: Scalar>(
+    arm: &Arm,
+    q: &[D],
+    qd: &[D],
+    qdd: &[D],
+    gravity: f64,
+    sin_cos: impl Fn(usize, D) -> (D, D),
+) -> [D; MAX_LINKS] {
     let n = arm.n();
     let zero = D::from(0.0);
     let mut u = [[zero; 2]; MAX_LINKS];
@@ -246,7 +253,8 @@ impl Arm {
         let mut l = self.mass_matrix_from_frames(&f);
         let mut rhs = Joints::zeros();
         let z = [0.0; MAX_LINKS];
-        let b = to_joints(&rnea(self, &qa[..n], &self.q(qd)[..n], &z[..n], self.gravity(), |i, _| (f.u[i][1], f.u[i][0])));
+        let b =
+            to_joints(&rnea(self, &qa[..n], &self.q(qd)[..n], &z[..n], self.gravity(), |i, _| (f.u[i][1], f.u[i][0])));
         for i in 0..n {
             rhs[i] = tau[i] - b[i];
         }

@@ -111,14 +111,38 @@ const _: () = assert!(MAX_LINKS == 8, "dispatch! lists n = 1..=8");
 macro_rules! dispatch {
     ($n:expr, $N:ident => $body:expr) => {
         match $n {
-            1 => { const $N: usize = 1; $body }
-            2 => { const $N: usize = 2; $body }
-            3 => { const $N: usize = 3; $body }
-            4 => { const $N: usize = 4; $body }
-            5 => { const $N: usize = 5; $body }
-            6 => { const $N: usize = 6; $body }
-            7 => { const $N: usize = 7; $body }
-            _ => { const $N: usize = MAX_LINKS; $body }
+            1 => {
+                const $N: usize = 1;
+                $body
+            }
+            2 => {
+                const $N: usize = 2;
+                $body
+            }
+            3 => {
+                const $N: usize = 3;
+                $body
+            }
+            4 => {
+                const $N: usize = 4;
+                $body
+            }
+            5 => {
+                const $N: usize = 5;
+                $body
+            }
+            6 => {
+                const $N: usize = 6;
+                $body
+            }
+            7 => {
+                const $N: usize = 7;
+                $body
+            }
+            _ => {
+                const $N: usize = MAX_LINKS;
+                $body
+            }
         }
     };
 }
@@ -196,17 +220,41 @@ impl PlanarDynamics {
 
     /// τ and its Jacobian blocks: `dq[a][b] = ∂τ_a/∂q_b`, `dqd[a][b] = ∂τ_a/∂q̇_b`,
     /// `dqdd[a][b] = ∂τ_a/∂q̈_b = M_ab` (n×n blocks; the rest is left as is).
-    pub fn jacobian(&self, q: &[f64], qd: &[f64], qdd: &[f64], dq: &mut Mat8, dqd: &mut Mat8, dqdd: &mut Mat8) -> [f64; MAX_LINKS] {
+    pub fn jacobian(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        dq: &mut Mat8,
+        dqd: &mut Mat8,
+        dqdd: &mut Mat8,
+    ) -> [f64; MAX_LINKS] {
         self.jacobian_trig(&self.trig(q), qd, qdd, dq, dqd, dqdd)
     }
 
     /// [`PlanarDynamics::jacobian`] with `t = self.trig(q)`.
-    pub fn jacobian_trig(&self, t: &Trig, qd: &[f64], qdd: &[f64], dq: &mut Mat8, dqd: &mut Mat8, dqdd: &mut Mat8) -> [f64; MAX_LINKS] {
+    pub fn jacobian_trig(
+        &self,
+        t: &Trig,
+        qd: &[f64],
+        qdd: &[f64],
+        dq: &mut Mat8,
+        dqd: &mut Mat8,
+        dqdd: &mut Mat8,
+    ) -> [f64; MAX_LINKS] {
         dispatch!(self.n, N => self.jacobian_n::<N>(t, qd, qdd, dq, dqd, dqdd))
     }
 
     #[inline(always)]
-    fn jacobian_n<const N: usize>(&self, t: &Trig, qd: &[f64], qdd: &[f64], dq: &mut Mat8, dqd: &mut Mat8, dqdd: &mut Mat8) -> [f64; MAX_LINKS] {
+    fn jacobian_n<const N: usize>(
+        &self,
+        t: &Trig,
+        qd: &[f64],
+        qdd: &[f64],
+        dq: &mut Mat8,
+        dqd: &mut Mat8,
+        dqdd: &mut Mat8,
+    ) -> [f64; MAX_LINKS] {
         let n = N;
         let om = prefix(n, qd);
         let acc = prefix(n, qdd);

@@ -39,7 +39,10 @@ fn points_inside_and_outside_each_ellipse_at_several_angles() {
                 for &r in &[0.0, 0.03] {
                     let o = Obstacle { at: point_in_frame(&arm, &q, link, sa, sb, r), radius: r };
                     let h = arm.link_clearance(&q, link, &o);
-                    assert!((h - (sa * sa + sb * sb - 1.0)).abs() < 1e-9, "q=({a1},{a2}) link {link} ({sa},{sb}) r={r}: h={h}");
+                    assert!(
+                        (h - (sa * sa + sb * sb - 1.0)).abs() < 1e-9,
+                        "q=({a1},{a2}) link {link} ({sa},{sb}) r={r}: h={h}"
+                    );
                     assert_eq!(h < 0.0, inside, "q=({a1},{a2}) link {link} ({sa},{sb}) r={r}");
                 }
             }
@@ -66,7 +69,11 @@ fn clearance_gradient_matches_finite_differences() {
         let arm = random_arm(n, 0.0, &mut r);
         for _ in 0..5 {
             let q = random_joints(n, 3.0, &mut r);
-            let o = Obstacle::round(rand::Rng::random_range(&mut r, -1.0..1.0), rand::Rng::random_range(&mut r, -1.0..1.0), 0.05);
+            let o = Obstacle::round(
+                rand::Rng::random_range(&mut r, -1.0..1.0),
+                rand::Rng::random_range(&mut r, -1.0..1.0),
+                0.05,
+            );
             for link in 0..n {
                 let (h, g) = arm.link_clearance_gradient(&q, link, &o);
                 assert!((h - arm.link_clearance(&q, link, &o)).abs() < 1e-12);
@@ -91,7 +98,11 @@ fn clearance_hessian_matches_duals_and_finite_differences() {
         let arm = random_arm(n, 0.0, &mut r);
         for _ in 0..5 {
             let q = random_joints(n, 3.0, &mut r);
-            let o = Obstacle::round(rand::Rng::random_range(&mut r, -1.0..1.0), rand::Rng::random_range(&mut r, -1.0..1.0), 0.05);
+            let o = Obstacle::round(
+                rand::Rng::random_range(&mut r, -1.0..1.0),
+                rand::Rng::random_range(&mut r, -1.0..1.0),
+                0.05,
+            );
             for link in 0..n {
                 let (h, g, hess) = arm.link_clearance_hessian(&q, link, &o);
                 assert!((h - arm.link_clearance(&q, link, &o)).abs() < 1e-12);
@@ -104,12 +115,22 @@ fn clearance_hessian_matches_duals_and_finite_differences() {
                         x[k].eps1 = 1.0;
                         x[m].eps2 = 1.0;
                         let exact = link_clearance_generic(&arm, &frames(&arm, &x), link, &o).eps1eps2;
-                        assert!((hess[(k, m)] - exact).abs() <= 1e-10 * (1.0 + exact.abs()), "n={n} link {link} ({k},{m}): {} vs {exact}", hess[(k, m)]);
+                        assert!(
+                            (hess[(k, m)] - exact).abs() <= 1e-10 * (1.0 + exact.abs()),
+                            "n={n} link {link} ({k},{m}): {} vs {exact}",
+                            hess[(k, m)]
+                        );
                         // And central differences of the gradient.
                         let mut e = Joints::zeros();
                         e[m] = 1e-6;
-                        let fd = (arm.link_clearance_gradient(&(q + e), link, &o).1[k] - arm.link_clearance_gradient(&(q - e), link, &o).1[k]) / 2e-6;
-                        assert!((fd - hess[(k, m)]).abs() < 1e-5 * (1.0 + fd.abs()), "n={n} link {link} ({k},{m}): {} vs fd {fd}", hess[(k, m)]);
+                        let fd = (arm.link_clearance_gradient(&(q + e), link, &o).1[k]
+                            - arm.link_clearance_gradient(&(q - e), link, &o).1[k])
+                            / 2e-6;
+                        assert!(
+                            (fd - hess[(k, m)]).abs() < 1e-5 * (1.0 + fd.abs()),
+                            "n={n} link {link} ({k},{m}): {} vs fd {fd}",
+                            hess[(k, m)]
+                        );
                     }
                 }
             }

@@ -167,12 +167,20 @@ fn forward_dynamics_derivatives_match_finite_differences() {
         for k in 0..n {
             let mut e = Joints::zeros();
             e[k] = h;
-            let dq = (arm.forward_dynamics(&(q + e), &qd, &tau) - arm.forward_dynamics(&(q - e), &qd, &tau)) / (2.0 * h);
-            let dqd = (arm.forward_dynamics(&q, &(qd + e), &tau) - arm.forward_dynamics(&q, &(qd - e), &tau)) / (2.0 * h);
-            let dt = (arm.forward_dynamics(&q, &qd, &(tau + e)) - arm.forward_dynamics(&q, &qd, &(tau - e))) / (2.0 * h);
+            let dq =
+                (arm.forward_dynamics(&(q + e), &qd, &tau) - arm.forward_dynamics(&(q - e), &qd, &tau)) / (2.0 * h);
+            let dqd =
+                (arm.forward_dynamics(&q, &(qd + e), &tau) - arm.forward_dynamics(&q, &(qd - e), &tau)) / (2.0 * h);
+            let dt =
+                (arm.forward_dynamics(&q, &qd, &(tau + e)) - arm.forward_dynamics(&q, &qd, &(tau - e))) / (2.0 * h);
             let scale = 1.0 + d.dq.abs().max().max(d.dqd.abs().max()).max(d.dtau.abs().max());
             for i in 0..n {
-                assert!((dq[i] - d.dq[(i, k)]).abs() / scale < 1e-6, "n={n} dqdd{i}/dq{k}: {} vs {}", d.dq[(i, k)], dq[i]);
+                assert!(
+                    (dq[i] - d.dq[(i, k)]).abs() / scale < 1e-6,
+                    "n={n} dqdd{i}/dq{k}: {} vs {}",
+                    d.dq[(i, k)],
+                    dq[i]
+                );
                 assert!((dqd[i] - d.dqd[(i, k)]).abs() / scale < 1e-6, "n={n} dqdd/dqd");
                 assert!((dt[i] - d.dtau[(i, k)]).abs() / scale < 1e-6, "n={n} dqdd/dtau");
             }
@@ -183,8 +191,10 @@ fn forward_dynamics_derivatives_match_finite_differences() {
         for k in 0..n {
             let mut e = Joints::zeros();
             e[k] = h;
-            let dq = (arm.inverse_dynamics(&(q + e), &qd, &qdd) - arm.inverse_dynamics(&(q - e), &qd, &qdd)) / (2.0 * h);
-            let dqd = (arm.inverse_dynamics(&q, &(qd + e), &qdd) - arm.inverse_dynamics(&q, &(qd - e), &qdd)) / (2.0 * h);
+            let dq =
+                (arm.inverse_dynamics(&(q + e), &qd, &qdd) - arm.inverse_dynamics(&(q - e), &qd, &qdd)) / (2.0 * h);
+            let dqd =
+                (arm.inverse_dynamics(&q, &(qd + e), &qdd) - arm.inverse_dynamics(&q, &(qd - e), &qdd)) / (2.0 * h);
             let scale = 1.0 + id.dq.abs().max().max(id.dqd.abs().max());
             for i in 0..n {
                 assert!((dq[i] - id.dq[(i, k)]).abs() / scale < 1e-6, "n={n} dtau/dq");

@@ -69,7 +69,10 @@ mod tests {
         assert_eq!(MAX_RUN_S, horizon_scenario::limits::MAX_RUN_S);
         // LGL's cap is the files' per-method cap.
         assert_eq!(max_nodes(Method::Lgl), horizon_scenario::limits::max_nodes(horizon_scenario::Method::Lgl));
-        assert_eq!(max_nodes(Method::Trapezoidal), horizon_scenario::limits::max_nodes(horizon_scenario::Method::Trapezoidal));
+        assert_eq!(
+            max_nodes(Method::Trapezoidal),
+            horizon_scenario::limits::max_nodes(horizon_scenario::Method::Trapezoidal)
+        );
         // compare's default reference (twice the largest count) stays within the solver's bound.
         assert!(2 * MAX_COMPARE_NODES <= MAX_SOLVER_NODES);
     }

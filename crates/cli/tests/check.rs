@@ -4,18 +4,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .expect("repo root")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().expect("repo root")
 }
 
 fn horizon(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_horizon"))
-        .args(args)
-        .current_dir(repo_root())
-        .output()
-        .expect("run horizon")
+    Command::new(env!("CARGO_BIN_EXE_horizon")).args(args).current_dir(repo_root()).output().expect("run horizon")
 }
 
 fn text(b: &[u8]) -> String {
@@ -34,20 +27,8 @@ fn temp_file(name: &str, contents: &str) -> PathBuf {
 fn good_file_exits_0_with_a_summary() {
     let out = horizon(&["check", "data/scenarios/s1.toml"]);
     let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
-    assert!(
-        out.status.success(),
-        "status {:?}\nstdout {stdout}\nstderr {stderr}",
-        out.status
-    );
-    for part in [
-        "S1",
-        "two-link",
-        "2 links",
-        "tracking",
-        "obstacles",
-        "trapezoidal, 12 nodes",
-        "verdict    OK",
-    ] {
+    assert!(out.status.success(), "status {:?}\nstdout {stdout}\nstderr {stderr}", out.status);
+    for part in ["S1", "two-link", "2 links", "tracking", "obstacles", "trapezoidal, 12 nodes", "verdict    OK"] {
         assert!(stdout.contains(part), "{part:?} in\n{stdout}");
     }
     assert!(stderr.is_empty(), "{stderr}");
@@ -58,24 +39,15 @@ fn every_shipped_file_checks_ok() {
     let root = repo_root();
     let mut args = vec!["check".to_string()];
     for dir in ["data/arms", "data/scenarios", "data/experiments"] {
-        let mut files: Vec<_> = std::fs::read_dir(root.join(dir))
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .collect();
+        let mut files: Vec<_> = std::fs::read_dir(root.join(dir)).unwrap().map(|e| e.unwrap().path()).collect();
         files.sort();
         args.extend(files.into_iter().map(|p| p.display().to_string()));
     }
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let out = horizon(&args);
-    assert!(
-        out.status.success(),
-        "{}\n{}",
-        text(&out.stdout),
-        text(&out.stderr)
-    );
-    assert!(
-        text(&out.stdout).contains("rhc        prediction 0.6 s, control 0.3 s, 16 nodes, window objective effort-to-go; run 6 s")
-    );
+    assert!(out.status.success(), "{}\n{}", text(&out.stdout), text(&out.stderr));
+    assert!(text(&out.stdout)
+        .contains("rhc        prediction 0.6 s, control 0.3 s, 16 nodes, window objective effort-to-go; run 6 s"));
 }
 
 #[test]
@@ -90,10 +62,7 @@ fn bad_file_exits_nonzero_and_names_the_key() {
     let stderr = text(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
-        stderr.contains(&format!(
-            "{}: task.start.q: expected 2 numbers (one per link), got 3",
-            f.display()
-        )),
+        stderr.contains(&format!("{}: task.start.q: expected 2 numbers (one per link), got 3", f.display())),
         "{stderr}"
     );
 }
@@ -103,10 +72,7 @@ fn impossible_problem_exits_1_and_says_why() {
     let out = horizon(&["check", "crates/scenario/tests/fixtures/exp2-literal.toml"]);
     let stderr = text(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(
-        stderr.contains("start pose is inside link 2's ellipse for obstacle 1 at (0.43, 0.15)"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("start pose is inside link 2's ellipse for obstacle 1 at (0.43, 0.15)"), "{stderr}");
     assert!(text(&out.stdout).contains("IMPOSSIBLE"));
 }
 
@@ -132,8 +98,7 @@ fn json_for_a_bad_file_is_one_object_too() {
     let f = temp_file("malformed.toml", "name = \"x\"\n[task\n");
     let out = horizon(&["check", "--json", f.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
-    let v: serde_json::Value =
-        serde_json::from_str(text(&out.stdout).trim()).expect("one JSON object");
+    let v: serde_json::Value = serde_json::from_str(text(&out.stdout).trim()).expect("one JSON object");
     assert_eq!(v["ok"], false);
     assert_eq!(v["status"], "invalid");
     assert!(v["errors"][0].as_str().unwrap().contains("malformed TOML"));
@@ -158,9 +123,7 @@ fn help_teaches() {
     let out = horizon(&["check", "--help"]);
     let s = text(&out.stdout);
     assert!(
-        s.contains("--json")
-            && s.contains("horizon check data/scenarios/s1.toml")
-            && s.contains("Exit status"),
+        s.contains("--json") && s.contains("horizon check data/scenarios/s1.toml") && s.contains("Exit status"),
         "{s}"
     );
 }

@@ -35,7 +35,12 @@ fn shipped_csv_experiment_checks_ok() {
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("moving along 31 waypoints from (0.47, 0.35) at 0 s to (0.47, -0.6) at 3 s"), "{stdout}");
     assert!(stdout.contains("controller law joint;"), "{stdout}");
-    assert!(stdout.contains("controller law planned-gains; LQR weights q 10000, qd 10, r 1, step 0.002 s (the planner sends gains)"), "{stdout}");
+    assert!(
+        stdout.contains(
+            "controller law planned-gains; LQR weights q 10000, qd 10, r 1, step 0.002 s (the planner sends gains)"
+        ),
+        "{stdout}"
+    );
 }
 
 #[test]
@@ -48,7 +53,9 @@ fn bad_csv_is_refused_by_check_and_run_before_anything_starts() {
     );
     for cmd in ["check", "run"] {
         // A bin dir without service binaries: `run` must fail on the file, not on them.
-        let out = horizon(&[cmd, exp.to_str().unwrap(), "--bin-dir", "/nonexistent"].as_slice()[..if cmd == "run" { 4 } else { 2 }]);
+        let out = horizon(
+            &[cmd, exp.to_str().unwrap(), "--bin-dir", "/nonexistent"].as_slice()[..if cmd == "run" { 4 } else { 2 }],
+        );
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success(), "{cmd}: must fail");
         assert!(stderr.contains(&expected), "{cmd}: {expected:?} in\n{stderr}");

@@ -145,7 +145,8 @@ fn mutate_toml(rng: &mut SmallRng, text: &str) -> String {
     if kind == 6 {
         // A key duplicated: repeat one `key = value` line right after itself.
         let lines: Vec<&str> = text.lines().collect();
-        let keyed: Vec<usize> = (0..lines.len()).filter(|&i| lines[i].contains(" = ") && !lines[i].trim_start().starts_with('#')).collect();
+        let keyed: Vec<usize> =
+            (0..lines.len()).filter(|&i| lines[i].contains(" = ") && !lines[i].trim_start().starts_with('#')).collect();
         if keyed.is_empty() {
             return mutate_bytes(rng, text);
         }
@@ -172,7 +173,9 @@ fn mutate_toml(rng: &mut SmallRng, text: &str) -> String {
                         2 => toml::Value::Integer(i.saturating_mul(10i64.pow(rng.random_range(1..=9)))),
                         _ => toml::Value::Float(mutate_number(rng, *i as f64)),
                     },
-                    toml::Value::String(_) => toml::Value::String(["", "nope", "../../../../etc/passwd", "/dev/zero", "/tmp"][rng.random_range(0..5)].into()),
+                    toml::Value::String(_) => toml::Value::String(
+                        ["", "nope", "../../../../etc/passwd", "/dev/zero", "/tmp"][rng.random_range(0..5)].into(),
+                    ),
                     toml::Value::Boolean(b) => toml::Value::Boolean(!*b),
                     other => other.clone(),
                 };
@@ -233,7 +236,8 @@ fn mutate_bytes(rng: &mut SmallRng, text: &str) -> String {
 /// One mutation of a CSV track.
 fn mutate_csv(rng: &mut SmallRng, text: &str) -> String {
     let lines: Vec<String> = text.lines().map(String::from).collect();
-    let data: Vec<usize> = (0..lines.len()).filter(|&i| lines[i].starts_with(|c: char| c.is_ascii_digit() || c == '-')).collect();
+    let data: Vec<usize> =
+        (0..lines.len()).filter(|&i| lines[i].starts_with(|c: char| c.is_ascii_digit() || c == '-')).collect();
     match rng.random_range(0..6) {
         0 if !data.is_empty() => {
             // A number replaced.
@@ -269,7 +273,11 @@ fn mutate_csv(rng: &mut SmallRng, text: &str) -> String {
         }
         4 => {
             // A column dropped.
-            lines.iter().map(|l| l.rsplit_once(',').map(|(a, _)| a.to_string()).unwrap_or_default()).collect::<Vec<_>>().join("\n")
+            lines
+                .iter()
+                .map(|l| l.rsplit_once(',').map(|(a, _)| a.to_string()).unwrap_or_default())
+                .collect::<Vec<_>>()
+                .join("\n")
         }
         _ => mutate_bytes(rng, text),
     }
@@ -278,20 +286,26 @@ fn mutate_csv(rng: &mut SmallRng, text: &str) -> String {
 #[test]
 fn seeded_mutations_of_every_shipped_file_end_in_ok_or_a_typed_error() {
     let dir = corpus();
-    let experiments: Vec<PathBuf> = files(&dir, "scenarios", "toml").into_iter().chain(files(&dir, "experiments", "toml")).collect();
+    let experiments: Vec<PathBuf> =
+        files(&dir, "scenarios", "toml").into_iter().chain(files(&dir, "experiments", "toml")).collect();
     let arms = files(&dir, "arms", "toml");
     let csvs = files(&dir, "obstacles", "csv");
     let graphs = files(&dir, "ops", "toml");
     let targets: Vec<PathBuf> = experiments.iter().chain(&arms).chain(&csvs).chain(&graphs).cloned().collect();
-    assert!(experiments.len() >= 10 && arms.len() >= 2 && !csvs.is_empty() && graphs.len() >= 2, "the shipped files are all there");
+    assert!(
+        experiments.len() >= 10 && arms.len() >= 2 && !csvs.is_empty() && graphs.len() >= 2,
+        "the shipped files are all there"
+    );
     // Which scenario files to check when a file they read is mutated.
     let users = |f: &Path| -> Vec<PathBuf> {
         let name = f.file_name().unwrap().to_string_lossy().into_owned();
         experiments.iter().filter(|e| std::fs::read_to_string(e).unwrap().contains(&name)).cloned().collect()
     };
     let originals: Vec<String> = targets.iter().map(|p| std::fs::read_to_string(p).unwrap()).collect();
-    let used_by: Vec<Vec<PathBuf>> =
-        targets.iter().map(|t| if experiments.contains(t) || graphs.contains(t) { vec![t.clone()] } else { users(t) }).collect();
+    let used_by: Vec<Vec<PathBuf>> = targets
+        .iter()
+        .map(|t| if experiments.contains(t) || graphs.contains(t) { vec![t.clone()] } else { users(t) })
+        .collect();
     let mut rng = SmallRng::seed_from_u64(SEED);
     let started = Instant::now();
     let mut slowest = (Duration::ZERO, 0usize);
@@ -300,7 +314,11 @@ fn seeded_mutations_of_every_shipped_file_end_in_ok_or_a_typed_error() {
     for i in 0..MUTATIONS {
         let k = i % targets.len();
         let f = &targets[k];
-        let mutated = if f.extension().is_some_and(|e| e == "csv") { mutate_csv(&mut rng, &originals[k]) } else { mutate_toml(&mut rng, &originals[k]) };
+        let mutated = if f.extension().is_some_and(|e| e == "csv") {
+            mutate_csv(&mut rng, &originals[k])
+        } else {
+            mutate_toml(&mut rng, &originals[k])
+        };
         std::fs::write(f, &mutated).unwrap();
         for user in &used_by[k] {
             let t0 = Instant::now();
@@ -317,7 +335,11 @@ fn seeded_mutations_of_every_shipped_file_end_in_ok_or_a_typed_error() {
             if r.is_err() || took > TIME_BOUND {
                 let what = if r.is_err() { "panicked".to_string() } else { format!("took {took:?}") };
                 let shown: String = mutated.chars().take(2000).collect();
-                failures.push(format!("mutation {i} (seed {SEED:#x}) of {} checked through {}: {what}\n{shown}", f.display(), user.display()));
+                failures.push(format!(
+                    "mutation {i} (seed {SEED:#x}) of {} checked through {}: {what}\n{shown}",
+                    f.display(),
+                    user.display()
+                ));
             }
         }
         std::fs::write(f, &originals[k]).unwrap();

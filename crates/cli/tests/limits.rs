@@ -15,7 +15,8 @@ fn repo_root() -> PathBuf {
 
 fn horizon(args: &[&str]) -> (Output, Duration) {
     let t0 = Instant::now();
-    let out = Command::new(env!("CARGO_BIN_EXE_horizon")).args(args).current_dir(repo_root()).output().expect("run horizon");
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_horizon")).args(args).current_dir(repo_root()).output().expect("run horizon");
     (out, t0.elapsed())
 }
 
@@ -55,7 +56,10 @@ fn solve_counts_and_tolerance_are_bounded() {
     refused(&["solve", S1, "--method", "lgl", "--nodes", "2"], &["--nodes", "lgl", "at least 3"]);
     refused(&["solve", S1, "--clearance-points", "1000000"], &["--clearance-points", "from 0 to 32"]);
     refused(&["solve", S1, "--clearance-points", "-1"], &["--clearance-points", "from 0 to 32"]);
-    refused(&["solve", S1, "--nodes", "5000", "--clearance-points", "32"], &["s1.toml", "--clearance-points 32", "--nodes 5000", "at most 100000"]);
+    refused(
+        &["solve", S1, "--nodes", "5000", "--clearance-points", "32"],
+        &["s1.toml", "--clearance-points 32", "--nodes 5000", "at most 100000"],
+    );
     refused(&["solve", S1, "--tolerance", "-1"], &["--tolerance", "[1e-12, 0.1]"]);
     refused(&["solve", S1, "--tolerance", "-1e-5"], &["--tolerance", "[1e-12, 0.1]"]);
     refused(&["solve", S1, "--tolerance", "1e-300"], &["--tolerance", "[1e-12, 0.1]"]);
@@ -110,7 +114,10 @@ fn run_without_a_goal_is_bad_input_naming_the_file_and_key() {
     let text = std::fs::read_to_string(repo_root().join(DEFAULT)).unwrap();
     let arms = repo_root().join("data/arms");
     let text = text
-        .replace("goal = { q = [1.0471975511965976, 0.5235987755982988], qd = [0.0, 0.0] }", "goal = { qd = [0.0, 0.0] }")
+        .replace(
+            "goal = { q = [1.0471975511965976, 0.5235987755982988], qd = [0.0, 0.0] }",
+            "goal = { qd = [0.0, 0.0] }",
+        )
         .replace("\"../arms/", &format!("\"{}/", arms.display()));
     assert!(!text.contains("goal = { q ="), "the default experiment's goal line changed: update this test");
     let file = dir.join("no-goal.toml");
@@ -126,9 +133,17 @@ fn a_graph_beyond_the_machine_is_refused_before_anything_starts() {
     let cases: [(&str, &str, &[&str]); 5] = [
         ("core.toml", "[controller]\ncore = 99\n", &["[controller] core = 99", "online CPUs"]),
         ("negative-core.toml", "[plant]\ncore = -1\n", &["[plant] core = -1", "expected a CPU from 0 to"]),
-        ("priority.toml", "[controller]\npriority = 200\n", &["[controller] priority = 200", "SCHED_FIFO priority from 1 to 99"]),
+        (
+            "priority.toml",
+            "[controller]\npriority = 200\n",
+            &["[controller] priority = 200", "SCHED_FIFO priority from 1 to 99"],
+        ),
         ("zero-priority.toml", "[planner]\npriority = 0\n", &["[planner] priority = 0", "from 1 to 99"]),
-        ("both.toml", "[obstacles]\ncore = 4096\npriority = -5\n", &["[obstacles] core = 4096", "[obstacles] priority = -5"]),
+        (
+            "both.toml",
+            "[obstacles]\ncore = 4096\npriority = -5\n",
+            &["[obstacles] core = 4096", "[obstacles] priority = -5"],
+        ),
     ];
     for (name, body, expect) in cases {
         let g = dir.join(name);
@@ -153,7 +168,16 @@ fn a_graph_beyond_the_machine_is_refused_before_anything_starts() {
 /// another case that ends `almost_solved`).
 #[test]
 fn almost_solved_is_a_success_and_says_what_it_means() {
-    let (out, _) = horizon(&["solve", "data/scenarios/s6.toml", "--method", "hermite-simpson", "--nodes", "96", "--tolerance", "1e-12"]);
+    let (out, _) = horizon(&[
+        "solve",
+        "data/scenarios/s6.toml",
+        "--method",
+        "hermite-simpson",
+        "--nodes",
+        "96",
+        "--tolerance",
+        "1e-12",
+    ]);
     let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
     if !stdout.contains("almost_solved") {
         eprintln!("skipped: this case no longer ends almost_solved:\n{stdout}");
@@ -161,7 +185,10 @@ fn almost_solved_is_a_success_and_says_what_it_means() {
     }
     assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
     assert!(stdout.contains("acceptable level") && stdout.contains("requested tolerance 1e-12"), "{stdout}");
-    assert!(stderr.contains("note:") && stderr.contains("almost_solved") && stderr.contains("acceptable level"), "{stderr}");
+    assert!(
+        stderr.contains("note:") && stderr.contains("almost_solved") && stderr.contains("acceptable level"),
+        "{stderr}"
+    );
 }
 
 #[test]

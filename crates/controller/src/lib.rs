@@ -333,11 +333,8 @@ impl Controller {
     }
 
     fn expiry_ns(&self, h: &Horizon) -> u64 {
-        let valid = if h.valid_until_ns != 0 {
-            h.valid_until_ns
-        } else {
-            h.t0_ns.saturating_add(self.cfg.default_validity_ns)
-        };
+        let valid =
+            if h.valid_until_ns != 0 { h.valid_until_ns } else { h.t0_ns.saturating_add(self.cfg.default_validity_ns) };
         valid.min(h.end_ns())
     }
 
@@ -351,7 +348,8 @@ impl Controller {
         if !(2..=MAX_NODES).contains(&m) {
             return Err(Reject::BadNodes);
         }
-        let finite_rows = |a: &[[f64; MAX_JOINTS]; MAX_NODES]| a[..m].iter().all(|r| r[..n].iter().all(|x| x.is_finite()));
+        let finite_rows =
+            |a: &[[f64; MAX_JOINTS]; MAX_NODES]| a[..m].iter().all(|r| r[..n].iter().all(|x| x.is_finite()));
         if !h.t[..m].iter().all(|x| x.is_finite())
             || !finite_rows(&h.q)
             || !finite_rows(&h.qd)
@@ -368,8 +366,11 @@ impl Controller {
         if h.t[..m].windows(2).any(|w| w[1].partial_cmp(&w[0]) != Some(core::cmp::Ordering::Greater)) {
             return Err(Reject::BadNodes);
         }
-        let executable =
-            if self.cfg.run_relaxed_plans { status::is_executable(h.status, h.flags) } else { status::is_success(h.status) };
+        let executable = if self.cfg.run_relaxed_plans {
+            status::is_executable(h.status, h.flags)
+        } else {
+            status::is_success(h.status)
+        };
         if !executable {
             return Err(Reject::Status);
         }
@@ -594,7 +595,13 @@ impl Controller {
         // Which joints sit at a limit: 0 free, +1 at hi, −1 at lo.
         let mut at = [0i8; MAX_JOINTS];
         for i in 0..n {
-            at[i] = if target[i] > hi[i] { 1 } else if target[i] < lo[i] { -1 } else { 0 };
+            at[i] = if target[i] > hi[i] {
+                1
+            } else if target[i] < lo[i] {
+                -1
+            } else {
+                0
+            };
         }
         if at[..n].iter().all(|&a| a == 0) {
             return (target, false);
@@ -623,7 +630,13 @@ impl Controller {
             }
             let t = m * acc + b;
             for i in 0..n {
-                tau[i] = if at[i] > 0 { hi[i] } else if at[i] < 0 { lo[i] } else { t[i] };
+                tau[i] = if at[i] > 0 {
+                    hi[i]
+                } else if at[i] < 0 {
+                    lo[i]
+                } else {
+                    t[i]
+                };
             }
             // A free joint beyond its limit joins A; else a limited joint
             // whose acceleration error says it would rather move off its
@@ -866,7 +879,8 @@ mod tests {
         assert_eq!((k.rejected(Reject::Status), k.accepted, k.accepted_relaxed), (2, 1, 1));
 
         // The strict rule: only plans solved as posed.
-        let mut strict = Controller::new(arm.clone(), ControllerConfig { run_relaxed_plans: false, ..ControllerConfig::default() });
+        let mut strict =
+            Controller::new(arm.clone(), ControllerConfig { run_relaxed_plans: false, ..ControllerConfig::default() });
         assert_eq!(strict.offer(&h, &q, &qd, now), Err(Reject::Status));
         assert!(strict.active().is_none());
     }

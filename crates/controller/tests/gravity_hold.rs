@@ -74,7 +74,13 @@ struct Outcome {
 /// `simulate`: `each` may offer horizons before every tick. Runs until the
 /// arm has been held for 3 s (or `max_s`), checking every output against
 /// the limits.
-fn brake_and_hold(c: &mut Controller, s: &mut ArmState, t0: u64, max_s: f64, mut each: impl FnMut(&mut Controller, &ArmState, u64)) -> Outcome {
+fn brake_and_hold(
+    c: &mut Controller,
+    s: &mut ArmState,
+    t0: u64,
+    max_s: f64,
+    mut each: impl FnMut(&mut Controller, &ArmState, u64),
+) -> Outcome {
     let arm = c.arm().clone();
     let n = arm.n();
     let integ = Integrator::new(4);
@@ -91,7 +97,12 @@ fn brake_and_hold(c: &mut Controller, s: &mut ArmState, t0: u64, max_s: f64, mut
         modes |= out.mode;
         for i in 0..n {
             let l = arm.link(i).tau;
-            assert!(out.tau[i].is_finite() && out.tau[i] >= l.lo && out.tau[i] <= l.hi, "tick {k}: joint {} torque {} outside {l:?}", i + 1, out.tau[i]);
+            assert!(
+                out.tau[i].is_finite() && out.tau[i] >= l.lo && out.tau[i] <= l.hi,
+                "tick {k}: joint {} torque {} outside {l:?}",
+                i + 1,
+                out.tau[i]
+            );
             max_ratio = max_ratio.max(out.tau[i].abs() / l.hi);
         }
         if out.mode & mode::BRAKING != 0 {
@@ -153,7 +164,10 @@ fn check_brake_and_hold(name: &str, arm: Arm, q: &[f64], qd: &[f64]) -> Outcome 
     // Braking never flings a joint past the arm's velocity limit (clipping
     // the computed-torque brake joint by joint did: 11-12 rad/s from 2 on
     // the 6-link arms).
-    assert!((0..arm.n()).all(|i| o.peak_speed < arm.link(i).qd.hi), "{name}: a joint sped up past its velocity limit while braking: {o:?}");
+    assert!(
+        (0..arm.n()).all(|i| o.peak_speed < arm.link(i).qd.hi),
+        "{name}: a joint sped up past its velocity limit while braking: {o:?}"
+    );
     assert_eq!(c.counters.holding_ticks, 3001, "{name}: held from the first holding tick on");
     o
 }
@@ -215,7 +229,12 @@ fn expired_plan_on_a_gravity_arm_ends_held() {
     for (name, arm, from, to) in [
         ("2-link", Arm::thesis_two_link(G), joints(&[0.0, 1.0]), joints(&[1.0, 0.5])),
         ("3-link", light_chain(3, 3.0), joints(&[-0.5, 0.5, 0.3]), joints(&[0.8, -0.2, 0.4])),
-        ("6-link", light_chain(6, 3.0), joints(&[-0.5, 0.2, 0.2, 0.2, 0.2, 0.2]), joints(&[0.6, -0.2, 0.1, 0.3, -0.2, 0.1])),
+        (
+            "6-link",
+            light_chain(6, 3.0),
+            joints(&[-0.5, 0.2, 0.2, 0.2, 0.2, 0.2]),
+            joints(&[0.6, -0.2, 0.1, 0.3, -0.2, 0.1]),
+        ),
     ] {
         let mut c = Controller::new(arm.clone(), ControllerConfig::default());
         let t0 = 5_000 * MS;
@@ -239,7 +258,6 @@ fn expired_plan_on_a_gravity_arm_ends_held() {
         assert!((0..n).all(|i| (o.q_rest[i] - from[i]) * (to[i] - from[i]) >= -1e-3), "{name}: {o:?}");
     }
 }
-
 
 /// The saturated brake (the limited joints' active set, the Cholesky solves)
 /// allocates nothing either, like the rest of `tick` (tests/no_alloc.rs).

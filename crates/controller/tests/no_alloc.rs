@@ -13,13 +13,13 @@ fn arm() -> Arm {
     Arm::thesis_two_link(9.81)
 }
 
-
 #[test]
 fn control_law_ticks_without_allocating() {
     const MS: u64 = 1_000_000;
     for law in [Law::Joint, Law::Workspace, Law::PlannedGains] {
         let arm = arm();
-        let mut c = Controller::new(arm.clone(), ControllerConfig { law, plan_acceleration: true, ..Default::default() });
+        let mut c =
+            Controller::new(arm.clone(), ControllerConfig { law, plan_acceleration: true, ..Default::default() });
         let integ = Integrator::new(4);
         let from = Joints::from_column_slice(&[0.0, 1.0, 0., 0., 0., 0., 0., 0.]);
         let to = Joints::from_column_slice(&[0.6, 0.4, 0., 0., 0., 0., 0., 0.]);
@@ -30,40 +30,40 @@ fn control_law_ticks_without_allocating() {
         let mut bad = Horizon::boxed_zeroed();
         let mut modes = 0u32;
         let ((), allocations) = horizon_alloc_count::count(|| {
-        for k in 0..4000u64 {
-            let now = t0 + k * MS;
-            if k % 50 == 0 && k < 1500 {
-                // A valid window of the move.
-                plan::fill_move(&mut h, &arm, k + 1, t0, (now - t0) as f64 * 1e-9, &from, &to, 1.2, 0.6, 16);
-                if law == Law::PlannedGains {
-                    // Feedback gains K = [kp·I, kd·I] on every node.
-                    h.flags |= horizon_flags::HAS_GAINS;
-                    for node in 0..16 {
-                        for r in 0..2 {
-                            h.gains[node][r * 4 + r] = 150.0;
-                            h.gains[node][r * 4 + 2 + r] = 25.0;
+            for k in 0..4000u64 {
+                let now = t0 + k * MS;
+                if k % 50 == 0 && k < 1500 {
+                    // A valid window of the move.
+                    plan::fill_move(&mut h, &arm, k + 1, t0, (now - t0) as f64 * 1e-9, &from, &to, 1.2, 0.6, 16);
+                    if law == Law::PlannedGains {
+                        // Feedback gains K = [kp·I, kd·I] on every node.
+                        h.flags |= horizon_flags::HAS_GAINS;
+                        for node in 0..16 {
+                            for r in 0..2 {
+                                h.gains[node][r * 4 + r] = 150.0;
+                                h.gains[node][r * 4 + 2 + r] = 25.0;
+                            }
                         }
                     }
+                    let _ = c.offer(&h, &s.q, &s.qd, now);
                 }
-                let _ = c.offer(&h, &s.q, &s.qd, now);
-            }
-            if k % 50 == 25 {
-                // Every rejection reason in turn.
-                plan::fill_move(&mut bad, &arm, k + 1, t0, (now - t0) as f64 * 1e-9, &from, &to, 1.2, 0.6, 16);
-                match (k / 50) % 5 {
-                    0 => bad.status = status::INFEASIBLE,
-                    1 => bad.valid_until_ns = now - 1,
-                    2 => bad.q[0][0] += 1.0,
-                    3 => bad.tau[2][1] = f64::INFINITY,
-                    _ => bad.nodes = 0,
+                if k % 50 == 25 {
+                    // Every rejection reason in turn.
+                    plan::fill_move(&mut bad, &arm, k + 1, t0, (now - t0) as f64 * 1e-9, &from, &to, 1.2, 0.6, 16);
+                    match (k / 50) % 5 {
+                        0 => bad.status = status::INFEASIBLE,
+                        1 => bad.valid_until_ns = now - 1,
+                        2 => bad.q[0][0] += 1.0,
+                        3 => bad.tau[2][1] = f64::INFINITY,
+                        _ => bad.nodes = 0,
+                    }
+                    let _ = c.offer(&bad, &s.q, &s.qd, now);
                 }
-                let _ = c.offer(&bad, &s.q, &s.qd, now);
+                let out = c.tick(&s.q, &s.qd, now);
+                modes |= out.mode;
+                s = integ.step(&arm, &s, &out.tau, 1e-3);
             }
-            let out = c.tick(&s.q, &s.qd, now);
-            modes |= out.mode;
-            s = integ.step(&arm, &s, &out.tau, 1e-3);
-        }
-        let _ = c.no_state(Some(&s.q));
+            let _ = c.no_state(Some(&s.q));
         });
         assert_eq!(allocations, 0, "{law:?}: heap allocations in the control loop");
         let k = c.counters;

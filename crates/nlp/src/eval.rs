@@ -88,14 +88,7 @@ impl Evaluator {
     }
 
     /// Hessian of `sigma · a f + Σ lam_i d_i g_i` (lam in scaled units).
-    pub fn hessian<P: NlpProblem + ?Sized>(
-        &mut self,
-        p: &mut P,
-        x: &[f64],
-        sigma: f64,
-        lam: &[f64],
-        out: &mut [f64],
-    ) {
+    pub fn hessian<P: NlpProblem + ?Sized>(&mut self, p: &mut P, x: &[f64], sigma: f64, lam: &[f64], out: &mut [f64]) {
         if out.is_empty() {
             return;
         }

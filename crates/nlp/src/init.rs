@@ -66,11 +66,7 @@ fn push_into(x: f64, lo: f64, hi: f64, k1: f64, k2: f64) -> f64 {
 impl Solver {
     /// Reads the bounds, classifies variables and rows, builds the starting
     /// iterate and evaluates the problem there.
-    pub(crate) fn initialize<P: NlpProblem + ?Sized>(
-        &mut self,
-        prob: &mut P,
-        start: &Start<'_>,
-    ) -> Result<(), Status> {
+    pub(crate) fn initialize<P: NlpProblem + ?Sized>(&mut self, prob: &mut P, start: &Start<'_>) -> Result<(), Status> {
         let (n, m) = (self.n, self.m);
         prob.bounds(&mut self.ux_lo, &mut self.ux_hi, &mut self.ug_lo, &mut self.ug_hi);
         let relax = self.settings.bound_relax_factor;
@@ -88,9 +84,8 @@ impl Solver {
             self.row_free[i] = !lo.is_finite() && !hi.is_finite();
             self.has_gl[i] = lo.is_finite() && !self.row_eq[i];
             self.has_gu[i] = hi.is_finite() && !self.row_eq[i];
-            self.row_elastic[i] = self.settings.elastic
-                && !self.row_free[i]
-                && (!self.row_eq[i] || self.settings.elastic_equalities);
+            self.row_elastic[i] =
+                self.settings.elastic && !self.row_free[i] && (!self.row_eq[i] || self.settings.elastic_equalities);
         }
         self.kkt.set_masks(&self.hess_struct, &self.jac_struct, &self.fixed, &self.row_free);
 
@@ -204,11 +199,7 @@ impl Solver {
                 // whether any row lacks an estimate.
                 let mut probe = 0.0f64;
                 for i in 0..m {
-                    let l = if self.row_free[i] {
-                        0.0
-                    } else {
-                        sol.lambda[i] * a / self.ev.con_scale[i]
-                    };
+                    let l = if self.row_free[i] { 0.0 } else { sol.lambda[i] * a / self.ev.con_scale[i] };
                     it.lam[i] = if l.is_finite() { l } else { 0.0 };
                     probe += l;
                     let ineq = !self.row_eq[i] && !self.row_free[i];

@@ -40,7 +40,6 @@ impl Iterate {
             zn: vec![0.0; m],
         }
     }
-
 }
 
 /// `y = a + alpha * d`, element-wise.

@@ -19,13 +19,13 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::perm::PermRef;
 use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, supernodal, CholeskySymbolicParams, LdltRef, SymbolicCholesky,
-    SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky, supernodal, CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw,
+    SymmetricOrdering,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::perm::PermRef;
 use faer::{Conj, MatMut, Par, Side};
 
 use crate::SetupError;
@@ -117,8 +117,7 @@ impl FaerLdl {
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
         ]);
-        let buf = MemBuffer::try_new(req)
-            .map_err(|_| SetupError::Factorization("out of memory for scratch".into()))?;
+        let buf = MemBuffer::try_new(req).map_err(|_| SetupError::Factorization("out of memory for scratch".into()))?;
         Ok(FaerLdl { symbolic, buf })
     }
 }
@@ -249,7 +248,6 @@ impl FastLdl {
             }
         }
         let f = FastLdl {
-
             b_col_ptr,
             b_row,
             b_src,
@@ -288,10 +286,7 @@ impl FastLdl {
     /// Every index the unchecked kernels use is in range.
     fn valid(&self, dim: usize) -> bool {
         let monotone = |ptr: &[usize], len: usize| {
-            ptr.len() == dim + 1
-                && ptr[0] == 0
-                && ptr[dim] == len
-                && ptr.windows(2).all(|w| w[0] <= w[1])
+            ptr.len() == dim + 1 && ptr[0] == 0 && ptr[dim] == len && ptr.windows(2).all(|w| w[0] <= w[1])
         };
         monotone(&self.b_col_ptr, self.b_row.len())
             && self.b_src.len() == self.b_row.len()
@@ -333,8 +328,7 @@ impl FastLdl {
         unsafe {
             for k in 0..dim {
                 for p in *bp.get_unchecked(k)..*bp.get_unchecked(k + 1) {
-                    *x.get_unchecked_mut(*br.get_unchecked(p)) +=
-                        *values.get_unchecked(*bs.get_unchecked(p));
+                    *x.get_unchecked_mut(*br.get_unchecked(p)) += *values.get_unchecked(*bs.get_unchecked(p));
                 }
                 let mut d = *x.get_unchecked(k);
                 *x.get_unchecked_mut(k) = 0.0;
@@ -439,16 +433,12 @@ impl Kkt {
         // (col, row) and deduplicating.
         for &(r, c) in hess {
             if r >= n || c >= n {
-                return Err(SetupError::Structure(format!(
-                    "Hessian entry ({r}, {c}) out of range for {n} variables"
-                )));
+                return Err(SetupError::Structure(format!("Hessian entry ({r}, {c}) out of range for {n} variables")));
             }
         }
         for &(r, c) in jac {
             if r >= m || c >= n {
-                return Err(SetupError::Structure(format!(
-                    "Jacobian entry ({r}, {c}) out of range ({m} x {n})"
-                )));
+                return Err(SetupError::Structure(format!("Jacobian entry ({r}, {c}) out of range ({m} x {n})")));
             }
         }
         let mut start = vec![0usize; dim + 1];
@@ -498,10 +488,7 @@ impl Kkt {
             let slice = &row_idx[col_ptr[c]..col_ptr[c + 1]];
             col_ptr[c] + slice.binary_search(&r).expect("entry in pattern")
         };
-        let hess_map: Vec<usize> = hess
-            .iter()
-            .map(|&(r, c)| find(r.min(c), r.max(c)))
-            .collect();
+        let hess_map: Vec<usize> = hess.iter().map(|&(r, c)| find(r.min(c), r.max(c))).collect();
         let jac_map: Vec<usize> = jac.iter().map(|&(r, c)| find(c, n + r)).collect();
         let diag: Vec<usize> = (0..dim).map(|k| find(k, k)).collect();
 
@@ -534,7 +521,11 @@ impl Kkt {
             Some(_) => None,
             None => Some(FaerLdl::new(sym, &fwd, &inv)?),
         };
-        let l_values = vec![0.0; fast.as_ref().map_or_else(|| faer.as_ref().map_or(0, |f| f.symbolic.len_val()), |f| f.l_row.len())];
+        let l_values = vec![
+            0.0;
+            fast.as_ref()
+                .map_or_else(|| faer.as_ref().map_or(0, |f| f.symbolic.len_val()), |f| f.l_row.len())
+        ];
         let leaf_vars = match &fast {
             Some(f) => (0..dim).filter(|&i| f.r_ptr[i] == f.r_ptr[i + 1] && f.fwd[i] < n).map(|i| f.fwd[i]).collect(),
             None => Vec::new(),
@@ -788,13 +779,7 @@ impl Kkt {
             return Inertia::Singular;
         }
         let a = SparseColMatRef::new(
-            SymbolicSparseColMatRef::new_checked(
-                self.dim,
-                self.dim,
-                &self.col_ptr,
-                None,
-                &self.row_idx,
-            ),
+            SymbolicSparseColMatRef::new_checked(self.dim, self.dim, &self.col_ptr, None, &self.row_idx),
             &self.values,
         );
         let Some(faer) = self.faer.as_mut() else {
@@ -917,12 +902,7 @@ impl Kkt {
         let Some(faer) = self.faer.as_mut() else { return };
         let ldlt = LdltRef::<usize, f64>::new(&faer.symbolic, &self.l_values);
         let stack = MemStack::new(&mut faer.buf);
-        ldlt.solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(rhs, self.dim, 1),
-            Par::Seq,
-            stack,
-        );
+        ldlt.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(rhs, self.dim, 1), Par::Seq, stack);
     }
 
     /// Solves `K_true v = rhs` in place (with up to `refine` steps of
@@ -1052,12 +1032,7 @@ mod tests {
             assert_eq!(a.to_bits(), r.to_bits(), "{a} vs {r}");
         }
         // Wrong inertia is still detected.
-        k.assemble(
-            Some(&hv.iter().map(|v| -v).collect::<Vec<_>>()),
-            &jv,
-            &vec![0.0; n],
-            &vec![-1e-3; m],
-        );
+        k.assemble(Some(&hv.iter().map(|v| -v).collect::<Vec<_>>()), &jv, &vec![0.0; n], &vec![-1e-3; m]);
         assert_eq!(k.factorize(0.0, 1e-8, 1e-8), Inertia::Wrong);
     }
 

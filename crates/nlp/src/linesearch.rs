@@ -159,7 +159,8 @@ impl Solver {
         let (sigma, rho) = self.sigma_rho(self.resto);
         let (it, d, mu) = (&self.cur, &self.dir, self.mu);
         let n = self.n;
-        let (fixed, hxl, hxu, xl, xu) = (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let (fixed, hxl, hxu, xl, xu) =
+            (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
         let (x, dx, grad) = (&it.x[..n], &d.x[..n], &self.grad[..n]);
         let mut v = 0.0;
         for j in 0..n {

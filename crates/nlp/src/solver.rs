@@ -12,9 +12,9 @@ use crate::eval::Evaluator;
 use crate::filter::Filter;
 use crate::iterate::{norm_inf, Iterate};
 use crate::kkt::{Inertia, Kkt};
-use crate::solution::{Info, Solution, Start, Timings};
 use crate::settings::Barrier;
-use crate::{NlpProblem, SetupError, Settings, Status};
+use crate::solution::{Info, Solution, Start, Timings};
+use crate::{NlpProblem, Settings, SetupError, Status};
 
 /// Damping factor for one-sided bounds (IPOPT `kappa_d`).
 pub(crate) const KAPPA_D: f64 = 1e-5;
@@ -219,9 +219,7 @@ impl Solver {
         let jac_struct = problem.jacobian_structure();
         for &(r, c) in &hess_struct {
             if r < c {
-                return Err(SetupError::Structure(format!(
-                    "Hessian entry ({r}, {c}) is not in the lower triangle"
-                )));
+                return Err(SetupError::Structure(format!("Hessian entry ({r}, {c}) is not in the lower triangle")));
             }
         }
         let kkt = Kkt::new(n, m, &hess_struct, &jac_struct, ordering)?;
@@ -329,12 +327,7 @@ impl Solver {
     ///
     /// The result is in [`Solver::solution`]; the returned [`Info`] is also
     /// available as [`Solver::info`].
-    pub fn solve<P: NlpProblem + ?Sized>(
-        &mut self,
-        problem: &mut P,
-        start: &Start<'_>,
-        cancel: &AtomicBool,
-    ) -> Info {
+    pub fn solve<P: NlpProblem + ?Sized>(&mut self, problem: &mut P, start: &Start<'_>, cancel: &AtomicBool) -> Info {
         let t0 = Instant::now();
         self.ev.reset();
         let (fact0, solves0) = self.begin_call();
@@ -514,12 +507,7 @@ impl Solver {
 
     /// The iteration loop from the current iterate (after `initialize`, or
     /// where a pause left it).
-    fn iterate<P: NlpProblem + ?Sized>(
-        &mut self,
-        prob: &mut P,
-        cancel: &AtomicBool,
-        t0: Instant,
-    ) -> (Status, usize) {
+    fn iterate<P: NlpProblem + ?Sized>(&mut self, prob: &mut P, cancel: &AtomicBool, t0: Instant) -> (Status, usize) {
         let iter0 = self.paused_iters;
         let (status, iter) = self.iterate_from(prob, cancel, t0, iter0);
         (status, iter - iter0)
@@ -552,9 +540,7 @@ impl Solver {
                 }
                 if self.is_acceptable(&err) {
                     self.acceptable_count += 1;
-                    if self.settings.acceptable_iter > 0
-                        && self.acceptable_count >= self.settings.acceptable_iter
-                    {
+                    if self.settings.acceptable_iter > 0 && self.acceptable_count >= self.settings.acceptable_iter {
                         return (Status::AlmostSolved, iter);
                     }
                 } else {
@@ -654,8 +640,7 @@ impl Solver {
     }
 
     pub(crate) fn mu_min(&self) -> f64 {
-        self.settings.tolerance.min(self.settings.compl_inf_tol)
-            / (self.settings.barrier_tol_factor + 1.0)
+        self.settings.tolerance.min(self.settings.compl_inf_tol) / (self.settings.barrier_tol_factor + 1.0)
     }
 
     fn print_iter(&self, iter: usize) {
@@ -887,8 +872,15 @@ impl Solver {
         // Slices of the loop's length up front (bounds checks out of the
         // loops, as in `solve_direction`).
         let (n, m) = (self.n, self.m);
-        let (fixed, grad, jtl, has_xl, has_xu, xl, xu) =
-            (&self.fixed[..n], &self.grad[..n], &self.jtl[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let (fixed, grad, jtl, has_xl, has_xu, xl, xu) = (
+            &self.fixed[..n],
+            &self.grad[..n],
+            &self.jtl[..n],
+            &self.has_xl[..n],
+            &self.has_xu[..n],
+            &self.xl[..n],
+            &self.xu[..n],
+        );
         let (x, zl, zu) = (&it.x[..n], &it.zl[..n], &it.zu[..n]);
         for j in 0..n {
             if fixed[j] {
@@ -987,7 +979,8 @@ impl Solver {
         let (n, m) = (self.n, self.m);
         // Slices of the loop's length up front (bounds checks out of the
         // loops, as in `solve_direction`).
-        let (fixed, has_xl, has_xu, xl, xu) = (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let (fixed, has_xl, has_xu, xl, xu) =
+            (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
         let (x, zl, zu) = (&it.x[..n], &it.zl[..n], &it.zu[..n]);
         let diag_x = &mut self.diag_x[..n];
         for j in 0..n {
@@ -1009,8 +1002,10 @@ impl Solver {
         }
         let (row_free, row_eq, row_elastic) = (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m]);
         let (has_gl, has_gu, gl, gu) = (&self.has_gl[..m], &self.has_gu[..m], &self.gl[..m], &self.gu[..m]);
-        let (s, vl, vu, p, nn, zp, zn) = (&it.s[..m], &it.vl[..m], &it.vu[..m], &it.p[..m], &it.nn[..m], &it.zp[..m], &it.zn[..m]);
-        let (sig_s, sig_p, sig_n, diag_c) = (&mut self.sig_s[..m], &mut self.sig_p[..m], &mut self.sig_n[..m], &mut self.diag_c[..m]);
+        let (s, vl, vu, p, nn, zp, zn) =
+            (&it.s[..m], &it.vl[..m], &it.vu[..m], &it.p[..m], &it.nn[..m], &it.zp[..m], &it.zn[..m]);
+        let (sig_s, sig_p, sig_n, diag_c) =
+            (&mut self.sig_s[..m], &mut self.sig_p[..m], &mut self.sig_n[..m], &mut self.diag_c[..m]);
         let resto = self.resto;
         for i in 0..m {
             if row_free[i] {
@@ -1077,11 +1072,7 @@ impl Solver {
         if first == Inertia::Singular {
             dc = st + 1e-8 * self.mu.powf(0.25);
         }
-        let mut dw = if self.delta_w_last == 0.0 {
-            DW_0
-        } else {
-            (KW_MINUS * self.delta_w_last).max(DW_MIN)
-        };
+        let mut dw = if self.delta_w_last == 0.0 { DW_0 } else { (KW_MINUS * self.delta_w_last).max(DW_MIN) };
         loop {
             if self.kkt.factorize(dw, dc, st) == Inertia::Correct {
                 self.delta_w_last = dw;
@@ -1103,8 +1094,15 @@ impl Solver {
         let (n, m) = (self.n, self.m);
         // Slices of the loop's length up front (bounds checks out of the
         // loops, as in `solve_direction`).
-        let (fixed, grad, jtl, has_xl, has_xu, xl, xu) =
-            (&self.fixed[..n], &self.grad[..n], &self.jtl[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let (fixed, grad, jtl, has_xl, has_xu, xl, xu) = (
+            &self.fixed[..n],
+            &self.grad[..n],
+            &self.jtl[..n],
+            &self.has_xl[..n],
+            &self.has_xu[..n],
+            &self.xl[..n],
+            &self.xu[..n],
+        );
         let x = &it.x[..n];
         let r1 = &mut self.r1[..n];
         for j in 0..n {
@@ -1158,8 +1156,7 @@ impl Solver {
         {
             let c = if soc { &self.c_soc } else { &self.c };
             for i in 0..self.m {
-                self.rhs[n + i] =
-                    if self.row_free[i] { 0.0 } else { -c[i] + self.r2_extra[i] };
+                self.rhs[n + i] = if self.row_free[i] { 0.0 } else { -c[i] + self.r2_extra[i] };
             }
         }
         // The probing oracle's affine direction is only an estimate: no
@@ -1177,7 +1174,8 @@ impl Solver {
         let it = &self.cur;
         // Slices of the loop's length up front: the bounds checks leave the
         // loops (one per array instead of one per entry and array).
-        let (fixed, has_xl, has_xu, xl, xu) = (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let (fixed, has_xl, has_xu, xl, xu) =
+            (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
         let (x, zl, zu, rx) = (&it.x[..n], &it.zl[..n], &it.zu[..n], &self.rhs[..n]);
         let (dxv, dzl, dzu) = (&mut d.x[..n], &mut d.zl[..n], &mut d.zu[..n]);
         for j in 0..n {
@@ -1202,7 +1200,8 @@ impl Solver {
         let (has_gl, has_gu, gl, gu) = (&self.has_gl[..m], &self.has_gu[..m], &self.gl[..m], &self.gu[..m]);
         let (q_s, sig_s, r_p, r_n, sig_p, sig_n) =
             (&self.q_s[..m], &self.sig_s[..m], &self.r_p[..m], &self.r_n[..m], &self.sig_p[..m], &self.sig_n[..m]);
-        let (is, ivl, ivu, ip, inn, izp, izn) = (&it.s[..m], &it.vl[..m], &it.vu[..m], &it.p[..m], &it.nn[..m], &it.zp[..m], &it.zn[..m]);
+        let (is, ivl, ivu, ip, inn, izp, izn) =
+            (&it.s[..m], &it.vl[..m], &it.vu[..m], &it.p[..m], &it.nn[..m], &it.zp[..m], &it.zn[..m]);
         let rl = &self.rhs[n..n + m];
         let Iterate { lam: dlam, s: dsv, vl: dvl, vu: dvu, p: dpv, nn: dnv, zp: dzp, zn: dzn, .. } = &mut d;
         let (dlam, dsv, dvl, dvu) = (&mut dlam[..m], &mut dsv[..m], &mut dvl[..m], &mut dvu[..m]);
@@ -1286,11 +1285,7 @@ impl Solver {
         }
         let it = &self.cur;
         for j in 0..n {
-            self.rhs[j] = if self.fixed[j] {
-                0.0
-            } else {
-                -(sigma * self.grad[j] - it.zl[j] + it.zu[j])
-            };
+            self.rhs[j] = if self.fixed[j] { 0.0 } else { -(sigma * self.grad[j] - it.zl[j] + it.zu[j]) };
         }
         for i in 0..self.m {
             self.rhs[n + i] = if self.is_ineq(i) { it.vl[i] - it.vu[i] } else { 0.0 };
@@ -1317,7 +1312,8 @@ impl Solver {
         let (n, m) = (self.n, self.m);
         // Slices of the loop's length up front (bounds checks out of the
         // loops, as in `solve_direction`).
-        let (fixed, has_xl, has_xu, xl, xu) = (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let (fixed, has_xl, has_xu, xl, xu) =
+            (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
         let Iterate { x, zl, zu, s, vl, vu, p, nn, zp, zn, .. } = it;
         let (x, zl, zu) = (&x[..n], &mut zl[..n], &mut zu[..n]);
         for j in 0..n {
@@ -1373,11 +1369,7 @@ impl Solver {
         let sol = &mut self.solution;
         sol.x.copy_from_slice(&self.cur.x);
         for i in 0..self.m {
-            sol.lambda[i] = if self.row_free[i] {
-                0.0
-            } else {
-                self.cur.lam[i] * self.ev.con_scale[i] / a
-            };
+            sol.lambda[i] = if self.row_free[i] { 0.0 } else { self.cur.lam[i] * self.ev.con_scale[i] / a };
         }
         for j in 0..self.n {
             if self.fixed[j] {

@@ -281,7 +281,12 @@ fn pause_at_central_point_and_resume_take_the_unpaused_path() {
     let mut solver = Solver::new(&p, paused).unwrap();
     let first = solver.solve(&mut p, &Start::Cold(&x0), &no);
     assert_eq!(first.status, Status::Paused, "{first:?}");
-    assert!(first.iterations > 0 && first.iterations < whole.iterations, "{} of {}", first.iterations, whole.iterations);
+    assert!(
+        first.iterations > 0 && first.iterations < whole.iterations,
+        "{} of {}",
+        first.iterations,
+        whole.iterations
+    );
     // The paused iterate is the central point.
     assert_eq!(solver.solution().x, central.x);
     assert_eq!(solver.central_solution().unwrap().x, central.x);
@@ -321,7 +326,12 @@ fn given_ordering_is_used_and_changes_only_the_factor() {
     assert_ne!(other.kkt_nonzeros().1, amd.kkt_nonzeros().1, "a different factor");
     let c = other.solve(&mut p, &Start::Cold(&x0), &no);
     assert_eq!(c.status, Status::Solved, "{c:?}");
-    assert!((c.objective - a.objective).abs() <= 1e-6 * a.objective.abs().max(1.0), "{} vs {}", c.objective, a.objective);
+    assert!(
+        (c.objective - a.objective).abs() <= 1e-6 * a.objective.abs().max(1.0),
+        "{} vs {}",
+        c.objective,
+        a.objective
+    );
 }
 
 #[test]

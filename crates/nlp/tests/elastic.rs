@@ -122,10 +122,7 @@ fn run<P: NlpProblem>(p: &mut P, x0: &[f64], elastic: bool) -> (Solver, horizon_
 fn fixed_state_inside_constraint_is_infeasible() {
     let (_, info) = run(&mut FixedInside, &[0.5, 0.0], false);
     assert!(!info.status.is_success(), "{info:?}");
-    assert!(
-        matches!(info.status, Status::Infeasible | Status::RestorationFailed),
-        "{info:?}"
-    );
+    assert!(matches!(info.status, Status::Infeasible | Status::RestorationFailed), "{info:?}");
     assert!(info.primal_infeasibility > 0.7);
 }
 

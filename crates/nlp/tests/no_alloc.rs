@@ -14,7 +14,6 @@ use horizon_nlp::{Barrier, NlpProblem, Settings, Solver, Start, Status};
 #[global_allocator]
 static ALLOC: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;
 
-
 /// Allocations during one `solve` call, and its iteration count.
 fn count_solve<P: NlpProblem>(solver: &mut Solver, p: &mut P, start: &Start<'_>) -> (usize, usize, Status) {
     let flag = AtomicBool::new(false);

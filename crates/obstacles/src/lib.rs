@@ -179,7 +179,11 @@ impl ObstacleScript {
             "point" => {
                 need(2)?;
                 Scripted {
-                    motion: Motion::Path(MovingObstacle { at: Point::new(args[0], args[1]), radius: arg(2, 0.0), path: vec![] }),
+                    motion: Motion::Path(MovingObstacle {
+                        at: Point::new(args[0], args[1]),
+                        radius: arg(2, 0.0),
+                        path: vec![],
+                    }),
                     radius: radius(2)?,
                 }
             }

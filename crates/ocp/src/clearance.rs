@@ -227,7 +227,16 @@ pub(crate) fn add_rows(tr: &mut Transcription, ocp: &Ocp, plan: &CheckPlan, node
 }
 
 #[allow(clippy::too_many_arguments)]
-fn push_row(tr: &mut Transcription, ocp: &Ocp, q: crate::layout::Combo, link: usize, j: usize, t: f64, interval: usize, at_node: bool) {
+fn push_row(
+    tr: &mut Transcription,
+    ocp: &Ocp,
+    q: crate::layout::Combo,
+    link: usize,
+    j: usize,
+    t: f64,
+    interval: usize,
+    at_node: bool,
+) {
     // Drop rows whose relevant variables are all fixed.
     let all_fixed = q.terms.iter().all(|&(o, _)| (0..=link).all(|i| tr.is_fixed(o + i)));
     if all_fixed {
@@ -235,7 +244,17 @@ fn push_row(tr: &mut Transcription, ocp: &Ocp, q: crate::layout::Combo, link: us
     }
     let row = tr.add_rows(1, 0.0, f64::INFINITY);
     let point = tr.clearance_point(&q);
-    tr.clearance.push(ClearanceRow { row, q, point, link, obstacle: ocp.obstacle_at(j, t), obstacle_index: j, t, interval, at_node });
+    tr.clearance.push(ClearanceRow {
+        row,
+        q,
+        point,
+        link,
+        obstacle: ocp.obstacle_at(j, t),
+        obstacle_index: j,
+        t,
+        interval,
+        at_node,
+    });
 }
 
 /// R_{i,L}: a bound on the distance from joint i to any point of link L's ellipse.
@@ -324,7 +343,13 @@ fn sample_clearance(ocp: &Ocp, q: &Joints, t: f64, fr: &mut horizon_arm::kinemat
 /// Dense check of the interpolant: per interval, the local minima of the
 /// clearance below −`tol` as (interval, fraction, value), refined by golden
 /// section; and the overall minimum.
-pub(crate) fn dense_violations(tr: &Transcription, ocp: &Ocp, x: &[f64], samples: usize, tol: f64) -> (Vec<(usize, f64, f64)>, f64) {
+pub(crate) fn dense_violations(
+    tr: &Transcription,
+    ocp: &Ocp,
+    x: &[f64],
+    samples: usize,
+    tol: f64,
+) -> (Vec<(usize, f64, f64)>, f64) {
     let intervals = tr.num_intervals();
     let mut out = Vec::new();
     let mut overall = f64::INFINITY;
@@ -407,7 +432,10 @@ mod tests {
             1.0,
             0.0,
             None,
-            obstacles.iter().map(|&(x, y)| MovingObstacle { at: Point::new(x, y), radius: 0.0, path: Vec::new() }).collect(),
+            obstacles
+                .iter()
+                .map(|&(x, y)| MovingObstacle { at: Point::new(x, y), radius: 0.0, path: Vec::new() })
+                .collect(),
             0.0,
             0.6,
         )
@@ -459,7 +487,9 @@ mod tests {
         let plan = CheckPlan::uniform(nodes - 1, checks);
         // (0, 0.5): out of reach of link 1 (its ellipse reaches 0.417 m), in reach of link 2.
         let far = ocp(&[(0.0, 0.5)]);
-        assert!(!far.arm.link_can_reach(0, &far.obstacle_at(0, 0.0)) && far.arm.link_can_reach(1, &far.obstacle_at(0, 0.0)));
+        assert!(
+            !far.arm.link_can_reach(0, &far.obstacle_at(0, 0.0)) && far.arm.link_can_reach(1, &far.obstacle_at(0, 0.0))
+        );
         let opts = |all_links| TranscribeOptions { node_rows: true, all_links };
         let mut some = transcribe_with(&far, Method::Trapezoidal, nodes, &plan, opts(false)).unwrap();
         let mut all = transcribe_with(&far, Method::Trapezoidal, nodes, &plan, opts(true)).unwrap();
@@ -502,7 +532,9 @@ mod tests {
     #[test]
     fn update_refuses_cost_terms_switched_on_or_off() {
         let base = ocp(&[(0.5, 0.5)]);
-        let mut tr = transcribe_with(&base, Method::Trapezoidal, 8, &CheckPlan::nodes_only(7), TranscribeOptions::default()).unwrap();
+        let mut tr =
+            transcribe_with(&base, Method::Trapezoidal, 8, &CheckPlan::nodes_only(7), TranscribeOptions::default())
+                .unwrap();
         let mut no_path = base.clone();
         no_path.penalty.as_mut().unwrap().w_path = 0.0;
         assert!(matches!(tr.update(&no_path), Err(OcpError::StructureChanged(_))));

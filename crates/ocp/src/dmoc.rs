@@ -198,7 +198,8 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
     let h = ocp.duration / intervals as f64;
     let times: Vec<f64> = (0..nodes).map(|k| k as f64 * h).collect();
     let layout = Layout::dmoc(n, &times);
-    let mut tr = Transcription::new(horizon_scenario::Method::Dmoc, layout.clone(), &ocp.arm, ocp.w_u, ocp.w_e, ocp.penalty);
+    let mut tr =
+        Transcription::new(horizon_scenario::Method::Dmoc, layout.clone(), &ocp.arm, ocp.w_u, ocp.w_e, ocp.penalty);
     set_bounds(&mut tr, ocp);
     let (_, _, vl, vh, _, _) = limits(&ocp.arm);
     let last = layout.points[nodes - 1].q;

@@ -33,7 +33,14 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
     let count = 2 * intervals + 1;
     let times: Vec<f64> = (0..count).map(|p| p as f64 * 0.5 * h).collect();
     let layout = Layout::collocation(n, &times, (0..nodes).map(|k| 2 * k).collect());
-    let mut tr = Transcription::new(horizon_scenario::Method::HermiteSimpson, layout.clone(), &ocp.arm, ocp.w_u, ocp.w_e, ocp.penalty);
+    let mut tr = Transcription::new(
+        horizon_scenario::Method::HermiteSimpson,
+        layout.clone(),
+        &ocp.arm,
+        ocp.w_u,
+        ocp.w_e,
+        ocp.penalty,
+    );
     tr.set_collocation_bounds(ocp);
     let p = &layout.points;
     for pt in p {
@@ -68,7 +75,13 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
         } else {
             2.0 * h / 6.0
         };
-        tr.cost.push(CostPoint { t: pt.t, w, q: Combo::block(pt.q), tau: pt.tau, r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]) });
+        tr.cost.push(CostPoint {
+            t: pt.t,
+            w,
+            q: Combo::block(pt.q),
+            tau: pt.tau,
+            r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]),
+        });
     }
     tr.set_collocation_terminal();
     tr

@@ -17,13 +17,13 @@
 use horizon_arm::clearance::link_clearance_generic;
 use horizon_arm::dynamics::{inverse_dynamics_generic, kinetic_energy_generic};
 use horizon_arm::kinematics::{frames, Scalar};
+use horizon_arm::planar::Trig;
 #[cfg(test)]
 use horizon_arm::Obstacle;
-use horizon_arm::planar::Trig;
 use horizon_arm::{Arm, PlanarDynamics, MAX_LINKS};
+use num_dual::{Dual64, HyperDual64, HyperHyperDual64};
 #[cfg(test)]
 use num_dual::{DualSVec64, HyperDualSVec64};
-use num_dual::{Dual64, HyperDual64, HyperHyperDual64};
 
 /// Longest local argument vector: (q, q̇, q̈) of the largest arm.
 pub(crate) const ZMAX: usize = 3 * MAX_LINKS;
@@ -453,7 +453,12 @@ mod tests {
                 let v = k.value(&z);
                 let r = IdKernel::eval::<f64>(&a, &z);
                 for i in 0..n {
-                    assert!((v[i] - r[i]).abs() <= 1e-12 * (1.0 + r[i].abs()), "n {n} g {g} tau {i}: {} vs {}", v[i], r[i]);
+                    assert!(
+                        (v[i] - r[i]).abs() <= 1e-12 * (1.0 + r[i].abs()),
+                        "n {n} g {g} tau {i}: {} vs {}",
+                        v[i],
+                        r[i]
+                    );
                 }
                 // Jacobian.
                 let mut fast = [[0.0; MAX_LINKS]; ZMAX];
@@ -463,7 +468,11 @@ mod tests {
                 for c in 0..k.cols.len() {
                     for i in 0..n {
                         let (f, r) = (fast[c][i], refr[c][i]);
-                        assert!((f - r).abs() <= 1e-11 * (1.0 + r.abs()), "n {n} g {g} col {} row {i}: {f} vs {r}", k.cols[c]);
+                        assert!(
+                            (f - r).abs() <= 1e-11 * (1.0 + r.abs()),
+                            "n {n} g {g} col {} row {i}: {f} vs {r}",
+                            k.cols[c]
+                        );
                     }
                 }
                 // Hessian of λᵀID.
@@ -483,7 +492,11 @@ mod tests {
         use horizon_arm::clearance::link_clearance_derivatives;
         for n in 1..=MAX_LINKS {
             let a = arm(n, 0.0);
-            for (seed, o) in [(0.4, Obstacle::point(0.3, 0.2)), (1.1, Obstacle::round(-0.2, 0.5, 0.03)), (-2.0, Obstacle::point(0.9, -0.4))] {
+            for (seed, o) in [
+                (0.4, Obstacle::point(0.3, 0.2)),
+                (1.1, Obstacle::round(-0.2, 0.5, 0.03)),
+                (-2.0, Obstacle::point(0.9, -0.4)),
+            ] {
                 let y: Vec<f64> = (0..n).map(|i| (seed * (i as f64 + 1.0)).sin() * 2.0).collect();
                 for link in 0..n {
                     let f = LinkClearance { arm: &a, link, obstacle: o };
@@ -495,10 +508,18 @@ mod tests {
                     let v = link_clearance_derivatives(&a, &frames(&a, &y), link, &o, &mut g, Some(&mut h));
                     assert!((v - value(&f, &y)).abs() < 1e-12);
                     for j in 0..m {
-                        assert!((g[j] - g_ref[j]).abs() <= 1e-11 * (1.0 + g_ref[j].abs()), "n {n} link {link} g{j}: {} vs {}", g[j], g_ref[j]);
+                        assert!(
+                            (g[j] - g_ref[j]).abs() <= 1e-11 * (1.0 + g_ref[j].abs()),
+                            "n {n} link {link} g{j}: {} vs {}",
+                            g[j],
+                            g_ref[j]
+                        );
                         for k in 0..m {
                             let (x, r) = (h[j][k], h_ref[j][k]);
-                            assert!((x - r).abs() <= 1e-10 * (1.0 + r.abs()), "n {n} link {link} h({j},{k}): {x} vs {r}");
+                            assert!(
+                                (x - r).abs() <= 1e-10 * (1.0 + r.abs()),
+                                "n {n} link {link} h({j},{k}): {x} vs {r}"
+                            );
                         }
                     }
                 }
@@ -521,7 +542,12 @@ mod tests {
                 let v = tip_error_derivatives(&a, &frames(&a, &y), r, &mut g, Some(&mut h));
                 assert!((v - value(&f, &y)).abs() < 1e-12);
                 for j in 0..n {
-                    assert!((g[j] - g_ref[j]).abs() <= 1e-11 * (1.0 + g_ref[j].abs()), "n {n} g{j}: {} vs {}", g[j], g_ref[j]);
+                    assert!(
+                        (g[j] - g_ref[j]).abs() <= 1e-11 * (1.0 + g_ref[j].abs()),
+                        "n {n} g{j}: {} vs {}",
+                        g[j],
+                        g_ref[j]
+                    );
                     for k in 0..n {
                         let (x, r) = (h[j][k], h_ref[j][k]);
                         assert!((x - r).abs() <= 1e-11 * (1.0 + r.abs()), "n {n} h({j},{k}): {x} vs {r}");

@@ -108,9 +108,8 @@ pub fn lagrange_basis(ts: &[f64], t: f64) -> Vec<f64> {
             return e;
         }
     }
-    let bw: Vec<f64> = (0..m)
-        .map(|l| 1.0 / (0..m).filter(|&j| j != l).map(|j| ts[l] - ts[j]).product::<f64>())
-        .collect();
+    let bw: Vec<f64> =
+        (0..m).map(|l| 1.0 / (0..m).filter(|&j| j != l).map(|j| ts[l] - ts[j]).product::<f64>()).collect();
     let terms: Vec<f64> = (0..m).map(|l| bw[l] / (t - ts[l])).collect();
     let s: f64 = terms.iter().sum();
     terms.iter().map(|v| v / s).collect()
@@ -124,7 +123,8 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
     let times: Vec<f64> = xs.iter().map(|x| 0.5 * tf * (x + 1.0)).collect();
     let d = lgl_differentiation(&xs);
     let layout = Layout::collocation(n, &times, (0..nodes).collect());
-    let mut tr = Transcription::new(horizon_scenario::Method::Lgl, layout.clone(), &ocp.arm, ocp.w_u, ocp.w_e, ocp.penalty);
+    let mut tr =
+        Transcription::new(horizon_scenario::Method::Lgl, layout.clone(), &ocp.arm, ocp.w_u, ocp.w_e, ocp.penalty);
     tr.set_collocation_bounds(ocp);
     let p = &layout.points;
     for pt in p {
@@ -149,7 +149,13 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
         }
     }
     for (i, pt) in p.iter().enumerate() {
-        tr.cost.push(CostPoint { t: pt.t, w: 0.5 * tf * ws[i], q: Combo::block(pt.q), tau: pt.tau, r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]) });
+        tr.cost.push(CostPoint {
+            t: pt.t,
+            w: 0.5 * tf * ws[i],
+            q: Combo::block(pt.q),
+            tau: pt.tau,
+            r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]),
+        });
     }
     tr.set_collocation_terminal();
     tr

@@ -124,8 +124,8 @@ pub mod lgl;
 pub mod problem;
 pub mod report;
 pub mod solve;
-pub(crate) mod trapezoidal;
 pub mod transcription;
+pub(crate) mod trapezoidal;
 
 pub use clearance::{CheckPlan, ClearanceMode, ClearanceOptions};
 pub use horizon_scenario::Method;
@@ -180,14 +180,30 @@ impl Default for TranscribeOptions {
 /// Transcribes `ocp` with `method` on `nodes` nodes, with clearance rows at
 /// the nodes (unless `node_rows` is false) and at the check points of `plan`,
 /// for the links that can reach an obstacle (passive links dropped).
-pub fn transcribe(ocp: &Ocp, method: Method, nodes: usize, plan: &CheckPlan, node_rows: bool) -> Result<Transcription, OcpError> {
+pub fn transcribe(
+    ocp: &Ocp,
+    method: Method,
+    nodes: usize,
+    plan: &CheckPlan,
+    node_rows: bool,
+) -> Result<Transcription, OcpError> {
     transcribe_with(ocp, method, nodes, plan, TranscribeOptions { node_rows, ..Default::default() })
 }
 
 /// [`transcribe`] with all options.
-pub fn transcribe_with(ocp: &Ocp, method: Method, nodes: usize, plan: &CheckPlan, opts: TranscribeOptions) -> Result<Transcription, OcpError> {
+pub fn transcribe_with(
+    ocp: &Ocp,
+    method: Method,
+    nodes: usize,
+    plan: &CheckPlan,
+    opts: TranscribeOptions,
+) -> Result<Transcription, OcpError> {
     if nodes < min_nodes(method) {
-        return Err(OcpError::Invalid(format!("{} needs at least {} nodes, got {nodes}", method.name(), min_nodes(method))));
+        return Err(OcpError::Invalid(format!(
+            "{} needs at least {} nodes, got {nodes}",
+            method.name(),
+            min_nodes(method)
+        )));
     }
     if !(ocp.duration.is_finite() && ocp.duration > 0.0) {
         return Err(OcpError::Invalid(format!("duration must be a positive number, got {}", ocp.duration)));

@@ -147,7 +147,20 @@ impl Ocp {
             Some((r, d)) => (Some(r), d),
             None => (None, duration),
         };
-        Ocp { arm, start, goal, w_u, w_e, reference, reference_duration, obstacles, time_offset, duration, penalty, effort: Effort::Torque }
+        Ocp {
+            arm,
+            start,
+            goal,
+            w_u,
+            w_e,
+            reference,
+            reference_duration,
+            obstacles,
+            time_offset,
+            duration,
+            penalty,
+            effort: Effort::Torque,
+        }
     }
 
     /// Number of links.

@@ -137,7 +137,10 @@ pub fn node_clearance(tr: &Transcription, ocp: &Ocp, x: &[f64]) -> f64 {
 
 /// Min clearance along the densely sampled interpolant.
 pub fn continuous_clearance(tr: &Transcription, ocp: &Ocp, x: &[f64], per_interval: usize) -> f64 {
-    dense_trajectory(tr, x, per_interval).iter().map(|s| min_clearance(&ocp.arm, ocp, &s.q, s.t)).fold(f64::INFINITY, f64::min)
+    dense_trajectory(tr, x, per_interval)
+        .iter()
+        .map(|s| min_clearance(&ocp.arm, ocp, &s.q, s.t))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Integrates the planned torque profile with the plant integrator (RK4,
@@ -157,7 +160,9 @@ pub fn replay(tr: &Transcription, ocp: &Ocp, x: &[f64], per_interval: usize, max
             1
         }
     };
-    let total = |step: f64| -> usize { (0..m).map(|k| substeps(k, step).saturating_mul(per_interval)).fold(0usize, usize::saturating_add) };
+    let total = |step: f64| -> usize {
+        (0..m).map(|k| substeps(k, step).saturating_mul(per_interval)).fold(0usize, usize::saturating_add)
+    };
     // One sample is one step at least, so the floor is m · per_interval.
     let mut step = max_step;
     if !(step.is_finite() && step > 0.0) {
@@ -255,7 +260,8 @@ mod tests {
     #[test]
     fn replay_steps_are_bounded() {
         let o = ocp(2.0);
-        let tr = transcribe_with(&o, Method::Trapezoidal, 12, &CheckPlan::nodes_only(11), TranscribeOptions::default()).unwrap();
+        let tr = transcribe_with(&o, Method::Trapezoidal, 12, &CheckPlan::nodes_only(11), TranscribeOptions::default())
+            .unwrap();
         let x: Vec<f64> = (0..tr.x_lo.len()).map(|i| 1e-3 * (i as f64).sin()).collect();
         // Under the cap: the step asked for (2 s / 11 / 20 samples = 9.1 ms > 1e-3: 10 substeps).
         let r = replay(&tr, &o, &x, 20, 1e-3);

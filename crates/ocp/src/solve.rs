@@ -449,7 +449,11 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
         }
         .map_err(|e| OcpError::Setup(e.to_string()))?;
         if debug {
-            eprintln!("  kkt nnz={:?} ordering={}", solver.kkt_nonzeros(), if ordering.is_some() { "carried" } else { "amd" });
+            eprintln!(
+                "  kkt nnz={:?} ordering={}",
+                solver.kkt_nonzeros(),
+                if ordering.is_some() { "carried" } else { "amd" }
+            );
         }
         let mut info = match &prev {
             None => solver.solve(&mut tr, &Start::Cold(&x0), &cancel),
@@ -469,7 +473,8 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
         if info.status == Status::Paused {
             let central = solver.solution().clone();
             let mut next_plan = plan.clone();
-            let (changed, found, _) = refine_plan(&mut next_plan, &tr, ocp, &central.x, &copts, first_of_homotopy, debug);
+            let (changed, found, _) =
+                refine_plan(&mut next_plan, &tr, ocp, &central.x, &copts, first_of_homotopy, debug);
             // Only a trajectory through an obstacle moves on: new sweep
             // counts alone are left to the check at the optimum (S4
             // trapezoidal's central point, at iteration 9 of 22, violates
@@ -492,7 +497,15 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
             accumulate(&mut total_time, &mut iterations, &mut evals, &info);
         }
         if debug {
-            eprintln!("round {rounds}: checks={} cons={} {:?} iters={} J={:.6} t={:?}", plan.total(), tr.g_lo.len(), info.status, info.iterations, info.objective, info.timings.total);
+            eprintln!(
+                "round {rounds}: checks={} cons={} {:?} iters={} J={:.6} t={:?}",
+                plan.total(),
+                tr.g_lo.len(),
+                info.status,
+                info.iterations,
+                info.objective,
+                info.timings.total
+            );
         }
         let sol = solver.solution().clone();
         // The next round starts from the iterate where this solve's barrier

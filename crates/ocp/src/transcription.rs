@@ -10,18 +10,17 @@
 //! One code path produces structure and values, so they cannot disagree, and
 //! evaluation allocates nothing.
 
-
 use horizon_arm::{Arm, Joints, Obstacle, MAX_LINKS};
 use horizon_nlp::NlpProblem;
 use horizon_scenario::Method;
 
 use crate::dmoc::DmocRows;
 use crate::kernels::{IdKernel, ZMAX};
-use horizon_arm::planar::Trig;
-use horizon_arm::clearance::{link_clearance_derivatives, link_clearance_generic};
-use horizon_arm::kinematics::{frames, frames_into, tip_error_derivatives, Frames};
 use crate::layout::{Combo, Layout};
 use crate::problem::GoalPenalty;
+use horizon_arm::clearance::{link_clearance_derivatives, link_clearance_generic};
+use horizon_arm::kinematics::{frames, frames_into, tip_error_derivatives, Frames};
+use horizon_arm::planar::Trig;
 
 /// Receives Jacobian or Hessian entries.
 pub(crate) trait Sink {
@@ -221,7 +220,14 @@ pub struct Transcription {
 }
 
 impl Transcription {
-    pub(crate) fn new(method: Method, layout: Layout, arm: &Arm, w_u: f64, w_e: f64, penalty: Option<GoalPenalty>) -> Self {
+    pub(crate) fn new(
+        method: Method,
+        layout: Layout,
+        arm: &Arm,
+        w_u: f64,
+        w_e: f64,
+        penalty: Option<GoalPenalty>,
+    ) -> Self {
         let nv = layout.num_vars;
         Transcription {
             method,
@@ -363,7 +369,9 @@ impl Transcription {
     /// are then exactly what an uncached evaluation gives).
     #[inline]
     fn refresh_frames(&mut self, x: &[f64]) {
-        if self.clear_frames_x.len() == x.len() && self.clear_frames_x.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits()) {
+        if self.clear_frames_x.len() == x.len()
+            && self.clear_frames_x.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits())
+        {
             return;
         }
         let n = self.n();
@@ -387,7 +395,9 @@ impl Transcription {
         if !self.cost_tracking {
             return;
         }
-        if self.cost_frames_x.len() == x.len() && self.cost_frames_x.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits()) {
+        if self.cost_frames_x.len() == x.len()
+            && self.cost_frames_x.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits())
+        {
             return;
         }
         let n = self.n();
@@ -531,7 +541,12 @@ impl Transcription {
     /// Effort beyond gravity at a cost point with q = y: (r = τ − g(q), and
     /// with `dg` its Jacobian ∂g/∂q).
     #[inline]
-    fn gravity_residual(&self, y: &[f64], tau: &[f64], dg: Option<&mut [[f64; MAX_LINKS]; MAX_LINKS]>) -> ([f64; MAX_LINKS], horizon_arm::planar::Trig) {
+    fn gravity_residual(
+        &self,
+        y: &[f64],
+        tau: &[f64],
+        dg: Option<&mut [[f64; MAX_LINKS]; MAX_LINKS]>,
+    ) -> ([f64; MAX_LINKS], horizon_arm::planar::Trig) {
         let n = self.n();
         let t = self.id_kernel.trig(y);
         let g = self.id_kernel.gravity_trig(&t, dg);
@@ -543,7 +558,14 @@ impl Transcription {
     }
 
     /// `fr`: the frames of y (used for the tracking term only).
-    fn cost_q_grad_hess(&self, p: &CostPoint, y: &[f64], fr: &Frames<f64>, grad: &mut [f64], hess: Option<&mut [[f64; MAX_LINKS]; MAX_LINKS]>) {
+    fn cost_q_grad_hess(
+        &self,
+        p: &CostPoint,
+        y: &[f64],
+        fr: &Frames<f64>,
+        grad: &mut [f64],
+        hess: Option<&mut [[f64; MAX_LINKS]; MAX_LINKS]>,
+    ) {
         let n = self.n();
         grad[..n].iter_mut().for_each(|g| *g = 0.0);
         // Tracking term by its closed-form derivatives (`TipError` on duals is
@@ -666,8 +688,21 @@ impl Transcription {
         if let (Some(tm), Some(pen)) = (&self.terminal, &self.penalty) {
             match &pen.cost_to_go {
                 None => {
-                    push_combo_hessian(sink, &tm.q, &tm.q, n, n, |j, k| if j == k { sigma * pen.w_terminal } else { 0.0 });
-                    push_combo_hessian(sink, &tm.qd, &tm.qd, n, n, |j, k| if j == k { sigma * pen.w_terminal_qd } else { 0.0 });
+                    push_combo_hessian(
+                        sink,
+                        &tm.q,
+                        &tm.q,
+                        n,
+                        n,
+                        |j, k| if j == k { sigma * pen.w_terminal } else { 0.0 },
+                    );
+                    push_combo_hessian(sink, &tm.qd, &tm.qd, n, n, |j, k| {
+                        if j == k {
+                            sigma * pen.w_terminal_qd
+                        } else {
+                            0.0
+                        }
+                    });
                 }
                 Some(c) => {
                     // Every ordered pair of the q and q̇ combinations: the
@@ -676,7 +711,9 @@ impl Transcription {
                     push_combo_hessian(sink, &tm.q, &tm.q, n, n, |j, k| sigma * (c.p[j][k] + d(j, k, pen.w_terminal)));
                     push_combo_hessian(sink, &tm.q, &tm.qd, n, n, |j, k| sigma * c.p[j][n + k]);
                     push_combo_hessian(sink, &tm.qd, &tm.q, n, n, |j, k| sigma * c.p[n + j][k]);
-                    push_combo_hessian(sink, &tm.qd, &tm.qd, n, n, |j, k| sigma * (c.p[n + j][n + k] + d(j, k, pen.w_terminal_qd)));
+                    push_combo_hessian(sink, &tm.qd, &tm.qd, n, n, |j, k| {
+                        sigma * (c.p[n + j][n + k] + d(j, k, pen.w_terminal_qd))
+                    });
                 }
             }
         }
@@ -703,7 +740,14 @@ impl Transcription {
                 let c = &self.clearance[ri];
                 let mr = c.link + 1;
                 let l = lambda[c.row];
-                link_clearance_derivatives(&self.arm, &self.clear_frames[c.point], c.link, &c.obstacle, &mut g, Some(&mut h));
+                link_clearance_derivatives(
+                    &self.arm,
+                    &self.clear_frames[c.point],
+                    c.link,
+                    &c.obstacle,
+                    &mut g,
+                    Some(&mut h),
+                );
                 for (a, &(_, wa)) in c.q.terms.iter().enumerate() {
                     for (b, &(_, wb)) in c.q.terms.iter().enumerate() {
                         let f = l * wa * wb;
@@ -758,7 +802,14 @@ fn quad_apply(c: &crate::problem::TerminalQuadratic, e: &[f64; 2 * MAX_LINKS], n
 
 /// Pushes the lower triangle of Σ_{a,b} c_a c_b H placed at blocks (o_a, o_b),
 /// for H of size `m1`×`m2` given entry-wise by `hv(j, k)`.
-fn push_combo_hessian<S: Sink>(sink: &mut S, ca: &Combo, cb: &Combo, m1: usize, m2: usize, hv: impl Fn(usize, usize) -> f64) {
+fn push_combo_hessian<S: Sink>(
+    sink: &mut S,
+    ca: &Combo,
+    cb: &Combo,
+    m1: usize,
+    m2: usize,
+    hv: impl Fn(usize, usize) -> f64,
+) {
     for &(oa, wa) in &ca.terms {
         for &(ob, wb) in &cb.terms {
             for j in 0..m1 {
@@ -1197,10 +1248,13 @@ impl Transcription {
         // every later value into the wrong slot.
         let path = |pen: &Option<GoalPenalty>| pen.is_some_and(|pen| pen.w_path != 0.0);
         let (old_path, new_path) = (path(&self.penalty), path(&ocp.penalty));
-        let blocks_differ = self.cost.iter().any(|p| (p.r.is_some() || old_path) != (ocp.reference_at(p.t).is_some() || new_path))
-            || self.effort_gravity != (ocp.effort == crate::problem::Effort::BeyondGravity && ocp.arm.gravity() != 0.0);
+        let blocks_differ =
+            self.cost.iter().any(|p| (p.r.is_some() || old_path) != (ocp.reference_at(p.t).is_some() || new_path))
+                || self.effort_gravity
+                    != (ocp.effort == crate::problem::Effort::BeyondGravity && ocp.arm.gravity() != 0.0);
         let ctg = |pen: &Option<GoalPenalty>| pen.is_some_and(|pen| pen.cost_to_go.is_some());
-        let terminal_differs = self.terminal.is_some() && (self.penalty.is_some() != ocp.penalty.is_some() || ctg(&self.penalty) != ctg(&ocp.penalty));
+        let terminal_differs = self.terminal.is_some()
+            && (self.penalty.is_some() != ocp.penalty.is_some() || ctg(&self.penalty) != ctg(&ocp.penalty));
         if blocks_differ || terminal_differs {
             return Err(OcpError::StructureChanged(
                 "the cost's Hessian terms differ (tracking, path penalty or goal penalty switched on or off)".into(),

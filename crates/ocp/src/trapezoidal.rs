@@ -29,7 +29,14 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
     let h = ocp.duration / (nodes - 1) as f64;
     let times: Vec<f64> = (0..nodes).map(|k| k as f64 * h).collect();
     let layout = Layout::collocation(n, &times, (0..nodes).collect());
-    let mut tr = Transcription::new(horizon_scenario::Method::Trapezoidal, layout.clone(), &ocp.arm, ocp.w_u, ocp.w_e, ocp.penalty);
+    let mut tr = Transcription::new(
+        horizon_scenario::Method::Trapezoidal,
+        layout.clone(),
+        &ocp.arm,
+        ocp.w_u,
+        ocp.w_e,
+        ocp.penalty,
+    );
     tr.set_collocation_bounds(ocp);
     let p = &layout.points;
     for pt in p {
@@ -38,13 +45,32 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
     for k in 0..nodes - 1 {
         let (a, b) = (&p[k], &p[k + 1]);
         for i in 0..n {
-            tr.add_linear(&[(b.q + i, 1.0), (a.q + i, -1.0), (a.qd.unwrap() + i, -0.5 * h), (b.qd.unwrap() + i, -0.5 * h)], 0.0, 0.0);
-            tr.add_linear(&[(b.qd.unwrap() + i, 1.0), (a.qd.unwrap() + i, -1.0), (a.a.unwrap() + i, -0.5 * h), (b.a.unwrap() + i, -0.5 * h)], 0.0, 0.0);
+            tr.add_linear(
+                &[(b.q + i, 1.0), (a.q + i, -1.0), (a.qd.unwrap() + i, -0.5 * h), (b.qd.unwrap() + i, -0.5 * h)],
+                0.0,
+                0.0,
+            );
+            tr.add_linear(
+                &[
+                    (b.qd.unwrap() + i, 1.0),
+                    (a.qd.unwrap() + i, -1.0),
+                    (a.a.unwrap() + i, -0.5 * h),
+                    (b.a.unwrap() + i, -0.5 * h),
+                ],
+                0.0,
+                0.0,
+            );
         }
     }
     for (k, pt) in p.iter().enumerate() {
         let w = if k == 0 || k == nodes - 1 { 0.5 * h } else { h };
-        tr.cost.push(CostPoint { t: pt.t, w, q: Combo::block(pt.q), tau: pt.tau, r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]) });
+        tr.cost.push(CostPoint {
+            t: pt.t,
+            w,
+            q: Combo::block(pt.q),
+            tau: pt.tau,
+            r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]),
+        });
     }
     tr.set_collocation_terminal();
     tr

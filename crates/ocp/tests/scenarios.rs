@@ -51,7 +51,12 @@ fn check(r: &Report, reference: f64) {
     assert!(r.max_defect <= 1e-6, "defect {}", r.max_defect);
     assert!(r.node_clearance >= -1e-6, "node clearance {}", r.node_clearance);
     assert!(r.continuous_clearance >= -1e-4, "continuous clearance {}", r.continuous_clearance);
-    assert!(r.replay.q_error <= replay_bound(r.method), "replay error {} > {}", r.replay.q_error, replay_bound(r.method));
+    assert!(
+        r.replay.q_error <= replay_bound(r.method),
+        "replay error {} > {}",
+        r.replay.q_error,
+        replay_bound(r.method)
+    );
     // A local optimum of the same problem should not be far above CasADi's.
     assert!(r.objective <= 1.25 * reference, "objective {} vs reference {}", r.objective, reference);
 }

@@ -13,11 +13,14 @@ use horizon_planner::{ObstacleEstimate, PlanOutcome, PlannerSettings, RecedingHo
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let file = args.next().unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/experiments/gains.toml").to_string());
+    let file = args
+        .next()
+        .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/experiments/gains.toml").to_string());
     let repeats: usize = args.next().map(|s| s.parse().expect("REPEATS: a whole number")).unwrap_or(2000);
     let s = horizon_scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
     let mut planner = RecedingHorizon::new(&s, PlannerSettings::from_scenario(&s).unwrap()).unwrap();
-    let obstacles: Vec<ObstacleEstimate> = s.obstacles.iter().map(|o| ObstacleEstimate::fixed(o.position(0.0), o.radius)).collect();
+    let obstacles: Vec<ObstacleEstimate> =
+        s.obstacles.iter().map(|o| ObstacleEstimate::fixed(o.position(0.0), o.radius)).collect();
     let PlanOutcome::Planned(plan) = planner.plan(0.0, &s.task.start, &obstacles, &AtomicBool::new(false)) else {
         panic!("the first plan did not solve")
     };

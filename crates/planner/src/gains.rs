@@ -99,7 +99,23 @@ struct Work {
 impl Work {
     fn new() -> Box<Work> {
         let m = [0.0; MAX_NX * MAX_NX];
-        Box::new(Work { a: m, b: m, e1: m, e2: m, e3: m, ad: m, gam: m, bd: m, p: m, pa: m, pb: m, s: m, g: m, k: m, t: m })
+        Box::new(Work {
+            a: m,
+            b: m,
+            e1: m,
+            e2: m,
+            e3: m,
+            ad: m,
+            gam: m,
+            bd: m,
+            p: m,
+            pa: m,
+            pb: m,
+            s: m,
+            g: m,
+            k: m,
+            t: m,
+        })
     }
 }
 
@@ -178,7 +194,15 @@ fn cholesky_solve(l: &[f64], d: usize, g: &mut [f64], c: usize) {
 
 /// Continuous (A, B) at interpolation weight `w` between nodes k and k + 1.
 #[inline(always)]
-fn continuous(n: usize, fq: [&JointMatrix; 2], fqd: [&JointMatrix; 2], minv: [&JointMatrix; 2], w: f64, a: &mut [f64], b: &mut [f64]) {
+fn continuous(
+    n: usize,
+    fq: [&JointMatrix; 2],
+    fqd: [&JointMatrix; 2],
+    minv: [&JointMatrix; 2],
+    w: f64,
+    a: &mut [f64],
+    b: &mut [f64],
+) {
     let nx = 2 * n;
     a[..nx * nx].fill(0.0);
     b[..nx * n].fill(0.0);
@@ -231,7 +255,7 @@ fn riccati_step(n: usize, wt: &LqrWeights, w: &mut Work) -> Result<(), GainsErro
     }
     w.k[..n * nx].copy_from_slice(&w.g[..n * nx]);
     cholesky_solve(&w.s, n, &mut w.k, nx); // K = S⁻¹ Bᵀ P A
-    // T = P A − P B K;  P = Q + Aᵀ T (symmetrised).
+                                           // T = P A − P B K;  P = Q + Aᵀ T (symmetrised).
     mm(&w.pb, &w.k, &mut w.t, nx, n, nx);
     for i in 0..nx * nx {
         w.t[i] = w.pa[i] - w.t[i];
@@ -294,7 +318,9 @@ impl TvLqr {
         if m < 2 || m > self.max_nodes || q.len() != m || qd.len() != m || tau.len() != m {
             return Err(GainsError::BadNodes);
         }
-        if !t.iter().all(|x| x.is_finite()) || t.windows(2).any(|w| w[1].partial_cmp(&w[0]) != Some(core::cmp::Ordering::Greater)) {
+        if !t.iter().all(|x| x.is_finite())
+            || t.windows(2).any(|w| w[1].partial_cmp(&w[0]) != Some(core::cmp::Ordering::Greater))
+        {
             return Err(GainsError::BadTimes);
         }
         let n = self.arm.n();
@@ -450,7 +476,8 @@ mod tests {
             let mut lqr = TvLqr::new(&arm, wt, 16);
             let steps = lqr.compute(&t, &qs, &qd, &tau).unwrap();
             assert_eq!(steps, 15 * (((2.0 / 15.0) / wt.step).ceil() as usize));
-            let (acl, adcl) = closed_loop_matrices(&lqr, &arm, &q, &tau[0], (2.0 / 15.0) / ((2.0 / 15.0) / wt.step).ceil());
+            let (acl, adcl) =
+                closed_loop_matrices(&lqr, &arm, &q, &tau[0], (2.0 / 15.0) / ((2.0 / 15.0) / wt.step).ceil());
             let re_max = acl.complex_eigenvalues().iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max);
             assert!(re_max < -0.5, "g={gravity}: continuous closed loop not stable: max Re {re_max}");
             let rho = adcl.complex_eigenvalues().iter().map(|e| e.norm()).fold(0.0, f64::max);
@@ -494,7 +521,15 @@ mod tests {
             let wgt = ((ts - t[k]) / (t[k + 1] - t[k])).clamp(0.0, 1.0);
             let mut w = Work::new();
             let (a, b) = (&mut w.a, &mut w.b);
-            continuous(n, [&lqr.fq[k], &lqr.fq[k + 1]], [&lqr.fqd[k], &lqr.fqd[k + 1]], [&lqr.minv[k], &lqr.minv[k + 1]], wgt, a, b);
+            continuous(
+                n,
+                [&lqr.fq[k], &lqr.fq[k + 1]],
+                [&lqr.fqd[k], &lqr.fqd[k + 1]],
+                [&lqr.minv[k], &lqr.minv[k + 1]],
+                wgt,
+                a,
+                b,
+            );
             discretise(n, h, &mut w);
             let mut u = [0.0; 2];
             for r in 0..n {

@@ -103,7 +103,7 @@ mod prediction;
 mod receding;
 
 pub use gains::{GainsError, TvLqr};
-pub use plan::{Plan, PlanOutcome, PlanStats};
 pub use horizon_scenario::WindowObjective;
+pub use plan::{Plan, PlanOutcome, PlanStats};
 pub use prediction::{is_stale, ObstacleEstimate};
 pub use receding::{AllLinks, GuideRequest, GuideSolution, PlannerError, PlannerSettings, RecedingHorizon};

@@ -46,7 +46,13 @@ impl ObstacleEstimate {
 /// Whether a solve that started from `planned` obstacle data is made stale by
 /// `fresh` data: an obstacle count change, or any obstacle whose predicted
 /// position over the horizon differs by more than `distance` (m).
-pub fn is_stale(planned: &[ObstacleEstimate], fresh: &[ObstacleEstimate], dt: f64, horizon: f64, distance: f64) -> bool {
+pub fn is_stale(
+    planned: &[ObstacleEstimate],
+    fresh: &[ObstacleEstimate],
+    dt: f64,
+    horizon: f64,
+    distance: f64,
+) -> bool {
     if planned.len() != fresh.len() {
         return true;
     }

@@ -5,7 +5,10 @@ use std::time::{Duration, Instant};
 
 use horizon_arm::{Arm, ArmState, JointMatrix, Joints, MAX_LINKS};
 use horizon_nlp::{Barrier, NlpProblem, Settings, Solution, Solver, Start, Status};
-use horizon_ocp::{guess, transcribe_with, CheckPlan, Effort, GoalPenalty, Method, Ocp, OcpError, TerminalQuadratic, TranscribeOptions, Transcription};
+use horizon_ocp::{
+    guess, transcribe_with, CheckPlan, Effort, GoalPenalty, Method, Ocp, OcpError, TerminalQuadratic,
+    TranscribeOptions, Transcription,
+};
 use horizon_scenario::{Goal, Scenario, WindowObjective};
 
 use crate::plan::{Plan, PlanOutcome, PlanStats};
@@ -216,13 +219,19 @@ impl RecedingHorizon {
             PlannerError::Config(format!("{}: task.goal.q is needed to plan towards a goal", scenario.source.display()))
         })?;
         let goal_qd = scenario.task.goal.qd.unwrap_or_else(Joints::zeros);
-        let estimates: Vec<ObstacleEstimate> = scenario
-            .obstacles
-            .iter()
-            .map(|o| ObstacleEstimate::fixed(o.position(0.0), o.radius))
-            .collect();
+        let estimates: Vec<ObstacleEstimate> =
+            scenario.obstacles.iter().map(|o| ObstacleEstimate::fixed(o.position(0.0), o.radius)).collect();
         let goal_inertia = goal_inertia(&scenario.arm, &goal);
-        let window = Window { arm: &scenario.arm, s: &settings, goal, goal_qd, w_u: scenario.task.w_u, inertia: &goal_inertia, guide: None, deadline: settings.deadline };
+        let window = Window {
+            arm: &scenario.arm,
+            s: &settings,
+            goal,
+            goal_qd,
+            w_u: scenario.task.w_u,
+            inertia: &goal_inertia,
+            guide: None,
+            deadline: settings.deadline,
+        };
         let ocp = window.ocp(&scenario.task.start, 0.0, &estimates);
         let tr = Self::build(&ocp, &settings, false)?;
         let solver = Solver::new(&tr, Self::solver_settings(&settings))?;
@@ -354,7 +363,13 @@ impl RecedingHorizon {
     /// `t_start`, `state`: where the guide starts (`t_now` and the measured
     /// state, or a little ahead on the current plan when it is solved
     /// elsewhere, [`PlannerSettings::guide_lead`]).
-    fn guide_request(&mut self, t_now: f64, t_start: f64, state: &ArmState, obstacles: &[ObstacleEstimate]) -> Option<GuideRequest> {
+    fn guide_request(
+        &mut self,
+        t_now: f64,
+        t_start: f64,
+        state: &ArmState,
+        obstacles: &[ObstacleEstimate],
+    ) -> Option<GuideRequest> {
         let first = !self.guide_tried;
         self.guide_tried = true;
         let options = self.settings.guide.clone()?;
@@ -380,7 +395,8 @@ impl RecedingHorizon {
         let start = within_limits(&self.arm, state);
         // The windows' safety margin, unless the arm is already inside it
         // (after an escape): the guide's start must be clear.
-        let inflated: Vec<_> = obstacles.iter().map(|o| ObstacleEstimate { radius: o.radius + s.clearance_margin, ..*o }).collect();
+        let inflated: Vec<_> =
+            obstacles.iter().map(|o| ObstacleEstimate { radius: o.radius + s.clearance_margin, ..*o }).collect();
         let now: Vec<_> = inflated.iter().map(|o| horizon_arm::Obstacle { at: o.at, radius: o.radius }).collect();
         let margin = if self.arm.clearance(&start.q, &now).value >= 0.0 { s.clearance_margin } else { 0.0 };
         let ocp = Ocp::from_parts(
@@ -391,7 +407,10 @@ impl RecedingHorizon {
             self.w_u,
             0.0,
             None,
-            obstacles.iter().map(|o| ObstacleEstimate { radius: o.radius + margin, ..*o }.predict(t_now, self.deadline - t_now)).collect(),
+            obstacles
+                .iter()
+                .map(|o| ObstacleEstimate { radius: o.radius + margin, ..*o }.predict(t_now, self.deadline - t_now))
+                .collect(),
             t_start,
             duration,
         );
@@ -440,11 +459,18 @@ impl RecedingHorizon {
 
     /// Plans from `state` measured at absolute time `t_now` with the given
     /// obstacle estimates. `cancel` preempts the solve (checked every iteration).
-    pub fn plan(&mut self, t_now: f64, state: &ArmState, obstacles: &[ObstacleEstimate], cancel: &AtomicBool) -> PlanOutcome {
+    pub fn plan(
+        &mut self,
+        t_now: f64,
+        state: &ArmState,
+        obstacles: &[ObstacleEstimate],
+        cancel: &AtomicBool,
+    ) -> PlanOutcome {
         self.stats.replans += 1;
         let started = Instant::now();
         self.check_new_guide(t_now, state);
-        let want_guide = !self.guide_pending && (!self.guide_tried || self.stalled(t_now, state) || self.guide_stale(t_now, obstacles));
+        let want_guide = !self.guide_pending
+            && (!self.guide_tried || self.stalled(t_now, state) || self.guide_stale(t_now, obstacles));
         if want_guide && self.settings.guide_inline {
             if let Some(req) = self.guide_request(t_now, t_now, state, obstacles) {
                 self.set_guide(req.solve());
@@ -493,12 +519,16 @@ impl RecedingHorizon {
             Some(_) => None,
             None => self.last_good.as_ref().and_then(|(x, t_prev)| {
                 let dt = t_now - t_prev;
-                (dt >= 0.0 && dt < self.settings.prediction && x.len() == self.tr.num_vars()).then(|| self.tr.shifted(x, dt))
+                (dt >= 0.0 && dt < self.settings.prediction && x.len() == self.tr.num_vars())
+                    .then(|| self.tr.shifted(x, dt))
             }),
         };
         let retry = !invaded && self.settings.retry_share > 0.0;
-        self.solver.settings_mut().max_time =
-            Some(if retry { self.settings.budget.mul_f64(1.0 - self.settings.retry_share.min(0.9)) } else { self.settings.budget });
+        self.solver.settings_mut().max_time = Some(if retry {
+            self.settings.budget.mul_f64(1.0 - self.settings.retry_share.min(0.9))
+        } else {
+            self.settings.budget
+        });
         let x0_cold = match (&warm, &primal) {
             (None, None) => Some(self.cold_guess(&ocp, t_now)),
             _ => None,
@@ -715,7 +745,15 @@ impl GuideRequest {
     /// dense trajectory.
     pub fn solve(self) -> GuideSolution {
         GuideSolution(match horizon_ocp::plan_ocp(&self.ocp, &self.options) {
-            Ok(p) if p.is_success() && horizon_ocp::report::continuous_clearance(&p.transcription, &self.ocp, &p.x, CLEAR_CHECKS_PER_INTERVAL) >= GUIDE_MIN_CLEARANCE => {
+            Ok(p)
+                if p.is_success()
+                    && horizon_ocp::report::continuous_clearance(
+                        &p.transcription,
+                        &self.ocp,
+                        &p.x,
+                        CLEAR_CHECKS_PER_INTERVAL,
+                    ) >= GUIDE_MIN_CLEARANCE =>
+            {
                 Some(Guide { tr: p.transcription, x: p.x, t0: self.t0, duration: self.duration })
             }
             _ => None,
@@ -785,7 +823,9 @@ impl Window<'_> {
     fn penalty(&self, t_now: f64) -> GoalPenalty {
         let s = self.s;
         match s.objective {
-            WindowObjective::SoftGoal => GoalPenalty::soft(self.goal, self.goal_qd, s.w_goal_path, s.w_goal_terminal, s.w_goal_terminal_qd),
+            WindowObjective::SoftGoal => {
+                GoalPenalty::soft(self.goal, self.goal_qd, s.w_goal_path, s.w_goal_terminal, s.w_goal_terminal_qd)
+            }
             WindowObjective::EffortToGo => {
                 let n = self.arm.n();
                 let (m2, m_max) = self.inertia;

@@ -27,7 +27,12 @@ fn reference(plan: &Plan, t: f64) -> (Joints, Joints, Joints) {
     let k = plan.t.partition_point(|&tk| tk <= s).clamp(1, plan.t.len() - 1) - 1;
     let h = plan.t[k + 1] - plan.t[k];
     let u = (s - plan.t[k]) / h;
-    let (h00, h10, h01, h11) = (2.0 * u.powi(3) - 3.0 * u * u + 1.0, u.powi(3) - 2.0 * u * u + u, -2.0 * u.powi(3) + 3.0 * u * u, u.powi(3) - u * u);
+    let (h00, h10, h01, h11) = (
+        2.0 * u.powi(3) - 3.0 * u * u + 1.0,
+        u.powi(3) - 2.0 * u * u + u,
+        -2.0 * u.powi(3) + 3.0 * u * u,
+        u.powi(3) - u * u,
+    );
     let q = plan.q[k] * h00 + plan.qd[k] * (h10 * h) + plan.q[k + 1] * h01 + plan.qd[k + 1] * (h11 * h);
     let qd = plan.qd[k] * (1.0 - u) + plan.qd[k + 1] * u;
     let tau = plan.tau[k] * (1.0 - u) + plan.tau[k + 1] * u;
@@ -53,7 +58,12 @@ fn run(file: &str, duration: f64) -> Outcome {
 
 /// Runs the planner on simulated time from the experiment's start state;
 /// `seen` gets every replan's time and outcome.
-fn closed_loop(s: &Scenario, settings: PlannerSettings, duration: f64, mut seen: impl FnMut(f64, &PlanOutcome)) -> Outcome {
+fn closed_loop(
+    s: &Scenario,
+    settings: PlannerSettings,
+    duration: f64,
+    mut seen: impl FnMut(f64, &PlanOutcome),
+) -> Outcome {
     let mut planner = RecedingHorizon::new(s, settings).unwrap();
     let arm = s.arm.clone();
     let n = arm.n();
@@ -156,7 +166,10 @@ fn orbit_walk_without_retry_fails_in_the_passage() {
     let settings = PlannerSettings { objective: WindowObjective::SoftGoal, ..unbounded(&s, 0.0) };
     let o = closed_loop(&s, settings, 0.6, |t, out| {
         if let PlanOutcome::Failed { status, .. } = out {
-            assert!(matches!(status, Status::Infeasible | Status::MaxIterations | Status::RestorationFailed), "t={t}: {status:?}");
+            assert!(
+                matches!(status, Status::Infeasible | Status::MaxIterations | Status::RestorationFailed),
+                "t={t}: {status:?}"
+            );
             failed.push(t);
         }
     });
@@ -196,7 +209,10 @@ fn orbit_walk_plans_every_replan_through_the_passage() {
         PlanOutcome::Failed { status, .. } => panic!("t={t}: replan failed: {status:?}"),
         PlanOutcome::Preempted { .. } => unreachable!(),
     });
-    eprintln!("orbit-walk, retry: {:?}, min clearance {:.3}, goal at {:?}", o.stats, o.min_clearance, o.goal_reached_at);
+    eprintln!(
+        "orbit-walk, retry: {:?}, min clearance {:.3}, goal at {:?}",
+        o.stats, o.min_clearance, o.goal_reached_at
+    );
     assert_eq!(o.stats.failed, 0, "{:?}", o.stats);
     assert!(o.stats.retries >= 1 && o.stats.relaxed as usize == relaxed, "{:?}", o.stats);
     assert!(o.min_clearance >= 0.0, "collision: min clearance {}", o.min_clearance);

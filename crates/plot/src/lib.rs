@@ -9,8 +9,8 @@
 //! Plots are written to a temporary file and renamed into place, so a
 //! failed plot never leaves a half-written file behind.
 
-mod motion;
 mod latency;
+mod motion;
 
 pub use latency::{latency_plot, LatencySeries};
 pub use motion::{joint_plot, torque_plot, workspace_plot, Motion, ObstacleTrack};
@@ -38,7 +38,9 @@ pub(crate) fn write_atomically(
     let tmp = path.with_extension("svg.tmp");
     let result = draw(&tmp);
     match result {
-        Ok(()) => std::fs::rename(&tmp, path).map_err(|source| PlotError::Io { path: path.display().to_string(), source }),
+        Ok(()) => {
+            std::fs::rename(&tmp, path).map_err(|source| PlotError::Io { path: path.display().to_string(), source })
+        }
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);
             Err(e)
@@ -50,7 +52,10 @@ type Area<'b> = plotters::drawing::DrawingArea<plotters::backend::SVGBackend<'b>
 type Chart<'a, 'b> = plotters::chart::ChartContext<
     'a,
     plotters::backend::SVGBackend<'b>,
-    plotters::coord::cartesian::Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    plotters::coord::cartesian::Cartesian2d<
+        plotters::coord::types::RangedCoordf64,
+        plotters::coord::types::RangedCoordf64,
+    >,
 >;
 
 /// A 2-D chart on `area` with the house margins and axis labels; `caption`

@@ -51,7 +51,10 @@ pub fn joint_plot(path: &Path, title: &str, arm: &Arm, m: &Motion) -> Result<(),
             let mut chart = chart(path, panel, None, 55, t_range.0..t_range.1, lo..hi, ("t (s)", label))?;
             for j in 0..n {
                 chart
-                    .draw_series(LineSeries::new(m.t.iter().zip(data).map(|(&t, v)| (t, v[j])), PALETTE[j].stroke_width(2)))
+                    .draw_series(LineSeries::new(
+                        m.t.iter().zip(data).map(|(&t, v)| (t, v[j])),
+                        PALETTE[j].stroke_width(2),
+                    ))
                     .map_err(|e| draw_err(path, e))?
                     .label(format!("joint {}", j + 1))
                     .legend(swatch(PALETTE[j]));
@@ -73,13 +76,19 @@ pub fn torque_plot(path: &Path, title: &str, arm: &Arm, m: &Motion) -> Result<()
         let root = SVGBackend::new(tmp, (900, 450)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| draw_err(path, e))?;
         let (lo, hi) = range(
-            m.tau.iter().flat_map(|v| v.iter().take(n).copied()).chain(arm.links().iter().flat_map(|l| [l.tau.lo, l.tau.hi])),
+            m.tau
+                .iter()
+                .flat_map(|v| v.iter().take(n).copied())
+                .chain(arm.links().iter().flat_map(|l| [l.tau.lo, l.tau.hi])),
         );
         let t_range = (m.t[0], *m.t.last().unwrap());
         let mut chart = chart(path, &root, Some(title), 55, t_range.0..t_range.1, lo..hi, ("t (s)", "τ (N m)"))?;
         for j in 0..n {
             chart
-                .draw_series(LineSeries::new(m.t.iter().zip(m.tau).map(|(&t, v)| (t, v[j])), PALETTE[j].stroke_width(2)))
+                .draw_series(LineSeries::new(
+                    m.t.iter().zip(m.tau).map(|(&t, v)| (t, v[j])),
+                    PALETTE[j].stroke_width(2),
+                ))
                 .map_err(|e| draw_err(path, e))?
                 .label(format!("τ{}", j + 1))
                 .legend(swatch(PALETTE[j]));
@@ -149,12 +158,17 @@ pub fn workspace_plot(
             let shade = 0.25 + 0.75 * (k as f64 + 1.0) / count;
             let pts = arm.joint_points(q);
             let chain: Vec<(f64, f64)> = pts[..=arm.n()].iter().map(|p| (p.x, p.y)).collect();
-            chart.draw_series(LineSeries::new(chain, BLACK.mix(shade).stroke_width(3))).map_err(|e| draw_err(path, e))?;
+            chart
+                .draw_series(LineSeries::new(chain, BLACK.mix(shade).stroke_width(3)))
+                .map_err(|e| draw_err(path, e))?;
             for l in 0..arm.n() {
                 let (c, phi) = arm.ellipse_pose(q, l);
                 let e = arm.link(l).ellipse;
                 chart
-                    .draw_series(LineSeries::new(ellipse_outline(c, e.a, e.b, phi), PALETTE[2].mix(shade).stroke_width(1)))
+                    .draw_series(LineSeries::new(
+                        ellipse_outline(c, e.a, e.b, phi),
+                        PALETTE[2].mix(shade).stroke_width(1),
+                    ))
                     .map_err(|e| draw_err(path, e))?;
             }
             for o in obstacles(t) {

@@ -56,9 +56,8 @@ pub fn sleep_until(deadline_ns: u64) {
     };
     loop {
         // SAFETY: valid timespec, null remainder is allowed with TIMER_ABSTIME.
-        let rc = unsafe {
-            libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, core::ptr::null_mut())
-        };
+        let rc =
+            unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, core::ptr::null_mut()) };
         if rc == libc::EINTR && !shutdown::requested() {
             continue;
         }
@@ -347,7 +346,12 @@ pub struct FloorCompanion {
 impl FloorCompanion {
     /// Starts the companion; its first deadline is `first_deadline_ns`.
     /// Memory locking is left to the owning service (it is per process).
-    pub fn spawn(rt: RtConfig, period_ns: u64, spin_margin_ns: u64, first_deadline_ns: u64) -> std::io::Result<FloorCompanion> {
+    pub fn spawn(
+        rt: RtConfig,
+        period_ns: u64,
+        spin_margin_ns: u64,
+        first_deadline_ns: u64,
+    ) -> std::io::Result<FloorCompanion> {
         let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
         let flag = stop.clone();
         let handle = std::thread::Builder::new().name("floor".into()).spawn(move || {
@@ -408,7 +412,11 @@ impl KeepAwake {
             let idle = unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) } == 0;
             let detail = format!(
                 "{}; {}",
-                if pinned { format!("allowed cpus {:?}", current_affinity()) } else { format!("pinning failed: {}", errno_string()) },
+                if pinned {
+                    format!("allowed cpus {:?}", current_affinity())
+                } else {
+                    format!("pinning failed: {}", errno_string())
+                },
                 if idle { "SCHED_IDLE".to_string() } else { format!("SCHED_IDLE refused: {}", errno_string()) }
             );
             while !flag.load(std::sync::atomic::Ordering::Relaxed) && !shutdown::requested() {
@@ -575,7 +583,8 @@ pub fn apply(cfg: &RtConfig) -> RtReport {
             let ok = core_affinity::set_for_current(core_affinity::CoreId { id: core });
             let now = current_affinity();
             let granted = ok && now == vec![core];
-            let detail = if ok { format!("allowed cpus {now:?}") } else { format!("{} (allowed {now:?})", errno_string()) };
+            let detail =
+                if ok { format!("allowed cpus {now:?}") } else { format!("{} (allowed {now:?})", errno_string()) };
             Grant { requested: json!(core), granted, detail }
         }
     };
@@ -720,7 +729,12 @@ mod tests {
         assert_eq!(s.lateness.count(), s.ticks);
         // Every tick that slept has a bare-sleep lateness; with no work the
         // loop sleeps in every tick unless a stall ate the whole period.
-        assert!(s.sleep_lateness.count() >= 1 && s.sleep_lateness.count() <= s.ticks, "{} of {}", s.sleep_lateness.count(), s.ticks);
+        assert!(
+            s.sleep_lateness.count() >= 1 && s.sleep_lateness.count() <= s.ticks,
+            "{} of {}",
+            s.sleep_lateness.count(),
+            s.ticks
+        );
     }
 
     #[test]
@@ -791,7 +805,11 @@ mod tests {
         let mut calls = 0;
         let (v, _) = spin_poll(monotonic_ns() + 50 * MS, || {
             calls += 1;
-            if calls == 3 { Some(calls) } else { None }
+            if calls == 3 {
+                Some(calls)
+            } else {
+                None
+            }
         });
         assert_eq!(v, Some(3));
     }
@@ -832,7 +850,12 @@ pub mod cli {
     /// with `expected WHAT in RANGE`, which clap prints after the flag's name
     /// (exit 2). Pair it with `allow_hyphen_values = true` so that a negative
     /// value reaches this message instead of clap's "unexpected argument".
-    pub fn real(min: f64, min_open: bool, max: f64, what: &'static str) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
+    pub fn real(
+        min: f64,
+        min_open: bool,
+        max: f64,
+        what: &'static str,
+    ) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
         move |s: &str| {
             let range = format!("{}{}, {}]", if min_open { "(" } else { "[" }, show_number(min), show_number(max));
             let bad = || format!("expected {what} in {range}");
@@ -847,7 +870,11 @@ pub mod cli {
     /// A clap `value_parser` for a whole-number flag in `min..=max`; anything
     /// else (a sign, a fraction, too large) is refused with `expected WHAT
     /// from MIN to MAX` (exit 2). Pair it with `allow_hyphen_values = true`.
-    pub fn whole<T>(min: u64, max: u64, what: &'static str) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static
+    pub fn whole<T>(
+        min: u64,
+        max: u64,
+        what: &'static str,
+    ) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static
     where
         T: TryFrom<u64> + Clone + Send + Sync + 'static,
     {
@@ -877,7 +904,8 @@ pub mod cli {
     /// the calls fail).
     pub fn fifo_priorities() -> (i32, i32) {
         // SAFETY: plain queries with no preconditions.
-        let (lo, hi) = unsafe { (libc::sched_get_priority_min(libc::SCHED_FIFO), libc::sched_get_priority_max(libc::SCHED_FIFO)) };
+        let (lo, hi) =
+            unsafe { (libc::sched_get_priority_min(libc::SCHED_FIFO), libc::sched_get_priority_max(libc::SCHED_FIFO)) };
         if lo >= 1 && hi >= lo {
             (lo, hi)
         } else {
@@ -941,7 +969,12 @@ pub mod cli {
 
     impl CommonArgs {
         pub fn rt_config(&self) -> RtConfig {
-            RtConfig { core: self.core, priority: self.priority, lock_memory: self.lock_memory, prefault_stack: 256 * 1024 }
+            RtConfig {
+                core: self.core,
+                priority: self.priority,
+                lock_memory: self.lock_memory,
+                prefault_stack: 256 * 1024,
+            }
         }
         pub fn epoch(&self, start_ns: u64) -> u64 {
             self.epoch_ns.unwrap_or(start_ns + 200 * MS)
@@ -968,7 +1001,8 @@ pub mod cli {
             Ok(())
         }
         pub fn policy(&self) -> Result<OverrunPolicy, String> {
-            OverrunPolicy::from_name(&self.overrun).ok_or_else(|| format!("--overrun: expected skip-missed or catch-up, got {:?}", self.overrun))
+            OverrunPolicy::from_name(&self.overrun)
+                .ok_or_else(|| format!("--overrun: expected skip-missed or catch-up, got {:?}", self.overrun))
         }
         /// The run length: `--duration`, else the experiment's, else `fallback`.
         pub fn run_duration(&self, experiment: Option<f64>, fallback: f64) -> f64 {
@@ -1063,16 +1097,21 @@ pub mod cli {
         }
         /// Opens (or creates) the service of `M`.
         pub fn open<M: msg::Message>(&self) -> Factory<M> {
-            msg::open_service::<M>(&self.node, &self.names, msg::Qos::LATEST_VALUE).unwrap_or_else(|e| fail(self.service, e))
+            msg::open_service::<M>(&self.node, &self.names, msg::Qos::LATEST_VALUE)
+                .unwrap_or_else(|e| fail(self.service, e))
         }
         /// Opens the service of `M` and a publisher on it.
-        pub fn publisher<M: msg::Message>(&self) -> (Factory<M>, msg::iceoryx2::port::publisher::Publisher<msg::Ipc, M, ()>) {
+        pub fn publisher<M: msg::Message>(
+            &self,
+        ) -> (Factory<M>, msg::iceoryx2::port::publisher::Publisher<msg::Ipc, M, ()>) {
             let svc = self.open::<M>();
             let port = msg::publisher(&svc).unwrap_or_else(|e| fail(self.service, e));
             (svc, port)
         }
         /// Opens the service of `M` and a subscriber on it.
-        pub fn subscriber<M: msg::Message>(&self) -> (Factory<M>, msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, M, ()>) {
+        pub fn subscriber<M: msg::Message>(
+            &self,
+        ) -> (Factory<M>, msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, M, ()>) {
             let svc = self.open::<M>();
             let port = msg::subscriber(&svc, msg::Qos::LATEST_VALUE).unwrap_or_else(|e| fail(self.service, e));
             (svc, port)

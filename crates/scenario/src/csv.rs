@@ -54,7 +54,11 @@ pub fn load_obstacle(file: &Path, key: &str, csv: &str, radius: Option<f64>) -> 
     let shown = clip(&path.display().to_string(), 300).into_owned();
     let text = match crate::input::read_text(&path, MAX_CSV_BYTES) {
         Ok(t) => t,
-        Err(e) => return err(format!("expected a readable CSV file of t, x, y[, radius] rows, but {shown} cannot be read: {e}")),
+        Err(e) => {
+            return err(format!(
+                "expected a readable CSV file of t, x, y[, radius] rows, but {shown} cannot be read: {e}"
+            ))
+        }
     };
     let (rows, col_radius) = match parse(&text) {
         Ok(p) => p,
@@ -76,14 +80,21 @@ pub fn load_obstacle(file: &Path, key: &str, csv: &str, radius: Option<f64>) -> 
 /// there is one. Errors are (1-based line, message).
 #[allow(clippy::type_complexity)]
 fn parse(text: &str) -> Result<(Vec<(f64, Point)>, Option<f64>), (usize, String)> {
-    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
+    let mut lines =
+        text.lines().enumerate().map(|(i, l)| (i + 1, l.trim())).filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
     let Some((hline, header)) = lines.next() else {
         return Err((1, "expected a header line `t,x,y` or `t,x,y,radius`, got an empty file".into()));
     };
     let names: Vec<&str> = header.split(',').map(str::trim).collect();
     let col = |name: &str| names.iter().position(|c| *c == name);
     let bad_header = || {
-        Err((hline, format!("expected a header line naming the columns t, x, y and optionally radius (e.g. `t,x,y`), got `{}`", clip(header, 80))))
+        Err((
+            hline,
+            format!(
+                "expected a header line naming the columns t, x, y and optionally radius (e.g. `t,x,y`), got `{}`",
+                clip(header, 80)
+            ),
+        ))
     };
     let (Some(ct), Some(cx), Some(cy)) = (col("t"), col("x"), col("y")) else { return bad_header() };
     let cr = col("radius");
@@ -96,12 +107,23 @@ fn parse(text: &str) -> Result<(Vec<(f64, Point)>, Option<f64>), (usize, String)
     for (line, l) in lines {
         let cells: Vec<&str> = l.split(',').map(str::trim).collect();
         if cells.len() != names.len() {
-            return Err((line, format!("expected {} comma-separated numbers ({}), got {} fields", names.len(), clip(header, 80), cells.len())));
+            return Err((
+                line,
+                format!(
+                    "expected {} comma-separated numbers ({}), got {} fields",
+                    names.len(),
+                    clip(header, 80),
+                    cells.len()
+                ),
+            ));
         }
         let cell = |c: usize| -> Result<f64, (usize, String)> {
             match cells[c].parse::<f64>() {
                 Ok(v) if v.is_finite() => Ok(v),
-                _ => Err((line, format!("expected a finite number in column `{}`, got `{}`", names[c], clip(cells[c], 40)))),
+                _ => Err((
+                    line,
+                    format!("expected a finite number in column `{}`, got `{}`", names[c], clip(cells[c], 40)),
+                )),
             }
         };
         let (t, x, y) = (cell(ct)?, cell(cx)?, cell(cy)?);
@@ -114,18 +136,29 @@ fn parse(text: &str) -> Result<(Vec<(f64, Point)>, Option<f64>), (usize, String)
         if x.abs() > MAX_POSITION_M || y.abs() > MAX_POSITION_M {
             return Err((
                 line,
-                format!("expected a position x, y within ±{} m, got x = {}, y = {}", num(MAX_POSITION_M), num(x), num(y)),
+                format!(
+                    "expected a position x, y within ±{} m, got x = {}, y = {}",
+                    num(MAX_POSITION_M),
+                    num(x),
+                    num(y)
+                ),
             ));
         }
         if let Some(&(tp, _)) = rows.last() {
             if t <= tp {
-                return Err((line, format!("expected t strictly increasing, got t = {} after t = {}", num(t), num(tp))));
+                return Err((
+                    line,
+                    format!("expected t strictly increasing, got t = {} after t = {}", num(t), num(tp)),
+                ));
             }
         }
         if let Some(c) = cr {
             let r = cell(c)?;
             if !(0.0..=MAX_OBSTACLE_SIZE_M).contains(&r) {
-                return Err((line, format!("expected a radius >= 0 and <= {} m, got {}", num(MAX_OBSTACLE_SIZE_M), num(r))));
+                return Err((
+                    line,
+                    format!("expected a radius >= 0 and <= {} m, got {}", num(MAX_OBSTACLE_SIZE_M), num(r)),
+                ));
             }
             match radius {
                 None => radius = Some((line, r)),

@@ -23,12 +23,7 @@ pub enum LoadError {
     },
     /// The file is not valid TOML.
     #[error("{}:{line}:{column}: malformed TOML: {message}", file.display())]
-    Syntax {
-        file: PathBuf,
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    Syntax { file: PathBuf, line: usize, column: usize, message: String },
     /// A key is missing, unknown, of the wrong type or has an invalid value.
     #[error("{}: {key}: {message}{}", file.display(), Line(*line))]
     Invalid {
@@ -42,10 +37,7 @@ pub enum LoadError {
     },
     /// The scenario's `arm` file could not be loaded (the inner error names the arm file).
     #[error("{}: arm: {error}", file.display())]
-    Arm {
-        file: PathBuf,
-        error: Box<LoadError>,
-    },
+    Arm { file: PathBuf, error: Box<LoadError> },
 }
 
 struct Line(Option<usize>);
@@ -60,20 +52,13 @@ impl fmt::Display for Line {
 
 impl LoadError {
     pub(crate) fn invalid(file: &Path, key: impl Into<String>, message: impl Into<String>) -> Self {
-        LoadError::Invalid {
-            file: file.to_path_buf(),
-            key: key.into(),
-            message: message.into(),
-            line: None,
-        }
+        LoadError::Invalid { file: file.to_path_buf(), key: key.into(), message: message.into(), line: None }
     }
 
     /// The file at fault (for an arm file referenced by a scenario: the arm file).
     pub fn file(&self) -> &Path {
         match self {
-            LoadError::Read { file, .. }
-            | LoadError::Syntax { file, .. }
-            | LoadError::Invalid { file, .. } => file,
+            LoadError::Read { file, .. } | LoadError::Syntax { file, .. } | LoadError::Invalid { file, .. } => file,
             LoadError::Arm { error, .. } => error.file(),
         }
     }
@@ -144,11 +129,6 @@ pub(crate) fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());
     let before = text.get(..offset).unwrap_or(text);
     let line = before.matches('\n').count() + 1;
-    let column = before
-        .rsplit('\n')
-        .next()
-        .map(|s| s.chars().count())
-        .unwrap_or(0)
-        + 1;
+    let column = before.rsplit('\n').next().map(|s| s.chars().count()).unwrap_or(0) + 1;
     (line, column)
 }

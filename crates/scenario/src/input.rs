@@ -93,7 +93,13 @@ fn kind(ft: std::fs::FileType) -> Option<&'static str> {
 /// `O_NONBLOCK` where its value is known (it has no effect on a regular file).
 #[cfg(all(
     target_os = "linux",
-    any(target_arch = "x86_64", target_arch = "x86", target_arch = "aarch64", target_arch = "arm", target_arch = "riscv64")
+    any(
+        target_arch = "x86_64",
+        target_arch = "x86",
+        target_arch = "aarch64",
+        target_arch = "arm",
+        target_arch = "riscv64"
+    )
 ))]
 const O_NONBLOCK: i32 = 0o4000;
 
@@ -102,7 +108,13 @@ fn open(path: &Path) -> io::Result<File> {
     o.read(true);
     #[cfg(all(
         target_os = "linux",
-        any(target_arch = "x86_64", target_arch = "x86", target_arch = "aarch64", target_arch = "arm", target_arch = "riscv64")
+        any(
+            target_arch = "x86_64",
+            target_arch = "x86",
+            target_arch = "aarch64",
+            target_arch = "arm",
+            target_arch = "riscv64"
+        )
     ))]
     {
         use std::os::unix::fs::OpenOptionsExt;

@@ -128,9 +128,9 @@ pub fn rule(key: &str) -> Option<String> {
     let k = k.strip_prefix("arm.").unwrap_or(&k);
     let k = if k.starts_with("obstacle.") { k.replacen("obstacle.", "", 1) } else { k.to_string() };
     let r = match k.as_str() {
-        "solver.nodes" => format!(
-            "a whole number >= {MIN_NODES} and <= {MAX_SOLVER_NODES} (<= {MAX_LGL_NODES} with method \"lgl\")"
-        ),
+        "solver.nodes" => {
+            format!("a whole number >= {MIN_NODES} and <= {MAX_SOLVER_NODES} (<= {MAX_LGL_NODES} with method \"lgl\")")
+        }
         "solver.clearance_points" => format!("a whole number >= 0 and <= {MAX_CLEARANCE_POINTS}"),
         "solver.max_iterations" => format!("a whole number >= 1 and <= {MAX_ITERATIONS}"),
         "solver.tolerance" => format!("a number >= {} and <= {MAX_TOLERANCE}", num(MIN_TOLERANCE)),

@@ -88,19 +88,13 @@ pub fn sniff(path: impl AsRef<Path>) -> Option<FileKind> {
 
 /// A TOML input file: a regular file of at most [`limits::MAX_TOML_BYTES`].
 fn read(file: &Path) -> Result<String, LoadError> {
-    read_text(file, limits::MAX_TOML_BYTES).map_err(|e| LoadError::Read {
-        file: file.to_path_buf(),
-        source: e.into(),
-    })
+    read_text(file, limits::MAX_TOML_BYTES).map_err(|e| LoadError::Read { file: file.to_path_buf(), source: e.into() })
 }
 
 /// TOML → raw struct, with key paths on every error.
 fn parse<T: DeserializeOwned>(text: &str, file: &Path) -> Result<T, LoadError> {
     let de = toml::Deserializer::parse(text).map_err(|e| {
-        let (line, column) = e
-            .span()
-            .map(|s| line_column(text, s.start))
-            .unwrap_or((1, 1));
+        let (line, column) = e.span().map(|s| line_column(text, s.start)).unwrap_or((1, 1));
         LoadError::Syntax {
             file: file.to_path_buf(),
             line,
@@ -113,12 +107,7 @@ fn parse<T: DeserializeOwned>(text: &str, file: &Path) -> Result<T, LoadError> {
         let inner = e.inner();
         let line = inner.span().map(|s| line_column(text, s.start).0);
         let (key, message) = describe_serde_error(&path, inner.message());
-        LoadError::Invalid {
-            file: file.to_path_buf(),
-            key,
-            message,
-            line,
-        }
+        LoadError::Invalid { file: file.to_path_buf(), key, message, line }
     })
 }
 
@@ -139,11 +128,7 @@ fn syntax_message(text: &str, message: &str, span: Option<std::ops::Range<usize>
 }
 
 fn one_line(s: &str) -> String {
-    s.split('\n')
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect::<Vec<_>>()
-        .join("; ")
+    s.split('\n').map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ")
 }
 
 fn join_key(parent: &str, child: &str) -> String {
@@ -183,17 +168,10 @@ fn describe_serde_error(path: &str, msg: &str) -> (String, String) {
     }
     if let Some(rest) = msg.strip_prefix("missing field `") {
         if let Some((field, _)) = rest.split_once('`') {
-            return (
-                key_with_field(path, field),
-                "missing; this key is required".to_string(),
-            );
+            return (key_with_field(path, field), "missing; this key is required".to_string());
         }
     }
-    let key = if path.is_empty() {
-        "(top level)".to_string()
-    } else {
-        path.to_string()
-    };
+    let key = if path.is_empty() { "(top level)".to_string() } else { path.to_string() };
     let mut message = reword_serde_message(&msg);
     // A type error on a bounded key states the key's real rule, not the
     // serde type's ("a whole number >= 0" for `nodes = -3`).
@@ -247,29 +225,20 @@ impl<'a> Check<'a> {
         if x.is_finite() && x > 0.0 {
             Ok(x)
         } else {
-            self.err(
-                key,
-                format!("expected a finite number > 0, got {}", fmt_num(x)),
-            )
+            self.err(key, format!("expected a finite number > 0, got {}", fmt_num(x)))
         }
     }
     fn non_negative(&self, key: &str, x: f64) -> R<f64> {
         if x.is_finite() && x >= 0.0 {
             Ok(x)
         } else {
-            self.err(
-                key,
-                format!("expected a finite number >= 0, got {}", fmt_num(x)),
-            )
+            self.err(key, format!("expected a finite number >= 0, got {}", fmt_num(x)))
         }
     }
     fn joints(&self, key: &str, v: &[f64], n: usize) -> R<Joints> {
         if v.len() != n {
             let s = if n == 1 { "" } else { "s" };
-            return self.err(
-                key,
-                format!("expected {n} number{s} (one per link), got {}", v.len()),
-            );
+            return self.err(key, format!("expected {n} number{s} (one per link), got {}", v.len()));
         }
         let mut out = Joints::zeros();
         for (i, &x) in v.iter().enumerate() {
@@ -279,28 +248,13 @@ impl<'a> Check<'a> {
     }
     fn point(&self, key: &str, v: &[f64]) -> R<Point> {
         if v.len() != 2 {
-            return self.err(
-                key,
-                format!(
-                    "expected a point [x, y] (2 numbers), got {} numbers",
-                    v.len()
-                ),
-            );
+            return self.err(key, format!("expected a point [x, y] (2 numbers), got {} numbers", v.len()));
         }
-        Ok(Point::new(
-            self.finite(&format!("{key}[0]"), v[0])?,
-            self.finite(&format!("{key}[1]"), v[1])?,
-        ))
+        Ok(Point::new(self.finite(&format!("{key}[0]"), v[0])?, self.finite(&format!("{key}[1]"), v[1])?))
     }
     fn limits(&self, key: &str, v: &[f64]) -> R<Limits> {
         if v.len() != 2 {
-            return self.err(
-                key,
-                format!(
-                    "expected limits [lo, hi] (2 numbers), got {} numbers",
-                    v.len()
-                ),
-            );
+            return self.err(key, format!("expected limits [lo, hi] (2 numbers), got {} numbers", v.len()));
         }
         if v[0].is_nan() || v[1].is_nan() || v[0] > v[1] {
             return self.err(
@@ -396,13 +350,7 @@ fn build_arm(file: &Path, prefix: &str, raw: RawArm, name_fallback: &Path) -> R<
     let g = limits::MAX_GRAVITY;
     let gravity = c.range(&k("gravity"), raw.gravity.unwrap_or(0.0), Lo::Ge(-g), g, " m/s^2")?;
     if raw.link.is_empty() || raw.link.len() > MAX_LINKS {
-        return c.err(
-            k("link"),
-            format!(
-                "expected between 1 and {MAX_LINKS} [[link]] tables, got {}",
-                raw.link.len()
-            ),
-        );
+        return c.err(k("link"), format!("expected between 1 and {MAX_LINKS} [[link]] tables, got {}", raw.link.len()));
     }
     let mut links = Vec::with_capacity(raw.link.len());
     let max_len = limits::MAX_LENGTH_M;
@@ -436,34 +384,22 @@ fn build_arm(file: &Path, prefix: &str, raw: RawArm, name_fallback: &Path) -> R<
         });
     }
     let arm = Arm::new(&links, gravity).map_err(|e| match e {
-        ArmError::LinkCount { got, max } => LoadError::invalid(
-            file,
-            k("link"),
-            format!("expected between 1 and {max} [[link]] tables, got {got}"),
-        ),
-        ArmError::BadParameter {
-            link,
-            key,
-            expected,
-            value,
-        } => LoadError::invalid(
+        ArmError::LinkCount { got, max } => {
+            LoadError::invalid(file, k("link"), format!("expected between 1 and {max} [[link]] tables, got {got}"))
+        }
+        ArmError::BadParameter { link, key, expected, value } => LoadError::invalid(
             file,
             k(&format!("link[{}].{key}", link.saturating_sub(1))),
             format!("expected {expected}, got {} (link {link})", fmt_num(value)),
         ),
-        ArmError::BadGravity(g) => LoadError::invalid(
-            file,
-            k("gravity"),
-            format!("expected a finite number, got {}", fmt_num(g)),
-        ),
+        ArmError::BadGravity(g) => {
+            LoadError::invalid(file, k("gravity"), format!("expected a finite number, got {}", fmt_num(g)))
+        }
     })?;
     let name = match raw.name {
         Some(n) if !n.trim().is_empty() => n,
         Some(_) => return c.err(k("name"), "expected a non-empty string"),
-        None => name_fallback
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "arm".into()),
+        None => name_fallback.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "arm".into()),
     };
     Ok((name, arm))
 }
@@ -499,10 +435,7 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
     let (arm_name, arm, arm_file) = match raw.arm {
         RawArmRef::Path(p) => {
             if p.trim().is_empty() {
-                return c.err(
-                    "arm",
-                    "expected a path to an arm file or an inline [arm] table, got an empty string",
-                );
+                return c.err("arm", "expected a path to an arm file or an inline [arm] table, got an empty string");
             }
             let base = file.parent().unwrap_or_else(|| Path::new(""));
             let arm_path_raw = base.join(&p);
@@ -510,28 +443,26 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
 
             let (name, arm) = match read_text(&arm_path_raw, limits::MAX_TOML_BYTES) {
                 Ok(t) => {
-                    let raw_arm: RawArm = parse(&t, &arm_path).map_err(|e| LoadError::Arm {
-                        file: file.to_path_buf(),
-                        error: Box::new(e),
-                    })?;
-                    build_arm(&arm_path, "", raw_arm, &arm_path).map_err(|e| LoadError::Arm {
-                        file: file.to_path_buf(),
-                        error: Box::new(e),
-                    })?
+                    let raw_arm: RawArm = parse(&t, &arm_path)
+                        .map_err(|e| LoadError::Arm { file: file.to_path_buf(), error: Box::new(e) })?;
+                    build_arm(&arm_path, "", raw_arm, &arm_path)
+                        .map_err(|e| LoadError::Arm { file: file.to_path_buf(), error: Box::new(e) })?
                 }
-                Err(err) => return c.err(
-                    "arm",
-                    format!(
-                        "expected a readable arm file (path relative to this file), but `{}`{} \
+                Err(err) => {
+                    return c.err(
+                        "arm",
+                        format!(
+                            "expected a readable arm file (path relative to this file), but `{}`{} \
                              cannot be read: {err}",
-                        clip(&p, 300),
-                        if arm_path == Path::new(&p) {
-                            String::new()
-                        } else {
-                            format!(" (resolved to {})", clip(&arm_path.display().to_string(), 300))
-                        }
-                    ),
-                ),
+                            clip(&p, 300),
+                            if arm_path == Path::new(&p) {
+                                String::new()
+                            } else {
+                                format!(" (resolved to {})", clip(&arm_path.display().to_string(), 300))
+                            }
+                        ),
+                    )
+                }
             };
             (name, arm, Some(arm_path_raw))
         }
@@ -548,9 +479,9 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
     // [run] first: its duration sets how long scripted motions are sampled.
     let run = match &raw.run {
         None => None,
-        Some(r) => Some(Run {
-            duration: c.range("run.duration", r.duration, Lo::Gt(0.0), limits::MAX_RUN_S, " s (24 h)")?,
-        }),
+        Some(r) => {
+            Some(Run { duration: c.range("run.duration", r.duration, Lo::Gt(0.0), limits::MAX_RUN_S, " s (24 h)")? })
+        }
     };
     let start_q = c.joints("task.start.q", &t.start.q, n)?;
     let start_qd = match &t.start.qd {
@@ -558,17 +489,8 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
         None => Joints::zeros(),
     };
     let goal = Goal {
-        q: t.goal
-            .q
-            .as_deref()
-            .map(|v| c.joints("task.goal.q", v, n))
-            .transpose()?,
-        qd: t
-            .goal
-            .qd
-            .as_deref()
-            .map(|v| c.joints("task.goal.qd", v, n))
-            .transpose()?,
+        q: t.goal.q.as_deref().map(|v| c.joints("task.goal.q", v, n)).transpose()?,
+        qd: t.goal.qd.as_deref().map(|v| c.joints("task.goal.qd", v, n)).transpose()?,
     };
     let w_u = c.non_negative("task.w_u", t.w_u.unwrap_or(1.0))?;
     let w_e = c.non_negative("task.w_e", t.w_e.unwrap_or(0.0))?;
@@ -590,14 +512,7 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
             Some(Reference { from, to, profile })
         }
     };
-    let task = Task {
-        duration,
-        start: ArmState::new(start_q, start_qd),
-        goal,
-        w_u,
-        w_e,
-        reference,
-    };
+    let task = Task { duration, start: ArmState::new(start_q, start_qd), goal, w_u, w_e, reference };
 
     // [[obstacle]]
     if raw.obstacle.len() > limits::MAX_OBSTACLES {
@@ -674,11 +589,19 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
             continue;
         }
         let Some(at_raw) = &o.at else {
-            return c.err(key("at"), "missing; an obstacle needs `at` = [x, y] (or a `circle`, or a `csv` file of t, x, y rows)");
+            return c.err(
+                key("at"),
+                "missing; an obstacle needs `at` = [x, y] (or a `circle`, or a `csv` file of t, x, y rows)",
+            );
         };
         if let Some(walk) = &o.walk {
             if !o.path.is_empty() {
-                return c.err(key("path"), format!("unexpected; obstacle[{i}].walk sets the motion from `at` on, so give either `walk` or `path`"));
+                return c.err(
+                    key("path"),
+                    format!(
+                        "unexpected; obstacle[{i}].walk sets the motion from `at` on, so give either `walk` or `path`"
+                    ),
+                );
             }
             let at = c.position(&key("at"), at_raw)?;
             let step = c.size(&key("walk.step"), walk.step)?;
@@ -719,19 +642,10 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
         for (j, wp) in o.path.iter().enumerate() {
             let pk = format!("obstacle[{i}].path[{j}]");
             if wp.len() != 3 {
-                return c.err(
-                    &pk,
-                    format!(
-                        "expected a waypoint [t, x, y] (3 numbers), got {} numbers",
-                        wp.len()
-                    ),
-                );
+                return c.err(&pk, format!("expected a waypoint [t, x, y] (3 numbers), got {} numbers", wp.len()));
             }
             if !wp.iter().all(|x| x.is_finite()) {
-                return c.err(
-                    &pk,
-                    format!("expected finite numbers [t, x, y], got {}", fmt_list(wp)),
-                );
+                return c.err(&pk, format!("expected finite numbers [t, x, y], got {}", fmt_list(wp)));
             }
             if wp[0] > limits::MAX_TIME_S {
                 return c.err(
@@ -745,17 +659,11 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
             }
             let m = limits::MAX_POSITION_M;
             if wp[1].abs() > m || wp[2].abs() > m {
-                return c.err(
-                    &pk,
-                    format!("expected a position x, y within ±{} m, got {}", fmt_num(m), fmt_list(wp)),
-                );
+                return c.err(&pk, format!("expected a position x, y within ±{} m, got {}", fmt_num(m), fmt_list(wp)));
             }
             let tj = wp[0];
             if tj < 0.0 {
-                return c.err(
-                    &pk,
-                    format!("expected a time t >= 0 (first entry), got {}", fmt_num(tj)),
-                );
+                return c.err(&pk, format!("expected a time t >= 0 (first entry), got {}", fmt_num(tj)));
             }
             if let Some(tp) = t_prev {
                 if tj <= tp {
@@ -782,14 +690,9 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
             solver.method = match Method::from_name(m) {
                 Some(m) => m,
                 None => {
-                    let names: Vec<String> = Method::ALL
-                        .iter()
-                        .map(|m| format!("\"{}\"", m.name()))
-                        .collect();
-                    return c.err(
-                        "solver.method",
-                        format!("expected one of {}, got {:?}", names.join(", "), clip(m, 40)),
-                    );
+                    let names: Vec<String> = Method::ALL.iter().map(|m| format!("\"{}\"", m.name())).collect();
+                    return c
+                        .err("solver.method", format!("expected one of {}, got {:?}", names.join(", "), clip(m, 40)));
                 }
             }
         }
@@ -812,7 +715,8 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
             solver.nodes = nodes;
         }
         if let Some(tol) = s.tolerance {
-            solver.tolerance = c.range("solver.tolerance", tol, Lo::Ge(limits::MIN_TOLERANCE), limits::MAX_TOLERANCE, "")?;
+            solver.tolerance =
+                c.range("solver.tolerance", tol, Lo::Ge(limits::MIN_TOLERANCE), limits::MAX_TOLERANCE, "")?;
         }
         if let Some(it) = s.max_iterations {
             solver.max_iterations = c.count("solver.max_iterations", it, 1, limits::MAX_ITERATIONS)?;
@@ -878,8 +782,12 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
                 Some(o) => match WindowObjective::from_name(o) {
                     Some(o) => o,
                     None => {
-                        let names: Vec<String> = WindowObjective::ALL.iter().map(|o| format!("\"{}\"", o.name())).collect();
-                        return c.err("rhc.objective", format!("expected one of {}, got {:?}", names.join(", "), clip(o, 40)));
+                        let names: Vec<String> =
+                            WindowObjective::ALL.iter().map(|o| format!("\"{}\"", o.name())).collect();
+                        return c.err(
+                            "rhc.objective",
+                            format!("expected one of {}, got {:?}", names.join(", "), clip(o, 40)),
+                        );
                     }
                 },
             };
@@ -893,36 +801,21 @@ fn load_str_full(text: &str, file: &Path) -> R<Loaded> {
         }
     };
     if raw.controller.is_some() && rhc.is_none() {
-        return c.err(
-            "controller",
-            "unexpected; [controller] belongs to an experiment file (one with [rhc] and [run])",
-        );
+        return c
+            .err("controller", "unexpected; [controller] belongs to an experiment file (one with [rhc] and [run])");
     }
     match (&rhc, &run) {
         (Some(_), None) => {
-            return c.err(
-                "run",
-                "missing; an experiment file with [rhc] also needs [run] (duration = …)",
-            )
+            return c.err("run", "missing; an experiment file with [rhc] also needs [run] (duration = …)")
         }
-        (None, Some(_)) => return c.err(
-            "rhc",
-            "missing; an experiment file with [run] also needs [rhc] (prediction, control, nodes)",
-        ),
+        (None, Some(_)) => {
+            return c.err("rhc", "missing; an experiment file with [run] also needs [rhc] (prediction, control, nodes)")
+        }
         _ => {}
     }
 
     Ok(Loaded {
-        scenario: Scenario {
-            name: raw.name,
-            source: file.to_path_buf(),
-            arm,
-            task,
-            obstacles,
-            solver,
-            rhc,
-            run,
-        },
+        scenario: Scenario { name: raw.name, source: file.to_path_buf(), arm, task, obstacles, solver, rhc, run },
         arm_name,
         arm_file,
     })

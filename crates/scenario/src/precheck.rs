@@ -48,57 +48,22 @@ impl Quantity {
 #[derive(Clone, Debug, PartialEq)]
 pub enum PrecheckError {
     /// The start pose already has an obstacle inside a link's ellipse (t = 0).
-    StartInCollision {
-        link: usize,
-        obstacle: usize,
-        at: Point,
-        clearance: f64,
-    },
+    StartInCollision { link: usize, obstacle: usize, at: Point, clearance: f64 },
     /// The goal pose has an obstacle inside a link's ellipse at t = duration.
-    GoalInCollision {
-        link: usize,
-        obstacle: usize,
-        at: Point,
-        t: f64,
-        clearance: f64,
-    },
+    GoalInCollision { link: usize, obstacle: usize, at: Point, t: f64, clearance: f64 },
     /// Experiments: an obstacle comes to rest inside the goal pose, so the
     /// goal can never be held.
-    GoalNeverClear {
-        link: usize,
-        obstacle: usize,
-        at: Point,
-        clearance: f64,
-    },
+    GoalNeverClear { link: usize, obstacle: usize, at: Point, clearance: f64 },
     /// An obstacle is inside link 1's ellipse for every angle joint 1 can take.
     ObstacleUnavoidable { obstacle: usize, at: Point, t: f64 },
     /// A point of the tip reference is further from the base than the arm reaches.
-    ReferenceBeyondReach {
-        point: Point,
-        distance: f64,
-        reach: f64,
-    },
+    ReferenceBeyondReach { point: Point, distance: f64, reach: f64 },
     /// The tip reference comes closer to the base than the tip can.
-    ReferenceInsideInnerReach {
-        point: Point,
-        distance: f64,
-        inner_reach: f64,
-    },
+    ReferenceInsideInnerReach { point: Point, distance: f64, inner_reach: f64 },
     /// A boundary condition outside the arm's joint or velocity limits.
-    OutsideLimits {
-        boundary: Boundary,
-        quantity: Quantity,
-        joint: usize,
-        value: f64,
-        limits: Limits,
-    },
+    OutsideLimits { boundary: Boundary, quantity: Quantity, joint: usize, value: f64, limits: Limits },
     /// A joint cannot cover the start → goal distance within the duration at its velocity limit.
-    TooFar {
-        joint: usize,
-        distance: f64,
-        max_speed: f64,
-        duration: f64,
-    },
+    TooFar { joint: usize, distance: f64, max_speed: f64, duration: f64 },
     /// An experiment's goal to hold has a non-zero velocity.
     HoldWithVelocity { joint: usize, value: f64 },
     /// An experiment without a goal pose or reference.
@@ -245,13 +210,7 @@ pub fn precheck_all(s: &Scenario) -> Vec<PrecheckError> {
             let l = arm.link(i);
             let limits = if quantity == Quantity::Q { l.q } else { l.qd };
             if !limits.contains(v[i], 1e-9) {
-                out.push(PrecheckError::OutsideLimits {
-                    boundary,
-                    quantity,
-                    joint: i,
-                    value: v[i],
-                    limits,
-                });
+                out.push(PrecheckError::OutsideLimits { boundary, quantity, joint: i, value: v[i], limits });
             }
         }
     };
@@ -271,12 +230,7 @@ pub fn precheck_all(s: &Scenario) -> Vec<PrecheckError> {
             let max_speed = l.qd.lo.abs().max(l.qd.hi.abs());
             let distance = (goal[i] - task.start.q[i]).abs();
             if distance > max_speed * task.duration * (1.0 + 1e-9) {
-                out.push(PrecheckError::TooFar {
-                    joint: i,
-                    distance,
-                    max_speed,
-                    duration: task.duration,
-                });
+                out.push(PrecheckError::TooFar { joint: i, distance, max_speed, duration: task.duration });
             }
         }
     }
@@ -287,12 +241,7 @@ pub fn precheck_all(s: &Scenario) -> Vec<PrecheckError> {
         for link in 0..n {
             let h = arm.link_clearance(&task.start.q, link, o);
             if h < 0.0 {
-                out.push(PrecheckError::StartInCollision {
-                    link,
-                    obstacle: j,
-                    at: o.at,
-                    clearance: h,
-                });
+                out.push(PrecheckError::StartInCollision { link, obstacle: j, at: o.at, clearance: h });
             }
         }
     }
@@ -304,13 +253,7 @@ pub fn precheck_all(s: &Scenario) -> Vec<PrecheckError> {
             for link in 0..n {
                 let h = arm.link_clearance(goal, link, o);
                 if h < 0.0 {
-                    out.push(PrecheckError::GoalInCollision {
-                        link,
-                        obstacle: j,
-                        at: o.at,
-                        t,
-                        clearance: h,
-                    });
+                    out.push(PrecheckError::GoalInCollision { link, obstacle: j, at: o.at, t, clearance: h });
                 }
             }
         }
@@ -323,12 +266,7 @@ pub fn precheck_all(s: &Scenario) -> Vec<PrecheckError> {
                 for link in 0..n {
                     let h = arm.link_clearance(goal, link, &rest);
                     if h < 0.0 {
-                        out.push(PrecheckError::GoalNeverClear {
-                            link,
-                            obstacle: j,
-                            at: rest.at,
-                            clearance: h,
-                        });
+                        out.push(PrecheckError::GoalNeverClear { link, obstacle: j, at: rest.at, clearance: h });
                     }
                 }
             }
@@ -338,15 +276,10 @@ pub fn precheck_all(s: &Scenario) -> Vec<PrecheckError> {
     // Obstacles that no motion can avoid (inside link 1's ellipse whatever q1 is).
     let t_end = s.run.map(|r| r.duration).unwrap_or(0.0).max(task.duration);
     for (j, mo) in s.obstacles.iter().enumerate() {
-        if let Some((t, at)) = sample_path(mo, t_end).into_iter().find(|(_, pos)| {
-            always_inside_link1(
-                s,
-                &Obstacle {
-                    at: *pos,
-                    radius: mo.radius,
-                },
-            )
-        }) {
+        if let Some((t, at)) = sample_path(mo, t_end)
+            .into_iter()
+            .find(|(_, pos)| always_inside_link1(s, &Obstacle { at: *pos, radius: mo.radius }))
+        {
             out.push(PrecheckError::ObstacleUnavoidable { obstacle: j, at, t });
         }
     }
@@ -355,17 +288,9 @@ pub fn precheck_all(s: &Scenario) -> Vec<PrecheckError> {
     if let Some(r) = &task.reference {
         let reach = arm.reach();
         let inner = arm.inner_reach();
-        let (far, d_far) = if r.from.norm() >= r.to.norm() {
-            (r.from, r.from.norm())
-        } else {
-            (r.to, r.to.norm())
-        };
+        let (far, d_far) = if r.from.norm() >= r.to.norm() { (r.from, r.from.norm()) } else { (r.to, r.to.norm()) };
         if d_far > reach + 1e-12 {
-            out.push(PrecheckError::ReferenceBeyondReach {
-                point: far,
-                distance: d_far,
-                reach,
-            });
+            out.push(PrecheckError::ReferenceBeyondReach { point: far, distance: d_far, reach });
         }
         let near = closest_to_origin(r.from, r.to);
         if near.norm() < inner - 1e-12 {
@@ -385,18 +310,12 @@ pub fn precheck_all(s: &Scenario) -> Vec<PrecheckError> {
         if let Some(qd) = &task.goal.qd {
             for i in 0..n {
                 if qd[i] != 0.0 {
-                    out.push(PrecheckError::HoldWithVelocity {
-                        joint: i,
-                        value: qd[i],
-                    });
+                    out.push(PrecheckError::HoldWithVelocity { joint: i, value: qd[i] });
                 }
             }
         }
         if run.duration < task.duration {
-            out.push(PrecheckError::RunShorterThanTask {
-                run: run.duration,
-                task: task.duration,
-            });
+            out.push(PrecheckError::RunShorterThanTask { run: run.duration, task: task.duration });
         }
     }
     out
@@ -407,27 +326,23 @@ pub fn warnings(s: &Scenario) -> Vec<String> {
     let mut w = Vec::new();
     let task = &s.task;
     if task.w_e > 0.0 && task.reference.is_none() {
-        w.push(format!(
-            "task.w_e = {} but there is no task.reference: the tracking term is zero",
-            task.w_e
-        ));
+        w.push(format!("task.w_e = {} but there is no task.reference: the tracking term is zero", task.w_e));
     }
     if task.w_e == 0.0 && task.reference.is_some() {
         w.push("task.reference is given but task.w_e = 0: the reference is ignored".to_string());
     }
     if task.w_u == 0.0 && task.w_e == 0.0 {
-        w.push(
-            "task.w_u = 0 and task.w_e = 0: the cost is zero, any feasible motion is optimal"
-                .to_string(),
-        );
+        w.push("task.w_u = 0 and task.w_e = 0: the cost is zero, any feasible motion is optimal".to_string());
     }
     if task.goal.q.is_none() && task.goal.qd.is_none() && task.reference.is_none() {
         w.push("no goal and no reference: the arm has nothing to do".to_string());
     }
     if s.solver.nodes_only {
-        w.push("solver.nodes_only = true: clearance is checked only at the nodes (as the thesis did); the \
+        w.push(
+            "solver.nodes_only = true: clearance is checked only at the nodes (as the thesis did); the \
                 trajectory between nodes may pass through obstacles"
-            .to_string());
+                .to_string(),
+        );
     }
     w
 }
@@ -436,11 +351,7 @@ pub fn warnings(s: &Scenario) -> Vec<String> {
 fn closest_to_origin(a: Point, b: Point) -> Point {
     let d = b - a;
     let len2 = d.norm_squared();
-    let t = if len2 > 0.0 {
-        (-a.dot(&d) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let t = if len2 > 0.0 { (-a.dot(&d) / len2).clamp(0.0, 1.0) } else { 0.0 };
     a + d * t
 }
 
@@ -450,10 +361,7 @@ fn sample_path(mo: &crate::task::MovingObstacle, t_end: f64) -> Vec<(f64, Point)
     let t_max = t_end.max(last);
     let mut ts: Vec<f64> = (0..=100).map(|k| t_max * k as f64 / 100.0).collect();
     ts.extend(mo.path.iter().map(|(t, _)| *t));
-    ts.into_iter()
-        .filter(|t| t.is_finite())
-        .map(|t| (t, mo.position(t)))
-        .collect()
+    ts.into_iter().filter(|t| t.is_finite()).map(|t| (t, mo.position(t))).collect()
 }
 
 /// Whether link 1's ellipse contains the obstacle for every q1 within its limits.
@@ -462,11 +370,7 @@ fn always_inside_link1(s: &Scenario, o: &Obstacle) -> bool {
     let tau = std::f64::consts::TAU;
     // A span of 2π or more (or unbounded limits): the full circle.
     let span = lim.hi - lim.lo;
-    let (lo, hi) = if span.is_finite() && span < tau {
-        (lim.lo, lim.hi)
-    } else {
-        (0.0, tau)
-    };
+    let (lo, hi) = if span.is_finite() && span < tau { (lim.lo, lim.hi) } else { (0.0, tau) };
     const K: usize = 720;
     (0..=K).all(|k| {
         let mut q = Joints::zeros();

@@ -41,8 +41,7 @@ impl<'de> Deserialize<'de> for RawArmRef {
                 Ok(RawArmRef::Path(v))
             }
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<RawArmRef, A::Error> {
-                RawArm::deserialize(de::value::MapAccessDeserializer::new(map))
-                    .map(|a| RawArmRef::Inline(Box::new(a)))
+                RawArm::deserialize(de::value::MapAccessDeserializer::new(map)).map(|a| RawArmRef::Inline(Box::new(a)))
             }
         }
         d.deserialize_any(V)

@@ -108,10 +108,7 @@ impl MovingObstacle {
     }
     /// The obstacle as it is at time t.
     pub fn at_time(&self, t: f64) -> Obstacle {
-        Obstacle {
-            at: self.position(t),
-            radius: self.radius,
-        }
+        Obstacle { at: self.position(t), radius: self.radius }
     }
     /// Whether it moves at all.
     pub fn is_static(&self) -> bool {

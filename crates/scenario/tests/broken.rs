@@ -7,17 +7,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use horizon_scenario::{load, load_arm, precheck, LoadError, PrecheckError};
 
 fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .expect("repo root")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().expect("repo root")
 }
 
 fn two_link() -> String {
-    repo_root()
-        .join("data/arms/two-link.toml")
-        .display()
-        .to_string()
+    repo_root().join("data/arms/two-link.toml").display().to_string()
 }
 
 /// A fresh directory for one test's files.
@@ -72,11 +66,7 @@ fn good() -> String {
 /// `good()` with `from` replaced by `to` (must match exactly once).
 fn edit(from: &str, to: &str) -> String {
     let g = good();
-    assert_eq!(
-        g.matches(from).count(),
-        1,
-        "edit target {from:?} must occur once"
-    );
+    assert_eq!(g.matches(from).count(), 1, "edit target {from:?} must occur once");
     g.replace(from, to)
 }
 
@@ -94,20 +84,11 @@ fn expect_load_error(tag: &str, text: &str, key: &str, parts: &[&str]) -> LoadEr
     let (f, e) = load_err(tag, text);
     let msg = e.to_string();
     let fname = f.display().to_string();
-    assert!(
-        msg.contains(&fname),
-        "{tag}: message should name the file {fname}: {msg}"
-    );
-    assert!(
-        msg.contains(&format!(": {key}: ")),
-        "{tag}: message should name the key `{key}`: {msg}"
-    );
+    assert!(msg.contains(&fname), "{tag}: message should name the file {fname}: {msg}");
+    assert!(msg.contains(&format!(": {key}: ")), "{tag}: message should name the key `{key}`: {msg}");
     assert_eq!(e.key(), Some(key), "{tag}: key() of {msg}");
     for p in parts {
-        assert!(
-            msg.contains(p),
-            "{tag}: message should contain {p:?}: {msg}"
-        );
+        assert!(msg.contains(p), "{tag}: message should contain {p:?}: {msg}");
     }
     e
 }
@@ -139,12 +120,7 @@ fn unknown_key() {
         "task.colour",
         &["unknown key", "duration"],
     );
-    expect_load_error(
-        "unknown-top",
-        &format!("speed = 3\n{}", good()),
-        "speed",
-        &["unknown key", "expected one of"],
-    );
+    expect_load_error("unknown-top", &format!("speed = 3\n{}", good()), "speed", &["unknown key", "expected one of"]);
     expect_load_error(
         "unknown-inline",
         &edit("radius = 0.0", "radius = 0.0\nshape = \"round\""),
@@ -167,12 +143,7 @@ fn wrong_type() {
         "task.start.qd[1]",
         &["expected a number"],
     );
-    expect_load_error(
-        "type-nodes",
-        &edit("nodes = 12", "nodes = 12.5"),
-        "solver.nodes",
-        &["expected a whole number"],
-    );
+    expect_load_error("type-nodes", &edit("nodes = 12", "nodes = 12.5"), "solver.nodes", &["expected a whole number"]);
 }
 
 #[test]
@@ -183,11 +154,7 @@ fn wrong_vector_length() {
         "task.start.q",
         &["expected 2 numbers (one per link), got 3"],
     );
-    assert!(
-        e.to_string()
-            .ends_with("task.start.q: expected 2 numbers (one per link), got 3"),
-        "{e}"
-    );
+    assert!(e.to_string().ends_with("task.start.q: expected 2 numbers (one per link), got 3"), "{e}");
     expect_load_error(
         "veclen-ref",
         &edit("to = [0.425, -0.181865]", "to = [0.425]"),
@@ -205,37 +172,19 @@ fn wrong_vector_length() {
 #[test]
 fn negative_mass_names_the_arm_file_and_link() {
     let dir = temp_dir("negmass");
-    let arm_text = std::fs::read_to_string(two_link())
-        .unwrap()
-        .replace("mass = 3.529", "mass = -3.529");
+    let arm_text = std::fs::read_to_string(two_link()).unwrap().replace("mass = 3.529", "mass = -3.529");
     let arm = write(&dir, "bad-arm.toml", &arm_text);
-    let scen = write(
-        &dir,
-        "scen.toml",
-        &good().replace(&two_link(), "bad-arm.toml"),
-    );
+    let scen = write(&dir, "scen.toml", &good().replace(&two_link(), "bad-arm.toml"));
     let e = load(&scen).unwrap_err();
     let msg = e.to_string();
     assert!(msg.contains(&scen.display().to_string()), "{msg}");
-    assert!(
-        msg.contains(&arm.display().to_string()),
-        "names the arm file: {msg}"
-    );
-    assert!(
-        msg.contains("link[1].mass: expected a finite number > 0 and <= 1000 kg, got -3.529"),
-        "{msg}"
-    );
+    assert!(msg.contains(&arm.display().to_string()), "names the arm file: {msg}");
+    assert!(msg.contains("link[1].mass: expected a finite number > 0 and <= 1000 kg, got -3.529"), "{msg}");
     assert_eq!(e.file(), arm.as_path());
     assert_eq!(e.key(), Some("link[1].mass"));
     // The arm file on its own.
     let e = load_arm(&arm).unwrap_err().to_string();
-    assert!(
-        e.starts_with(&format!(
-            "{}: link[1].mass: expected a finite number > 0",
-            arm.display()
-        )),
-        "{e}"
-    );
+    assert!(e.starts_with(&format!("{}: link[1].mass: expected a finite number > 0", arm.display())), "{e}");
 }
 
 #[test]
@@ -243,42 +192,12 @@ fn bad_arm_files() {
     let dir = temp_dir("arms");
     let base = std::fs::read_to_string(two_link()).unwrap();
     let cases: &[(&str, &str, &str, &str)] = &[
-        (
-            "b = 0.0641708656634769",
-            "b = 0.0",
-            "link[1].ellipse.b",
-            "expected a finite number > 0",
-        ),
-        (
-            "tau = [-6.0, 6.0]",
-            "tau = [6.0, -6.0]",
-            "link[1].tau",
-            "lo <= hi",
-        ),
-        (
-            "tau = [-6.0, 6.0]",
-            "tau = [1.0, 6.0]",
-            "link[1].tau",
-            "contain 0",
-        ),
-        (
-            "tau = [-6.0, 6.0]",
-            "tau = [-6.0, 0.0, 6.0]",
-            "link[1].tau",
-            "expected limits [lo, hi] (2 numbers), got 3",
-        ),
-        (
-            "com = 0.046",
-            "com = 0.046\ncolor = 1",
-            "link[1].color",
-            "unknown key",
-        ),
-        (
-            "gravity = 0.0",
-            "gravity = nan",
-            "gravity",
-            "expected a finite number",
-        ),
+        ("b = 0.0641708656634769", "b = 0.0", "link[1].ellipse.b", "expected a finite number > 0"),
+        ("tau = [-6.0, 6.0]", "tau = [6.0, -6.0]", "link[1].tau", "lo <= hi"),
+        ("tau = [-6.0, 6.0]", "tau = [1.0, 6.0]", "link[1].tau", "contain 0"),
+        ("tau = [-6.0, 6.0]", "tau = [-6.0, 0.0, 6.0]", "link[1].tau", "expected limits [lo, hi] (2 numbers), got 3"),
+        ("com = 0.046", "com = 0.046\ncolor = 1", "link[1].color", "unknown key"),
+        ("gravity = 0.0", "gravity = nan", "gravity", "expected a finite number"),
         ("inertia = 0.0206", "", "link[1].inertia", "missing"),
     ];
     for (i, (from, to, key, expected)) in cases.iter().enumerate() {
@@ -288,18 +207,12 @@ fn bad_arm_files() {
         let text = format!("{}{}{}", &base[..at], to, &base[at + from.len()..]);
         let f = write(&dir, &format!("arm{i}.toml"), &text);
         let msg = load_arm(&f).unwrap_err().to_string();
-        assert!(
-            msg.contains(&format!("{}: {key}: ", f.display())),
-            "case {i}: key {key}: {msg}"
-        );
+        assert!(msg.contains(&format!("{}: {key}: ", f.display())), "case {i}: key {key}: {msg}");
         assert!(msg.contains(expected), "case {i}: {expected:?} in {msg}");
     }
     let f = write(&dir, "nolinks.toml", "name = \"none\"\n");
     let msg = load_arm(&f).unwrap_err().to_string();
-    assert!(
-        msg.contains(": link: expected between 1 and 8 [[link]] tables, got 0"),
-        "{msg}"
-    );
+    assert!(msg.contains(": link: expected between 1 and 8 [[link]] tables, got 0"), "{msg}");
 }
 
 #[test]
@@ -343,12 +256,7 @@ fn non_increasing_path_times() {
         "obstacle[1].path[1]",
         &["strictly increasing"],
     );
-    expect_load_error(
-        "pathneg",
-        &edit("[0.5, -0.4, 0.2]", "[-0.5, -0.4, 0.2]"),
-        "obstacle[1].path[0]",
-        &["t >= 0"],
-    );
+    expect_load_error("pathneg", &edit("[0.5, -0.4, 0.2]", "[-0.5, -0.4, 0.2]"), "obstacle[1].path[0]", &["t >= 0"]);
 }
 
 #[test]
@@ -365,50 +273,18 @@ fn other_bad_values() {
         "task.duration",
         &["> 0 and <= 600 s, got -2"],
     );
-    expect_load_error(
-        "inf",
-        &edit("at = [0.43, 0.0]", "at = [inf, 0.0]"),
-        "obstacle[0].at[0]",
-        &["finite"],
-    );
-    expect_load_error(
-        "radius",
-        &edit("radius = 0.0", "radius = -0.1"),
-        "obstacle[0].radius",
-        &[">= 0"],
-    );
-    expect_load_error(
-        "missing",
-        &edit("duration = 2.0\n", ""),
-        "task.duration",
-        &["missing"],
-    );
-    let rhc = format!(
-        "{}\n[rhc]\nprediction = 0.3\ncontrol = 0.6\nnodes = 16\n[run]\nduration = 6.0\n",
-        good()
-    );
-    expect_load_error(
-        "rhc",
-        &rhc,
-        "rhc.control",
-        &["expected a control horizon <= the prediction horizon"],
-    );
-    let rhc = format!(
-        "{}\n[rhc]\nprediction = 0.6\ncontrol = 0.3\nnodes = 16\n",
-        good()
-    );
+    expect_load_error("inf", &edit("at = [0.43, 0.0]", "at = [inf, 0.0]"), "obstacle[0].at[0]", &["finite"]);
+    expect_load_error("radius", &edit("radius = 0.0", "radius = -0.1"), "obstacle[0].radius", &[">= 0"]);
+    expect_load_error("missing", &edit("duration = 2.0\n", ""), "task.duration", &["missing"]);
+    let rhc = format!("{}\n[rhc]\nprediction = 0.3\ncontrol = 0.6\nnodes = 16\n[run]\nduration = 6.0\n", good());
+    expect_load_error("rhc", &rhc, "rhc.control", &["expected a control horizon <= the prediction horizon"]);
+    let rhc = format!("{}\n[rhc]\nprediction = 0.6\ncontrol = 0.3\nnodes = 16\n", good());
     expect_load_error("norun", &rhc, "run", &["[run]"]);
-    let rhc = format!(
-        "{}\n[rhc]\nprediction = 0.6\ncontrol = 0.3\nnodes = 1\n[run]\nduration = 6.0\n",
-        good()
-    );
+    let rhc = format!("{}\n[rhc]\nprediction = 0.6\ncontrol = 0.3\nnodes = 1\n[run]\nduration = 6.0\n", good());
     expect_load_error("rhcnodes", &rhc, "rhc.nodes", &[">= 2"]);
     expect_load_error(
         "nodesonly",
-        &edit(
-            "tolerance = 1e-6",
-            "tolerance = 1e-6\nnodes_only = true\nclearance_points = 3",
-        ),
+        &edit("tolerance = 1e-6", "tolerance = 1e-6\nnodes_only = true\nclearance_points = 3"),
         "solver.nodes_only",
         &["contradict"],
     );
@@ -433,12 +309,7 @@ q = [-3.0, 3.0]
 qd = [-1.0, 1.0]
 tau = [-1.0, 1.0]
 "#;
-    expect_load_error(
-        "inline",
-        text,
-        "arm.link[0].ellipse.b",
-        &["expected a number"],
-    );
+    expect_load_error("inline", text, "arm.link[0].ellipse.b", &["expected a number"]);
     // And a good inline arm loads.
     let dir = temp_dir("inline-ok");
     let f = write(&dir, "ok.toml", &text.replace("\"wide\"", "0.05"));
@@ -465,12 +336,7 @@ fn malformed_toml() {
     assert!(matches!(e, LoadError::Syntax { .. }), "{msg}");
     assert!(msg.starts_with(&format!("{}:", f.display())), "{msg}");
     assert!(msg.contains("malformed TOML"), "{msg}");
-    let line = good()
-        .replace("[solver]", "[solver")
-        .lines()
-        .position(|l| l == "[solver")
-        .unwrap()
-        + 1;
+    let line = good().replace("[solver]", "[solver").lines().position(|l| l == "[solver").unwrap() + 1;
     assert!(msg.contains(&format!(":{line}:")), "line {line} in {msg}");
 }
 
@@ -478,21 +344,13 @@ fn malformed_toml() {
 fn unreadable_file() {
     let e = load("/no/such/dir/scenario.toml").unwrap_err();
     assert!(matches!(e, LoadError::Read { .. }));
-    assert!(
-        e.to_string()
-            .starts_with("/no/such/dir/scenario.toml: cannot read"),
-        "{e}"
-    );
+    assert!(e.to_string().starts_with("/no/such/dir/scenario.toml: cannot read"), "{e}");
 }
 
 #[test]
 fn arm_file_given_as_scenario() {
     let dir = temp_dir("armasscen");
-    let f = write(
-        &dir,
-        "arm.toml",
-        &std::fs::read_to_string(two_link()).unwrap(),
-    );
+    let f = write(&dir, "arm.toml", &std::fs::read_to_string(two_link()).unwrap());
     let msg = load(&f).unwrap_err().to_string();
     assert!(msg.contains("looks like an arm file"), "{msg}");
 }
@@ -503,19 +361,10 @@ fn arm_file_given_as_scenario() {
 fn start_in_collision() {
     // (0.38, 0.05) is just past joint 2, on link 2 of the start pose.
     let errs = precheck_errors("startcoll", &edit("at = [0.43, 0.0]", "at = [0.38, 0.05]"));
-    let msg = errs
-        .iter()
-        .map(|e| e.to_string())
-        .collect::<Vec<_>>()
-        .join("\n");
+    let msg = errs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n");
+    assert!(matches!(errs[0], PrecheckError::StartInCollision { obstacle: 0, .. }), "{msg}");
     assert!(
-        matches!(errs[0], PrecheckError::StartInCollision { obstacle: 0, .. }),
-        "{msg}"
-    );
-    assert!(
-        msg.contains(
-            "start pose is inside link 2's ellipse for obstacle 1 at (0.38, 0.05): clearance -0.82"
-        ),
+        msg.contains("start pose is inside link 2's ellipse for obstacle 1 at (0.38, 0.05): clearance -0.82"),
         "{msg}"
     );
     assert!(msg.contains("(must be >= 0)"), "{msg}");
@@ -523,69 +372,33 @@ fn start_in_collision() {
 
 #[test]
 fn goal_outside_joint_limits() {
-    let text = edit(
-        "goal = { qd = [0.0, 0.0] }",
-        "goal = { q = [0.0, 4.0], qd = [0.0, 0.0] }",
-    );
+    let text = edit("goal = { qd = [0.0, 0.0] }", "goal = { q = [0.0, 4.0], qd = [0.0, 0.0] }");
     let errs = precheck_errors("goallim", &text);
-    let msg = errs
-        .iter()
-        .map(|e| e.to_string())
-        .collect::<Vec<_>>()
-        .join("\n");
+    let msg = errs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n");
     assert!(
-        errs.iter().any(
-            |e| matches!(e, PrecheckError::OutsideLimits { joint: 1, value, .. } if *value == 4.0)
-        ),
+        errs.iter().any(|e| matches!(e, PrecheckError::OutsideLimits { joint: 1, value, .. } if *value == 4.0)),
         "{msg}"
     );
-    assert!(
-        msg.contains(
-            "task.goal.q: joint 2 is 4 rad, outside the arm's joint limits [-3.1416, 3.1416]"
-        ),
-        "{msg}"
-    );
+    assert!(msg.contains("task.goal.q: joint 2 is 4 rad, outside the arm's joint limits [-3.1416, 3.1416]"), "{msg}");
     // Start velocity beyond the limit.
-    let errs = precheck_errors(
-        "startqd",
-        &edit("qd = [0.0, 0.0] }\ngoal", "qd = [12.0, 0.0] }\ngoal"),
-    );
-    assert!(errs.iter().any(|e| e
-        .to_string()
-        .contains("task.start.qd: joint 1 is 12 rad/s, outside the arm's velocity limits")));
+    let errs = precheck_errors("startqd", &edit("qd = [0.0, 0.0] }\ngoal", "qd = [12.0, 0.0] }\ngoal"));
+    assert!(errs
+        .iter()
+        .any(|e| e.to_string().contains("task.start.qd: joint 1 is 12 rad/s, outside the arm's velocity limits")));
 }
 
 #[test]
 fn reference_out_of_reach() {
-    let errs = precheck_errors(
-        "reach",
-        &edit("to = [0.425, -0.181865]", "to = [0.6, -0.3]"),
-    );
-    let msg = errs
-        .iter()
-        .map(|e| e.to_string())
-        .collect::<Vec<_>>()
-        .join("\n");
+    let errs = precheck_errors("reach", &edit("to = [0.425, -0.181865]", "to = [0.6, -0.3]"));
+    let msg = errs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n");
+    assert!(matches!(errs[0], PrecheckError::ReferenceBeyondReach { .. }), "{msg}");
     assert!(
-        matches!(errs[0], PrecheckError::ReferenceBeyondReach { .. }),
-        "{msg}"
-    );
-    assert!(
-        msg.contains("goal out of reach")
-            && msg.contains("(0.6, -0.3)")
-            && msg.contains("reach of 0.53 m"),
+        msg.contains("goal out of reach") && msg.contains("(0.6, -0.3)") && msg.contains("reach of 0.53 m"),
         "{msg}"
     );
     // Through the hole around the base (inner reach 0.11 m).
-    let errs = precheck_errors(
-        "inner",
-        &edit("to = [0.425, -0.181865]", "to = [-0.425, -0.181865]"),
-    );
-    assert!(
-        errs.iter()
-            .any(|e| matches!(e, PrecheckError::ReferenceInsideInnerReach { .. })),
-        "{errs:?}"
-    );
+    let errs = precheck_errors("inner", &edit("to = [0.425, -0.181865]", "to = [-0.425, -0.181865]"));
+    assert!(errs.iter().any(|e| matches!(e, PrecheckError::ReferenceInsideInnerReach { .. })), "{errs:?}");
 }
 
 #[test]
@@ -595,12 +408,7 @@ fn literal_experiment_2_starts_inside_link_2() {
     let errs = precheck(&s).unwrap_err();
     assert_eq!(errs.len(), 1, "{errs:?}");
     match &errs[0] {
-        PrecheckError::StartInCollision {
-            link: 1,
-            obstacle: 0,
-            at,
-            clearance,
-        } => {
+        PrecheckError::StartInCollision { link: 1, obstacle: 0, at, clearance } => {
             assert_eq!(*at, horizon_arm::Point::new(0.43, 0.15));
             assert!(*clearance < -0.5 && *clearance > -0.6, "{clearance}");
         }
@@ -615,77 +423,35 @@ fn literal_experiment_2_starts_inside_link_2() {
 #[test]
 fn other_impossible_problems() {
     // Goal pose in collision at t = duration.
-    let text = edit(
-        "goal = { qd = [0.0, 0.0] }",
-        "goal = { q = [0.0, 0.0], qd = [0.0, 0.0] }",
-    )
-    .replace("at = [0.43, 0.0]", "at = [0.45, 0.0]");
+    let text = edit("goal = { qd = [0.0, 0.0] }", "goal = { q = [0.0, 0.0], qd = [0.0, 0.0] }")
+        .replace("at = [0.43, 0.0]", "at = [0.45, 0.0]");
     let errs = precheck_errors("goalcoll", &text);
-    assert!(
-        errs.iter()
-            .any(|e| matches!(e, PrecheckError::GoalInCollision { link: 1, .. })),
-        "{errs:?}"
-    );
+    assert!(errs.iter().any(|e| matches!(e, PrecheckError::GoalInCollision { link: 1, .. })), "{errs:?}");
     // Too far for the velocity limit.
-    let text = edit("goal = { qd = [0.0, 0.0] }", "goal = { q = [3.0, 1.0] }")
-        .replace("duration = 2.0", "duration = 0.2");
+    let text =
+        edit("goal = { qd = [0.0, 0.0] }", "goal = { q = [3.0, 1.0] }").replace("duration = 2.0", "duration = 0.2");
     let errs = precheck_errors("toofar", &text);
-    assert!(
-        errs.iter()
-            .any(|e| matches!(e, PrecheckError::TooFar { joint: 0, .. })),
-        "{errs:?}"
-    );
+    assert!(errs.iter().any(|e| matches!(e, PrecheckError::TooFar { joint: 0, .. })), "{errs:?}");
     // An obstacle at the base: inside link 1 whatever q1 is.
     let errs = precheck_errors("base", &edit("at = [-0.4, 0.3]", "at = [0.02, 0.01]"));
-    assert!(
-        errs.iter()
-            .any(|e| matches!(e, PrecheckError::ObstacleUnavoidable { obstacle: 1, .. })),
-        "{errs:?}"
-    );
+    assert!(errs.iter().any(|e| matches!(e, PrecheckError::ObstacleUnavoidable { obstacle: 1, .. })), "{errs:?}");
     // Experiments: run shorter than the task, goal velocity to hold, no goal.
-    let exp = format!(
-        "{}\n[rhc]\nprediction = 0.6\ncontrol = 0.3\nnodes = 16\n[run]\nduration = 1.0\n",
-        good()
-    )
-    .replace("goal = { qd = [0.0, 0.0] }", "goal = { qd = [0.5, 0.0] }");
+    let exp = format!("{}\n[rhc]\nprediction = 0.6\ncontrol = 0.3\nnodes = 16\n[run]\nduration = 1.0\n", good())
+        .replace("goal = { qd = [0.0, 0.0] }", "goal = { qd = [0.5, 0.0] }");
     let errs = precheck_errors("exp", &exp);
-    assert!(
-        errs.iter()
-            .any(|e| matches!(e, PrecheckError::RunShorterThanTask { .. })),
-        "{errs:?}"
-    );
-    assert!(
-        errs.iter()
-            .any(|e| matches!(e, PrecheckError::HoldWithVelocity { joint: 0, .. })),
-        "{errs:?}"
-    );
-    let exp = exp.replace(
-        "reference = { from = [0.425, 0.181865], to = [0.425, -0.181865], profile = \"cosine\" }",
-        "",
-    );
+    assert!(errs.iter().any(|e| matches!(e, PrecheckError::RunShorterThanTask { .. })), "{errs:?}");
+    assert!(errs.iter().any(|e| matches!(e, PrecheckError::HoldWithVelocity { joint: 0, .. })), "{errs:?}");
+    let exp =
+        exp.replace("reference = { from = [0.425, 0.181865], to = [0.425, -0.181865], profile = \"cosine\" }", "");
     let errs = precheck_errors("expnogoal", &exp);
-    assert!(
-        errs.iter()
-            .any(|e| matches!(e, PrecheckError::ExperimentWithoutGoal)),
-        "{errs:?}"
-    );
+    assert!(errs.iter().any(|e| matches!(e, PrecheckError::ExperimentWithoutGoal)), "{errs:?}");
     // An obstacle that comes to rest on the goal pose of an experiment.
-    let exp = format!(
-        "{}\n[rhc]\nprediction = 0.6\ncontrol = 0.3\nnodes = 16\n[run]\nduration = 6.0\n",
-        good()
-    )
-    .replace(
-        "goal = { qd = [0.0, 0.0] }",
-        "goal = { q = [0.0, 0.0], qd = [0.0, 0.0] }",
-    )
-    .replace("[1.0, -0.3, 0.2]", "[1.0, -0.3, 0.2], [4.0, 0.45, 0.0]")
-    .replace("at = [0.43, 0.0]", "at = [0.0, 0.4]");
+    let exp = format!("{}\n[rhc]\nprediction = 0.6\ncontrol = 0.3\nnodes = 16\n[run]\nduration = 6.0\n", good())
+        .replace("goal = { qd = [0.0, 0.0] }", "goal = { q = [0.0, 0.0], qd = [0.0, 0.0] }")
+        .replace("[1.0, -0.3, 0.2]", "[1.0, -0.3, 0.2], [4.0, 0.45, 0.0]")
+        .replace("at = [0.43, 0.0]", "at = [0.0, 0.4]");
     let errs = precheck_errors("restgoal", &exp);
-    assert!(
-        errs.iter()
-            .any(|e| matches!(e, PrecheckError::GoalNeverClear { obstacle: 1, .. })),
-        "{errs:?}"
-    );
+    assert!(errs.iter().any(|e| matches!(e, PrecheckError::GoalNeverClear { obstacle: 1, .. })), "{errs:?}");
 }
 
 /// No input makes the loader panic: every shipped file with each line
@@ -707,10 +473,7 @@ fn never_panics_on_damaged_files() {
         // Arm paths relative to data/...: point them at the real arms.
         let text = text
             .replace("../arms/", &format!("{}/data/arms/", root.display()))
-            .replace(
-                "../../../../data/arms/",
-                &format!("{}/data/arms/", root.display()),
-            );
+            .replace("../../../../data/arms/", &format!("{}/data/arms/", root.display()));
         let lines: Vec<&str> = text.lines().collect();
         let mut variants = Vec::new();
         for i in 0..lines.len() {

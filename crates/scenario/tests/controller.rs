@@ -34,7 +34,11 @@ fn defaults_and_the_shipped_gains_experiment() {
 #[test]
 fn bad_values_name_the_file_key_and_expected() {
     for (table, key, what) in [
-        ("[controller]\nlaw = \"lqr\"", "controller.law", "expected one of \"joint\", \"workspace\", \"planned-gains\", got \"lqr\""),
+        (
+            "[controller]\nlaw = \"lqr\"",
+            "controller.law",
+            "expected one of \"joint\", \"workspace\", \"planned-gains\", got \"lqr\"",
+        ),
         ("[controller]\nlqr_r = 0.0", "controller.lqr_r", "expected a finite number > 0"),
         ("[controller]\nlqr_q = -1.0", "controller.lqr_q", "expected a finite number >= 0"),
         ("[controller]\nlqr_q = 0.0\nlqr_qd = 0.0", "controller.lqr_q", "both 0"),
@@ -49,7 +53,8 @@ fn bad_values_name_the_file_key_and_expected() {
     }
     // [controller] in a one-shot scenario (no [rhc]) is refused.
     let s1 = std::fs::read_to_string(repo_root().join("data/scenarios/s1.toml")).unwrap();
-    let e = load_str(&format!("{s1}\n[controller]\nlaw = \"joint\"\n"), repo_root().join("data/scenarios/s1.toml")).unwrap_err();
+    let e = load_str(&format!("{s1}\n[controller]\nlaw = \"joint\"\n"), repo_root().join("data/scenarios/s1.toml"))
+        .unwrap_err();
     assert_eq!(e.key(), Some("controller"), "{e}");
 }
 
@@ -63,10 +68,9 @@ fn window_objective_default_choice_and_error() {
     assert!(with("\"x\"").contains("objective = \"x\""), "the fixture has an [rhc] table");
     let s = load_str(&with("\"soft-goal\""), file()).unwrap();
     assert_eq!(s.rhc.unwrap().objective, WindowObjective::SoftGoal);
-    for (v, what) in [
-        ("\"fast\"", "expected one of \"effort-to-go\", \"soft-goal\", got \"fast\""),
-        ("3", "rhc.objective"),
-    ] {
+    for (v, what) in
+        [("\"fast\"", "expected one of \"effort-to-go\", \"soft-goal\", got \"fast\""), ("3", "rhc.objective")]
+    {
         let e = load_str(&with(v), file()).unwrap_err();
         let text = e.to_string();
         assert_eq!(e.key(), Some("rhc.objective"), "{text}");

@@ -15,7 +15,11 @@ fn repo_root() -> PathBuf {
 
 fn temp_dir(tag: &str) -> PathBuf {
     static N: AtomicUsize = AtomicUsize::new(0);
-    let d = std::env::temp_dir().join(format!("horizon-csv-{}-{}-{tag}", std::process::id(), N.fetch_add(1, Ordering::Relaxed)));
+    let d = std::env::temp_dir().join(format!(
+        "horizon-csv-{}-{}-{tag}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -83,7 +87,11 @@ fn shipped_csv_experiment_loads_and_replays_the_track() {
 #[test]
 fn good_file_is_interpolated_linearly_and_held_after_the_end() {
     let dir = temp_dir("good");
-    let file = experiment(&dir, Some("# recorded\nt,x,y,radius\n0.5,0.4,0.2,0.03\n1.5,0.6,0.0,0.03\n\n2.5,0.6,0.4,0.03\n"), "");
+    let file = experiment(
+        &dir,
+        Some("# recorded\nt,x,y,radius\n0.5,0.4,0.2,0.03\n1.5,0.6,0.0,0.03\n\n2.5,0.6,0.4,0.03\n"),
+        "",
+    );
     let s = load(&file).unwrap_or_else(|e| panic!("{e}"));
     let o = &s.obstacles[1];
     assert_eq!(o.radius, 0.03, "the radius column");

@@ -22,7 +22,11 @@ fn two_link() -> PathBuf {
 
 fn temp_dir(tag: &str) -> PathBuf {
     static N: AtomicUsize = AtomicUsize::new(0);
-    let d = std::env::temp_dir().join(format!("horizon-limits-{}-{}-{tag}", std::process::id(), N.fetch_add(1, Ordering::Relaxed)));
+    let d = std::env::temp_dir().join(format!(
+        "horizon-limits-{}-{}-{tag}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -145,15 +149,26 @@ fn rhc_task_and_run_bounds() {
         &["<= 10 s"],
     );
     let dir = temp_dir("rhc-ok");
-    load(write(&dir, "exp.toml", &edit(&edit(&g, "prediction = 0.6", "prediction = 10"), "nodes = 16", "nodes = 128"))).unwrap();
+    load(write(&dir, "exp.toml", &edit(&edit(&g, "prediction = 0.6", "prediction = 10"), "nodes = 16", "nodes = 128")))
+        .unwrap();
 
-    refused("task-dur", &edit(&g, "duration = 2.0", "duration = 601"), "task.duration", &["> 0 and <= 600 s", "got 601"]);
+    refused(
+        "task-dur",
+        &edit(&g, "duration = 2.0", "duration = 601"),
+        "task.duration",
+        &["> 0 and <= 600 s", "got 601"],
+    );
     let m = refused("task-dur-huge", &edit(&g, "duration = 2.0", "duration = 1e300"), "task.duration", &["got 1e300"]);
     assert!(m.len() < 200, "{m}");
     refused("run-dur", &edit(&g, "duration = 6.0", "duration = 1e9"), "run.duration", &["<= 86400 s", "got 1e9"]);
     refused("run-dur-1", &edit(&g, "duration = 6.0", "duration = 86401"), "run.duration", &["<= 86400 s"]);
     let dir = temp_dir("run-ok");
-    load(write(&dir, "exp.toml", &edit(&edit(&g, "duration = 6.0", "duration = 86400"), "duration = 2.0", "duration = 600"))).unwrap();
+    load(write(
+        &dir,
+        "exp.toml",
+        &edit(&edit(&g, "duration = 6.0", "duration = 86400"), "duration = 2.0", "duration = 600"),
+    ))
+    .unwrap();
 }
 
 #[test]
@@ -169,8 +184,18 @@ fn obstacle_bounds() {
     let with = |o: &str| edit(&g, obstacle, &format!("[[obstacle]]\n{o}\n"));
     refused("radius", &with("at = [0.43, 0.0]\nradius = 101"), "obstacle[0].radius", &[">= 0 and <= 100 m", "got 101"]);
     refused("at", &with("at = [1e300, 0.0]"), "obstacle[0].at[0]", &["<= 1000 m", "got 1e300"]);
-    refused("path-t", &with("at = [2.0, 0.0]\npath = [[1e6, 2.0, 0.0]]"), "obstacle[0].path[0]", &["t <= 100000 s", "got 1e6"]);
-    refused("path-x", &with("at = [2.0, 0.0]\npath = [[1.0, 2000.0, 0.0]]"), "obstacle[0].path[0]", &["within ±1000 m"]);
+    refused(
+        "path-t",
+        &with("at = [2.0, 0.0]\npath = [[1e6, 2.0, 0.0]]"),
+        "obstacle[0].path[0]",
+        &["t <= 100000 s", "got 1e6"],
+    );
+    refused(
+        "path-x",
+        &with("at = [2.0, 0.0]\npath = [[1.0, 2000.0, 0.0]]"),
+        "obstacle[0].path[0]",
+        &["within ±1000 m"],
+    );
 
     // A circle of period 1e-9 s would be 10 TB of segments.
     let circle = |c: &str| with(&format!("circle = {{ {c} }}"));
@@ -186,10 +211,25 @@ fn obstacle_bounds() {
         "obstacle[0].circle.until",
         &["<= 100000 s", "got 1e6"],
     );
-    refused("orbit", &circle("center = [2.0, 0.0], orbit = 1e300, period = 1.0"), "obstacle[0].circle.orbit", &["<= 100 m"]);
-    refused("center", &circle("center = [2e3, 0.0], orbit = 0.1, period = 1.0"), "obstacle[0].circle.center[0]", &["<= 1000 m"]);
+    refused(
+        "orbit",
+        &circle("center = [2.0, 0.0], orbit = 1e300, period = 1.0"),
+        "obstacle[0].circle.orbit",
+        &["<= 100 m"],
+    );
+    refused(
+        "center",
+        &circle("center = [2e3, 0.0], orbit = 0.1, period = 1.0"),
+        "obstacle[0].circle.center[0]",
+        &["<= 1000 m"],
+    );
     let walk = |w: &str| with(&format!("at = [2.0, 0.0]\nwalk = {{ {w} }}"));
-    refused("walk-every", &walk("seed = 1, step = 0.01, every = 1e-9"), "obstacle[0].walk.every", &["at most 100000 knots"]);
+    refused(
+        "walk-every",
+        &walk("seed = 1, step = 0.01, every = 1e-9"),
+        "obstacle[0].walk.every",
+        &["at most 100000 knots"],
+    );
     refused("walk-until", &walk("seed = 1, step = 0.01, until = 1e300"), "obstacle[0].walk.until", &["<= 100000 s"]);
     refused("walk-step", &walk("seed = 1, step = 1e300"), "obstacle[0].walk.step", &["<= 100 m"]);
     // The default `until` follows run.duration: a day-long run with a fast circle
@@ -310,14 +350,23 @@ fn messages_name_duplicate_keys_and_give_the_real_rule() {
     assert!(msg.contains("duplicate key `duration`"), "{msg}");
     for (tag, text, part) in [
         ("dup-table", edit(&g, "[run]\n", "[solver]\n[run]\n"), "duplicate key `solver`"),
-        ("dup-inline", edit(&g, "start = { q = [0.0, 1.0471976] }", "start = { q = [0.0, 1.0471976], q = [0.0, 0.0] }"), "duplicate key `q`"),
+        (
+            "dup-inline",
+            edit(&g, "start = { q = [0.0, 1.0471976] }", "start = { q = [0.0, 1.0471976], q = [0.0, 0.0] }"),
+            "duplicate key `q`",
+        ),
     ] {
         let f = write(&dir, &format!("{tag}.toml"), &text);
         let msg = load(&f).unwrap_err().to_string();
         assert!(msg.contains(part), "{tag}: {part:?} in {msg}");
     }
     // A type error on a bounded key states the key's rule.
-    let msg = refused("dur-type", &edit(&g, "duration = 2.0", "duration = \"two\""), "task.duration", &["expected a number > 0 and <= 600 s"]);
+    let msg = refused(
+        "dur-type",
+        &edit(&g, "duration = 2.0", "duration = \"two\""),
+        "task.duration",
+        &["expected a number > 0 and <= 600 s"],
+    );
     assert!(msg.contains("string"), "{msg}");
 }
 
@@ -362,7 +411,10 @@ fn refused_everywhere(what: &str, path: &Path, part: &'static str) {
         let p = p.clone();
         move || load(&p).unwrap_err().to_string()
     });
-    assert!(msg.starts_with(&format!("{}: cannot read the file: ", p.display())) && msg.contains(part), "{what} as scenario: {msg}");
+    assert!(
+        msg.starts_with(&format!("{}: cannot read the file: ", p.display())) && msg.contains(part),
+        "{what} as scenario: {msg}"
+    );
     assert!(within_10_s(what, {
         let p = p.clone();
         move || sniff(&p).is_none()
@@ -493,7 +545,12 @@ fn position_matches_a_linear_scan() {
     let o = MovingObstacle {
         at: Point::new(0.0, 0.0),
         radius: 0.1,
-        path: vec![(0.0, Point::new(1.0, 0.0)), (1.0, Point::new(1.0, 1.0)), (2.5, Point::new(-1.0, 1.0)), (4.0, Point::new(0.0, 0.0))],
+        path: vec![
+            (0.0, Point::new(1.0, 0.0)),
+            (1.0, Point::new(1.0, 1.0)),
+            (2.5, Point::new(-1.0, 1.0)),
+            (4.0, Point::new(0.0, 0.0)),
+        ],
     };
     // The previous implementation, verbatim.
     let scan = |t: f64| {
@@ -546,5 +603,9 @@ fn echoed_input_is_clipped() {
     write(&dir, "wide.csv", &format!("t,x,y\n0,2,{long}\n"));
     let f = write(&dir, "exp.toml", &edit(&g, "at = [0.43, 0.0]\nradius = 0.0\n", "csv = \"wide.csv\"\n"));
     let msg = load(&f).unwrap_err().to_string();
-    assert!(msg.contains("expected a finite number in column `y`") && msg.len() < 400, "{}", &msg[..msg.len().min(500)]);
+    assert!(
+        msg.contains("expected a finite number in column `y`") && msg.len() < 400,
+        "{}",
+        &msg[..msg.len().min(500)]
+    );
 }

@@ -42,7 +42,13 @@ fn error(obstacle: &str) -> String {
 
 #[test]
 fn circle_and_walk_load_as_tracks() {
-    let s = load_str(&scenario("radius = 0.02\ncircle = { center = [0.5, 0.0], orbit = 0.1, period = 2.0, phase = 1.5707963267948966 }"), file()).unwrap();
+    let s = load_str(
+        &scenario(
+            "radius = 0.02\ncircle = { center = [0.5, 0.0], orbit = 0.1, period = 2.0, phase = 1.5707963267948966 }",
+        ),
+        file(),
+    )
+    .unwrap();
     let o = &s.obstacles[0];
     assert!((o.at - Point::new(0.5, 0.1)).norm() < 1e-12, "starts at center + orbit·(cos φ, sin φ)");
     assert_eq!(o.radius, 0.02);
@@ -54,7 +60,8 @@ fn circle_and_walk_load_as_tracks() {
     }
     assert!((o.position(1.0) - Point::new(0.5, -0.1)).norm() < 1e-9, "half a turn later, opposite side");
 
-    let s = load_str(&scenario("at = [0.4, 0.3]\nwalk = { seed = 3, step = 0.05, every = 0.5, until = 4.0 }"), file()).unwrap();
+    let s = load_str(&scenario("at = [0.4, 0.3]\nwalk = { seed = 3, step = 0.05, every = 0.5, until = 4.0 }"), file())
+        .unwrap();
     let o = &s.obstacles[0];
     assert_eq!(o.path.len(), 8);
     assert_eq!(o.path, horizon_scenario::motion::walk(3, Point::new(0.4, 0.3), 0.05, 0.5, 4.0));
@@ -64,7 +71,10 @@ fn circle_and_walk_load_as_tracks() {
 #[test]
 fn bad_circle_and_walk_keys_are_refused_by_name() {
     let e = error("at = [0.4, 0.0]\ncircle = { center = [0.5, 0.0], orbit = 0.1, period = 2.0 }");
-    assert!(e.contains("motion-test.toml") && e.contains("obstacle[0].at") && e.contains("either `circle` or `at`"), "{e}");
+    assert!(
+        e.contains("motion-test.toml") && e.contains("obstacle[0].at") && e.contains("either `circle` or `at`"),
+        "{e}"
+    );
     let e = error("circle = { center = [0.5, 0.0], orbit = 0.1, period = 0.0 }");
     assert!(e.contains("obstacle[0].circle.period") && e.contains("expected a finite number > 0, got 0"), "{e}");
     let e = error("circle = { center = [0.5], orbit = 0.1, period = 1.0 }");

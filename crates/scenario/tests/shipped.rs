@@ -5,10 +5,7 @@ use std::path::{Path, PathBuf};
 use horizon_scenario::{load, load_arm, precheck, FileKind};
 
 fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .expect("repo root")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().expect("repo root")
 }
 
 fn toml_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -64,11 +61,7 @@ fn every_shipped_file_loads_and_passes_its_precheck() {
             }
         }
     }
-    assert!(
-        failures.is_empty(),
-        "shipped files fail:\n{}",
-        failures.join("\n")
-    );
+    assert!(failures.is_empty(), "shipped files fail:\n{}", failures.join("\n"));
     assert!(
         arms >= 2 && scenarios >= 8,
         "expected the two arms, S1-S6 and two experiments; found {arms} arms, {scenarios} others"
@@ -124,14 +117,8 @@ fn three_link_arm_matches_table_4_4() {
     let arm = load_arm(data("arms/three-link.toml")).unwrap();
     assert_eq!(arm.n(), 3);
     for l in arm.links() {
-        assert_eq!(
-            (l.length, l.mass, l.inertia, l.com),
-            (0.5, 2.06, 0.42917, 0.25)
-        );
-        assert_eq!(
-            (l.ellipse.center, l.ellipse.a, l.ellipse.b),
-            (0.25, 0.16, 0.01)
-        );
+        assert_eq!((l.length, l.mass, l.inertia, l.com), (0.5, 2.06, 0.42917, 0.25));
+        assert_eq!((l.ellipse.center, l.ellipse.a, l.ellipse.b), (0.25, 0.16, 0.01));
     }
 }
 
@@ -140,10 +127,7 @@ fn scenarios_carry_the_thesis_data() {
     let pi = std::f64::consts::PI;
     let s1 = load(data("scenarios/s1.toml")).unwrap();
     assert_eq!(s1.solver.nodes, 12);
-    assert_eq!(
-        (s1.task.duration, s1.task.w_u, s1.task.w_e),
-        (2.0, 1.0, 100.0)
-    );
+    assert_eq!((s1.task.duration, s1.task.w_u, s1.task.w_e), (2.0, 1.0, 100.0));
     assert!((s1.task.start.q[1] - pi / 3.0).abs() < 1e-15);
     assert_eq!(s1.obstacles[0].at, horizon_arm::Point::new(0.43, 0.0));
     let r = s1.task.reference.unwrap();
@@ -153,26 +137,17 @@ fn scenarios_carry_the_thesis_data() {
     assert!(s1.task.goal.q.is_none() && s1.task.goal.qd == Some(horizon_arm::Joints::zeros()));
 
     assert_eq!(load(data("scenarios/s2.toml")).unwrap().solver.nodes, 20);
-    assert_eq!(
-        load(data("scenarios/s3.toml")).unwrap().obstacles[0].at,
-        horizon_arm::Point::new(-0.30, -0.20)
-    );
+    assert_eq!(load(data("scenarios/s3.toml")).unwrap().obstacles[0].at, horizon_arm::Point::new(-0.30, -0.20));
 
     let s4 = load(data("scenarios/s4.toml")).unwrap();
-    assert_eq!(
-        (s4.task.duration, s4.solver.nodes, s4.task.w_e),
-        (5.0, 24, 0.0)
-    );
+    assert_eq!((s4.task.duration, s4.solver.nodes, s4.task.w_e), (5.0, 24, 0.0));
     assert!((s4.task.goal.q.unwrap()[0] + pi / 4.0).abs() < 1e-15);
     let s5 = load(data("scenarios/s5.toml")).unwrap();
     assert_eq!((s5.task.duration, s5.solver.nodes), (2.0, 20));
     assert!(s5.task.reference.is_none());
 
     let s6 = load(data("scenarios/s6.toml")).unwrap();
-    assert_eq!(
-        (s6.arm.n(), s6.task.duration, s6.solver.nodes),
-        (3, 1.8, 12)
-    );
+    assert_eq!((s6.arm.n(), s6.task.duration, s6.solver.nodes), (3, 1.8, 12));
     assert_eq!(s6.obstacles[0].at, horizon_arm::Point::new(0.96, 0.25));
     let r6 = s6.task.reference.unwrap();
     assert!((s6.arm.tip(&s6.task.start.q) - r6.from).norm() < 1e-12);
@@ -187,25 +162,14 @@ fn experiments_have_rhc_and_run_and_exp2_reaches_the_thesis_obstacle_later() {
     let pi = std::f64::consts::PI;
     assert!((e.task.goal.q.unwrap()[0] - pi / 4.0).abs() < 1e-15);
     // Honest: clear at t = 0, but the obstacle does reach the thesis's (0.43, 0.15) later.
-    assert!(e
-        .arm
-        .clearance(&e.task.start.q, &e.obstacles_at(0.0))
-        .is_clear());
-    let reaches = (0..=600).any(|k| {
-        (e.obstacles[0].position(k as f64 * 0.01) - horizon_arm::Point::new(0.43, 0.15)).norm()
-            < 1e-9
-    });
-    assert!(
-        reaches,
-        "exp2's obstacle should pass the thesis's (0.43, 0.15)"
-    );
+    assert!(e.arm.clearance(&e.task.start.q, &e.obstacles_at(0.0)).is_clear());
+    let reaches = (0..=600)
+        .any(|k| (e.obstacles[0].position(k as f64 * 0.01) - horizon_arm::Point::new(0.43, 0.15)).norm() < 1e-9);
+    assert!(reaches, "exp2's obstacle should pass the thesis's (0.43, 0.15)");
 
     let d = load(data("experiments/default.toml")).unwrap();
     assert!(d.rhc.is_some() && d.run.is_some());
-    assert!(
-        !d.obstacles[0].is_static(),
-        "the default experiment's obstacle must move"
-    );
+    assert!(!d.obstacles[0].is_static(), "the default experiment's obstacle must move");
 }
 
 /// A straight joint-space move would hit the default experiment's obstacle
@@ -231,16 +195,8 @@ fn default_experiment_needs_and_allows_avoidance() {
             })
             .fold(f64::INFINITY, f64::min)
     };
-    assert!(
-        worst(0.0) < -0.5,
-        "a straight move should collide: {}",
-        worst(0.0)
-    );
-    assert!(
-        worst(1.5) > 0.1,
-        "folding link 2 should clear: {}",
-        worst(1.5)
-    );
+    assert!(worst(0.0) < -0.5, "a straight move should collide: {}", worst(0.0));
+    assert!(worst(1.5) > 0.1, "folding link 2 should clear: {}", worst(1.5));
 }
 
 /// The in-code fixture `Arm::thesis_two_link` is the shipped thesis arm.

@@ -10,7 +10,9 @@ use horizon_arm::{ArmState, Integrator, Joints};
 use horizon_controller::{Controller, ControllerConfig, Counters, Law};
 use horizon_messages::{status, Header, Horizon};
 use horizon_nlp::Status;
-use horizon_planner::{ObstacleEstimate, PlanOutcome, PlanStats, PlannerError, PlannerSettings, RecedingHorizon, TvLqr};
+use horizon_planner::{
+    ObstacleEstimate, PlanOutcome, PlanStats, PlannerError, PlannerSettings, RecedingHorizon, TvLqr,
+};
 use horizon_scenario::{Scenario, TrackingLaw};
 
 /// Plant and controller step (s): the services' 1 kHz.
@@ -55,7 +57,14 @@ impl Default for SimOptions {
     fn default() -> Self {
         // 100 ms: a release-build whole-task solve of a 2–6 link task on this
         // kind of machine takes 20–300 ms.
-        SimOptions { duration: None, replan_period: 0.01, plan_delay: 0.002, guide_delay: Some(0.1), tune: |_| {}, record: true }
+        SimOptions {
+            duration: None,
+            replan_period: 0.01,
+            plan_delay: 0.002,
+            guide_delay: Some(0.1),
+            tune: |_| {},
+            record: true,
+        }
     }
 }
 
@@ -160,7 +169,8 @@ pub fn closed_loop(s: &Scenario, opts: &SimOptions) -> Result<SimOutcome, Planne
             }
         }
         if k % period == 0 {
-            let obstacles: Vec<ObstacleEstimate> = s.obstacles.iter().map(|o| ObstacleEstimate::sampled(o, t, 0.01)).collect();
+            let obstacles: Vec<ObstacleEstimate> =
+                s.obstacles.iter().map(|o| ObstacleEstimate::sampled(o, t, 0.01)).collect();
             let outcome = planner.plan(t, &state, &obstacles, &cancel);
             if let Some(req) = planner.take_guide_request() {
                 guide_in_flight = Some((k + guide_delay, req.solve()));

@@ -187,7 +187,12 @@ fn draw(seed: u64, sub: u64) -> Result<String, String> {
     };
 
     let mut t = String::new();
-    let _ = writeln!(t, "name = \"random {seed}.{sub}: {n} links, {}, {} obstacle\"", if d.gravity { "vertical" } else { "horizontal" }, d.obstacle.name());
+    let _ = writeln!(
+        t,
+        "name = \"random {seed}.{sub}: {n} links, {}, {} obstacle\"",
+        if d.gravity { "vertical" } else { "horizontal" },
+        d.obstacle.name()
+    );
     let _ = writeln!(t, "\n[task]\nduration = {duration:?}");
     let _ = writeln!(t, "start = {{ q = {}, qd = {} }}", list(&start), list(&vec![0.0; n]));
     let _ = writeln!(t, "goal = {{ q = {}, qd = {} }}", list(&goal), list(&vec![0.0; n]));
@@ -202,9 +207,18 @@ fn draw(seed: u64, sub: u64) -> Result<String, String> {
         let (l, m) = (length[i], mass[i]);
         let b = rng.random_range(0.06..0.1) * l;
         let qd = rng.random_range(3.0..6.0);
-        let _ = writeln!(t, "\n[[arm.link]]\nlength = {l:?}\nmass = {m:?}\ninertia = {:?}\ncom = {:?}", m * l * l / 12.0, 0.5 * l);
+        let _ = writeln!(
+            t,
+            "\n[[arm.link]]\nlength = {l:?}\nmass = {m:?}\ninertia = {:?}\ncom = {:?}",
+            m * l * l / 12.0,
+            0.5 * l
+        );
         let _ = writeln!(t, "ellipse = {{ center = {:?}, a = {:?}, b = {b:?} }}", 0.5 * l, 0.55 * l);
-        let _ = writeln!(t, "q = [{:?}, {:?}]\nqd = [{:?}, {qd:?}]\ntau = [{:?}, {:?}]", -q_lim[i], q_lim[i], -qd, -tau_lim[i], tau_lim[i]);
+        let _ = writeln!(
+            t,
+            "q = [{:?}, {:?}]\nqd = [{:?}, {qd:?}]\ntau = [{:?}, {:?}]",
+            -q_lim[i], q_lim[i], -qd, -tau_lim[i], tau_lim[i]
+        );
     }
     Ok(t)
 }

@@ -70,7 +70,10 @@ impl Case {
             Some(Ok(o)) => {
                 if !o.held {
                     if o.left_goal > 0 {
-                        out.push(format!("goal reached but left ({} times; final error {:.3} rad)", o.left_goal, o.final_error));
+                        out.push(format!(
+                            "goal reached but left ({} times; final error {:.3} rad)",
+                            o.left_goal, o.final_error
+                        ));
                     } else {
                         out.push(format!("goal not reached (final error {:.3} rad)", o.final_error));
                     }
@@ -136,7 +139,11 @@ impl fmt::Display for Case {
         write!(f, "seed {:>4}: {}, T = {:.1} s: ", self.seed, self.describe(), self.task_duration)?;
         let Some(one) = &self.oneshot else { return write!(f, "skipped (one-shot not posed)") };
         if !self.kept() {
-            return write!(f, "skipped (one-shot {:?}, continuous clearance {:.3})", one.status, one.continuous_clearance);
+            return write!(
+                f,
+                "skipped (one-shot {:?}, continuous clearance {:.3})",
+                one.status, one.continuous_clearance
+            );
         }
         let Some(o) = self.sim() else { return write!(f, "{}", self.failures().join("; ")) };
         let verdict = self.failures();
@@ -165,7 +172,17 @@ pub fn run_suite(seeds: &[u64], threads: usize) -> Vec<Case> {
     let mut slots: Vec<Option<Case>> = vec![None; seeds.len()];
     std::thread::scope(|scope| {
         let workers: Vec<_> = (0..threads)
-            .map(|w| scope.spawn(move || seeds.iter().enumerate().skip(w).step_by(threads).map(|(i, &s)| (i, Case::run(s))).collect::<Vec<_>>()))
+            .map(|w| {
+                scope.spawn(move || {
+                    seeds
+                        .iter()
+                        .enumerate()
+                        .skip(w)
+                        .step_by(threads)
+                        .map(|(i, &s)| (i, Case::run(s)))
+                        .collect::<Vec<_>>()
+                })
+            })
             .collect();
         for w in workers {
             match w.join() {
@@ -270,7 +287,11 @@ impl fmt::Display for Summary {
         writeln!(f, "{:<18} {:>6} {:>6} {:>14} {:>9}", "group", "cases", "kept", "reached+held", "collided")?;
         for r in &self.rows {
             let rate = if r.kept > 0 { 100.0 * r.held as f64 / r.kept as f64 } else { f64::NAN };
-            writeln!(f, "{:<18} {:>6} {:>6} {:>6} ({:>4.0} %) {:>9}", r.group, r.total, r.kept, r.held, rate, r.collided)?;
+            writeln!(
+                f,
+                "{:<18} {:>6} {:>6} {:>6} ({:>4.0} %) {:>9}",
+                r.group, r.total, r.kept, r.held, rate, r.collided
+            )?;
         }
         writeln!(f, "collision steps (1 ms) over all kept cases: {}", self.collision_steps)?;
         let line = |f: &mut fmt::Formatter, what: &str, s: &Option<Spread>| match s {

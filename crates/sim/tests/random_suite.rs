@@ -51,7 +51,11 @@ fn random_experiments_reach_and_hold_the_goal_without_collision() {
     assert!(kept >= MIN_KEPT, "only {kept} of {CASES} cases kept (one-shot solved and clear); need {MIN_KEPT}");
     assert_eq!(sum.collision_steps, 0, "collisions in kept cases");
     let held = sum.rows[0].held;
-    assert!(held as f64 >= MIN_RATE * kept as f64, "{held} of {kept} kept cases reached and held the goal; need {:.0} %", MIN_RATE * 100.0);
+    assert!(
+        held as f64 >= MIN_RATE * kept as f64,
+        "{held} of {kept} kept cases reached and held the goal; need {:.0} %",
+        MIN_RATE * 100.0
+    );
     for (seed, note) in KNOWN_FAILURES {
         if cases.iter().any(|c| c.seed == *seed && c.kept() && c.failures().is_empty()) {
             eprintln!("seed {seed} is listed as a known failure ({note}) but passes now: take it off the list");

@@ -42,7 +42,10 @@ const PHASE_LAW: usize = 2;
 use horizon_alloc_count::set_phase as phase;
 
 #[derive(Parser, Debug)]
-#[command(name = "horizon-controller", about = "horizon's 1 kHz controller: track the newest valid horizon, else brake")]
+#[command(
+    name = "horizon-controller",
+    about = "horizon's 1 kHz controller: track the newest valid horizon, else brake"
+)]
 struct Args {
     #[command(flatten)]
     common: cli::CommonArgs,
@@ -261,7 +264,8 @@ fn main() {
             }
             now
         };
-        let fresh = state.as_ref().filter(|s| now.saturating_sub(s.header.publish_ns) <= state_timeout_ns && s.n as usize == n);
+        let fresh =
+            state.as_ref().filter(|s| now.saturating_sub(s.header.publish_ns) <= state_timeout_ns && s.n as usize == n);
         let (q, qd) = match fresh {
             Some(s) => (Joints::from_fn(|i, _| s.q[i]), Joints::from_fn(|i, _| s.qd[i])),
             None => (Joints::zeros(), Joints::zeros()),
@@ -383,8 +387,15 @@ fn main() {
     });
     if let Some(dir) = &c.out {
         let _ = std::fs::create_dir_all(dir);
-        let mut hists: Vec<&Latency> =
-            vec![&lp.stats.lateness, &lp.stats.sleep_lateness, &lp.stats.compute, &hop_state, &hop_horizon, &e2e_horizon, &state_wait];
+        let mut hists: Vec<&Latency> = vec![
+            &lp.stats.lateness,
+            &lp.stats.sleep_lateness,
+            &lp.stats.compute,
+            &hop_state,
+            &hop_horizon,
+            &e2e_horizon,
+            &state_wait,
+        ];
         if let Some(f) = &floor {
             hists.push(&f.lateness);
             hists.push(&f.sleep_lateness);

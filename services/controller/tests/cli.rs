@@ -4,7 +4,11 @@
 
 include!("../../common/cli_tests.rs");
 
-service_cli_tests!(env!("CARGO_BIN_EXE_horizon-controller"), "controller-cli-test", ["--law", "planned-gains", "--kp", "--schedule"]);
+service_cli_tests!(
+    env!("CARGO_BIN_EXE_horizon-controller"),
+    "controller-cli-test",
+    ["--law", "planned-gains", "--kp", "--schedule"]
+);
 
 #[test]
 fn an_unknown_law_is_refused_naming_the_choices() {

@@ -16,7 +16,9 @@ use std::time::{Duration, Instant};
 
 use horizon_arm::Joints;
 use horizon_controller::plan;
-use horizon_messages::{self as msg, mode, status, Header, Horizon, JointState, ObstacleSet, Qos, ServiceNames, TorqueCommand};
+use horizon_messages::{
+    self as msg, mode, status, Header, Horizon, JointState, ObstacleSet, Qos, ServiceNames, TorqueCommand,
+};
 use horizon_obstacles::{experiment, ObstacleScript};
 use serde_json::Value;
 
@@ -177,7 +179,12 @@ fn plant_round_trip_of_state_and_torque() {
                 last_seq = s.header.seq;
                 last_t = s.t;
                 seq += 1;
-                let mut cmd = TorqueCommand { header: Header::derived(seq, s.header.origin_ns), n: 2, state_seq: s.header.seq, ..Default::default() };
+                let mut cmd = TorqueCommand {
+                    header: Header::derived(seq, s.header.origin_ns),
+                    n: 2,
+                    state_seq: s.header.seq,
+                    ..Default::default()
+                };
                 cmd.tau[0] = 1.0;
                 cmd.tau[1] = 10.0; // over the 6 N m limit on purpose
                 assert!(msg::publish(&publ, cmd));
@@ -509,7 +516,10 @@ fn killed_service_resources_are_recovered() {
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let left = msg::leftover_nodes(&run);
-    assert!(left.iter().any(|(name, alive)| name.starts_with("plant@") && !alive), "expected a dead plant node: {left:?}");
+    assert!(
+        left.iter().any(|(name, alive)| name.starts_with("plant@") && !alive),
+        "expected a dead plant node: {left:?}"
+    );
     msg::cleanup_dead_nodes();
     assert_clean(&run);
 }

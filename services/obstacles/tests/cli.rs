@@ -9,4 +9,8 @@ include!("../../common/cli_tests.rs");
 
 service_cli_tests!(env!("CARGO_BIN_EXE_horizon-obstacles"), "obstacles-cli-test", []);
 
-service_bound_tests!(env!("CARGO_BIN_EXE_horizon-obstacles"), "obstacles-cli-test", [("--rate", "-5", "(0, 10000]"), ("--rate", "1e9", "(0, 10000]")]);
+service_bound_tests!(
+    env!("CARGO_BIN_EXE_horizon-obstacles"),
+    "obstacles-cli-test",
+    [("--rate", "-5", "(0, 10000]"), ("--rate", "1e9", "(0, 10000]")]
+);

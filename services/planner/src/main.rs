@@ -27,8 +27,8 @@ use horizon_messages::{self as msg, status, Header, Horizon, JointState, Obstacl
 use horizon_nlp::Status;
 use horizon_obstacles::experiment;
 use horizon_planner::{is_stale, ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr};
-use horizon_scenario::TrackingLaw;
 use horizon_rt::{cli, monotonic_ns, shutdown, Latency};
+use horizon_scenario::TrackingLaw;
 use serde_json::json;
 
 #[derive(Parser, Debug)]
@@ -113,7 +113,16 @@ fn watcher(shared: Arc<Shared>, names: ServiceNames, prediction: f64, preempt_m:
 }
 
 #[allow(clippy::too_many_arguments)]
-fn publish(publ: &msg::iceoryx2::port::publisher::Publisher<msg::Ipc, Horizon, ()>, plan: &Plan, gains: Option<&TvLqr>, epoch: u64, control: f64, seq: u64, state: &JointState, obstacle_seq: u64) -> bool {
+fn publish(
+    publ: &msg::iceoryx2::port::publisher::Publisher<msg::Ipc, Horizon, ()>,
+    plan: &Plan,
+    gains: Option<&TvLqr>,
+    epoch: u64,
+    control: f64,
+    seq: u64,
+    state: &JointState,
+    obstacle_seq: u64,
+) -> bool {
     let Ok(mut sample) = msg::loan_horizon(publ) else { return false };
     let h: &mut Horizon = sample.payload_mut();
     let t0_ns = epoch + (plan.t0 * 1e9) as u64;
@@ -226,7 +235,10 @@ fn main() {
         next_ns = now + period_ns;
         last_obstacle_seq = obs.header.seq;
         let est = estimates(&obs);
-        let arm_state = ArmState::new(Joints::from_fn(|i, _| if i < n { st.q[i] } else { 0.0 }), Joints::from_fn(|i, _| if i < n { st.qd[i] } else { 0.0 }));
+        let arm_state = ArmState::new(
+            Joints::from_fn(|i, _| if i < n { st.q[i] } else { 0.0 }),
+            Joints::from_fn(|i, _| if i < n { st.qd[i] } else { 0.0 }),
+        );
         // Obstacles were observed at obs.t; move the estimate to the state's time.
         let lag = st.t - obs.t;
         let est_now: Vec<ObstacleEstimate> =
@@ -247,7 +259,13 @@ fn main() {
             PlanOutcome::Planned(plan) => {
                 seq += 1;
                 if plan.objective.is_finite() {
-                    window = (window.0 + 1, window.1 + plan.objective, window.2.min(plan.objective), window.3.max(plan.objective), plan.objective);
+                    window = (
+                        window.0 + 1,
+                        window.1 + plan.objective,
+                        window.2.min(plan.objective),
+                        window.3.max(plan.objective),
+                        plan.objective,
+                    );
                 }
                 let gains = match lqr.as_mut() {
                     Some(g) => {
@@ -317,7 +335,11 @@ fn main() {
     });
     if let Some(dir) = &c.out {
         let _ = std::fs::create_dir_all(dir);
-        let _ = horizon_rt::write_hlog(&dir.join("planner.hlog"), run_s, &[&solve, &gains_time, &hop_state, &hop_obstacles]);
+        let _ = horizon_rt::write_hlog(
+            &dir.join("planner.hlog"),
+            run_s,
+            &[&solve, &gains_time, &hop_state, &hop_obstacles],
+        );
     }
     drop(hop_obstacles);
     drop(horizon_pub);

@@ -5,7 +5,11 @@
 
 include!("../../common/cli_tests.rs");
 
-service_cli_tests!(env!("CARGO_BIN_EXE_horizon-planner"), "planner-cli-test", ["--period-ms", "--budget-ms", "--preempt-m", "--gains"]);
+service_cli_tests!(
+    env!("CARGO_BIN_EXE_horizon-planner"),
+    "planner-cli-test",
+    ["--period-ms", "--budget-ms", "--preempt-m", "--gains"]
+);
 
 service_bound_tests!(
     env!("CARGO_BIN_EXE_horizon-planner"),

@@ -95,7 +95,8 @@ fn main() {
     };
     let torque_wait_ns = (args.torque_wait_us * US).min(period_ns / 2);
     let steps = (duration / dt).ceil() as usize + 16;
-    let cfg = PlantConfig { dt, substeps: args.substeps.max(1), record_capacity: steps.min(2_000_000), record_every: 1 };
+    let cfg =
+        PlantConfig { dt, substeps: args.substeps.max(1), record_capacity: steps.min(2_000_000), record_every: 1 };
     let mut plant = Plant::new(arm, script, start, cfg);
 
     let ports = setup.connect();
@@ -112,7 +113,13 @@ fn main() {
     let mut seq = 0u64;
     let state_msg = |plant: &Plant, seq: u64, applied_seq: u64| {
         let s = plant.state();
-        let mut m = JointState { header: Header::source(seq), n: n as u32, t: plant.time(), applied_torque_seq: applied_seq, ..Default::default() };
+        let mut m = JointState {
+            header: Header::source(seq),
+            n: n as u32,
+            t: plant.time(),
+            applied_torque_seq: applied_seq,
+            ..Default::default()
+        };
         for i in 0..n.min(MAX_JOINTS) {
             m.q[i] = s.q[i];
             m.qd[i] = s.qd[i];
@@ -249,7 +256,11 @@ fn main() {
         if let Err(e) = plant.write_csv(&dir.join("trajectory.csv")) {
             eprintln!("horizon-plant: trajectory.csv: {e}");
         }
-        let _ = horizon_rt::write_hlog(&dir.join("plant.hlog"), run_s, &[&lp.stats.lateness, &lp.stats.compute, &hop_torque, &e2e, &torque_wait]);
+        let _ = horizon_rt::write_hlog(
+            &dir.join("plant.hlog"),
+            run_s,
+            &[&lp.stats.lateness, &lp.stats.compute, &hop_torque, &e2e, &torque_wait],
+        );
     }
     // Ports and node go before the summary, so a collector that waits for the
     // line finds the run's services already gone.

@@ -83,7 +83,9 @@ pub fn check_safe_and_at_goal(file: &str, r: &serde_json::Value) {
 /// positive and finite, compared on an interval that covers both the run
 /// and the task; where the one-shot was solved, the ratio is the quotient.
 pub fn check_effort(file: &str, r: &serde_json::Value) {
-    for key in ["executed_effort", "oneshot_effort", "oneshot_status", "effort_ratio", "effort_interval_s", "window_objective"] {
+    for key in
+        ["executed_effort", "oneshot_effort", "oneshot_status", "effort_ratio", "effort_interval_s", "window_objective"]
+    {
         assert!(r.get(key).is_some(), "{file}: no {key}\n{r:#}");
     }
     let executed = r["executed_effort"].as_f64().unwrap_or_else(|| panic!("{file}: executed_effort\n{r:#}"));
@@ -94,7 +96,10 @@ pub fn check_effort(file: &str, r: &serde_json::Value) {
     match (r["oneshot_effort"].as_f64(), r["effort_ratio"].as_f64()) {
         (Some(oneshot), Some(ratio)) => {
             assert!(oneshot > 0.0 && oneshot.is_finite(), "{file}: {r:#}");
-            assert!((ratio - executed / oneshot).abs() <= 1e-9 * ratio.abs(), "{file}: ratio {ratio} != {executed} / {oneshot}");
+            assert!(
+                (ratio - executed / oneshot).abs() <= 1e-9 * ratio.abs(),
+                "{file}: ratio {ratio} != {executed} / {oneshot}"
+            );
         }
         (None, ratio) => assert!(ratio.is_none(), "{file}: a ratio without a one-shot effort\n{r:#}"),
         (Some(_), None) => panic!("{file}: a one-shot effort without a ratio\n{r:#}"),

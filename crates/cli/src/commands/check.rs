@@ -127,34 +127,15 @@ fn check_scenario(file: &Path) -> Report {
         Err(e) => return invalid(file, kind_guess, &e),
     };
     let s = &loaded.scenario;
-    let kind = if s.rhc.is_some() {
-        "experiment"
-    } else {
-        "scenario"
-    };
+    let kind = if s.rhc.is_some() { "experiment" } else { "scenario" };
     let problems = horizon_scenario::precheck_all(s);
     let warnings = horizon_scenario::warnings(s);
     let start_cl = s.arm.clearance(&s.task.start.q, &s.obstacles_at(0.0));
-    let goal_cl = s
-        .task
-        .goal
-        .q
-        .map(|q| s.arm.clearance(&q, &s.obstacles_at(s.task.duration)));
+    let goal_cl = s.task.goal.q.map(|q| s.arm.clearance(&q, &s.obstacles_at(s.task.duration)));
     let ok = problems.is_empty();
-    let errors: Vec<String> = problems
-        .iter()
-        .map(|p| format!("{}: {p}", file.display()))
-        .collect();
+    let errors: Vec<String> = problems.iter().map(|p| format!("{}: {p}", file.display())).collect();
 
-    let text = summary(
-        file,
-        kind,
-        &loaded,
-        &start_cl,
-        goal_cl.as_ref(),
-        &problems,
-        &warnings,
-    );
+    let text = summary(file, kind, &loaded, &start_cl, goal_cl.as_ref(), &problems, &warnings);
     let json = json!({
         "file": file.display().to_string(),
         "kind": kind,
@@ -188,12 +169,7 @@ fn check_scenario(file: &Path) -> Report {
         "errors": problems.iter().map(|p| p.to_string()).collect::<Vec<_>>(),
         "warnings": warnings,
     });
-    Report {
-        status: if ok { exit::OK } else { exit::FAILED },
-        text,
-        json,
-        errors,
-    }
+    Report { status: if ok { exit::OK } else { exit::FAILED }, text, json, errors }
 }
 
 // ------------------------------------------------------------ formatting
@@ -233,15 +209,11 @@ fn limits(l: &Limits) -> Value {
 }
 
 fn clearance_json(c: &Clearance) -> Option<Value> {
-    c.value
-        .is_finite()
-        .then(|| json!({"value": c.value, "link": c.link + 1, "obstacle": c.obstacle + 1}))
+    c.value.is_finite().then(|| json!({"value": c.value, "link": c.link + 1, "obstacle": c.obstacle + 1}))
 }
 
 fn arm_line(name: &str, file: Option<&Path>, arm: &Arm) -> String {
-    let from = file
-        .map(|f| format!(" ({})", f.display()))
-        .unwrap_or_else(|| " (inline)".into());
+    let from = file.map(|f| format!(" ({})", f.display())).unwrap_or_else(|| " (inline)".into());
     format!(
         "{name}{from}: {} links, reach {} m (inner {} m), gravity {}",
         arm.n(),
@@ -296,12 +268,7 @@ fn task_json(s: &Scenario) -> Value {
 }
 
 fn clearance_str(c: &Clearance) -> String {
-    format!(
-        "{} (link {}, obstacle {})",
-        num(c.value),
-        c.link + 1,
-        c.obstacle + 1
-    )
+    format!("{} (link {}, obstacle {})", num(c.value), c.link + 1, c.obstacle + 1)
 }
 
 fn summary(
@@ -319,11 +286,7 @@ fn summary(
     let t = &s.task;
     let mut o = String::new();
     let _ = writeln!(o, "{}: {kind} \"{}\"", file.display(), s.name);
-    let _ = writeln!(
-        o,
-        "  arm        {}",
-        arm_line(&l.arm_name, l.arm_file.as_deref(), &s.arm)
-    );
+    let _ = writeln!(o, "  arm        {}", arm_line(&l.arm_name, l.arm_file.as_deref(), &s.arm));
 
     let what = match (&t.reference, &t.goal.q) {
         (Some(_), _) => "tracking",
@@ -337,11 +300,7 @@ fn summary(
     if let Some(qd) = &t.goal.qd {
         goal.push(format!("qd {}", vec_str(qd, n)));
     }
-    let goal = if goal.is_empty() {
-        "free".to_string()
-    } else {
-        goal.join(" ")
-    };
+    let goal = if goal.is_empty() { "free".to_string() } else { goal.join(" ") };
     let _ = writeln!(
         o,
         "  task       {what}, {} s; start q {} qd {}; goal {goal}; w_u {}, w_e {}",
@@ -356,12 +315,7 @@ fn summary(
             horizon_scenario::Profile::Linear => "linear",
             horizon_scenario::Profile::Cosine => "cosine",
         };
-        let _ = writeln!(
-            o,
-            "  reference  tip {} -> {} ({profile})",
-            pt_str(&r.from),
-            pt_str(&r.to)
-        );
+        let _ = writeln!(o, "  reference  tip {} -> {} ({profile})", pt_str(&r.from), pt_str(&r.to));
     }
     if s.obstacles.is_empty() {
         let _ = writeln!(o, "  obstacles  none");
@@ -382,25 +336,11 @@ fn summary(
                 num(t1)
             )
         } else {
-            let wps: Vec<String> = ob
-                .path
-                .iter()
-                .map(|(tt, p)| format!("{} at {} s", pt_str(p), num(*tt)))
-                .collect();
+            let wps: Vec<String> = ob.path.iter().map(|(tt, p)| format!("{} at {} s", pt_str(p), num(*tt))).collect();
             format!("moving to {}", wps.join(", "))
         };
-        let head = if j == 0 {
-            "  obstacles  "
-        } else {
-            "             "
-        };
-        let _ = writeln!(
-            o,
-            "{head}{}: {} r {} {motion}",
-            j + 1,
-            pt_str(&ob.at),
-            num(ob.radius)
-        );
+        let head = if j == 0 { "  obstacles  " } else { "             " };
+        let _ = writeln!(o, "{head}{}: {} r {} {motion}", j + 1, pt_str(&ob.at), num(ob.radius));
     }
     let sv = &s.solver;
     let points = match (sv.nodes_only, sv.clearance_points) {
@@ -435,7 +375,11 @@ fn summary(
             num(c.lqr.qd),
             num(c.lqr.r),
             num(c.lqr.step),
-            if c.law == horizon_scenario::TrackingLaw::PlannedGains { " (the planner sends gains)" } else { " (unused by this law)" }
+            if c.law == horizon_scenario::TrackingLaw::PlannedGains {
+                " (the planner sends gains)"
+            } else {
+                " (unused by this law)"
+            }
         );
     }
     if start_cl.value.is_finite() {

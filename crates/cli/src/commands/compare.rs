@@ -169,7 +169,11 @@ fn run_inner(args: &Args) -> Result<u8, (u8, Vec<String>)> {
     nodes.sort_unstable();
     nodes.dedup();
     if nodes.len() > limits::MAX_COMPARE_COUNTS {
-        return Err(bad(format!("--nodes: expected at most {} node counts, got {}", limits::MAX_COMPARE_COUNTS, nodes.len())));
+        return Err(bad(format!(
+            "--nodes: expected at most {} node counts, got {}",
+            limits::MAX_COMPARE_COUNTS,
+            nodes.len()
+        )));
     }
     for &m in &methods {
         check_nodes(m, nodes[0], "--nodes").map_err(bad)?;
@@ -181,7 +185,10 @@ fn run_inner(args: &Args) -> Result<u8, (u8, Vec<String>)> {
         let what = if args.reference_nodes.is_some() {
             "--reference-nodes".to_string()
         } else {
-            format!("the reference (on max(128, 2 x the largest --nodes) = {} nodes; give --reference-nodes)", candidates[0])
+            format!(
+                "the reference (on max(128, 2 x the largest --nodes) = {} nodes; give --reference-nodes)",
+                candidates[0]
+            )
         };
         check_nodes(ref_method, c, &what).map_err(bad)?;
     }
@@ -206,9 +213,17 @@ fn run_inner(args: &Args) -> Result<u8, (u8, Vec<String>)> {
         let mut refs = Vec::new();
         let mut tried = Vec::new();
         for &c in &candidates {
-            let r = solve_cmd::solve(&s, &options_for(&s, ref_method, c, args.nodes_only)).map_err(|e| (e.status, e.messages))?;
+            let r = solve_cmd::solve(&s, &options_for(&s, ref_method, c, args.nodes_only))
+                .map_err(|e| (e.status, e.messages))?;
             if args.verbose {
-                eprintln!("{}: reference {} N={}: {} J={:.8}", file.display(), ref_method.name(), c, status_name(&r), r.objective);
+                eprintln!(
+                    "{}: reference {} N={}: {} J={:.8}",
+                    file.display(),
+                    ref_method.name(),
+                    c,
+                    status_name(&r),
+                    r.objective
+                );
             }
             tried.push((c, status_name(&r), r.objective));
             refs.push(r);
@@ -228,7 +243,8 @@ fn run_inner(args: &Args) -> Result<u8, (u8, Vec<String>)> {
         let mut rows = Vec::new();
         for &m in &methods {
             for &n in &nodes {
-                let r = solve_cmd::solve(&s, &options_for(&s, m, n, args.nodes_only)).map_err(|e| (e.status, e.messages))?;
+                let r = solve_cmd::solve(&s, &options_for(&s, m, n, args.nodes_only))
+                    .map_err(|e| (e.status, e.messages))?;
                 let row = compare_row(&r, &reference, s.arm.n());
                 if args.verbose {
                     eprintln!(
@@ -243,7 +259,13 @@ fn run_inner(args: &Args) -> Result<u8, (u8, Vec<String>)> {
                     );
                 }
                 if !row.success {
-                    eprintln!("warning: {}: {} with N = {} did not succeed: status {}", file.display(), m.name(), n, row.status);
+                    eprintln!(
+                        "warning: {}: {} with N = {} did not succeed: status {}",
+                        file.display(),
+                        m.name(),
+                        n,
+                        row.status
+                    );
                 }
                 rows.push(row);
             }
@@ -563,7 +585,8 @@ fn write_outputs(dir: &Path, results: &[ScenarioResult]) -> Result<(), String> {
     Ok(())
 }
 
-const COLORS: [RGBColor; 4] = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40)];
+const COLORS: [RGBColor; 4] =
+    [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40)];
 
 fn color(m: Method) -> RGBColor {
     COLORS[Method::ALL.iter().position(|&x| x == m).unwrap_or(0) % COLORS.len()]

@@ -1,6 +1,6 @@
 //! One module per `horizon` subcommand.
 pub mod check;
 pub mod compare;
-pub mod solve;
 pub mod run;
 mod run_plots;
+pub mod solve;

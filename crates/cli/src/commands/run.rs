@@ -172,7 +172,9 @@ fn load_graph(given: Option<&Path>) -> Result<Graph, String> {
     };
     let text = read_small_file(path, MAX_GRAPH_BYTES).map_err(|e| format!("{}: {e}", path.display()))?;
     let graph: Graph = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    check_graph(&graph).map_err(|errors| errors.iter().map(|e| format!("{}: {e}", path.display())).collect::<Vec<_>>().join("\nhorizon run: "))?;
+    check_graph(&graph).map_err(|errors| {
+        errors.iter().map(|e| format!("{}: {e}", path.display())).collect::<Vec<_>>().join("\nhorizon run: ")
+    })?;
     Ok(graph)
 }
 
@@ -201,7 +203,9 @@ fn check_graph(g: &Graph) -> Result<(), Vec<String>> {
     let mut errors = Vec::new();
     let cpus = horizon_rt::cli::online_cpus();
     let (lo, hi) = horizon_rt::cli::fifo_priorities();
-    for (name, p) in [("plant", &g.plant), ("obstacles", &g.obstacles), ("planner", &g.planner), ("controller", &g.controller)] {
+    for (name, p) in
+        [("plant", &g.plant), ("obstacles", &g.obstacles), ("planner", &g.planner), ("controller", &g.controller)]
+    {
         if let Some(core) = p.core {
             if !(0..cpus as i64).contains(&core) {
                 errors.push(format!(
@@ -331,7 +335,8 @@ fn read_trajectory(path: &Path, n: usize) -> Vec<(f64, Vec<f64>, Vec<f64>, Vec<f
         .skip(1)
         .filter_map(|l| {
             let v: Vec<f64> = l.split(',').filter_map(|x| x.trim().parse().ok()).collect();
-            (v.len() > 3 * n).then(|| (v[0], v[1..1 + n].to_vec(), v[1 + n..1 + 2 * n].to_vec(), v[1 + 2 * n..1 + 3 * n].to_vec()))
+            (v.len() > 3 * n)
+                .then(|| (v[0], v[1..1 + n].to_vec(), v[1 + n..1 + 2 * n].to_vec(), v[1 + 2 * n..1 + 3 * n].to_vec()))
         })
         .collect()
 }
@@ -407,7 +412,6 @@ fn oneshot_effort(s: &horizon_scenario::Scenario) -> (Option<f64>, String) {
     }
 }
 
-
 /// JSON number or null (JSON has no infinity or NaN).
 fn num(x: Option<f64>) -> Value {
     match x {
@@ -421,7 +425,12 @@ fn num(x: Option<f64>) -> Value {
 /// shorter side is extended by holding at the goal, ‖g(q_goal)‖² per second
 /// (zero for a horizontal arm), the executed side only if the goal was
 /// reached.
-fn effort_report(s: &horizon_scenario::Scenario, goal: &[f64], traj: &[(f64, Vec<f64>, Vec<f64>, Vec<f64>)], goal_reached: bool) -> Value {
+fn effort_report(
+    s: &horizon_scenario::Scenario,
+    goal: &[f64],
+    traj: &[(f64, Vec<f64>, Vec<f64>, Vec<f64>)],
+    goal_reached: bool,
+) -> Value {
     let executed = executed_effort(traj);
     let (oneshot, oneshot_status) = oneshot_effort(s);
     let t_task = s.task.duration;
@@ -446,7 +455,9 @@ fn effort_report(s: &horizon_scenario::Scenario, goal: &[f64], traj: &[(f64, Vec
     let oneshot_total = oneshot.map(|e| {
         let gap = interval - t_task;
         if gap > 0.0 {
-            notes.push(format!("one-shot: ends at task.duration {t_task:.3} s, extended by holding at the goal for {gap:.3} s"));
+            notes.push(format!(
+                "one-shot: ends at task.duration {t_task:.3} s, extended by holding at the goal for {gap:.3} s"
+            ));
         }
         e + hold * gap.max(0.0)
     });
@@ -476,7 +487,10 @@ pub fn run(args: &Args) -> u8 {
     if scenario.rhc.is_none() || scenario.run.is_none() {
         return fail(
             exit::BAD_INPUT,
-            format!("{}: an experiment needs [rhc] and [run] tables (this is a one-shot scenario: use `horizon solve`)", args.experiment.display()),
+            format!(
+                "{}: an experiment needs [rhc] and [run] tables (this is a one-shot scenario: use `horizon solve`)",
+                args.experiment.display()
+            ),
         );
     }
     // Bad input first (exit 2), then the impossible (exit 1): the goal is
@@ -498,11 +512,18 @@ pub fn run(args: &Args) -> u8 {
     if !(duration.is_finite() && duration > 0.0 && duration <= limits::MAX_RUN_S) {
         return fail(
             exit::BAD_INPUT,
-            format!("{}: run.duration: expected a run length in seconds in (0, {}], got {duration}", args.experiment.display(), limits::MAX_RUN_S),
+            format!(
+                "{}: run.duration: expected a run length in seconds in (0, {}], got {duration}",
+                args.experiment.display(),
+                limits::MAX_RUN_S
+            ),
         );
     }
     if args.stall.len() > limits::MAX_STALLS {
-        return fail(exit::BAD_INPUT, format!("--stall: expected at most {} stalls, got {}", limits::MAX_STALLS, args.stall.len()));
+        return fail(
+            exit::BAD_INPUT,
+            format!("--stall: expected at most {} stalls, got {}", limits::MAX_STALLS, args.stall.len()),
+        );
     }
     let mut stalls = Vec::new();
     for spec in &args.stall {
@@ -527,10 +548,14 @@ pub fn run(args: &Args) -> u8 {
     };
     // Our own outputs go to --out, or to a scratch folder removed afterwards.
     let scratch = args.out.is_none();
-    let out = args.out.clone().unwrap_or_else(|| std::env::temp_dir().join(format!("horizon-run-{}", std::process::id())));
+    let out =
+        args.out.clone().unwrap_or_else(|| std::env::temp_dir().join(format!("horizon-run-{}", std::process::id())));
     if let Err(e) = std::fs::create_dir_all(&out) {
         // --out that cannot be a directory is bad input; our scratch folder a failure.
-        return fail(if scratch { exit::FAILED } else { exit::BAD_INPUT }, format!("{}: cannot create the output directory: {e}", out.display()));
+        return fail(
+            if scratch { exit::FAILED } else { exit::BAD_INPUT },
+            format!("{}: cannot create the output directory: {e}", out.display()),
+        );
     }
 
     shutdown::install();
@@ -646,7 +671,12 @@ pub fn run(args: &Args) -> u8 {
                 }
                 if last_print.elapsed() > Duration::from_millis(500) {
                     last_print = Instant::now();
-                    eprintln!("horizon run: t = {:5.2} s  goal error {:.3} rad{}", s.t, e, if held_since.is_some() { "  (at goal)" } else { "" });
+                    eprintln!(
+                        "horizon run: t = {:5.2} s  goal error {:.3} rad{}",
+                        s.t,
+                        e,
+                        if held_since.is_some() { "  (at goal)" } else { "" }
+                    );
                 }
             }
         }
@@ -664,11 +694,15 @@ pub fn run(args: &Args) -> u8 {
         if let Some(v) = last_json_line(&text) {
             summaries.insert(r.name, v);
         } else if failed.is_none() && stop_reason != "interrupted" {
-            failed = Some(format!("horizon-{} printed no summary (see {}/{}.stderr.log)", r.name, out.display(), r.name));
+            failed =
+                Some(format!("horizon-{} printed no summary (see {}/{}.stderr.log)", r.name, out.display(), r.name));
         }
     }
     // The run must leave nothing behind in shared memory.
-    let leftover: Vec<String> = msg::leftover_services(&names).into_iter().chain(msg::leftover_nodes(&names).into_iter().map(|(n, _)| n)).collect();
+    let leftover: Vec<String> = msg::leftover_services(&names)
+        .into_iter()
+        .chain(msg::leftover_nodes(&names).into_iter().map(|(n, _)| n))
+        .collect();
     if !leftover.is_empty() {
         msg::cleanup_dead_nodes();
     }
@@ -781,23 +815,38 @@ fn print_table(r: &Value) {
         Value::Null => "-".to_string(),
         Value::Number(x) => {
             let x = x.as_f64().unwrap_or(f64::NAN);
-            if x.fract() == 0.0 && x.abs() < 1e12 { format!("{x:.0}") } else { format!("{x:.3}") }
+            if x.fract() == 0.0 && x.abs() < 1e12 {
+                format!("{x:.0}")
+            } else {
+                format!("{x:.3}")
+            }
         }
         other => other.to_string(),
     };
-    let p = |v: &Value| format!("p50 {:>9}  p99 {:>9}  p99.9 {:>9}  max {:>9}", f(&v["p50"]), f(&v["p99"]), f(&v["p999"]), f(&v["max"]));
+    let p = |v: &Value| {
+        format!("p50 {:>9}  p99 {:>9}  p99.9 {:>9}  max {:>9}", f(&v["p50"]), f(&v["p99"]), f(&v["p999"]), f(&v["max"]))
+    };
     println!("experiment        {}", r["experiment"].as_str().unwrap_or(""));
     println!("stopped           {}", r["stop"].as_str().unwrap_or(""));
     println!("collisions        {}", f(&r["collisions"]));
     println!("min clearance     {}", f(&r["min_clearance"]));
-    println!("goal reached      {} (at {} s; due {} s)", r["goal_reached"], f(&r["time_to_goal"]), f(&r["goal_deadline"]));
+    println!(
+        "goal reached      {} (at {} s; due {} s)",
+        r["goal_reached"],
+        f(&r["time_to_goal"]),
+        f(&r["goal_deadline"])
+    );
     println!(
         "effort            executed {} N²m²s, one-shot {} (ratio {}) over {} s{}",
         f(&r["executed_effort"]),
         f(&r["oneshot_effort"]),
         f(&r["effort_ratio"]),
         f(&r["effort_interval_s"]),
-        if r["oneshot_effort"].is_null() { format!("; one-shot {}", r["oneshot_status"].as_str().unwrap_or("?")) } else { String::new() }
+        if r["oneshot_effort"].is_null() {
+            format!("; one-shot {}", r["oneshot_status"].as_str().unwrap_or("?"))
+        } else {
+            String::new()
+        }
     );
     for note in r["effort_notes"].as_array().into_iter().flatten() {
         println!("                  {}", note.as_str().unwrap_or(""));
@@ -813,7 +862,9 @@ fn print_table(r: &Value) {
         );
     }
     println!("latency (µs)");
-    for k in ["state_to_controller", "torque_to_plant", "horizon_to_controller", "state_to_planner", "obstacles_to_planner"] {
+    for k in
+        ["state_to_controller", "torque_to_plant", "horizon_to_controller", "state_to_planner", "obstacles_to_planner"]
+    {
         println!("  {k:<22}{}", p(&r["latency_us"][k]));
     }
     println!("controller (µs)    law {}", r["controller"]["law"].as_str().unwrap_or("?"));
@@ -827,7 +878,11 @@ fn print_table(r: &Value) {
         f(&r["controller"]["lateness_p99_ratio"]["vs_sleep_spin"])
     );
     println!("  {:<22}{}", "compute", p(&r["controller"]["compute_us"]));
-    println!("  deadline misses     {} of {} ticks", f(&r["controller"]["deadline_misses"]), f(&r["controller"]["ticks"]));
+    println!(
+        "  deadline misses     {} of {} ticks",
+        f(&r["controller"]["deadline_misses"]),
+        f(&r["controller"]["ticks"])
+    );
     println!(
         "  heap allocations in the loop: law {}, iceoryx2 {} (+{} from the real-time block pool)",
         f(&r["controller"]["loop_heap_allocations"]["law"]),
@@ -848,7 +903,12 @@ fn print_table(r: &Value) {
         f(&r["planner"]["relaxed"])
     );
     if r["planner"]["gains"] == true {
-        println!("  {:<22}{}  (failed {})", "LQR gains (µs)", p(&r["planner"]["gains_us"]), f(&r["planner"]["gains_failed"]));
+        println!(
+            "  {:<22}{}  (failed {})",
+            "LQR gains (µs)",
+            p(&r["planner"]["gains_us"]),
+            f(&r["planner"]["gains_failed"])
+        );
     }
     println!(
         "rejected horizons {} {}; least-violating horizons run (clear of the obstacles) {}",

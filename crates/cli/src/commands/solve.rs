@@ -443,7 +443,13 @@ pub fn table(s: &Scenario, file: &Path, o: &SolveOptions, r: &Report, out: Optio
     row("max defect", sci(r.max_defect));
     row("max violation", sci(r.max_violation));
     row("clearance mode", mode);
-    row("node clearance", format!("{} (min over the nodes; normalised h: 0 on a link's ellipse, -1 at its centre)", fixed(r.node_clearance, 6)));
+    row(
+        "node clearance",
+        format!(
+            "{} (min over the nodes; normalised h: 0 on a link's ellipse, -1 at its centre)",
+            fixed(r.node_clearance, 6)
+        ),
+    );
     row(
         "continuous clearance",
         format!(
@@ -463,10 +469,20 @@ pub fn table(s: &Scenario, file: &Path, o: &SolveOptions, r: &Report, out: Optio
     row("replay clearance", format!("{} (min along the replayed motion)", fixed(r.replay.clearance, 6)));
     row(
         "solve time",
-        format!("{:.1} ms in the solver; {:.1} ms with setup and refinement checks", ms(r), r.pipeline_time.as_secs_f64() * 1e3),
+        format!(
+            "{:.1} ms in the solver; {:.1} ms with setup and refinement checks",
+            ms(r),
+            r.pipeline_time.as_secs_f64() * 1e3
+        ),
     );
     if let Some(dir) = out {
-        row("output", format!("{}/ (trajectory.csv, dense.csv, report.json, joints.svg, torques.svg, workspace.svg)", dir.display()));
+        row(
+            "output",
+            format!(
+                "{}/ (trajectory.csv, dense.csv, report.json, joints.svg, torques.svg, workspace.svg)",
+                dir.display()
+            ),
+        );
     }
     head.push_str(&t);
     head
@@ -548,9 +564,10 @@ fn plots(dir: &Path, s: &Scenario, r: &Report) -> Result<(), horizon_plot::PlotE
     let what = format!("{} — {}, N = {}", short_name(&s.name), r.method_name(), r.nodes);
     horizon_plot::joint_plot(&dir.join("joints.svg"), &format!("Joints: {what}"), arm, &m)?;
     horizon_plot::torque_plot(&dir.join("torques.svg"), &format!("Torques: {what}"), arm, &m)?;
-    let reference: Option<Vec<Point>> = s.task.reference.map(|rf| {
-        (0..=100).map(|k| rf.position(s.task.duration * k as f64 / 100.0, s.task.duration)).collect()
-    });
+    let reference: Option<Vec<Point>> = s
+        .task
+        .reference
+        .map(|rf| (0..=100).map(|k| rf.position(s.task.duration * k as f64 / 100.0, s.task.duration)).collect());
     let track = |time: f64| s.obstacles_at(time);
     horizon_plot::workspace_plot(
         &dir.join("workspace.svg"),

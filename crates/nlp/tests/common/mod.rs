@@ -572,10 +572,7 @@ impl NlpProblem for PointMass {
         s
     }
     fn objective(&mut self, x: &[f64]) -> f64 {
-        (0..self.nodes)
-            .map(|k| x[PM_NX * k + 4].powi(2) + x[PM_NX * k + 5].powi(2))
-            .sum::<f64>()
-            * self.h
+        (0..self.nodes).map(|k| x[PM_NX * k + 4].powi(2) + x[PM_NX * k + 5].powi(2)).sum::<f64>() * self.h
     }
     fn gradient(&mut self, x: &[f64], g: &mut [f64]) {
         g.fill(0.0);

@@ -63,7 +63,14 @@ pub fn obstacle(x: f64, y: f64) -> MovingObstacle {
     MovingObstacle { at: Point::new(x, y), radius: 0.0, path: Vec::new() }
 }
 
-pub fn scenario(name: &str, arm: Arm, task: Task, obstacles: Vec<MovingObstacle>, method: Method, nodes: usize) -> Scenario {
+pub fn scenario(
+    name: &str,
+    arm: Arm,
+    task: Task,
+    obstacles: Vec<MovingObstacle>,
+    method: Method,
+    nodes: usize,
+) -> Scenario {
     Scenario {
         name: name.into(),
         source: "test".into(),
@@ -109,5 +116,12 @@ pub fn p2p_task(q0: [f64; 2], q1: [f64; 2], tf: f64) -> Task {
 
 /// S4: point-to-point (0, π/6) → (−π/4, π/4), obstacle (0.30, 0.25), t_f = 5.
 pub fn s4(method: Method, nodes: usize) -> Scenario {
-    scenario("S4", two_link(), p2p_task([0.0, PI / 6.0], [-PI / 4.0, PI / 4.0], 5.0), vec![obstacle(0.30, 0.25)], method, nodes)
+    scenario(
+        "S4",
+        two_link(),
+        p2p_task([0.0, PI / 6.0], [-PI / 4.0, PI / 4.0], 5.0),
+        vec![obstacle(0.30, 0.25)],
+        method,
+        nodes,
+    )
 }
