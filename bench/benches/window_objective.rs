@@ -1,7 +1,7 @@
 //! Warm re-solve time of the receding-horizon planner with each window
 //! objective (`[rhc] objective`: `effort-to-go`, the default, and the
 //! thesis's `soft-goal`), measured on the same runs, interleaved pass by
-//! pass: the real planner (`horizon_planner::RecedingHorizon`, N = 16 over
+//! pass: the real planner (`horizon_receding::RecedingHorizon`, N = 16 over
 //! 0.6 s, trapezoidal), replanning every 10 ms of simulated time from the
 //! state of an RK4 plant that tracks the newest plan with computed-torque PD,
 //! on Experiment 2 (2-link, horizontal) and on the vertical 2-link sweep
@@ -18,7 +18,7 @@ use std::time::Duration;
 
 use horizon_arm::{ArmState, Integrator};
 use horizon_bench::percentile;
-use horizon_planner::{ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon};
+use horizon_receding::{ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon};
 use horizon_scenario::{Scenario, WindowObjective};
 
 /// One closed-loop run; the warm replans' wall times (µs) and iterations.

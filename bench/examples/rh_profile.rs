@@ -4,7 +4,7 @@
 //! (`HORIZON_ALL_LINKS=1`: clearance rows for every link, no rebuilds.)
 //!
 //! `rh_profile planner [experiment] [seconds]` instead runs the planner
-//! (`horizon_planner::RecedingHorizon`, rebuilds and cold starts included) in
+//! (`horizon_receding::RecedingHorizon`, rebuilds and cold starts included) in
 //! closed loop on simulated time — 1 kHz plant with a computed-torque tracker,
 //! a replan every 10 ms — once per `AllLinks` policy (never, always, after the
 //! first change), and
@@ -12,7 +12,7 @@
 //! (`HORIZON_ALL_LINKS=never|always|after`: only that policy; `HORIZON_BUDGET_MS`: solve
 //! budget, e.g. 100000 under valgrind).
 use horizon_bench::{percentile, rh_settings, RecedingHorizon};
-use horizon_planner::AllLinks;
+use horizon_receding::AllLinks;
 
 fn main() {
     let arg = std::env::args().nth(1);
@@ -80,10 +80,10 @@ fn main() {
     );
 }
 
-/// The planner in closed loop (as `crates/planner/tests/closed_loop.rs`).
+/// The planner in closed loop (as `crates/receding/tests/closed_loop.rs`).
 fn planner_loop(exp: &str, secs: f64, all_links: AllLinks) {
     use horizon_arm::{Integrator, Joints};
-    use horizon_planner::{ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon as Planner};
+    use horizon_receding::{ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon as Planner};
     use std::sync::atomic::AtomicBool;
     use std::time::Instant;
 

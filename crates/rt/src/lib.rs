@@ -1051,7 +1051,7 @@ pub mod cli {
     /// [`Setup`] for `service` (e.g. `"plant"`): checks `--core`,
     /// `--priority` and `--epoch-ns` ([`CommonArgs::check`]), `--run-id` and
     /// `--overrun` and loads `--experiment` with `load` (the services pass
-    /// `horizon_obstacles::experiment::load`, which knows the built-ins).
+    /// `horizon_world::experiment::load`, which knows the built-ins).
     pub fn setup<E, X: std::fmt::Display>(
         service: &'static str,
         common: &CommonArgs,

@@ -7,10 +7,10 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 use horizon_arm::{ArmState, Integrator, Joints};
-use horizon_controller::{Controller, ControllerConfig, Counters, Law};
+use horizon_control::{Controller, ControllerConfig, Counters, Law};
 use horizon_messages::{status, Header, Horizon};
 use horizon_nlp::Status;
-use horizon_planner::{
+use horizon_receding::{
     ObstacleEstimate, PlanOutcome, PlanStats, PlannerError, PlannerSettings, RecedingHorizon, TvLqr,
 };
 use horizon_scenario::{Scenario, TrackingLaw};
@@ -158,7 +158,7 @@ pub fn closed_loop(s: &Scenario, opts: &SimOptions) -> Result<SimOutcome, Planne
     let mut trajectory = Vec::with_capacity(if opts.record { steps } else { 0 });
     let guide_delay = opts.guide_delay.map(|d| (d / STEP).round() as usize).unwrap_or(0);
     // A guide solved at once, delivered `guide_delay` steps later.
-    let mut guide_in_flight: Option<(usize, horizon_planner::GuideSolution)> = None;
+    let mut guide_in_flight: Option<(usize, horizon_receding::GuideSolution)> = None;
 
     for k in 0..steps {
         let t = k as f64 * STEP;

@@ -1,7 +1,7 @@
 //! # horizon-sim — the closed loop on simulated time, and random experiments
 //!
-//! * [`closed_loop`]: the real parts — `horizon_planner::RecedingHorizon`,
-//!   `horizon_controller::Controller`, the RK4 plant of `horizon_arm` — run
+//! * [`closed_loop`]: the real parts — `horizon_receding::RecedingHorizon`,
+//!   `horizon_control::Controller`, the RK4 plant of `horizon_arm` — run
 //!   as the services run them (plans written into `horizon_messages::Horizon`
 //!   and offered to the controller, gains when the law is `planned-gains`),
 //!   but on a simulated 1 kHz clock: a replan every 10 ms from the state at

@@ -27,10 +27,10 @@
 
 use clap::Parser;
 use horizon_arm::Joints;
-use horizon_controller::{Controller, ControllerConfig, Law, Reject};
+use horizon_control::{Controller, ControllerConfig, Law, Reject};
 use horizon_messages::{self as msg, Header, Horizon, JointState, TorqueCommand};
-use horizon_obstacles::experiment;
 use horizon_rt::{cli, first_deadline_on_grid, floor_loop, monotonic_ns, shutdown, DeadlineLoop, Latency, US};
+use horizon_world::experiment;
 use serde_json::{json, Map, Value};
 
 /// Counts heap allocations by phase of the tick: [`PHASE_IPC`] = iceoryx2

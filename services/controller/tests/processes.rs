@@ -15,11 +15,11 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use horizon_arm::Joints;
-use horizon_controller::plan;
+use horizon_control::plan;
 use horizon_messages::{
     self as msg, mode, status, Header, Horizon, JointState, ObstacleSet, Qos, ServiceNames, TorqueCommand,
 };
-use horizon_obstacles::{experiment, ObstacleScript};
+use horizon_world::{experiment, ObstacleScript};
 use serde_json::Value;
 
 fn bin(name: &str) -> PathBuf {

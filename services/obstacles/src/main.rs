@@ -9,8 +9,8 @@
 
 use clap::Parser;
 use horizon_messages::{self as msg, Header, ObstacleSet};
-use horizon_obstacles::{experiment, ObstacleScript};
 use horizon_rt::{cli, first_deadline_on_grid, monotonic_ns, shutdown, DeadlineLoop, US};
+use horizon_world::{experiment, ObstacleScript};
 use serde_json::json;
 
 #[derive(Parser, Debug)]

@@ -8,13 +8,13 @@
 //!
 //! Feedback gains: with `[controller] law = "planned-gains"` in the experiment
 //! (or `--gains`), each plan also gets time-varying LQR gains
-//! ([`horizon_planner::TvLqr`]), computed after the solve into preallocated
+//! ([`horizon_receding::TvLqr`]), computed after the solve into preallocated
 //! buffers and sent with `HAS_GAINS`; their wall time is `gains_us` in the
 //! summary (not part of `solve_us`). A plan whose gains fail is sent without.
 //!
 //! Preemption: a watcher thread (its own iceoryx2 node) follows the obstacle
 //! topic every millisecond; when the newest set makes the solve in flight
-//! stale ([`horizon_planner::is_stale`]), it raises the solver's cancellation
+//! stale ([`horizon_receding::is_stale`]), it raises the solver's cancellation
 //! flag and the main thread restarts from the fresh data. Counted.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -25,10 +25,10 @@ use clap::Parser;
 use horizon_arm::{ArmState, Joints, Point};
 use horizon_messages::{self as msg, status, Header, Horizon, JointState, ObstacleSet, ServiceNames};
 use horizon_nlp::Status;
-use horizon_obstacles::experiment;
-use horizon_planner::{is_stale, ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr};
+use horizon_receding::{is_stale, ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr};
 use horizon_rt::{cli, monotonic_ns, shutdown, Latency};
 use horizon_scenario::TrackingLaw;
+use horizon_world::experiment;
 use serde_json::json;
 
 #[derive(Parser, Debug)]
@@ -154,7 +154,7 @@ fn main() {
     // it takes 20 ms to a second, and the windows must keep coming.
     settings.guide_inline = false;
     let mut planner = RecedingHorizon::new(scenario, settings).unwrap_or_else(|e| fail(e));
-    let (guide_tx, guide_rx) = std::sync::mpsc::channel::<horizon_planner::GuideRequest>();
+    let (guide_tx, guide_rx) = std::sync::mpsc::channel::<horizon_receding::GuideRequest>();
     let (solved_tx, solved_rx) = std::sync::mpsc::channel();
     std::thread::Builder::new()
         .name("guide".into())

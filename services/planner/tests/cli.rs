@@ -1,7 +1,7 @@
 //! The planner binary teaches its options and refuses a bad experiment before
 //! touching shared memory (tests shared with the other services:
 //! services/common/cli_tests.rs). Its closed-loop behaviour is tested through
-//! `horizon run` in tests/tests/run.rs and on simulated time in crates/planner.
+//! `horizon run` in tests/tests/run.rs and on simulated time in crates/receding.
 
 include!("../../common/cli_tests.rs");
 

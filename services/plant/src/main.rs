@@ -13,9 +13,9 @@
 use clap::Parser;
 use horizon_arm::{ArmState, Joints};
 use horizon_messages::{self as msg, Header, JointState, TorqueCommand, MAX_JOINTS};
-use horizon_obstacles::{experiment, ObstacleScript};
-use horizon_plant::{Plant, PlantConfig};
+use horizon_plant_model::{Plant, PlantConfig};
 use horizon_rt::{cli, first_deadline_on_grid, monotonic_ns, shutdown, DeadlineLoop, Latency, US};
+use horizon_world::{experiment, ObstacleScript};
 use serde_json::json;
 
 #[derive(Parser, Debug)]

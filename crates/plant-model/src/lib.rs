@@ -1,4 +1,4 @@
-//! # horizon-plant — the simulated arm
+//! # horizon-plant-model — the simulated arm
 //!
 //! [`Plant`] integrates M(q)q̈ + C(q,q̇)q̇ + g(q) = τ with classic RK4
 //! (`horizon_arm::Integrator`, one RK4 step per substep), applying the newest
@@ -25,7 +25,7 @@ use std::path::Path;
 
 use horizon_arm::{Arm, ArmState, Integrator, Joints, Obstacle};
 use horizon_messages::MAX_OBSTACLES;
-use horizon_obstacles::ObstacleScript;
+use horizon_world::ObstacleScript;
 
 /// Plant settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -280,7 +280,7 @@ impl Plant {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use horizon_obstacles::experiment;
+    use horizon_world::experiment;
 
     #[test]
     fn coasts_conserving_energy_and_records() {

@@ -10,7 +10,7 @@ use std::sync::atomic::AtomicBool;
 
 use horizon_arm::{ArmState, Integrator, Joints};
 use horizon_nlp::Status;
-use horizon_planner::{ObstacleEstimate, Plan, PlanOutcome, PlanStats, PlannerSettings, RecedingHorizon};
+use horizon_receding::{ObstacleEstimate, Plan, PlanOutcome, PlanStats, PlannerSettings, RecedingHorizon};
 use horizon_scenario::{Scenario, WindowObjective};
 
 fn data(path: &str) -> PathBuf {

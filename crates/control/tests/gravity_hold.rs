@@ -10,7 +10,7 @@
 //! came to rest at: no sag over the following 3 s of simulated time.
 
 use horizon_arm::{Arm, ArmState, Ellipse, Integrator, Joints, Limits, Link};
-use horizon_controller::{plan, Controller, ControllerConfig};
+use horizon_control::{plan, Controller, ControllerConfig};
 use horizon_messages::{mode, Horizon};
 
 #[global_allocator]

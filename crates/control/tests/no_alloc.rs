@@ -3,7 +3,7 @@
 //! being accepted, rejected for every reason, expiring and braking.
 
 use horizon_arm::{Arm, ArmState, Integrator, Joints};
-use horizon_controller::{plan, Controller, ControllerConfig, Law, Reject};
+use horizon_control::{plan, Controller, ControllerConfig, Law, Reject};
 use horizon_messages::{horizon_flags, mode, status, Horizon};
 
 #[global_allocator]

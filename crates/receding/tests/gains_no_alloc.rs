@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-use horizon_planner::{ObstacleEstimate, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr};
+use horizon_receding::{ObstacleEstimate, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr};
 
 #[global_allocator]
 static ALLOC: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;

@@ -1,4 +1,4 @@
-//! # horizon-obstacles — the obstacle script of an experiment
+//! # horizon-world — the obstacle script of an experiment
 //!
 //! An [`ObstacleScript`] says where every obstacle is at every run time t
 //! (seconds since the run's epoch). It is a pure function of t, so the

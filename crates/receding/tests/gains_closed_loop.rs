@@ -1,6 +1,6 @@
 //! The `planned-gains` law in closed loop on simulated time: the receding-
 //! horizon planner replans every 10 ms, each plan gets its time-varying LQR
-//! gains ([`TvLqr`]), the real controller (`horizon_controller::Controller`
+//! gains ([`TvLqr`]), the real controller (`horizon_control::Controller`
 //! with `Law::PlannedGains`) tracks the newest horizon at 1 kHz with
 //! τ = τ_plan + K·e and saturates, an RK4 plant integrates. Judged by what
 //! cannot flake: no collision of the executed motion, goal reached and held,
@@ -10,9 +10,9 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use horizon_arm::{ArmState, Integrator};
-use horizon_controller::{Controller, ControllerConfig, Law};
+use horizon_control::{Controller, ControllerConfig, Law};
 use horizon_messages::{mode, status, Header, Horizon};
-use horizon_planner::{ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr};
+use horizon_receding::{ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr};
 use horizon_scenario::{Scenario, TrackingLaw};
 
 fn data(path: &str) -> PathBuf {

@@ -1,4 +1,4 @@
-//! # horizon-controller — track the newest valid horizon, or brake
+//! # horizon-control — track the newest valid horizon, or brake
 //!
 //! The pure control law of horizon's 1 kHz controller, separated from all I/O
 //! so that it can be tested on simulated time (the service in

@@ -1,4 +1,4 @@
-//! # horizon-planner — receding-horizon planning
+//! # horizon-receding — receding-horizon planning
 //!
 //! The planner turns the newest measured state and the newest obstacle
 //! estimates into a [`Plan`]: the solution of the optimal control problem of

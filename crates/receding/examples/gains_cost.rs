@@ -9,7 +9,7 @@
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use horizon_planner::{ObstacleEstimate, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr};
+use horizon_receding::{ObstacleEstimate, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr};
 
 fn main() {
     let mut args = std::env::args().skip(1);
