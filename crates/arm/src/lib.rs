@@ -24,6 +24,7 @@
 
 pub mod clearance;
 pub mod dynamics;
+pub mod hermite;
 pub mod integrate;
 pub mod kinematics;
 mod linalg;

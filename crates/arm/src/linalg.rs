@@ -11,6 +11,8 @@ pub(crate) fn cholesky(a: &mut JointMatrix, n: usize) -> bool {
         for k in 0..j {
             d -= a[(j, k)] * a[(j, k)];
         }
+        // Written so that a NaN pivot also fails.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if !(d > 0.0) {
             return false;
         }

@@ -60,7 +60,7 @@
 //! Nothing here allocates, locks or does I/O after [`Controller::new`]
 //! (proven by `tests/no_alloc.rs` with a counting global allocator).
 
-use horizon_arm::{Arm, JointMatrix, Joints, Point};
+use horizon_arm::{hermite, Arm, JointMatrix, Joints, Point};
 use horizon_messages::{mode, status, Horizon, MAX_JOINTS, MAX_NODES};
 
 /// Which computed-torque law tracks the plan.
@@ -273,10 +273,9 @@ pub fn interpolate(h: &Horizon, n: usize, s: f64, cursor: &mut usize) -> RefPoin
     let (t0, t1) = (h.t[k], h.t[k + 1]);
     let dt = t1 - t0;
     let x = ((s - t0) / dt).clamp(0.0, 1.0);
-    let (x2, x3) = (x * x, x * x * x);
-    let (h00, h10, h01, h11) = (2.0 * x3 - 3.0 * x2 + 1.0, x3 - 2.0 * x2 + x, -2.0 * x3 + 3.0 * x2, x3 - x2);
-    let (d00, d10, d01, d11) = (6.0 * x2 - 6.0 * x, 3.0 * x2 - 4.0 * x + 1.0, -6.0 * x2 + 6.0 * x, 3.0 * x2 - 2.0 * x);
-    let (s00, s10, s01, s11) = (12.0 * x - 6.0, 6.0 * x - 4.0, -12.0 * x + 6.0, 6.0 * x - 2.0);
+    let [h00, h10, h01, h11] = hermite::basis(x);
+    let [d00, d10, d01, d11] = hermite::basis_d1(x);
+    let [s00, s10, s01, s11] = hermite::basis_d2(x);
     let mut r = RefPoint { seg: k, frac: x, ..RefPoint::default() };
     for i in 0..n {
         let (p0, p1) = (h.q[k][i], h.q[k + 1][i]);

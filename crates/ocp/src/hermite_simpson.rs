@@ -87,10 +87,7 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
     tr
 }
 
-pub(crate) fn hermite(s: f64) -> [f64; 4] {
-    let (s2, s3) = (s * s, s * s * s);
-    [2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2]
-}
+pub(crate) use horizon_arm::hermite::basis as hermite;
 
 /// q at fraction s of interval k (cubic Hermite).
 pub(crate) fn q_combo(layout: &Layout, k: usize, s: f64) -> Combo {

@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-use horizon_arm::{ArmState, Integrator, Joints};
+use horizon_arm::{hermite, ArmState, Integrator, Joints};
 use horizon_nlp::Status;
 use horizon_receding::{ObstacleEstimate, Plan, PlanOutcome, PlanStats, PlannerSettings, RecedingHorizon};
 use horizon_scenario::{Scenario, WindowObjective};
@@ -27,12 +27,7 @@ fn reference(plan: &Plan, t: f64) -> (Joints, Joints, Joints) {
     let k = plan.t.partition_point(|&tk| tk <= s).clamp(1, plan.t.len() - 1) - 1;
     let h = plan.t[k + 1] - plan.t[k];
     let u = (s - plan.t[k]) / h;
-    let (h00, h10, h01, h11) = (
-        2.0 * u.powi(3) - 3.0 * u * u + 1.0,
-        u.powi(3) - 2.0 * u * u + u,
-        -2.0 * u.powi(3) + 3.0 * u * u,
-        u.powi(3) - u * u,
-    );
+    let [h00, h10, h01, h11] = hermite::basis(u);
     let q = plan.q[k] * h00 + plan.qd[k] * (h10 * h) + plan.q[k + 1] * h01 + plan.qd[k + 1] * (h11 * h);
     let qd = plan.qd[k] * (1.0 - u) + plan.qd[k + 1] * u;
     let tau = plan.tau[k] * (1.0 - u) + plan.tau[k + 1] * u;
