@@ -104,6 +104,6 @@ mod receding;
 
 pub use gains::{GainsError, TvLqr};
 pub use horizon_scenario::WindowObjective;
-pub use plan::{Plan, PlanOutcome, PlanStats};
+pub use plan::{status_code, Plan, PlanOutcome, PlanStats};
 pub use prediction::{is_stale, ObstacleEstimate};
 pub use receding::{AllLinks, GuideRequest, GuideSolution, PlannerError, PlannerSettings, RecedingHorizon};

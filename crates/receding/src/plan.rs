@@ -1,7 +1,7 @@
 //! What a replan produces.
 
 use horizon_arm::{ArmState, Joints};
-use horizon_messages::{horizon_flags, Horizon};
+use horizon_messages::{horizon_flags, status, Horizon};
 use horizon_nlp::Status;
 
 /// A solved horizon: node times and states, ready to publish.
@@ -124,4 +124,23 @@ pub struct PlanStats {
     /// Guides solved elsewhere that arrived too far from the arm and were
     /// dropped (`GUIDE_ACCEPT`).
     pub guide_dropped: u64,
+}
+
+/// The [`Horizon::status`] code of a solver status: what `write_horizon`'s
+/// caller puts in the message beside it.
+pub fn status_code(s: Status) -> i32 {
+    match s {
+        Status::Unsolved => status::UNSOLVED,
+        Status::Solved => status::SOLVED,
+        Status::AlmostSolved => status::ALMOST_SOLVED,
+        Status::SolvedElastic => status::SOLVED_ELASTIC,
+        Status::Infeasible => status::INFEASIBLE,
+        Status::RestorationFailed => status::RESTORATION_FAILED,
+        Status::MaxIterations => status::MAX_ITERATIONS,
+        Status::MaxTime => status::MAX_TIME,
+        Status::Cancelled => status::CANCELLED,
+        Status::NumericalError => status::NUMERICAL_ERROR,
+        // The planner never sets `pause_at_central_point`.
+        Status::Paused => status::UNSOLVED,
+    }
 }

@@ -8,8 +8,7 @@ use std::time::Duration;
 
 use horizon_arm::{ArmState, Integrator, Joints};
 use horizon_control::{Controller, ControllerConfig, Counters, Law};
-use horizon_messages::{status, Header, Horizon};
-use horizon_nlp::Status;
+use horizon_messages::{Header, Horizon};
 use horizon_receding::{
     ObstacleEstimate, PlanOutcome, PlanStats, PlannerError, PlannerSettings, RecedingHorizon, TvLqr,
 };
@@ -110,17 +109,6 @@ pub struct SimOutcome {
     pub trajectory: Vec<Step>,
 }
 
-/// The services' status code for a published plan (services/planner).
-fn status_code(s: Status) -> i32 {
-    match s {
-        Status::Solved => status::SOLVED,
-        Status::AlmostSolved => status::ALMOST_SOLVED,
-        Status::SolvedElastic => status::SOLVED_ELASTIC,
-        // A `Planned` outcome carries no other status.
-        _ => status::UNSOLVED,
-    }
-}
-
 /// Runs the scenario in closed loop (see the crate docs). Fails only when
 /// the planner cannot be set up (e.g. no `[rhc]` table).
 pub fn closed_loop(s: &Scenario, opts: &SimOptions) -> Result<SimOutcome, PlannerError> {
@@ -192,7 +180,7 @@ pub fn closed_loop(s: &Scenario, opts: &SimOptions) -> Result<SimOutcome, Planne
                 let mut h = Horizon::boxed_zeroed();
                 p.write_horizon(&mut h, n, gains, BASE_NS + (p.t0 * 1e9).round() as u64, (rhc.control * 1e9) as u64);
                 h.header = Header { seq, publish_ns: 0, origin_ns: 0 };
-                h.status = status_code(p.status);
+                h.status = horizon_receding::status_code(p.status);
                 in_flight.push_back((k + delay, h));
             }
         }

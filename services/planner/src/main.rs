@@ -23,8 +23,7 @@ use std::time::Duration;
 
 use clap::Parser;
 use horizon_arm::{ArmState, Joints, Point};
-use horizon_messages::{self as msg, status, Header, Horizon, JointState, ObstacleSet, ServiceNames};
-use horizon_nlp::Status;
+use horizon_messages::{self as msg, Header, Horizon, JointState, ObstacleSet, ServiceNames};
 use horizon_receding::{is_stale, ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr};
 use horizon_rt::{cli, monotonic_ns, shutdown, Latency};
 use horizon_scenario::TrackingLaw;
@@ -55,23 +54,6 @@ struct Args {
 
 fn fail(m: impl std::fmt::Display) -> ! {
     cli::fail("planner", m)
-}
-
-fn status_code(s: Status) -> i32 {
-    match s {
-        Status::Unsolved => status::UNSOLVED,
-        Status::Solved => status::SOLVED,
-        Status::AlmostSolved => status::ALMOST_SOLVED,
-        Status::SolvedElastic => status::SOLVED_ELASTIC,
-        Status::Infeasible => status::INFEASIBLE,
-        Status::RestorationFailed => status::RESTORATION_FAILED,
-        Status::MaxIterations => status::MAX_ITERATIONS,
-        Status::MaxTime => status::MAX_TIME,
-        Status::Cancelled => status::CANCELLED,
-        Status::NumericalError => status::NUMERICAL_ERROR,
-        // The planner never sets `pause_at_central_point`.
-        Status::Paused => status::UNSOLVED,
-    }
 }
 
 fn estimates(set: &ObstacleSet) -> Vec<ObstacleEstimate> {
@@ -128,7 +110,7 @@ fn publish(
     let t0_ns = epoch + (plan.t0 * 1e9) as u64;
     plan.write_horizon(h, state.n as usize, gains, t0_ns, (control * 1e9) as u64);
     h.header = Header::derived(seq, state.header.origin_ns);
-    h.status = status_code(plan.status);
+    h.status = horizon_receding::status_code(plan.status);
     h.state_seq = state.header.seq;
     h.obstacle_seq = obstacle_seq;
     h.solve_ns = (plan.solve_time * 1e9) as u64;
