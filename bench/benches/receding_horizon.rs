@@ -6,10 +6,13 @@
 //! (repeated, all re-solves pooled; without and with clearance rows for all
 //! links) besides criterion's mean (default transcription; `HORIZON_ALL_LINKS=1`
 //! for all links).
+//! The solver's warm re-solve alone (`horizon_bench::WarmResolveLoop`, which
+//! says how that differs from the planner's replan; the planner's own
+//! replans are timed by the `window_objective` bench).
 //! Run: cargo bench -p horizon-bench --bench receding_horizon
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use horizon_bench::{percentile, rh_settings, RecedingHorizon};
+use horizon_bench::{percentile, rh_settings, WarmResolveLoop};
 use std::time::Duration;
 
 const STEPS: usize = 100;
@@ -23,7 +26,7 @@ fn receding(c: &mut Criterion) {
         let mut iters = Vec::new();
         let mut rebuilds = 0;
         for _ in 0..5 {
-            let mut rh = RecedingHorizon::new_with(rh_settings(), 0.02, all_links);
+            let mut rh = WarmResolveLoop::new_with(rh_settings(), 0.02, all_links);
             for k in 0..STEPS {
                 let (t, info) = rh.step();
                 assert!(info.status.is_success(), "step {k}: {:?}", info.status);
@@ -51,10 +54,10 @@ fn receding(c: &mut Criterion) {
     g.bench_function("warm_resolve_2link_N16", |b| {
         b.iter_custom(|n| {
             let mut total = Duration::ZERO;
-            let mut rh = RecedingHorizon::new(rh_settings(), 0.02);
+            let mut rh = WarmResolveLoop::new(rh_settings(), 0.02);
             for k in 0..n {
                 if k > 0 && k % STEPS as u64 == 0 {
-                    rh = RecedingHorizon::new(rh_settings(), 0.02);
+                    rh = WarmResolveLoop::new(rh_settings(), 0.02);
                 }
                 total += rh.step().0;
             }

@@ -21,8 +21,8 @@
 //!   0.5: goal q_i = s/n·(i+1), the bench's task) for robustness checks;
 //!   `Q_MAX`, `QD_MAX` (joint and joint-rate limits, default 3.1416 and 10);
 //! * `ARM=split` — `horizon_bench::split_arm(n)` (one 4.12 kg arm cut into n
-//!   links: the scaling bench's (b) task since Dec 14) instead of the
-//!   2.06 kg-per-link `uniform_arm`;
+//!   links, its base gravity torque inside the limit for every n) instead of
+//!   the 2.06 kg-per-link `uniform_arm` of the scaling bench's (b) task;
 //! * `BLOCKING=1` — for every iteration k, solves again with `max_iter = k`
 //!   and `k + 1` (deterministic replays; the returned point is the current
 //!   iterate) and counts, per block (q, q̇, q̈, τ), the variables whose

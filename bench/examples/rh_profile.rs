@@ -11,7 +11,7 @@
 //! prints the distribution of `plan` call times and the planner's counters
 //! (`HORIZON_ALL_LINKS=never|always|after`: only that policy; `HORIZON_BUDGET_MS`: solve
 //! budget, e.g. 100000 under valgrind).
-use horizon_bench::{percentile, rh_settings, RecedingHorizon};
+use horizon_bench::{percentile, rh_settings, WarmResolveLoop};
 use horizon_receding::AllLinks;
 
 fn main() {
@@ -32,7 +32,7 @@ fn main() {
     }
     let steps: usize = arg.and_then(|v| v.parse().ok()).unwrap_or(50);
     let verbose = std::env::var("RH_VERBOSE").is_ok();
-    let mut rh = RecedingHorizon::new(rh_settings(), 0.02);
+    let mut rh = WarmResolveLoop::new(rh_settings(), 0.02);
     eprintln!(
         "vars {} cons {} kkt nnz {:?} all_links {}",
         rh.solver.num_vars(),
@@ -83,7 +83,7 @@ fn main() {
 /// The planner in closed loop (as `crates/receding/tests/closed_loop.rs`).
 fn planner_loop(exp: &str, secs: f64, all_links: AllLinks) {
     use horizon_arm::{Integrator, Joints};
-    use horizon_receding::{ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon as Planner};
+    use horizon_receding::{ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon};
     use std::sync::atomic::AtomicBool;
     use std::time::Instant;
 
@@ -104,7 +104,7 @@ fn planner_loop(exp: &str, secs: f64, all_links: AllLinks) {
             other => panic!("HORIZON_BARRIER: expected monotone, adaptive or adaptive-warm, got {other:?}"),
         };
     }
-    let mut planner = Planner::new(&s, settings).unwrap();
+    let mut planner = RecedingHorizon::new(&s, settings).unwrap();
     let (nv, nc) = planner.size();
     let arm = s.arm.clone();
     let cancel = AtomicBool::new(false);

@@ -1,4 +1,5 @@
 //! Shared fixtures for horizon's benchmarks.
+#![warn(missing_docs)]
 
 use horizon_arm::{Arm, Ellipse, Joints, Limits, Link};
 
@@ -97,29 +98,66 @@ pub fn rh_settings() -> Settings {
     s
 }
 
-/// A receding-horizon run on Experiment 2: N = 16 trapezoidal, 0.6 s
-/// horizon, soft goal penalty (like `crates/ocp/tests/realtime.rs`), the
-/// experiment's moving obstacle, 2 clearance checks per interval; every step
-/// advances the plant by `dt` along the plan, updates the transcription
+/// The solver's warm re-solve loop on Experiment 2, the fixture of the
+/// `receding_horizon` bench (the figure RESULTS gives for "warm re-solve")
+/// and of `rh_profile`: N = 16 trapezoidal, 0.6 s horizon, soft goal
+/// penalty (like `crates/ocp/tests/realtime.rs`), the experiment's moving
+/// obstacle, 2 clearance checks per interval; every step advances the plant
+/// by `dt` along the plan, updates the transcription
 /// (`Transcription::update`, rebuilding if the passive set changed) and
 /// re-solves warm from the shifted solution.
-pub struct RecedingHorizon {
+///
+/// It drives the transcription and the solver directly, not the planner
+/// ([`horizon_receding::RecedingHorizon`], which the `window_objective` bench
+/// and `rh_profile planner` run), because it measures something else: one
+/// warm `Solver::solve` of a problem that is the same every step but for
+/// the start state, the time and the obstacle's place. What the planner
+/// does besides, and this loop does not:
+/// * obstacles: the planner gets estimates (position and velocity) and plans
+///   against their constant-velocity prediction plus a 2 cm margin; this
+///   loop gives the solver the experiment's scripted motion itself (exp2's
+///   obstacle stops at 0.6 s and moves off again at 1.2 s, where a
+///   constant-velocity prediction is wrong);
+/// * timing: `Plan::solve_time` covers the update, the warm-start shift, the
+///   plan's extraction and the elastic and clear-of-obstacles checks; here
+///   only the solve is timed ([`Self::resolve`]);
+/// * after a rebuild the planner starts from the shifted primal point
+///   (`Start::Cold`), this loop warm with zero multipliers; the planner
+///   rebuilds at most once (`AllLinks::AfterFirstChange`), this loop each
+///   time the passive set changes (or never, with `all_links`);
+/// * the planner solves within a 50 ms budget and at most 200 iterations,
+///   with an elastic retry; this loop has no budget, the solver's default
+///   3000 iterations and no retry, and asserts that every solve succeeds;
+/// * the plant here follows the plan's torque open loop (no controller).
+pub struct WarmResolveLoop {
+    /// Experiment 2 as loaded from `data/experiments/exp2.toml`.
     pub scenario: Scenario,
+    /// Nodes of the window (both ends included).
     pub nodes: usize,
+    /// Length of the window (s).
     pub horizon: f64,
+    /// Time the plant advances between re-solves (s).
     pub dt: f64,
+    /// Clearance check points per interval.
     pub checks: usize,
+    /// The window's transcription, updated in place between re-solves.
     pub tr: Transcription,
+    /// The solver, its symbolic analysis kept across re-solves.
     pub solver: Solver,
+    /// The plant's state at [`Self::time`].
     pub state: ArmState,
+    /// Simulated time of the current window's start (s).
     pub time: f64,
+    /// Times the passive-link set changed and the transcription was rebuilt.
     pub rebuilds: usize,
     /// Clearance rows for every link (`TranscribeOptions::all_links`).
     pub all_links: bool,
     cancel: AtomicBool,
 }
 
-impl RecedingHorizon {
+impl WarmResolveLoop {
+    /// The window's problem from `start` at `time`: the thesis arm's soft
+    /// goal penalty (weights 50, 200, 10) towards the experiment's goal.
     pub fn ocp(scenario: &Scenario, start: ArmState, time: f64, horizon: f64) -> Ocp {
         let goal = scenario.task.goal.q.expect("exp2 has a goal q");
         let penalty = GoalPenalty::soft(goal, horizon_arm::Joints::zeros(), 50.0, 200.0, 10.0);
@@ -160,7 +198,7 @@ impl RecedingHorizon {
         let x0 = guess::straight_line(&tr, &ocp);
         let info = solver.solve(&mut tr, &Start::Cold(&x0), &cancel);
         assert!(info.status.is_success(), "cold solve: {:?}", info.status);
-        RecedingHorizon {
+        WarmResolveLoop {
             scenario,
             nodes,
             horizon,

@@ -42,6 +42,7 @@
 //! system heap and is counted as a heap allocation like any other, so a leak
 //! or a burst shows up in the figures rather than being hidden. Pool
 //! allocations are counted separately ([`pool_phase_total`]).
+#![warn(missing_docs)]
 #![forbid(unsafe_op_in_unsafe_fn)]
 
 use std::alloc::{GlobalAlloc, Layout, System};

@@ -78,7 +78,7 @@ fn pool_serves_small_allocations_without_the_heap_and_falls_back_when_full() {
     let free = POOL_BLOCKS - pool_in_use();
     let (boxes, heap) = count(|| (0..free + 3).map(|k| Box::new(k as u64)).collect::<Vec<_>>());
     // The Vec's own buffer (8·(free+3) bytes) may or may not fit a block.
-    assert!(heap >= 3 && heap <= 4, "spilled {heap}");
+    assert!((3..=4).contains(&heap), "spilled {heap}");
     assert_eq!(boxes.len(), free + 3);
     assert!(boxes.iter().enumerate().all(|(k, b)| **b == k as u64));
     use_pool(false);

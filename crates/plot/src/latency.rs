@@ -8,7 +8,9 @@ use std::path::Path;
 /// One distribution: (percentile in [0, 100), value in µs) points, ascending.
 #[derive(Clone, Debug)]
 pub struct LatencySeries {
+    /// The legend's name for it (e.g. a hop, "state→controller").
     pub label: String,
+    /// (percentile, latency in µs) pairs, percentiles ascending.
     pub points: Vec<(f64, f64)>,
 }
 

@@ -8,6 +8,7 @@
 //!
 //! Plots are written to a temporary file and renamed into place, so a
 //! failed plot never leaves a half-written file behind.
+#![warn(missing_docs)]
 
 mod latency;
 mod motion;
@@ -18,10 +19,24 @@ pub use motion::{joint_plot, torque_plot, workspace_plot, Motion, ObstacleTrack}
 /// Why a plot could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
+    /// plotters could not draw or write the SVG.
     #[error("{path}: {message}")]
-    Draw { path: String, message: String },
+    Draw {
+        /// The plot being written.
+        path: String,
+        /// What plotters said.
+        message: String,
+    },
+    /// The finished plot could not be renamed into place.
     #[error("{path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        /// The plot being written.
+        path: String,
+        /// The error of the rename.
+        source: std::io::Error,
+    },
+    /// The input has nothing to draw (no samples, or fewer than a curve needs);
+    /// no file is written.
     #[error("nothing to plot: {0}")]
     Empty(&'static str),
 }

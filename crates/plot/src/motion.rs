@@ -8,9 +8,13 @@ use std::path::Path;
 /// A sampled motion: times and the joint quantities at those times.
 #[derive(Clone, Copy, Debug)]
 pub struct Motion<'a> {
+    /// Sample times (s), ascending.
     pub t: &'a [f64],
+    /// Joint angles (rad) at those times.
     pub q: &'a [Joints],
+    /// Joint velocities (rad/s) at those times.
     pub qd: &'a [Joints],
+    /// Joint torques (N m) at those times.
     pub tau: &'a [Joints],
 }
 

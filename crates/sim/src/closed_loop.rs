@@ -71,9 +71,13 @@ impl Default for SimOptions {
 /// over [t, t + 1 ms).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Step {
+    /// Simulated time of the step's start (s).
     pub t: f64,
+    /// Joint angles at `t` (rad).
     pub q: Joints,
+    /// Joint velocities at `t` (rad/s).
     pub qd: Joints,
+    /// The controller's torque after saturation, held over the step (N m).
     pub tau: Joints,
 }
 
@@ -99,7 +103,10 @@ pub struct SimOutcome {
     /// Executed effort ∫‖τ‖² dt of the applied (saturated) torque, rectangle
     /// rule over the plant steps.
     pub effort: f64,
+    /// The planner's counters at the end (replans, plans, failures, guides…).
     pub planner: PlanStats,
+    /// The controller's counters at the end (modes, accepted and rejected
+    /// horizons by reason).
     pub controller: Counters,
     /// Mean window objective of the plans (`Plan::objective`).
     pub mean_objective: f64,

@@ -14,6 +14,7 @@
 //! * [`random`]: seeded random experiments (2–6 links, gravity on and off,
 //!   a static or crossing obstacle), through the real scenario loader.
 //! * [`suite`]: a case per seed ([`Case`]) and the summary ([`summary`]).
+#![warn(missing_docs)]
 
 mod closed_loop;
 mod oneshot;

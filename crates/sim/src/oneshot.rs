@@ -14,6 +14,7 @@ const EFFORT_STEP: f64 = 1e-3;
 /// Result of [`oneshot`].
 #[derive(Clone, Debug)]
 pub struct OneShot {
+    /// The solver's status at the end of the last refinement round.
     pub status: Status,
     /// Solved (`Status::is_success`) and clear along the continuous
     /// trajectory (between nodes too): a fair task for the closed loop.

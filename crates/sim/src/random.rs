@@ -30,6 +30,7 @@ pub enum ObstacleKind {
 }
 
 impl ObstacleKind {
+    /// The kind in words, as the suite's tables and JSON print it.
     pub fn name(self) -> &'static str {
         match self {
             ObstacleKind::Static => "static",
@@ -41,8 +42,11 @@ impl ObstacleKind {
 /// The discrete choices of an experiment, fixed by its seed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Design {
+    /// Links of the arm, 2–6.
     pub links: usize,
+    /// A vertical arm (g = 9.81 m/s²) rather than a horizontal one (g = 0).
     pub gravity: bool,
+    /// Whether the obstacle rests or crosses the arm's path.
     pub obstacle: ObstacleKind,
 }
 

@@ -13,12 +13,16 @@ use crate::{closed_loop, oneshot, OneShot, SimOptions, SimOutcome};
 /// [`SUITE_MIN_KEPT`] cases (one-shot solved and clear). Shared by the test
 /// (`tests/random_suite.rs`) and the bench (`closed_loop_suite`).
 pub const SUITE_CASES: u64 = 140;
+/// Kept cases the suite must have for its rate to mean anything (issue 12:
+/// "≥ 98 % of ≥ 100").
 pub const SUITE_MIN_KEPT: usize = 100;
 
 /// One random experiment and what became of it.
 #[derive(Clone, Debug)]
 pub struct Case {
+    /// The seed the experiment was drawn from ([`random::experiment`]).
     pub seed: u64,
+    /// The seed's discrete choices ([`random::design`]).
     pub design: Design,
     /// The task's duration T (s).
     pub task_duration: f64,
@@ -197,8 +201,11 @@ pub fn run_suite(seeds: &[u64], threads: usize) -> Vec<Case> {
 /// One row of the summary: a group of cases.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Row {
+    /// Which cases: "all", "gravity on", "static obstacle", "3 links", ….
     pub group: String,
+    /// Cases in the group.
     pub total: usize,
+    /// Cases whose one-shot was solved and clear, so the closed loop ran.
     pub kept: usize,
     /// Kept cases that reached and held the goal.
     pub held: usize,
@@ -209,11 +216,16 @@ pub struct Row {
 /// Median and worst (largest) of a ratio over the kept cases that have it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Spread {
+    /// Cases with a finite ratio.
     pub count: usize,
+    /// Their median.
     pub median: f64,
+    /// Their largest value.
     pub worst: f64,
 }
 
+/// What a suite did, by group: the rate the tests judge, the collisions, and
+/// how the runs compare with their one-shot references.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Summary {
     /// "all", gravity off/on, static/crossing, per link count.
@@ -269,6 +281,7 @@ fn spread(mut v: Vec<f64>) -> Option<Spread> {
 }
 
 impl Summary {
+    /// The summary as one JSON object (the bench's `--json` output).
     pub fn to_json(&self) -> Value {
         let spread = |s: &Option<Spread>| s.map(|s| json!({ "count": s.count, "median": s.median, "worst": s.worst }));
         json!({

@@ -18,7 +18,7 @@ const KNOWN_FAILURES: &[(u64, &str)] = &[(
     "2 links, horizontal, static obstacle across link 2's sweep: the arm must fold its elbow past the \
      obstacle's end (the guide does, q2 up to 1.6 rad), but the windows of the first 0.1 s, before the \
      guide arrives, start it the other way; it leaves the guide, stalls on the wrong side, and of the \
-     two re-guides from there one is infeasible in its 0.9 s (Dec 18)",
+     two re-guides from there one is infeasible in its 0.9 s",
 )];
 
 /// Share of kept cases that must reach and hold the goal (issue #12).
