@@ -71,6 +71,9 @@ static POOL_TOTALS: [AtomicU64; PHASES] = [const { AtomicU64::new(0) }; PHASES];
 pub const POOL_BLOCK: usize = 256;
 /// Blocks in the pool (one bit each in a 64-bit bitmap).
 pub const POOL_BLOCKS: usize = 64;
+// The free bitmap is one `AtomicU64` that starts all ones and
+// `pool_in_use` counts its zero bits: that is right for exactly 64 blocks.
+const _: () = assert!(POOL_BLOCKS == u64::BITS as usize, "the pool's free bitmap is one u64");
 
 #[repr(C, align(64))]
 struct Block(UnsafeCell<[u8; POOL_BLOCK]>);

@@ -5,7 +5,7 @@
 //! seed alone, cycling through all 20 combinations every 20 seeds, so any
 //! run of consecutive seeds covers them evenly; the continuous parameters
 //! come from a `SmallRng` on (seed, sub-seed). A draw that the loader or
-//! [`horizon_scenario::precheck`] refuses, or whose start or goal pose is
+//! [`horizon_scenario::precheck()`] refuses, or whose start or goal pose is
 //! too close to the obstacle, is redrawn with the next sub-seed.
 //!
 //! Every experiment is written as TOML text and loaded by the real loader
@@ -49,6 +49,10 @@ pub struct Design {
     /// Whether the obstacle rests or crosses the arm's path.
     pub obstacle: ObstacleKind,
 }
+
+/// Seeds after which [`design`] repeats: 5 link counts × gravity off/on ×
+/// static/crossing.
+pub const DESIGN_CYCLE: u64 = 20;
 
 /// The design of `seed`: links 2–6 cycle fastest, then gravity off/on, then
 /// static/crossing.

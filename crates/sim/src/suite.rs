@@ -13,6 +13,10 @@ use crate::{closed_loop, oneshot, OneShot, SimOptions, SimOutcome};
 /// [`SUITE_MIN_KEPT`] cases (one-shot solved and clear). Shared by the test
 /// (`tests/random_suite.rs`) and the bench (`closed_loop_suite`).
 pub const SUITE_CASES: u64 = 140;
+// Whole design cycles, so every design has the same number of seeds.
+// `%`, not `is_multiple_of`: the workspace's rust-version (1.85) predates it.
+#[allow(clippy::manual_is_multiple_of)]
+const _: () = assert!(SUITE_CASES % random::DESIGN_CYCLE == 0, "the suite covers whole design cycles");
 /// Kept cases the suite must have for its rate to mean anything (issue 12:
 /// "≥ 98 % of ≥ 100").
 pub const SUITE_MIN_KEPT: usize = 100;
