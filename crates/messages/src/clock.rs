@@ -1,0 +1,19 @@
+//! The clock of every stamp in every message: `CLOCK_MONOTONIC`, one clock
+//! for every process on the machine, so stamps taken in different processes
+//! can be subtracted.
+
+use core::time::Duration;
+
+/// `CLOCK_MONOTONIC` in nanoseconds: the clock of every stamp in every message.
+#[inline]
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid out pointer; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Sleeps without iceoryx2 (setup helper for tests and tools).
+pub fn sleep(d: Duration) {
+    std::thread::sleep(d)
+}

@@ -1,0 +1,32 @@
+//! The message layouts other languages' bindings rely on, pinned at compile
+//! time: a change of a size, an offset or an alignment is a build error, not
+//! a test failure found later. The derived iceoryx2 type names are checked
+//! by `tests/messages.rs` (`ZeroCopySend::type_name` is not a `const fn`).
+
+use core::mem::{align_of, offset_of, size_of};
+
+use crate::{Header, Horizon, JointState, ObstacleSet, ObstacleState, TorqueCommand, MAX_GAINS, MAX_NODES};
+
+const _: () = {
+    assert!(size_of::<Header>() == 24);
+    assert!(size_of::<JointState>() == 24 + 8 + 8 + 8 + 3 * 64);
+    assert!(offset_of!(JointState, q) == 48);
+    assert!(size_of::<TorqueCommand>() == 24 + 8 + 24 + 64);
+    assert!(offset_of!(TorqueCommand, tau) == 56);
+    assert!(size_of::<ObstacleState>() == 40);
+    assert!(size_of::<ObstacleSet>() == 24 + 16 + 16 * 40);
+    assert!(offset_of!(Horizon, q0) == 88);
+    assert!(offset_of!(Horizon, t) == 88 + 128);
+    assert!(offset_of!(Horizon, q) == 88 + 128 + 8 * MAX_NODES);
+    assert!(offset_of!(Horizon, gains) == 88 + 128 + 8 * MAX_NODES + 3 * 64 * MAX_NODES);
+    assert!(offset_of!(Horizon, gains) == 25_816);
+    assert!(MAX_GAINS == 128);
+    assert!(size_of::<Horizon>() == 25_816 + 8 * MAX_GAINS * MAX_NODES);
+    assert!(size_of::<Horizon>() == 156_888);
+    assert!(size_of::<JointState>() == 240);
+    assert!(size_of::<TorqueCommand>() == 120);
+    assert!(size_of::<ObstacleSet>() == 680);
+    assert!(align_of::<JointState>() == 8);
+    assert!(align_of::<Horizon>() == 8);
+    assert!(align_of::<ObstacleSet>() == 8);
+};

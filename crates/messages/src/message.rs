@@ -1,0 +1,40 @@
+//! The [`Message`] trait: what makes a type a horizon message, and which
+//! service each message type travels on.
+
+use core::fmt::Debug;
+
+use iceoryx2::prelude::*;
+
+use crate::{services, Header, Horizon, JointState, ObstacleSet, TorqueCommand};
+
+/// A message type that travels on a horizon service.
+pub trait Message: Debug + ZeroCopySend + Copy + 'static {
+    /// The relative service name it travels on.
+    const SERVICE: &'static str;
+    /// The message's header (sequence number and stamps).
+    fn header(&self) -> &Header;
+}
+impl Message for JointState {
+    const SERVICE: &'static str = services::ARM_STATE;
+    fn header(&self) -> &Header {
+        &self.header
+    }
+}
+impl Message for TorqueCommand {
+    const SERVICE: &'static str = services::ARM_TORQUE;
+    fn header(&self) -> &Header {
+        &self.header
+    }
+}
+impl Message for ObstacleSet {
+    const SERVICE: &'static str = services::WORLD_OBSTACLES;
+    fn header(&self) -> &Header {
+        &self.header
+    }
+}
+impl Message for Horizon {
+    const SERVICE: &'static str = services::PLAN_HORIZON;
+    fn header(&self) -> &Header {
+        &self.header
+    }
+}

@@ -1,0 +1,117 @@
+//! Opening the iceoryx2 plumbing of one process: its node, the services of
+//! its run with a [`Qos`], publishers and subscribers on them, and the two
+//! ways to send ([`publish`] by move, [`loan_horizon`] in place) and the one
+//! way to receive ([`drain_latest`]). Everything except `publish`,
+//! `loan_horizon` and `drain_latest` is setup-time (it allocates).
+
+use core::fmt::Debug;
+
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
+use iceoryx2::sample_mut::SampleMut;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+
+use crate::{Horizon, Message, Qos, ServiceNames};
+
+/// The service type every horizon process uses (inter-process, shared memory).
+pub type Ipc = ipc::Service;
+
+/// Any failure of the iceoryx2 plumbing, as text (setup-time only).
+#[derive(Debug, Clone)]
+pub struct IpcError(pub String);
+impl core::fmt::Display for IpcError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for IpcError {}
+
+fn err(what: &str, e: impl Debug) -> IpcError {
+    IpcError(format!("{what}: {e:?}"))
+}
+
+/// Creates the node of one process of run `names`, named `<service>@<run id>`
+/// (so that [`leftover_nodes`](crate::leftover_nodes) can find it). Signal
+/// handling is left to the caller (`horizon_rt::shutdown`), so the node
+/// installs no handler of its own.
+pub fn node(service: &str, names: &ServiceNames) -> Result<Node<Ipc>, IpcError> {
+    // iceoryx2 logs to the console; keep it to errors unless IOX2_LOG_LEVEL says otherwise.
+    set_log_level_from_env_or(LogLevel::Error);
+    let node_name = NodeName::new(&format!("{service}@{}", names.run_id())).map_err(|e| err("node name", e))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<Ipc>()
+        .map_err(|e| err("create node", e))
+}
+
+/// Opens (or creates) the service of message type `M` in run `names` with `qos`.
+pub fn open_service<M: Message>(
+    node: &Node<Ipc>,
+    names: &ServiceNames,
+    qos: Qos,
+) -> Result<PubSubFactory<Ipc, M, ()>, IpcError> {
+    let full = names.full(M::SERVICE);
+    let name = ServiceName::new(&full).map_err(|e| err("service name", e))?;
+    node.service_builder(&name)
+        .publish_subscribe::<M>()
+        .history_size(qos.history)
+        .subscriber_max_buffer_size(qos.buffer)
+        .enable_safe_overflow(qos.safe_overflow)
+        .max_publishers(qos.max_publishers)
+        .max_subscribers(qos.max_subscribers)
+        .max_nodes(qos.max_nodes)
+        .subscriber_max_borrowed_samples(qos.max_borrowed)
+        .open_or_create()
+        .map_err(|e| err(&format!("open service {full}"), e))
+}
+
+/// A publisher on an opened service.
+pub fn publisher<M: Message>(service: &PubSubFactory<Ipc, M, ()>) -> Result<Publisher<Ipc, M, ()>, IpcError> {
+    service.publisher_builder().max_loaned_samples(2).create().map_err(|e| err("create publisher", e))
+}
+
+/// A subscriber on an opened service with the preset's buffer.
+pub fn subscriber<M: Message>(
+    service: &PubSubFactory<Ipc, M, ()>,
+    qos: Qos,
+) -> Result<Subscriber<Ipc, M, ()>, IpcError> {
+    service.subscriber_builder().buffer_size(qos.buffer).create().map_err(|e| err("create subscriber", e))
+}
+
+/// Publishes a small message by moving it into a loaned slot
+/// (`loan_uninit` + `write_payload`). Returns whether it was sent.
+pub fn publish<M: Message>(publisher: &Publisher<Ipc, M, ()>, msg: M) -> bool {
+    match publisher.loan_uninit() {
+        Ok(sample) => sample.write_payload(msg).send().is_ok(),
+        Err(_) => false,
+    }
+}
+
+/// Loans a [`Horizon`] sample, zeroed in place; fill it through
+/// `payload_mut()` and `send()` it. Never builds a `Horizon` on the stack.
+pub fn loan_horizon(publisher: &Publisher<Ipc, Horizon, ()>) -> Result<SampleMut<Ipc, Horizon, ()>, IpcError> {
+    let mut sample = publisher.loan_uninit().map_err(|e| err("loan horizon", e))?;
+    // SAFETY: the all-zero bit pattern is a valid Horizon (integers, floats
+    // and arrays of them only); after write_bytes the payload is initialised.
+    unsafe {
+        core::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
+        Ok(sample.assume_init())
+    }
+}
+
+/// Receives everything queued and keeps only the newest sample ("drain to
+/// newest"). Never blocks. With [`Qos::LATEST_VALUE`] at most one sample is
+/// queued, but the drain makes the result independent of the buffer size.
+/// Returns `(newest, number of samples received)`.
+pub fn drain_latest<M: Message>(subscriber: &Subscriber<Ipc, M, ()>) -> (Option<Sample<Ipc, M, ()>>, usize) {
+    let mut newest = None;
+    let mut count = 0;
+    while let Ok(Some(sample)) = subscriber.receive() {
+        count += 1;
+        newest = Some(sample);
+    }
+    (newest, count)
+}

@@ -1,0 +1,42 @@
+//! Quality of service of horizon's publish-subscribe services: one preset,
+//! [`Qos::LATEST_VALUE`], for every service of the loop.
+
+/// Quality of service of a publish-subscribe service.
+///
+/// Every service of the loop is opened with [`Qos::LATEST_VALUE`]: a consumer
+/// only ever wants the newest state, torque, obstacle set or horizon, never a
+/// backlog. History 1 lets a late subscriber get the current value at once;
+/// buffer 1 with safe overflow means a publisher never blocks on a slow
+/// subscriber (the oldest unread sample is overwritten), so the 1 kHz plant
+/// and controller can never be stalled by the planner.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Qos {
+    /// Samples kept for a subscriber that connects late.
+    pub history: usize,
+    /// Samples a subscriber's queue holds.
+    pub buffer: usize,
+    /// Overwrite the oldest unread sample when a queue is full, instead of
+    /// blocking or failing the publisher.
+    pub safe_overflow: bool,
+    /// Publishers the service admits.
+    pub max_publishers: usize,
+    /// Subscribers the service admits.
+    pub max_subscribers: usize,
+    /// Nodes (processes) that may open the service.
+    pub max_nodes: usize,
+    /// Samples a subscriber may hold at once.
+    pub max_borrowed: usize,
+}
+
+impl Qos {
+    /// Newest value only: history 1, buffer 1, overwrite on overflow.
+    pub const LATEST_VALUE: Qos = Qos {
+        history: 1,
+        buffer: 1,
+        safe_overflow: true,
+        max_publishers: 2,
+        max_subscribers: 8,
+        max_nodes: 12,
+        max_borrowed: 4,
+    };
+}
