@@ -294,6 +294,7 @@ impl TvLqr {
         }
     }
 
+    /// The LQR weights the gains are computed with.
     pub fn weights(&self) -> &LqrWeights {
         &self.weights
     }

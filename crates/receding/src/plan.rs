@@ -11,11 +11,15 @@ pub struct Plan {
     pub t0: f64,
     /// Node times relative to `t0`.
     pub t: Vec<f64>,
+    /// Joint angles per node (rad).
     pub q: Vec<Joints>,
+    /// Joint velocities per node (rad/s).
     pub qd: Vec<Joints>,
+    /// Joint torques per node (N m).
     pub tau: Vec<Joints>,
     /// The measured state it was planned from.
     pub from: ArmState,
+    /// The solver's status for this plan (a success or `SolvedElastic`).
     pub status: Status,
     /// Solved in elastic mode to escape an obstacle inside an ellipse.
     pub escape: bool,
@@ -36,7 +40,9 @@ pub struct Plan {
     /// solved plan; for a `SolvedElastic` one it decides whether a controller
     /// may execute it (`horizon_flags::CLEAR_OF_OBSTACLES`).
     pub clear_of_obstacles: bool,
+    /// The window's objective value at the plan.
     pub objective: f64,
+    /// Solver iterations (of the retry too, if there was one).
     pub iterations: usize,
     /// Wall time of the solve (s).
     pub solve_time: f64,
@@ -82,29 +88,46 @@ impl Plan {
 }
 
 /// The result of one call to [`crate::RecedingHorizon::plan`].
+// One outcome per replan, returned by value once: the size of `Planned` costs
+// nothing measurable, and boxing it would change every caller's match
+// (planner service, simulation, examples).
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum PlanOutcome {
     /// A plan to publish: solved, or an escape or retry plan with status
     /// `SolvedElastic` (least-violating, not a success).
     Planned(Plan),
     /// The cancellation flag was raised: the caller restarts with fresh data.
-    Preempted { iterations: usize },
+    Preempted {
+        /// Solver iterations before the flag was seen (of both solves).
+        iterations: usize,
+    },
     /// The solver did not succeed (nor its elastic retry); nothing should be
     /// published. `status` is that of the first solve; `iterations` count both.
-    Failed { status: Status, iterations: usize },
+    Failed {
+        /// The first solve's status.
+        status: Status,
+        /// Iterations of both solves.
+        iterations: usize,
+    },
 }
 
 /// Counters over a planner's life.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PlanStats {
+    /// Calls to [`crate::RecedingHorizon::plan`].
     pub replans: u64,
+    /// Replans that produced a plan to publish.
     pub planned: u64,
+    /// Of the planned: escape plans (an obstacle inside an ellipse at the start).
     pub escapes: u64,
     /// Elastic retries after a failed solve ([`crate::PlannerSettings::retry_share`]).
     pub retries: u64,
     /// Of the planned: least-violating (`SolvedElastic`) plans from a retry.
     pub relaxed: u64,
+    /// Replans cancelled by newer obstacle data.
     pub preempted: u64,
+    /// Replans with nothing to publish.
     pub failed: u64,
     /// Solves started from the straight-line guess.
     pub cold_starts: u64,
@@ -116,6 +139,7 @@ pub struct PlanStats {
     /// Whole-task guides solved ([`crate::PlannerSettings::guide`]), and of
     /// them those not solved or not clear (the windows then aim at the goal).
     pub guides: u64,
+    /// Of the guides: those not solved or not clear.
     pub guide_failed: u64,
     /// Of the guides: those solved after a stall (at rest away from the goal
     /// past the deadline), each moving the deadline on, or because the

@@ -6,13 +6,16 @@ use horizon_scenario::MovingObstacle;
 /// What the planner knows of one obstacle at a time instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObstacleEstimate {
+    /// Position at the estimate's time (m).
     pub at: Point,
     /// Velocity (m/s); zero for a static obstacle.
     pub velocity: Point,
+    /// Radius (m; 0 for a point).
     pub radius: f64,
 }
 
 impl ObstacleEstimate {
+    /// A static obstacle at `at`.
     pub fn fixed(at: Point, radius: f64) -> Self {
         ObstacleEstimate { at, velocity: Point::zeros(), radius }
     }

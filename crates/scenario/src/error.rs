@@ -17,16 +17,28 @@ pub enum LoadError {
     /// The file could not be read at all.
     #[error("{}: cannot read the file: {source}", file.display())]
     Read {
+        /// The file.
         file: PathBuf,
+        /// Why it could not be read.
         #[source]
         source: std::io::Error,
     },
     /// The file is not valid TOML.
     #[error("{}:{line}:{column}: malformed TOML: {message}", file.display())]
-    Syntax { file: PathBuf, line: usize, column: usize, message: String },
+    Syntax {
+        /// The file.
+        file: PathBuf,
+        /// 1-based line of the error.
+        line: usize,
+        /// 1-based column of the error.
+        column: usize,
+        /// The TOML parser's message.
+        message: String,
+    },
     /// A key is missing, unknown, of the wrong type or has an invalid value.
     #[error("{}: {key}: {message}{}", file.display(), Line(*line))]
     Invalid {
+        /// The file.
         file: PathBuf,
         /// Dotted key path, e.g. `task.start.q` or `link[1].mass`.
         key: String,
@@ -37,7 +49,12 @@ pub enum LoadError {
     },
     /// The scenario's `arm` file could not be loaded (the inner error names the arm file).
     #[error("{}: arm: {error}", file.display())]
-    Arm { file: PathBuf, error: Box<LoadError> },
+    Arm {
+        /// The scenario file that names the arm file.
+        file: PathBuf,
+        /// Why the arm file could not be loaded.
+        error: Box<LoadError>,
+    },
 }
 
 struct Line(Option<usize>);

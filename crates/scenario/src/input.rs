@@ -23,7 +23,12 @@ pub enum InputError {
     /// Not a regular file (FIFO, device, directory, socket).
     NotRegular(&'static str),
     /// Larger than the cap (bytes).
-    TooLarge { cap: u64, size: Option<u64> },
+    TooLarge {
+        /// The cap (bytes).
+        cap: u64,
+        /// The file's size, when known (bytes).
+        size: Option<u64>,
+    },
     /// Not UTF-8.
     NotText,
 }

@@ -1,6 +1,6 @@
 //! # horizon-scenario — arm, scenario and experiment files
 //!
-//! * [`load`] / [`load_full`]: a scenario or experiment TOML file (DESIGN.md §5)
+//! * [`load`](fn@load) / [`load_full`]: a scenario or experiment TOML file (DESIGN.md §5)
 //!   → a validated [`Scenario`]; [`load_arm`]: an arm file → [`horizon_arm::Arm`].
 //!   Unknown keys are errors; every [`LoadError`] names the file, the key
 //!   path and what was expected. An obstacle's `csv = "FILE"` replays its
@@ -10,7 +10,9 @@
 //!   load; input files are regular files under a size cap, read through a
 //!   bounded reader ([`input`]): a FIFO, a device or a directory is refused
 //!   at once.
-//! * [`precheck`]: impossible problems (start in collision, goal out of reach,
+//! * [`experiment`]: the experiment of a run, a file or a built-in one by
+//!   name (`builtin:safe`), as every service of a run loads it.
+//! * [`precheck`](mod@precheck): impossible problems (start in collision, goal out of reach,
 //!   boundary conditions outside the limits, …) as [`PrecheckError`]s, before
 //!   any solve.
 //!
@@ -21,8 +23,11 @@
 //! }
 //! # Ok::<(), horizon_scenario::LoadError>(())
 //! ```
+#![warn(missing_docs)]
+
 pub mod csv;
 pub mod error;
+pub mod experiment;
 pub mod input;
 pub mod limits;
 pub mod load;

@@ -18,6 +18,7 @@ use crate::task::*;
 /// A loaded scenario with what the file said about its arm.
 #[derive(Clone, Debug)]
 pub struct Loaded {
+    /// The validated scenario.
     pub scenario: Scenario,
     /// The arm's `name` (or a stand-in if the file gives none).
     pub arm_name: String,

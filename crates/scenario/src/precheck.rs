@@ -15,7 +15,9 @@ use crate::task::Scenario;
 /// The start or the goal of the task.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Boundary {
+    /// The start state, `task.start`.
     Start,
+    /// The goal, `task.goal`.
     Goal,
 }
 
@@ -31,7 +33,9 @@ impl Boundary {
 /// Joint positions or joint velocities.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Quantity {
+    /// Joint positions (`q`, rad).
     Q,
+    /// Joint velocities (`qd`, rad/s).
     Qd,
 }
 
@@ -48,28 +52,108 @@ impl Quantity {
 #[derive(Clone, Debug, PartialEq)]
 pub enum PrecheckError {
     /// The start pose already has an obstacle inside a link's ellipse (t = 0).
-    StartInCollision { link: usize, obstacle: usize, at: Point, clearance: f64 },
+    StartInCollision {
+        /// The link (0-based) the obstacle is inside.
+        link: usize,
+        /// The obstacle (0-based, in file order).
+        obstacle: usize,
+        /// Where the obstacle is then (m).
+        at: Point,
+        /// The clearance (negative: inside the ellipse).
+        clearance: f64,
+    },
     /// The goal pose has an obstacle inside a link's ellipse at t = duration.
-    GoalInCollision { link: usize, obstacle: usize, at: Point, t: f64, clearance: f64 },
+    GoalInCollision {
+        /// The link (0-based) the obstacle is inside.
+        link: usize,
+        /// The obstacle (0-based, in file order).
+        obstacle: usize,
+        /// Where the obstacle is then (m).
+        at: Point,
+        /// The time at which it is (s).
+        t: f64,
+        /// The clearance (negative: inside the ellipse).
+        clearance: f64,
+    },
     /// Experiments: an obstacle comes to rest inside the goal pose, so the
     /// goal can never be held.
-    GoalNeverClear { link: usize, obstacle: usize, at: Point, clearance: f64 },
+    GoalNeverClear {
+        /// The link (0-based) the obstacle is inside.
+        link: usize,
+        /// The obstacle (0-based, in file order).
+        obstacle: usize,
+        /// Where the obstacle comes to rest (m).
+        at: Point,
+        /// The clearance (negative: inside the ellipse).
+        clearance: f64,
+    },
     /// An obstacle is inside link 1's ellipse for every angle joint 1 can take.
-    ObstacleUnavoidable { obstacle: usize, at: Point, t: f64 },
+    ObstacleUnavoidable {
+        /// The obstacle (0-based, in file order).
+        obstacle: usize,
+        /// Where the obstacle is then (m).
+        at: Point,
+        /// The time at which it is (s).
+        t: f64,
+    },
     /// A point of the tip reference is further from the base than the arm reaches.
-    ReferenceBeyondReach { point: Point, distance: f64, reach: f64 },
+    ReferenceBeyondReach {
+        /// The reference point (m).
+        point: Point,
+        /// Its distance from the base (m).
+        distance: f64,
+        /// The arm's reach, the sum of its link lengths (m).
+        reach: f64,
+    },
     /// The tip reference comes closer to the base than the tip can.
-    ReferenceInsideInnerReach { point: Point, distance: f64, inner_reach: f64 },
+    ReferenceInsideInnerReach {
+        /// The reference point (m).
+        point: Point,
+        /// Its distance from the base (m).
+        distance: f64,
+        /// The closest the tip can come to the base (m).
+        inner_reach: f64,
+    },
     /// A boundary condition outside the arm's joint or velocity limits.
-    OutsideLimits { boundary: Boundary, quantity: Quantity, joint: usize, value: f64, limits: Limits },
+    OutsideLimits {
+        /// Start or goal.
+        boundary: Boundary,
+        /// Position or velocity.
+        quantity: Quantity,
+        /// The joint (0-based).
+        joint: usize,
+        /// The value the file gives.
+        value: f64,
+        /// The joint's limits for that quantity.
+        limits: Limits,
+    },
     /// A joint cannot cover the start → goal distance within the duration at its velocity limit.
-    TooFar { joint: usize, distance: f64, max_speed: f64, duration: f64 },
+    TooFar {
+        /// The joint (0-based).
+        joint: usize,
+        /// |goal − start| of that joint (rad).
+        distance: f64,
+        /// Its velocity limit (rad/s).
+        max_speed: f64,
+        /// The task's duration (s).
+        duration: f64,
+    },
     /// An experiment's goal to hold has a non-zero velocity.
-    HoldWithVelocity { joint: usize, value: f64 },
+    HoldWithVelocity {
+        /// The joint (0-based).
+        joint: usize,
+        /// Its goal velocity (rad/s).
+        value: f64,
+    },
     /// An experiment without a goal pose or reference.
     ExperimentWithoutGoal,
     /// `run.duration` < `task.duration`.
-    RunShorterThanTask { run: f64, task: f64 },
+    RunShorterThanTask {
+        /// `run.duration` (s).
+        run: f64,
+        /// `task.duration` (s).
+        task: f64,
+    },
 }
 
 fn p(pt: &Point) -> String {

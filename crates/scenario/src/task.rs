@@ -6,13 +6,18 @@ use horizon_arm::{Arm, ArmState, Joints, Obstacle, Point};
 /// Transcription methods (`[solver] method`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Method {
+    /// Trapezoidal collocation (`trapezoidal`).
     Trapezoidal,
+    /// Hermite-Simpson collocation (`hermite-simpson`).
     HermiteSimpson,
+    /// Legendre-Gauss-Lobatto pseudospectral collocation (`lgl`).
     Lgl,
+    /// Discrete mechanics and optimal control, a variational integrator (`dmoc`).
     Dmoc,
 }
 
 impl Method {
+    /// Every method, in the order of the docs and the benches.
     pub const ALL: [Method; 4] = [Method::Trapezoidal, Method::HermiteSimpson, Method::Lgl, Method::Dmoc];
     /// The name used in files and on the command line.
     pub fn name(&self) -> &'static str {
@@ -23,6 +28,7 @@ impl Method {
             Method::Dmoc => "dmoc",
         }
     }
+    /// The method named `s` in a file or on the command line.
     pub fn from_name(s: &str) -> Option<Method> {
         Method::ALL.into_iter().find(|m| m.name() == s)
     }
@@ -40,8 +46,11 @@ pub enum Profile {
 /// The tip's reference path over the task duration.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reference {
+    /// Tip position at t = 0 (m).
     pub from: Point,
+    /// Tip position at t = duration (m).
     pub to: Point,
+    /// How the tip moves from `from` to `to` in time.
     pub profile: Profile,
 }
 
@@ -60,7 +69,9 @@ impl Reference {
 /// The boundary condition at the end: only the parts given are constrained.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Goal {
+    /// Final joint angles (rad), if constrained.
     pub q: Option<Joints>,
+    /// Final joint velocities (rad/s), if constrained.
     pub qd: Option<Joints>,
 }
 
@@ -70,12 +81,15 @@ pub struct Task {
     /// Fixed final time (s) of the problem; for an experiment, the time by
     /// which the goal should be reached.
     pub duration: f64,
+    /// The state at t = 0 (for an experiment, where the arm starts).
     pub start: ArmState,
+    /// The boundary condition at t = duration.
     pub goal: Goal,
     /// Torque weight W_u.
     pub w_u: f64,
     /// Workspace tracking weight W_e (0: none).
     pub w_e: f64,
+    /// The tip reference path tracked with weight W_e, if any.
     pub reference: Option<Reference>,
 }
 
@@ -84,6 +98,7 @@ pub struct Task {
 pub struct MovingObstacle {
     /// Position at t = 0.
     pub at: Point,
+    /// Radius (m; 0 for a point obstacle).
     pub radius: f64,
     /// Waypoints (t, position), times strictly increasing; held after the last.
     /// Before the first waypoint the obstacle moves linearly from `at` (t = 0).
@@ -119,13 +134,17 @@ impl MovingObstacle {
 /// `[solver]`: defaults for the command line.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolverSection {
+    /// Transcription method.
     pub method: Method,
+    /// Number of nodes of the one-shot problem.
     pub nodes: usize,
+    /// The solver's convergence tolerance.
     pub tolerance: f64,
     /// Extra clearance check points per interval; `None` means adaptive (the default).
     pub clearance_points: Option<usize>,
     /// Check clearance only at the nodes, as the thesis did.
     pub nodes_only: bool,
+    /// The solver's iteration limit.
     pub max_iterations: usize,
 }
 
@@ -149,6 +168,7 @@ pub struct Rhc {
     pub prediction: f64,
     /// Control horizon (s): how long a plan stays valid at the controller.
     pub control: f64,
+    /// Nodes per window.
     pub nodes: usize,
     /// `objective`: what each window of the receding horizon minimises.
     pub objective: WindowObjective,
@@ -174,6 +194,7 @@ pub enum WindowObjective {
 }
 
 impl WindowObjective {
+    /// Every objective, the default first.
     pub const ALL: [WindowObjective; 2] = [WindowObjective::EffortToGo, WindowObjective::SoftGoal];
     /// The name used in files.
     pub fn name(&self) -> &'static str {
@@ -182,6 +203,7 @@ impl WindowObjective {
             WindowObjective::SoftGoal => "soft-goal",
         }
     }
+    /// The objective named `s` in a file.
     pub fn from_name(s: &str) -> Option<WindowObjective> {
         WindowObjective::ALL.into_iter().find(|o| o.name() == s)
     }
@@ -202,6 +224,7 @@ pub enum TrackingLaw {
 }
 
 impl TrackingLaw {
+    /// Every law, the default first.
     pub const ALL: [TrackingLaw; 3] = [TrackingLaw::Joint, TrackingLaw::Workspace, TrackingLaw::PlannedGains];
     /// The name used in files and on the command line.
     pub fn name(&self) -> &'static str {
@@ -211,6 +234,7 @@ impl TrackingLaw {
             TrackingLaw::PlannedGains => "planned-gains",
         }
     }
+    /// The law named `s` in a file or on the command line.
     pub fn from_name(s: &str) -> Option<TrackingLaw> {
         TrackingLaw::ALL.into_iter().find(|l| l.name() == s)
     }
@@ -241,27 +265,37 @@ impl Default for LqrWeights {
 /// `[controller]`: the tracking law and the LQR weights of an experiment.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ControllerSection {
+    /// `law`: how the controller tracks a plan.
     pub law: TrackingLaw,
+    /// `lqr_*`: the weights of the planner's LQR gains.
     pub lqr: LqrWeights,
 }
 
 /// `[run]`: how long an experiment runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Run {
+    /// Length of the run (s), at least the task's duration.
     pub duration: f64,
 }
 
 /// A loaded, validated scenario (or experiment, when `rhc` and `run` are set).
 #[derive(Clone, Debug)]
 pub struct Scenario {
+    /// The file's `name` (for reports).
     pub name: String,
     /// The file it came from (for messages).
     pub source: std::path::PathBuf,
+    /// The arm, inline or from its arm file.
     pub arm: Arm,
+    /// `[task]`: what the arm must do.
     pub task: Task,
+    /// `[[obstacle]]`: the obstacles, in file order.
     pub obstacles: Vec<MovingObstacle>,
+    /// `[solver]`: the one-shot solve's settings.
     pub solver: SolverSection,
+    /// `[rhc]`: set for an experiment.
     pub rhc: Option<Rhc>,
+    /// `[run]`: set for an experiment.
     pub run: Option<Run>,
 }
 
