@@ -10,11 +10,11 @@
 //! [`WindowObjective`] (by default effort beyond gravity plus a cost-to-go,
 //! aimed along a whole-task guide, [`GuideRequest`]); a solve is preempted
 //! when newer obstacle data makes it stale ([`is_stale`]); a start inside an
-//! obstacle or a failed solve gives an elastic, least-violating plan that is
-//! executed only if clear of the obstacles themselves
-//! ([`Plan::clear_of_obstacles`]). [`TvLqr`] computes time-varying feedback
-//! gains along a plan for the controller. The design is told in full in the
-//! module docs of `receding.rs`.
+//! obstacle, or a solve that fails as posed, is solved (again) in elastic
+//! mode, and a least-violating plan is marked for execution only if it is
+//! clear of the obstacles themselves ([`Plan::clear_of_obstacles`]).
+//! [`TvLqr`] computes time-varying feedback gains along a plan for the
+//! controller. The design is told in full on [`RecedingHorizon`].
 //!
 //! Modules: `receding` (the planner, [`RecedingHorizon`], [`PlannerSettings`]),
 //! `plan` (what a replan produces, [`Plan`], [`PlanOutcome`], [`PlanStats`],
