@@ -152,15 +152,11 @@
 // deliberate (they are true for NaN, which must be rejected).
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
-mod elastic;
 mod eval;
 mod filter;
-mod init;
 mod iterate;
 mod kkt;
-mod linesearch;
 pub mod problem;
-mod restoration;
 pub mod settings;
 pub mod solution;
 mod solver;

@@ -22,7 +22,7 @@
 //! `Status::SolvedElastic` and `Info::primal_infeasibility` is the true
 //! violation of the returned point.
 
-use crate::solver::Solver;
+use super::Solver;
 
 /// IPOPT's closed-form minimiser of `ρ(p+n) − μ ln p − μ ln n` subject to
 /// `p − n = c`: returns `(p, n)`, both strictly positive.
@@ -35,23 +35,33 @@ pub(crate) fn elastic_pair(c: f64, rho: f64, mu: f64) -> (f64, f64) {
 }
 
 impl Solver {
+    /// Objective factor σ and ℓ1 penalty ρ of the current phase.
+    #[inline]
+    pub(crate) fn sigma_rho(&self, resto: bool) -> (f64, f64) {
+        if resto {
+            (0.0, self.settings.restoration_penalty)
+        } else {
+            (1.0, self.settings.elastic_penalty)
+        }
+    }
+
     /// Initialises `p, n, z_p, z_n` for every row that carries elastic
     /// variables in phase `resto` from the current residual `g − s`; clears
     /// them on the other rows.
     pub(crate) fn init_elastic_rows(&mut self, rho: f64, mu: f64, resto: bool) {
         for i in 0..self.m {
             if self.has_pn_in(i, resto) {
-                let c = self.g[i] - self.cur.s[i];
+                let c = self.values.g[i] - self.vars.cur.s[i];
                 let (p, n) = elastic_pair(c, rho, mu);
-                self.cur.p[i] = p;
-                self.cur.nn[i] = n;
-                self.cur.zp[i] = mu / p;
-                self.cur.zn[i] = mu / n;
+                self.vars.cur.p[i] = p;
+                self.vars.cur.nn[i] = n;
+                self.vars.cur.zp[i] = mu / p;
+                self.vars.cur.zn[i] = mu / n;
             } else {
-                self.cur.p[i] = 0.0;
-                self.cur.nn[i] = 0.0;
-                self.cur.zp[i] = 0.0;
-                self.cur.zn[i] = 0.0;
+                self.vars.cur.p[i] = 0.0;
+                self.vars.cur.nn[i] = 0.0;
+                self.vars.cur.zp[i] = 0.0;
+                self.vars.cur.zn[i] = 0.0;
             }
         }
     }

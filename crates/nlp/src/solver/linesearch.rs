@@ -1,9 +1,45 @@
 //! Filter line search with second-order corrections (Wächter & Biegler 2006,
 //! Algorithm A, steps A-4 … A-8).
 
+use super::barrier::{barrier_grad, KAPPA_D};
+use super::Solver;
+use crate::filter::Filter;
 use crate::iterate::{axpy_into, Iterate};
-use crate::solver::{barrier_grad, Solver, Step, KAPPA_D};
 use crate::NlpProblem;
+
+/// Outcome of one line search.
+pub(crate) enum Step {
+    /// A trial point was accepted and is the new iterate.
+    Accepted,
+    /// No acceptable step: the caller enters the restoration phase.
+    Failed,
+}
+
+/// The filter and the state of the line search between iterations.
+pub(crate) struct LineSearchState {
+    /// The filter of the current phase (preallocated).
+    pub filter: Filter,
+    /// Switching-condition threshold θ_min and filter ceiling θ_max.
+    pub theta_min: f64,
+    pub theta_max: f64,
+    /// Consecutive tiny steps (three end the solve).
+    pub tiny_steps: usize,
+    /// Step sizes of the last accepted step (primal, bound multipliers), for the log.
+    pub last_alpha: (f64, f64),
+}
+
+impl LineSearchState {
+    /// An empty filter with room for `filter_capacity` entries.
+    pub fn new(filter_capacity: usize) -> Self {
+        Self {
+            filter: Filter::with_capacity(filter_capacity),
+            theta_min: 0.0,
+            theta_max: 0.0,
+            tiny_steps: 0,
+            last_alpha: (0.0, 0.0),
+        }
+    }
+}
 
 const GAMMA_THETA: f64 = 1e-5;
 const GAMMA_PHI: f64 = 1e-8;
@@ -82,8 +118,8 @@ impl Solver {
         // restoration terms over j, then the ρ terms over i; `bar` and
         // `damp` are separate sums.
         let n = self.n;
-        let (fixed, hxl, hxu) = (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n]);
-        let (x, xl, xu) = (&it.x[..n], &self.xl[..n], &self.xu[..n]);
+        let (fixed, hxl, hxu) = (&self.bounds.fixed[..n], &self.bounds.has_xl[..n], &self.bounds.has_xu[..n]);
+        let (x, xl, xu) = (&it.x[..n], &self.bounds.xl[..n], &self.bounds.xu[..n]);
         for j in 0..n {
             if fixed[j] {
                 continue;
@@ -105,17 +141,18 @@ impl Solver {
             }
         }
         if resto {
-            let (dr, xr) = (&self.dr[..n], &self.xr[..n]);
+            let (dr, xr) = (&self.restoration.dr[..n], &self.restoration.xr[..n]);
             for j in 0..n {
                 if !fixed[j] {
                     let t = dr[j] * (x[j] - xr[j]);
-                    phi += 0.5 * self.zeta * t * t;
+                    phi += 0.5 * self.restoration.zeta * t * t;
                 }
             }
         }
         let m = self.m;
-        let (free, eq, elastic) = (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m]);
-        let (hgl, hgu, gl, gu) = (&self.has_gl[..m], &self.has_gu[..m], &self.gl[..m], &self.gu[..m]);
+        let (free, eq, elastic) = (&self.bounds.row_free[..m], &self.bounds.row_eq[..m], &self.bounds.row_elastic[..m]);
+        let (hgl, hgu, gl, gu) =
+            (&self.bounds.has_gl[..m], &self.bounds.has_gu[..m], &self.bounds.gl[..m], &self.bounds.gu[..m]);
         let (s, pp, nn) = (&it.s[..m], &it.p[..m], &it.nn[..m]);
         for i in 0..m {
             // As `row_free`, `is_ineq` and `has_pn_in`.
@@ -149,19 +186,24 @@ impl Solver {
     }
 
     /// Directional derivative ∇φᵀd of the current phase's barrier function
-    /// at the current iterate along `self.dir`.
+    /// at the current iterate along `self.vars.dir`.
     ///
     /// The arrays are re-sliced to their lengths first (no bounds checks)
     /// and the barrier gradients come from the always-inlined
     /// [`barrier_grad`] (the methods `barrier_grad_x` / `barrier_grad_s`
     /// were not inlined here: a call per term).
     fn dphi(&self) -> f64 {
-        let (sigma, rho) = self.sigma_rho(self.resto);
-        let (it, d, mu) = (&self.cur, &self.dir, self.mu);
+        let (sigma, rho) = self.sigma_rho(self.restoration.active);
+        let (it, d, mu) = (&self.vars.cur, &self.vars.dir, self.barrier.mu);
         let n = self.n;
-        let (fixed, hxl, hxu, xl, xu) =
-            (&self.fixed[..n], &self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
-        let (x, dx, grad) = (&it.x[..n], &d.x[..n], &self.grad[..n]);
+        let (fixed, hxl, hxu, xl, xu) = (
+            &self.bounds.fixed[..n],
+            &self.bounds.has_xl[..n],
+            &self.bounds.has_xu[..n],
+            &self.bounds.xl[..n],
+            &self.bounds.xu[..n],
+        );
+        let (x, dx, grad) = (&it.x[..n], &d.x[..n], &self.values.grad[..n]);
         let mut v = 0.0;
         for j in 0..n {
             if fixed[j] {
@@ -169,14 +211,18 @@ impl Solver {
             }
             let b = barrier_grad(x[j], xl[j], xu[j], hxl[j], hxu[j], mu);
             let mut gj = sigma * grad[j] + b;
-            if self.resto {
-                gj += self.zeta * self.dr[j] * self.dr[j] * (x[j] - self.xr[j]);
+            if self.restoration.active {
+                gj += self.restoration.zeta
+                    * self.restoration.dr[j]
+                    * self.restoration.dr[j]
+                    * (x[j] - self.restoration.xr[j]);
             }
             v += gj * dx[j];
         }
         let m = self.m;
-        let (free, eq, elastic) = (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m]);
-        let (hgl, hgu, gl, gu) = (&self.has_gl[..m], &self.has_gu[..m], &self.gl[..m], &self.gu[..m]);
+        let (free, eq, elastic) = (&self.bounds.row_free[..m], &self.bounds.row_eq[..m], &self.bounds.row_elastic[..m]);
+        let (hgl, hgu, gl, gu) =
+            (&self.bounds.has_gl[..m], &self.bounds.has_gu[..m], &self.bounds.gl[..m], &self.bounds.gu[..m]);
         let (s, ds) = (&it.s[..m], &d.s[..m]);
         let (p, nn, dp, dnn) = (&it.p[..m], &it.nn[..m], &d.p[..m], &d.nn[..m]);
         for i in 0..m {
@@ -186,7 +232,7 @@ impl Solver {
             if !eq[i] {
                 v += barrier_grad(s[i], gl[i], gu[i], hgl[i], hgu[i], mu) * ds[i];
             }
-            if self.resto || elastic[i] {
+            if self.restoration.active || elastic[i] {
                 v += (rho - mu / p[i]) * dp[i] + (rho - mu / nn[i]) * dnn[i];
             }
         }
@@ -197,7 +243,7 @@ impl Solver {
     /// current values (fraction-to-the-boundary rule). Arrays re-sliced to
     /// their lengths (no bounds checks); the same tests in the same order.
     pub(crate) fn ftb_primal(&self, d: &Iterate) -> f64 {
-        let (it, tau) = (&self.cur, self.tau);
+        let (it, tau) = (&self.vars.cur, self.barrier.tau);
         let mut a = 1.0f64;
         let mut lim = |slack: f64, ds: f64| {
             if ds < 0.0 {
@@ -205,7 +251,8 @@ impl Solver {
             }
         };
         let n = self.n;
-        let (hxl, hxu, xl, xu) = (&self.has_xl[..n], &self.has_xu[..n], &self.xl[..n], &self.xu[..n]);
+        let (hxl, hxu, xl, xu) =
+            (&self.bounds.has_xl[..n], &self.bounds.has_xu[..n], &self.bounds.xl[..n], &self.bounds.xu[..n]);
         let (x, dx) = (&it.x[..n], &d.x[..n]);
         for j in 0..n {
             if hxl[j] {
@@ -216,8 +263,9 @@ impl Solver {
             }
         }
         let m = self.m;
-        let (free, eq, elastic) = (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m]);
-        let (hgl, hgu, gl, gu) = (&self.has_gl[..m], &self.has_gu[..m], &self.gl[..m], &self.gu[..m]);
+        let (free, eq, elastic) = (&self.bounds.row_free[..m], &self.bounds.row_eq[..m], &self.bounds.row_elastic[..m]);
+        let (hgl, hgu, gl, gu) =
+            (&self.bounds.has_gl[..m], &self.bounds.has_gu[..m], &self.bounds.gl[..m], &self.bounds.gu[..m]);
         let (s, ds) = (&it.s[..m], &d.s[..m]);
         let (p, nn, dp, dnn) = (&it.p[..m], &it.nn[..m], &d.p[..m], &d.nn[..m]);
         for i in 0..m {
@@ -232,7 +280,7 @@ impl Solver {
                     lim(gu[i] - s[i], -ds[i]);
                 }
             }
-            if self.resto || elastic[i] {
+            if self.restoration.active || elastic[i] {
                 lim(p[i], dp[i]);
                 lim(nn[i], dnn[i]);
             }
@@ -243,7 +291,7 @@ impl Solver {
     /// Fraction-to-the-boundary step for the bound multipliers (arrays
     /// re-sliced as in `ftb_primal`).
     pub(crate) fn ftb_dual(&self, d: &Iterate) -> f64 {
-        let (it, tau) = (&self.cur, self.tau);
+        let (it, tau) = (&self.vars.cur, self.barrier.tau);
         let mut a = 1.0f64;
         let mut lim = |z: f64, dz: f64| {
             if dz < 0.0 {
@@ -251,7 +299,7 @@ impl Solver {
             }
         };
         let n = self.n;
-        let (hxl, hxu) = (&self.has_xl[..n], &self.has_xu[..n]);
+        let (hxl, hxu) = (&self.bounds.has_xl[..n], &self.bounds.has_xu[..n]);
         let (zl, zu, dzl, dzu) = (&it.zl[..n], &it.zu[..n], &d.zl[..n], &d.zu[..n]);
         for j in 0..n {
             if hxl[j] {
@@ -262,8 +310,8 @@ impl Solver {
             }
         }
         let m = self.m;
-        let (free, eq, elastic) = (&self.row_free[..m], &self.row_eq[..m], &self.row_elastic[..m]);
-        let (hgl, hgu) = (&self.has_gl[..m], &self.has_gu[..m]);
+        let (free, eq, elastic) = (&self.bounds.row_free[..m], &self.bounds.row_eq[..m], &self.bounds.row_elastic[..m]);
+        let (hgl, hgu) = (&self.bounds.has_gl[..m], &self.bounds.has_gu[..m]);
         let (vl, vu, dvl, dvu) = (&it.vl[..m], &it.vu[..m], &d.vl[..m], &d.vu[..m]);
         let (zp, zn, dzp, dzn) = (&it.zp[..m], &it.zn[..m], &d.zp[..m], &d.zn[..m]);
         for i in 0..m {
@@ -278,7 +326,7 @@ impl Solver {
                     lim(vu[i], dvu[i]);
                 }
             }
-            if self.resto || elastic[i] {
+            if self.restoration.active || elastic[i] {
                 lim(zp[i], dzp[i]);
                 lim(zn[i], dzn[i]);
             }
@@ -286,48 +334,48 @@ impl Solver {
         a
     }
 
-    /// Sets the primal part of `self.trial` to `cur + alpha * d`, evaluates
+    /// Sets the primal part of `self.vars.trial` to `cur + alpha * d`, evaluates
     /// f (normal phase only) and g there. Returns false on non-finite values.
     fn make_trial<P: NlpProblem + ?Sized>(&mut self, prob: &mut P, alpha: f64, soc: bool) -> bool {
         {
-            let d = if soc { &self.dir_soc } else { &self.dir };
-            axpy_into(&mut self.trial.x, &self.cur.x, alpha, &d.x);
-            axpy_into(&mut self.trial.s, &self.cur.s, alpha, &d.s);
-            axpy_into(&mut self.trial.p, &self.cur.p, alpha, &d.p);
-            axpy_into(&mut self.trial.nn, &self.cur.nn, alpha, &d.nn);
+            let d = if soc { &self.vars.dir_soc } else { &self.vars.dir };
+            axpy_into(&mut self.vars.trial.x, &self.vars.cur.x, alpha, &d.x);
+            axpy_into(&mut self.vars.trial.s, &self.vars.cur.s, alpha, &d.s);
+            axpy_into(&mut self.vars.trial.p, &self.vars.cur.p, alpha, &d.p);
+            axpy_into(&mut self.vars.trial.nn, &self.vars.cur.nn, alpha, &d.nn);
         }
         for j in 0..self.n {
-            if self.fixed[j] {
-                self.trial.x[j] = self.cur.x[j];
+            if self.bounds.fixed[j] {
+                self.vars.trial.x[j] = self.vars.cur.x[j];
             }
         }
-        if !self.resto {
-            self.f_t = self.ev.objective(prob, &self.trial.x);
-            if !self.f_t.is_finite() {
+        if !self.restoration.active {
+            self.values.f_t = self.ev.objective(prob, &self.vars.trial.x);
+            if !self.values.f_t.is_finite() {
                 return false;
             }
         }
-        self.ev.constraints(prob, &self.trial.x, &mut self.g_t);
+        self.ev.constraints(prob, &self.vars.trial.x, &mut self.values.g_t);
         for i in 0..self.m {
-            if !self.g_t[i].is_finite() {
+            if !self.values.g_t[i].is_finite() {
                 return false;
             }
-            if self.row_free[i] {
-                self.trial.s[i] = self.g_t[i];
+            if self.bounds.row_free[i] {
+                self.vars.trial.s[i] = self.values.g_t[i];
             }
         }
         true
     }
 
     fn acceptance(&self, theta: f64, phi: f64, dphi: f64, alpha: f64, theta_t: f64, phi_t: f64) -> Accept {
-        if !(theta_t <= self.theta_max) || !phi_t.is_finite() {
+        if !(theta_t <= self.ls.theta_max) || !phi_t.is_finite() {
             return Accept::No;
         }
-        if !self.filter.acceptable(theta_t, phi_t) {
+        if !self.ls.filter.acceptable(theta_t, phi_t) {
             return Accept::No;
         }
         let switching = dphi < 0.0 && alpha * (-dphi).powf(S_PHI) > DELTA * theta.powf(S_THETA);
-        if switching && theta <= self.theta_min {
+        if switching && theta <= self.ls.theta_min {
             // f-type iteration: Armijo condition on φ.
             let slack = 10.0 * f64::EPSILON * phi.abs();
             if phi_t - phi <= ETA_PHI * alpha * dphi + slack {
@@ -347,8 +395,9 @@ impl Solver {
     /// inlined, a call per row).
     fn trial_measures(&self) -> (f64, f64) {
         let m = self.m;
-        let (free, elastic, resto) = (&self.row_free[..m], &self.row_elastic[..m], self.resto);
-        let (g, it) = (&self.g_t[..m], &self.trial);
+        let (free, elastic, resto) =
+            (&self.bounds.row_free[..m], &self.bounds.row_elastic[..m], self.restoration.active);
+        let (g, it) = (&self.values.g_t[..m], &self.vars.trial);
         let (s, p, nn) = (&it.s[..m], &it.p[..m], &it.nn[..m]);
         let theta_t: f64 = (0..m)
             .map(|i| {
@@ -362,44 +411,47 @@ impl Solver {
                 r.abs()
             })
             .sum();
-        debug_assert_eq!(theta_t.to_bits(), self.theta_of(&self.g_t, &self.trial, self.resto).to_bits());
-        let phi_t = self.phi_of(&self.trial, self.f_t, self.mu, self.resto);
+        debug_assert_eq!(
+            theta_t.to_bits(),
+            self.theta_of(&self.values.g_t, &self.vars.trial, self.restoration.active).to_bits()
+        );
+        let phi_t = self.phi_of(&self.vars.trial, self.values.f_t, self.barrier.mu, self.restoration.active);
         (theta_t, phi_t)
     }
 
-    /// Backtracking filter line search along `self.dir` (with second-order
+    /// Backtracking filter line search along `self.vars.dir` (with second-order
     /// corrections). On success the current iterate is updated and the
     /// derivatives are evaluated at the new point.
     pub(crate) fn line_search<P: NlpProblem + ?Sized>(&mut self, prob: &mut P) -> Step {
-        let theta = self.theta;
-        let f_cur = if self.resto { 0.0 } else { self.f };
-        let phi = self.phi_of(&self.cur, f_cur, self.mu, self.resto);
+        let theta = self.values.theta;
+        let f_cur = if self.restoration.active { 0.0 } else { self.values.f };
+        let phi = self.phi_of(&self.vars.cur, f_cur, self.barrier.mu, self.restoration.active);
         let dphi = self.dphi();
-        let alpha_max = self.ftb_primal(&self.dir);
-        let alpha_z = self.ftb_dual(&self.dir);
+        let alpha_max = self.ftb_primal(&self.vars.dir);
+        let alpha_z = self.ftb_dual(&self.vars.dir);
 
         // Tiny step: accept without line search, then decrease μ.
         let mut tiny = true;
         for j in 0..self.n {
-            if (alpha_max * self.dir.x[j]).abs() > 10.0 * f64::EPSILON * (1.0 + self.cur.x[j].abs()) {
+            if (alpha_max * self.vars.dir.x[j]).abs() > 10.0 * f64::EPSILON * (1.0 + self.vars.cur.x[j].abs()) {
                 tiny = false;
                 break;
             }
         }
         if tiny && theta <= 1e-4 {
             if self.make_trial(prob, alpha_max, false) {
-                self.tiny_steps += 1;
-                self.force_mu_update = true;
+                self.ls.tiny_steps += 1;
+                self.barrier.force_mu_update = true;
                 self.accept(prob, alpha_max, alpha_z, false, None, theta, phi);
                 return Step::Accepted;
             }
         } else {
-            self.tiny_steps = 0;
+            self.ls.tiny_steps = 0;
         }
 
         let alpha_min = if dphi < 0.0 {
             let a = GAMMA_THETA.min(GAMMA_PHI * theta / -dphi);
-            if theta <= self.theta_min {
+            if theta <= self.ls.theta_min {
                 GAMMA_ALPHA * a.min(DELTA * theta.powf(S_THETA) / (-dphi).powf(S_PHI))
             } else {
                 GAMMA_ALPHA * a
@@ -450,18 +502,18 @@ impl Solver {
         let mut theta_old = theta_t0;
         // c_soc = α c(x_k) + c(x_trial)
         for i in 0..self.m {
-            let ct = self.residual_row(i, &self.g_t, &self.trial, self.resto);
-            self.c_soc[i] = alpha_soc * self.c[i] + ct;
+            let ct = self.residual_row(i, &self.values.g_t, &self.vars.trial, self.restoration.active);
+            self.newton.c_soc[i] = alpha_soc * self.values.c[i] + ct;
         }
         for _ in 0..self.settings.max_soc {
             self.solve_direction(true);
-            alpha_soc = self.ftb_primal(&self.dir_soc);
+            alpha_soc = self.ftb_primal(&self.vars.dir_soc);
             if !self.make_trial(prob, alpha_soc, true) {
                 return false;
             }
             let (theta_t, phi_t) = self.trial_measures();
             if let Accept::Yes(aug) = self.acceptance(theta, phi, dphi, alpha, theta_t, phi_t) {
-                let az = self.ftb_dual(&self.dir_soc);
+                let az = self.ftb_dual(&self.vars.dir_soc);
                 self.accept(prob, alpha_soc, az, true, Some(aug), theta, phi);
                 return true;
             }
@@ -470,14 +522,14 @@ impl Solver {
             }
             theta_old = theta_t;
             for i in 0..self.m {
-                let ct = self.residual_row(i, &self.g_t, &self.trial, self.resto);
-                self.c_soc[i] = alpha_soc * self.c_soc[i] + ct;
+                let ct = self.residual_row(i, &self.values.g_t, &self.vars.trial, self.restoration.active);
+                self.newton.c_soc[i] = alpha_soc * self.newton.c_soc[i] + ct;
             }
         }
         false
     }
 
-    /// Moves to the trial point: primal from `self.trial`, λ with the primal
+    /// Moves to the trial point: primal from `self.vars.trial`, λ with the primal
     /// step, bound multipliers with `alpha_z`; evaluates ∇f and J.
     #[allow(clippy::too_many_arguments)]
     fn accept<P: NlpProblem + ?Sized>(
@@ -490,18 +542,18 @@ impl Solver {
         theta: f64,
         phi: f64,
     ) {
-        self.last_alpha = (alpha, alpha_z);
+        self.ls.last_alpha = (alpha, alpha_z);
         if augment == Some(true) {
-            self.filter.add((1.0 - GAMMA_THETA) * theta, phi - GAMMA_PHI * theta);
+            self.ls.filter.add((1.0 - GAMMA_THETA) * theta, phi - GAMMA_PHI * theta);
         }
-        std::mem::swap(&mut self.cur.x, &mut self.trial.x);
-        std::mem::swap(&mut self.cur.s, &mut self.trial.s);
-        std::mem::swap(&mut self.cur.p, &mut self.trial.p);
-        std::mem::swap(&mut self.cur.nn, &mut self.trial.nn);
-        std::mem::swap(&mut self.g, &mut self.g_t);
+        std::mem::swap(&mut self.vars.cur.x, &mut self.vars.trial.x);
+        std::mem::swap(&mut self.vars.cur.s, &mut self.vars.trial.s);
+        std::mem::swap(&mut self.vars.cur.p, &mut self.vars.trial.p);
+        std::mem::swap(&mut self.vars.cur.nn, &mut self.vars.trial.nn);
+        std::mem::swap(&mut self.values.g, &mut self.values.g_t);
         {
-            let d = if soc { &self.dir_soc } else { &self.dir };
-            let it = &mut self.cur;
+            let d = if soc { &self.vars.dir_soc } else { &self.vars.dir };
+            let it = &mut self.vars.cur;
             for (l, dl) in it.lam.iter_mut().zip(&d.lam) {
                 *l += alpha * dl;
             }
@@ -517,14 +569,14 @@ impl Solver {
             upd(&mut it.zp, &d.zp);
             upd(&mut it.zn, &d.zn);
         }
-        if self.resto {
-            self.f_valid = false;
+        if self.restoration.active {
+            self.values.f_valid = false;
         } else {
-            self.f = self.f_t;
-            self.f_valid = true;
+            self.values.f = self.values.f_t;
+            self.values.f_valid = true;
         }
-        self.ev.gradient(prob, &self.cur.x, &mut self.grad);
-        self.ev.jacobian(prob, &self.cur.x, &mut self.jac);
+        self.ev.gradient(prob, &self.vars.cur.x, &mut self.values.grad);
+        self.ev.jacobian(prob, &self.vars.cur.x, &mut self.values.jac);
         self.clip_multipliers();
     }
 }

@@ -1,8 +1,8 @@
 //! Bounds classification, scaling and the starting point (cold or warm).
 
+use super::Solver;
 use crate::iterate::norm_inf;
 use crate::solution::Start;
-use crate::solver::Solver;
 use crate::{NlpProblem, Status};
 
 /// Distance of a new row's slack from its bound on a warm start, in units of
@@ -68,32 +68,33 @@ impl Solver {
     /// iterate and evaluates the problem there.
     pub(crate) fn initialize<P: NlpProblem + ?Sized>(&mut self, prob: &mut P, start: &Start<'_>) -> Result<(), Status> {
         let (n, m) = (self.n, self.m);
-        prob.bounds(&mut self.ux_lo, &mut self.ux_hi, &mut self.ug_lo, &mut self.ug_hi);
+        prob.bounds(&mut self.bounds.ux_lo, &mut self.bounds.ux_hi, &mut self.bounds.ug_lo, &mut self.bounds.ug_hi);
         let relax = self.settings.bound_relax_factor;
         for j in 0..n {
-            let (lo, hi) = (self.ux_lo[j], self.ux_hi[j]);
-            self.fixed[j] = lo.is_finite() && hi.is_finite() && hi - lo <= 1e-14 * lo.abs().max(1.0);
-            self.has_xl[j] = lo.is_finite() && !self.fixed[j];
-            self.has_xu[j] = hi.is_finite() && !self.fixed[j];
-            self.xl[j] = lo - relax * lo.abs().max(1.0);
-            self.xu[j] = hi + relax * hi.abs().max(1.0);
+            let (lo, hi) = (self.bounds.ux_lo[j], self.bounds.ux_hi[j]);
+            self.bounds.fixed[j] = lo.is_finite() && hi.is_finite() && hi - lo <= 1e-14 * lo.abs().max(1.0);
+            self.bounds.has_xl[j] = lo.is_finite() && !self.bounds.fixed[j];
+            self.bounds.has_xu[j] = hi.is_finite() && !self.bounds.fixed[j];
+            self.bounds.xl[j] = lo - relax * lo.abs().max(1.0);
+            self.bounds.xu[j] = hi + relax * hi.abs().max(1.0);
         }
         for i in 0..m {
-            let (lo, hi) = (self.ug_lo[i], self.ug_hi[i]);
-            self.row_eq[i] = lo.is_finite() && hi.is_finite() && hi - lo <= 1e-14 * lo.abs().max(1.0);
-            self.row_free[i] = !lo.is_finite() && !hi.is_finite();
-            self.has_gl[i] = lo.is_finite() && !self.row_eq[i];
-            self.has_gu[i] = hi.is_finite() && !self.row_eq[i];
-            self.row_elastic[i] =
-                self.settings.elastic && !self.row_free[i] && (!self.row_eq[i] || self.settings.elastic_equalities);
+            let (lo, hi) = (self.bounds.ug_lo[i], self.bounds.ug_hi[i]);
+            self.bounds.row_eq[i] = lo.is_finite() && hi.is_finite() && hi - lo <= 1e-14 * lo.abs().max(1.0);
+            self.bounds.row_free[i] = !lo.is_finite() && !hi.is_finite();
+            self.bounds.has_gl[i] = lo.is_finite() && !self.bounds.row_eq[i];
+            self.bounds.has_gu[i] = hi.is_finite() && !self.bounds.row_eq[i];
+            self.bounds.row_elastic[i] = self.settings.elastic
+                && !self.bounds.row_free[i]
+                && (!self.bounds.row_eq[i] || self.settings.elastic_equalities);
         }
-        self.kkt.set_masks(&self.hess_struct, &self.jac_struct, &self.fixed, &self.row_free);
+        self.kkt.set_masks(&self.hess_struct, &self.jac_struct, &self.bounds.fixed, &self.bounds.row_free);
 
         // Primal starting point.
         let warm = match start {
             Start::Cold(x0) => {
                 assert_eq!(x0.len(), n, "starting point has the wrong length");
-                self.cur.x.copy_from_slice(x0);
+                self.vars.cur.x.copy_from_slice(x0);
                 None
             }
             Start::Warm(sol) => {
@@ -101,7 +102,7 @@ impl Solver {
                 assert_eq!(sol.lambda.len(), m, "warm start lambda has the wrong length");
                 assert_eq!(sol.z_l.len(), n, "warm start z_l has the wrong length");
                 assert_eq!(sol.z_u.len(), n, "warm start z_u has the wrong length");
-                self.cur.x.copy_from_slice(&sol.x);
+                self.vars.cur.x.copy_from_slice(&sol.x);
                 Some(*sol)
             }
         };
@@ -111,100 +112,100 @@ impl Solver {
             (self.settings.bound_push, self.settings.bound_frac)
         };
         for j in 0..n {
-            self.cur.x[j] = if self.fixed[j] {
-                self.ux_lo[j]
+            self.vars.cur.x[j] = if self.bounds.fixed[j] {
+                self.bounds.ux_lo[j]
             } else {
-                let lo = if self.has_xl[j] { self.xl[j] } else { f64::NEG_INFINITY };
-                let hi = if self.has_xu[j] { self.xu[j] } else { f64::INFINITY };
-                push_into(self.cur.x[j], lo, hi, k1, k2)
+                let lo = if self.bounds.has_xl[j] { self.bounds.xl[j] } else { f64::NEG_INFINITY };
+                let hi = if self.bounds.has_xu[j] { self.bounds.xu[j] } else { f64::INFINITY };
+                push_into(self.vars.cur.x[j], lo, hi, k1, k2)
             };
         }
-        if self.cur.x.iter().any(|v| !v.is_finite()) {
+        if self.vars.cur.x.iter().any(|v| !v.is_finite()) {
             return Err(Status::NumericalError);
         }
 
         // Derivatives at x0 (unscaled), then scaling.
-        self.ev.gradient(prob, &self.cur.x, &mut self.grad);
-        self.ev.jacobian(prob, &self.cur.x, &mut self.jac);
+        self.ev.gradient(prob, &self.vars.cur.x, &mut self.values.grad);
+        self.ev.jacobian(prob, &self.vars.cur.x, &mut self.values.jac);
         if self.settings.scaling {
-            self.ev.compute_scaling(&mut self.grad, &mut self.jac, 100.0);
+            self.ev.compute_scaling(&mut self.values.grad, &mut self.values.jac, 100.0);
         }
         for i in 0..m {
             let d = self.ev.con_scale[i];
-            let (lo, hi) = (self.ug_lo[i] * d, self.ug_hi[i] * d);
-            if self.row_eq[i] {
-                self.gl[i] = lo;
-                self.gu[i] = lo;
+            let (lo, hi) = (self.bounds.ug_lo[i] * d, self.bounds.ug_hi[i] * d);
+            if self.bounds.row_eq[i] {
+                self.bounds.gl[i] = lo;
+                self.bounds.gu[i] = lo;
             } else {
-                self.gl[i] = lo - relax * lo.abs().max(1.0);
-                self.gu[i] = hi + relax * hi.abs().max(1.0);
+                self.bounds.gl[i] = lo - relax * lo.abs().max(1.0);
+                self.bounds.gu[i] = hi + relax * hi.abs().max(1.0);
             }
         }
-        self.f = self.ev.objective(prob, &self.cur.x);
-        self.f_valid = true;
-        self.ev.constraints(prob, &self.cur.x, &mut self.g);
-        if !self.f.is_finite()
-            || self.g.iter().any(|v| !v.is_finite())
-            || self.grad.iter().any(|v| !v.is_finite())
-            || self.jac.iter().any(|v| !v.is_finite())
+        self.values.f = self.ev.objective(prob, &self.vars.cur.x);
+        self.values.f_valid = true;
+        self.ev.constraints(prob, &self.vars.cur.x, &mut self.values.g);
+        if !self.values.f.is_finite()
+            || self.values.g.iter().any(|v| !v.is_finite())
+            || self.values.grad.iter().any(|v| !v.is_finite())
+            || self.values.jac.iter().any(|v| !v.is_finite())
         {
             return Err(Status::NumericalError);
         }
 
         // Barrier parameter.
-        self.mu = if warm.is_some() { self.settings.warm_start_mu } else { self.settings.mu_init };
-        self.tau = self.settings.tau_min.max(1.0 - self.mu);
-        self.resto = false;
-        self.delta_w_last = 0.0;
-        self.last_delta_w = 0.0;
-        self.force_mu_update = false;
-        self.tiny_steps = 0;
+        self.barrier.mu = if warm.is_some() { self.settings.warm_start_mu } else { self.settings.mu_init };
+        self.barrier.tau = self.settings.tau_min.max(1.0 - self.barrier.mu);
+        self.restoration.active = false;
+        self.newton.delta_w_last = 0.0;
+        self.newton.last_delta_w = 0.0;
+        self.barrier.force_mu_update = false;
+        self.ls.tiny_steps = 0;
 
         // Slacks.
         for i in 0..m {
-            self.cur.s[i] = if self.row_free[i] {
-                self.g[i]
-            } else if self.row_eq[i] {
-                self.gl[i]
+            self.vars.cur.s[i] = if self.bounds.row_free[i] {
+                self.values.g[i]
+            } else if self.bounds.row_eq[i] {
+                self.bounds.gl[i]
             } else {
-                let lo = if self.has_gl[i] { self.gl[i] } else { f64::NEG_INFINITY };
-                let hi = if self.has_gu[i] { self.gu[i] } else { f64::INFINITY };
-                push_into(self.g[i], lo, hi, k1, k2)
+                let lo = if self.bounds.has_gl[i] { self.bounds.gl[i] } else { f64::NEG_INFINITY };
+                let hi = if self.bounds.has_gu[i] { self.bounds.gu[i] } else { f64::INFINITY };
+                push_into(self.values.g[i], lo, hi, k1, k2)
             };
         }
 
         // Multipliers.
         let a = self.ev.obj_scale;
-        let it = &mut self.cur;
+        let it = &mut self.vars.cur;
         match warm {
             None => {
                 for j in 0..n {
-                    it.zl[j] = if self.has_xl[j] { 1.0 } else { 0.0 };
-                    it.zu[j] = if self.has_xu[j] { 1.0 } else { 0.0 };
+                    it.zl[j] = if self.bounds.has_xl[j] { 1.0 } else { 0.0 };
+                    it.zu[j] = if self.bounds.has_xu[j] { 1.0 } else { 0.0 };
                 }
                 for i in 0..m {
-                    let ineq = !self.row_eq[i] && !self.row_free[i];
-                    it.vl[i] = if ineq && self.has_gl[i] { 1.0 } else { 0.0 };
-                    it.vu[i] = if ineq && self.has_gu[i] { 1.0 } else { 0.0 };
+                    let ineq = !self.bounds.row_eq[i] && !self.bounds.row_free[i];
+                    it.vl[i] = if ineq && self.bounds.has_gl[i] { 1.0 } else { 0.0 };
+                    it.vu[i] = if ineq && self.bounds.has_gu[i] { 1.0 } else { 0.0 };
                     it.lam[i] = 0.0;
                 }
             }
             Some(sol) => {
                 let push = self.settings.warm_start_mult_push;
                 for j in 0..n {
-                    it.zl[j] = if self.has_xl[j] { (sol.z_l[j] * a).max(push) } else { 0.0 };
-                    it.zu[j] = if self.has_xu[j] { (sol.z_u[j] * a).max(push) } else { 0.0 };
+                    it.zl[j] = if self.bounds.has_xl[j] { (sol.z_l[j] * a).max(push) } else { 0.0 };
+                    it.zu[j] = if self.bounds.has_xu[j] { (sol.z_u[j] * a).max(push) } else { 0.0 };
                 }
                 // NaN propagates through the sum: one addition per row tells
                 // whether any row lacks an estimate.
                 let mut probe = 0.0f64;
                 for i in 0..m {
-                    let l = if self.row_free[i] { 0.0 } else { sol.lambda[i] * a / self.ev.con_scale[i] };
+                    let l = if self.bounds.row_free[i] { 0.0 } else { sol.lambda[i] * a / self.ev.con_scale[i] };
                     it.lam[i] = if l.is_finite() { l } else { 0.0 };
                     probe += l;
-                    let ineq = !self.row_eq[i] && !self.row_free[i];
-                    it.vl[i] = if ineq && self.has_gl[i] { (-it.lam[i]).max(push) } else { 0.0 };
-                    it.vu[i] = if ineq && self.has_gu[i] { it.lam[i].max(push) } else { 0.0 };
+                    let ineq = !self.bounds.row_eq[i] && !self.bounds.row_free[i];
+                    it.vl[i] = if ineq && self.bounds.has_gl[i] { (-it.lam[i]).max(push) } else { 0.0 };
+                    it.vu[i] = if ineq && self.bounds.has_gu[i] { it.lam[i].max(push) } else { 0.0 };
                 }
                 // Rows without an estimate (NaN λ, e.g. rows added since the
                 // previous solve): slack and multiplier on the central path
@@ -212,34 +213,35 @@ impl Solver {
                 // keeps the common warm start as cheap as before).
                 if !probe.is_finite() {
                     for i in 0..m {
-                        if sol.lambda[i].is_nan() && !self.row_eq[i] && !self.row_free[i] {
-                            let lo = self.has_gl[i].then_some(self.gl[i]);
-                            let hi = self.has_gu[i].then_some(self.gu[i]);
-                            (it.s[i], it.vl[i], it.vu[i]) = central_row_start(self.g[i], lo, hi, self.mu);
+                        if sol.lambda[i].is_nan() && !self.bounds.row_eq[i] && !self.bounds.row_free[i] {
+                            let lo = self.bounds.has_gl[i].then_some(self.bounds.gl[i]);
+                            let hi = self.bounds.has_gu[i].then_some(self.bounds.gu[i]);
+                            (it.s[i], it.vl[i], it.vu[i]) =
+                                central_row_start(self.values.g[i], lo, hi, self.barrier.mu);
                         }
                     }
                 }
             }
         }
         for i in 0..m {
-            self.cur.p[i] = 0.0;
-            self.cur.nn[i] = 0.0;
-            self.cur.zp[i] = 0.0;
-            self.cur.zn[i] = 0.0;
+            self.vars.cur.p[i] = 0.0;
+            self.vars.cur.nn[i] = 0.0;
+            self.vars.cur.zp[i] = 0.0;
+            self.vars.cur.zn[i] = 0.0;
         }
         if warm.is_none() && self.settings.least_squares_init {
             self.least_squares_multipliers();
         }
         // Elastic variables: closed-form initialisation (elastic.rs).
         let (_, rho) = self.sigma_rho(false);
-        let mu = self.mu;
+        let mu = self.barrier.mu;
         self.init_elastic_rows(rho, mu, false);
 
-        self.filter.clear();
+        self.ls.filter.clear();
         self.update_residuals();
-        self.theta_max = 1e4 * self.theta.max(1.0);
-        self.theta_min = 1e-4 * self.theta.max(1.0);
-        debug_assert!(norm_inf(&self.cur.x).is_finite());
+        self.ls.theta_max = 1e4 * self.values.theta.max(1.0);
+        self.ls.theta_min = 1e-4 * self.values.theta.max(1.0);
+        debug_assert!(norm_inf(&self.vars.cur.x).is_finite());
         Ok(())
     }
 }
