@@ -95,4 +95,3 @@ impl LdltBackend for FaerLdl {
         }
     }
 }
-

@@ -1,5 +1,8 @@
 //! Unit tests of the KKT system and its two LDLᵀ backends.
 
+use faer::sparse::linalg::cholesky::SymbolicCholeskyRaw;
+
+use super::pattern::inverse_permutation;
 use super::*;
 
 /// K = [[h, 0, 1], [0, h, 1], [1, 1, 0]] (n = 2, m = 1).
@@ -38,7 +41,7 @@ fn precomputed_ldlt_matches_faer() {
     jac.dedup();
     jv.truncate(jac.len());
     let mut k = Kkt::new(n, m, &hess, &jac, None).unwrap();
-    assert!(k.fast.is_some());
+    assert!(matches!(k.backend, Backend::UpLooking(_)));
     k.assemble(Some(&hv), &jv, &vec![0.1; n], &vec![-1e-3; m]);
     assert_eq!(k.factorize(0.0, 1e-8, 1e-8), Inertia::Correct);
     let fast_l = k.l_values.clone();
@@ -47,8 +50,7 @@ fn precomputed_ldlt_matches_faer() {
     k.solve(&mut b, 0);
     // faer's simplicial symbolic factorisation for the same ordering has
     // our L pattern.
-    let fast = k.fast.take();
-    let f = fast.as_ref().unwrap();
+    let Backend::UpLooking(f) = &k.backend else { panic!("not the up-looking backend") };
     let inv = inverse_permutation(&f.fwd, n + m).unwrap();
     let sym = SymbolicSparseColMatRef::new_checked(n + m, n + m, &k.col_ptr, None, &k.row_idx);
     let faer = FaerLdl::new(sym, &f.fwd, &inv).unwrap();
@@ -59,7 +61,7 @@ fn precomputed_ldlt_matches_faer() {
         }
         SymbolicCholeskyRaw::Supernodal(_) => panic!("faer chose supernodal"),
     }
-    k.faer = Some(faer);
+    let up_looking = std::mem::replace(&mut k.backend, Backend::Faer(faer));
     assert_eq!(k.factorize(0.0, 1e-8, 1e-8), Inertia::Correct);
     for (a, r) in fast_l.iter().zip(&k.l_values) {
         assert_eq!(a.to_bits(), r.to_bits(), "{a} vs {r}");
@@ -68,11 +70,11 @@ fn precomputed_ldlt_matches_faer() {
     for (a, r) in b.iter().zip(&b2) {
         assert!((a - r).abs() <= 1e-10 * (1.0 + r.abs()));
     }
-    // The fast triangular solves do faer's operations in faer's order.
+    // The up-looking triangular solves do faer's operations in faer's order.
     let mut r_faer: Vec<f64> = (0..n + m).map(|i| (i as f64 * 1.3).cos() * 10.0).collect();
     let mut r_fast = r_faer.clone();
     k.raw_solve(&mut r_faer);
-    k.fast = fast;
+    k.backend = up_looking;
     k.raw_solve(&mut r_fast);
     for (a, r) in r_fast.iter().zip(&r_faer) {
         assert_eq!(a.to_bits(), r.to_bits(), "{a} vs {r}");
@@ -125,7 +127,7 @@ fn dense_factor_uses_faer_supernodal() {
         }
     }
     let mut k = Kkt::new(n, m, &hess, &jac, None).unwrap();
-    assert!(k.fast.is_none() && k.faer.is_some(), "a dense factor is faer's");
+    assert!(matches!(k.backend, Backend::Faer(_)), "a dense factor is faer's");
     assert_eq!(k.ordering().map(|o| o.len()), Some(n + m));
     k.assemble(Some(&hv), &jv, &vec![0.0; n], &vec![-1e-3; m]);
     assert_eq!(k.factorize(0.0, 1e-8, 1e-8), Inertia::Correct);

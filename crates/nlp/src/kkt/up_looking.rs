@@ -41,7 +41,13 @@ impl UpLookingLdl {
     /// patterns of L in faer's `ereach` order and the column pattern of L,
     /// the same as faer's simplicial symbolic factorisation (unit-tested),
     /// which computed the permuted matrix and the reaches a second time.
-    pub(super) fn new(dim: usize, col_ptr: &[usize], row_idx: &[usize], fwd: Vec<usize>, inv: &[usize]) -> Option<Self> {
+    pub(super) fn new(
+        dim: usize,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+        fwd: Vec<usize>,
+        inv: &[usize],
+    ) -> Option<Self> {
         let mut cnt = vec![0usize; dim + 1];
         let mut tmp = Vec::with_capacity(row_idx.len());
         for c in 0..dim {
@@ -322,4 +328,3 @@ impl LdltBackend for UpLookingLdl {
         }
     }
 }
-
