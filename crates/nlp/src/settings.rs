@@ -16,16 +16,15 @@ pub enum Barrier {
     /// current μ) when the optimality error has not dropped below 0.9999×
     /// the largest of its last 4 reference values, and returns to the free
     /// mode once it has. Costs one extra KKT solve per iteration (without
-    /// iterative refinement). Measured Dec 14 on the 24 S1–S6 one-shots
-    /// (`solve_scenario`): 995 iterations in total against 952 monotone
-    /// (fewer on S3/S5, more on S4), same optima.
+    /// iterative refinement). On the S1–S6 one-shots it takes a few per cent
+    /// more iterations in total than the monotone rule (fewer on S3/S5, more
+    /// on S4), with the same optima.
     Adaptive,
     /// [`Barrier::Adaptive`] for warm starts, [`Barrier::Monotone`] for cold
-    /// ones. Measured Dec 14: warm receding-horizon re-solves (`rh_profile`)
-    /// 1.7 instead of 2.2 iterations on average and ~5 % fewer instructions
-    /// per re-solve; the 24 one-shots (warm refinement rounds) 949
-    /// iterations against 952 but ~2 % more instructions (S1/S2/S5
-    /// trapezoidal), so not the default.
+    /// ones. Warm receding-horizon re-solves take fewer iterations and
+    /// instructions than with the monotone rule, but the one-shots' warm
+    /// refinement rounds take slightly more instructions, so it is not the
+    /// default.
     AdaptiveWarm,
 }
 

@@ -16,6 +16,16 @@
 //! into the value array, the AMD ordering, the symbolic factorisation, the
 //! numeric factor storage and all scratch memory are created once in
 //! [`Kkt::new`]; [`Kkt::factorize`] and [`Kkt::solve`] never allocate.
+//!
+//! | file | content |
+//! |---|---|
+//! | `pattern.rs` | the upper-triangle pattern, scatter maps, fill-reducing ordering |
+//! | `assembly.rs` | triplet masks, the assembly plan, scatter of the values |
+//! | `ldlt.rs` | the [`LdltBackend`] trait and the [`Backend`] enum (static dispatch) |
+//! | `up_looking.rs` | our simplicial up-looking LDLᵀ ([`UpLookingLdl`]), bitwise faer's simplicial factor |
+//! | `faer_ldl.rs` | faer's (supernodal) LDLᵀ ([`FaerLdl`]) for dense factors |
+//! | `refinement.rs` | solves with iterative refinement |
+//! | this file | [`Kkt`]: setup, perturbation δw/δc, inertia from the pivots |
 
 mod assembly;
 mod faer_ldl;

@@ -116,8 +116,7 @@ impl Solver {
         } else if self.barrier.free_mode {
             // The monotone fallback continues from the current μ (IPOPT
             // restarts it at 0.8 × the average complementarity, which
-            // raised μ again in the refinement rounds: 996 instead of 949
-            // iterations over the 24 one-shots).
+            // raised μ again in the refinement rounds and cost iterations).
             self.barrier.free_mode = false;
             self.barrier.force_mu_update = false;
         }

@@ -6,20 +6,88 @@
 //! | file | part | steps |
 //! |---|---|---|
 //! | `setup.rs` | — | [`Solver::new`], [`Solver::with_ordering`]: structure, KKT pattern, work memory |
-//! | `bounds.rs` | [`Bounds`](bounds::Bounds) | the problem's bounds, their internal (relaxed, scaled) form, row and variable classes |
+//! | `bounds.rs` | [`Bounds`] | the problem's bounds, their internal (relaxed, scaled) form, row and variable classes |
 //! | `start.rs` | — | bounds classification, scaling and the starting point (cold or warm) |
-//! | `variables.rs` | [`Variables`](variables::Variables) | the current and trial iterates and the search directions |
-//! | `residuals.rs` | [`Values`](residuals::Values) | function values, constraint residual, θ, optimality error |
+//! | `variables.rs` | [`Variables`] | the current and trial iterates and the search directions |
+//! | `residuals.rs` | [`Values`] | function values, constraint residual, θ, optimality error |
 //! | `iteration.rs` | — | the main loop and its termination tests |
-//! | `barrier.rs` | [`BarrierState`](barrier::BarrierState) | barrier parameter μ: monotone and adaptive rules, probing oracle |
-//! | `direction.rs` | [`Newton`](direction::Newton) | KKT assembly, inertia correction, right-hand side, Newton step |
+//! | `barrier.rs` | [`BarrierState`] | barrier parameter μ: monotone and adaptive rules, probing oracle |
+//! | `direction.rs` | [`Newton`] | KKT assembly, inertia correction, right-hand side, Newton step |
 //! | `multipliers.rs` | — | least-squares constraint multipliers, multiplier safeguard |
-//! | `linesearch.rs` | [`LineSearchState`](linesearch::LineSearchState) | filter line search with second-order corrections |
-//! | `restoration.rs` | [`Restoration`](restoration::Restoration) | feasibility restoration phase |
+//! | `linesearch.rs` | [`LineSearchState`] | filter line search with second-order corrections |
+//! | `restoration.rs` | [`Restoration`] | feasibility restoration phase |
 //! | `elastic.rs` | — | elastic (ℓ1-penalised) rows |
-//! | `report.rs` | [`CallState`](report::CallState) | per-call counters and pause state; the solution and [`Info`] |
+//! | `report.rs` | [`CallState`] | per-call counters and pause state; the solution and [`Info`] |
 //!
-//! The sparse KKT matrix and its LDLᵀ factorisation are [`crate::kkt`].
+//! The sparse KKT matrix and its LDLᵀ factorisation are `crate::kkt`.
+//!
+//! ## The algorithm
+//!
+//! ### Internal formulation
+//!
+//! Every constraint row with `g_lo < g_hi` gets a slack `s_i` with bounds
+//! `[g_lo, g_hi]` and the constraint `g_i(x) − s_i = 0`; equality rows keep
+//! `s_i = g_lo` fixed; rows with no finite bound are ignored (λ = 0).
+//! Variables with `x_lo == x_hi` are removed from the step computation
+//! (IPOPT's `make_parameter`). All other bounds are relaxed by
+//! `bound_relax_factor` (1e-8, relative) and handled by log barriers with
+//! primal-dual multipliers (z for x-bounds, v for slack bounds).
+//! Objective and constraints are scaled by IPOPT's gradient-based rule
+//! (max gradient 100 at the starting point); everything reported is
+//! unscaled.
+//!
+//! ### The KKT system
+//!
+//! The Newton step of the barrier problem is computed from the *reduced*
+//! symmetric indefinite system of dimension `n + m`
+//!
+//! ```text
+//!   [ W + Σx + δw I          Jᵀ      ] [Δx]   [ −(∇φ + Jᵀλ)            ]
+//!   [      J           −(D + δc I)   ] [Δλ] = [ −c + (eliminated terms) ]
+//! ```
+//!
+//! `W` is the Hessian of the Lagrangian supplied by the problem, `Σx` the
+//! primal-dual barrier Hessian of the variable bounds, and `D` diagonal: the
+//! slack, bound-multiplier (and elastic) variables are eliminated row by row
+//! (`D_i = 1/Σs_i (+ 1/Σp_i + 1/Σn_i)`, 0 for equalities). The pattern —
+//! Hessian triplets, Jacobian triplets and the *full diagonal* (so no
+//! structurally zero pivot exists) — is built once in [`Solver::new`], with
+//! scatter maps from the problem's triplet order into the CSC value array;
+//! the AMD ordering and symbolic Cholesky analysis (simplicial or
+//! supernodal, chosen by faer) are done once too. Every iteration only
+//! scatters values and runs faer's numeric LDLᵀ (no pivoting) into
+//! preallocated storage with a preallocated `MemBuffer`.
+//!
+//! ### Regularisation and inertia
+//!
+//! The constraint block always carries a static regularisation
+//! `δc = static_regularization` (1e-7), which makes the no-pivoting LDLᵀ
+//! well defined for any ordering; iterative refinement against the
+//! unregularised matrix removes its effect on the step. The inertia is read
+//! from the signs of D: the step is accepted only with exactly `n` positive
+//! and `m` negative pivots (which guarantees a descent direction for the
+//! barrier problem, the reduced Hessian being positive definite). Otherwise
+//! IPOPT's Algorithm IC increases `δw` (first trial 1e-4 or `δw_last/3`,
+//! then ×100 / ×8); a singular matrix also adds `δc = 1e-8 μ^{1/4}`.
+//!
+//! ### Globalisation
+//!
+//! * barrier update: monotone Fiacco–McCormick,
+//!   `μ ← max(μ_min, min(κ_μ μ, μ^θ_μ))` once the barrier problem is solved
+//!   to `κ_ε μ` (repeated while it holds), `τ = max(τ_min, 1 − μ)`; or,
+//!   with [`Settings::barrier`] = [`Barrier::Adaptive`](crate::Barrier::Adaptive) (or `AdaptiveWarm`
+//!   for warm starts only), IPOPT's adaptive rule with the probing oracle
+//!   and a KKT-error progress test falling back to the monotone rule;
+//! * fraction-to-the-boundary rule for primal and (separately) bound
+//!   multiplier steps; multiplier safeguard `κ_σ = 1e10`;
+//! * filter line search (θ = ‖c‖₁, φ = barrier function with one-sided
+//!   bound damping), switching condition / Armijo for f-type steps,
+//!   sufficient decrease otherwise, second-order corrections (up to 4) when
+//!   the first trial increases θ, tiny-step detection;
+//! * feasibility restoration phase (IPOPT's ℓ1 restoration problem with
+//!   proximal term) solved by the same iteration and the same KKT pattern;
+//!   if it converges to an infeasible stationary point of the violation the
+//!   status is [`Status::Infeasible`].
 
 mod barrier;
 mod bounds;

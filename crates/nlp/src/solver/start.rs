@@ -14,12 +14,11 @@ use crate::{NlpProblem, Status};
 /// the bound + 1e-6, multiplier max(∓λ, 1e-6) = 1e-6). With v = 1e-6 a new
 /// row is either far too soft (satisfied, a little inside its bound: the
 /// first Newton steps run far through it, cut to α ≈ 7e-3) or its slack
-/// blocks the step (violated, slack at the bound). Measured Dec 14 on the
-/// clearance refinement rounds (horizon-ocp `solve_ocp`, which also warm-
-/// starts from `Solver::central_solution`): S1/S2/S5 × trapezoidal and
-/// Hermite-Simpson 338 → 309 iterations; S1/S2/S5 at N = 14/24/30, 1739 →
-/// 965 (S5 trapezoidal N = 14 and 24: 192 → 58 and 560 → 40). 0.1, 0.5 and
-/// 1 instead of 0.3: 326, 336, 328 iterations on the first six.
+/// blocks the step (violated, slack at the bound). On the clearance
+/// refinement rounds (horizon-ocp `solve_ocp`, which also warm-starts from
+/// `Solver::central_solution`) the central start takes far fewer
+/// iterations, and 0.3 took the fewest of the factors tried (0.1, 0.3,
+/// 0.5, 1); the figures are in the bench log.
 const NEW_ROW_PUSH: f64 = 0.3;
 
 /// Slack and bound multipliers (s, v_L, v_U) of an inequality row without a
