@@ -131,8 +131,8 @@ impl Kkt {
         let nnz = row_idx.len();
         // Our own simplicial analysis, unless the factor is dense enough
         // for faer's supernodal one (faer's rule).
-        let fast = UpLookingLdl::new(dim, &col_ptr, &row_idx, fwd.clone(), &inv).filter(|f| !f.supernodal_pays());
-        let backend = match fast {
+        let up_looking = UpLookingLdl::new(dim, &col_ptr, &row_idx, fwd.clone(), &inv).filter(|f| !f.supernodal_pays());
+        let backend = match up_looking {
             Some(f) => Backend::UpLooking(f),
             None => {
                 let sym = SymbolicSparseColMatRef::new_checked(dim, dim, &col_ptr, None, &row_idx);

@@ -108,7 +108,7 @@ use std::time::{Duration, Instant};
 
 use crate::eval::Evaluator;
 use crate::kkt::Kkt;
-use crate::solution::{Info, Solution, Start, Timings};
+use crate::solution::{Info, Solution, Start};
 use crate::{NlpProblem, Settings, Status};
 
 use barrier::BarrierState;
@@ -196,41 +196,6 @@ impl Solver {
         let (fact0, solves0) = self.begin_call();
         let (status, iters) = self.iterate(problem, cancel, t0);
         self.end_call(problem, status, iters, t0, fact0, solves0)
-    }
-
-    /// Per-call counters start at zero (`Info` reports one call); returns
-    /// the factorisation and solve counts to subtract at the end.
-    fn begin_call(&mut self) -> (usize, usize) {
-        self.call.time_factor = Duration::ZERO;
-        self.call.time_solve = Duration::ZERO;
-        self.restoration.iters = 0;
-        (self.kkt.factorizations, self.kkt.solves)
-    }
-
-    fn end_call<P: NlpProblem + ?Sized>(
-        &mut self,
-        problem: &mut P,
-        status: Status,
-        iters: usize,
-        t0: Instant,
-        fact0: usize,
-        solves0: usize,
-    ) -> Info {
-        self.call.paused = status == Status::Paused;
-        if self.call.paused {
-            self.call.paused_iters += iters;
-            self.call.paused_elapsed += t0.elapsed();
-        }
-        self.finish(problem, status, iters);
-        self.info.factorizations = self.kkt.factorizations - fact0;
-        self.info.kkt_solves = self.kkt.solves - solves0;
-        self.info.timings = Timings {
-            total: t0.elapsed(),
-            evaluation: self.ev.time,
-            factorization: self.call.time_factor,
-            kkt_solve: self.call.time_solve,
-        };
-        self.info
     }
 
     /// The solution of the last `solve` (problem units, IPOPT sign convention).

@@ -2,9 +2,10 @@
 //! writing the [`Solution`](crate::Solution), the central point and the
 //! [`Info`](crate::Info) of a call.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use super::Solver;
+use crate::solution::{Info, Timings};
 use crate::{NlpProblem, Status};
 
 /// Bookkeeping of one `solve`/`resume` call.
@@ -27,6 +28,41 @@ pub(crate) struct CallState {
 }
 
 impl Solver {
+    /// Per-call counters start at zero (`Info` reports one call); returns
+    /// the factorisation and solve counts to subtract at the end.
+    pub(super) fn begin_call(&mut self) -> (usize, usize) {
+        self.call.time_factor = Duration::ZERO;
+        self.call.time_solve = Duration::ZERO;
+        self.restoration.iters = 0;
+        (self.kkt.factorizations, self.kkt.solves)
+    }
+
+    pub(super) fn end_call<P: NlpProblem + ?Sized>(
+        &mut self,
+        problem: &mut P,
+        status: Status,
+        iters: usize,
+        t0: Instant,
+        fact0: usize,
+        solves0: usize,
+    ) -> Info {
+        self.call.paused = status == Status::Paused;
+        if self.call.paused {
+            self.call.paused_iters += iters;
+            self.call.paused_elapsed += t0.elapsed();
+        }
+        self.finish(problem, status, iters);
+        self.info.factorizations = self.kkt.factorizations - fact0;
+        self.info.kkt_solves = self.kkt.solves - solves0;
+        self.info.timings = Timings {
+            total: t0.elapsed(),
+            evaluation: self.ev.time,
+            factorization: self.call.time_factor,
+            kkt_solve: self.call.time_solve,
+        };
+        self.info
+    }
+
     pub(super) fn finish<P: NlpProblem + ?Sized>(&mut self, prob: &mut P, status: Status, iters: usize) {
         let a = self.ev.obj_scale;
         if !self.values.f_valid {
