@@ -25,7 +25,7 @@
 //!   reference solves on twice the largest count), at most 32 counts.
 //! - `horizon run --duration` ≤ 24 h: a run's memory does not grow with its
 //!   length (fixed histograms; the plant records at most 2 M rows), and the
-//!   services take the same bound (`horizon_rt::cli::MAX_DURATION_S`).
+//!   services take the same bound (`horizon_service::MAX_DURATION_S`).
 //! - `--stall SERVICE@T:MS`: T within the run, MS ≤ 10 000 (a 10 s freeze is
 //!   already past every timeout of the set), at most 64 stalls.
 
@@ -40,10 +40,13 @@ pub use horizon_scenario::limits::{
 /// Largest node count of `horizon compare --nodes` (the default reference
 /// solves on twice the largest).
 pub const MAX_COMPARE_NODES: usize = MAX_SOLVER_NODES / 2;
+// compare's default reference (twice the largest count) stays within the
+// solver's bound.
+const _: () = assert!(2 * MAX_COMPARE_NODES <= MAX_SOLVER_NODES);
 /// Most node counts in `horizon compare --nodes`.
 pub const MAX_COMPARE_COUNTS: usize = 32;
 /// Longest run (s): `horizon run --duration`, the services' `--duration`.
-pub const MAX_RUN_S: f64 = horizon_rt::cli::MAX_DURATION_S;
+pub const MAX_RUN_S: f64 = horizon_service::MAX_DURATION_S;
 /// Longest injected stall (ms).
 pub const MAX_STALL_MS: f64 = 10_000.0;
 /// Most `--stall` flags.
@@ -57,7 +60,7 @@ pub fn max_nodes(method: Method) -> usize {
     }
 }
 
-pub use horizon_rt::cli::{real, show_number, whole};
+pub use horizon_service::{real, show_number, whole};
 
 #[cfg(test)]
 mod tests {
@@ -73,8 +76,6 @@ mod tests {
             max_nodes(Method::Trapezoidal),
             horizon_scenario::limits::max_nodes(horizon_scenario::Method::Trapezoidal)
         );
-        // compare's default reference (twice the largest count) stays within the solver's bound.
-        assert!(2 * MAX_COMPARE_NODES <= MAX_SOLVER_NODES);
     }
 
     #[test]

@@ -63,6 +63,8 @@
 use horizon_arm::{hermite, Arm, JointMatrix, Joints, Point};
 use horizon_messages::{mode, status, Horizon, MAX_JOINTS, MAX_NODES};
 
+mod tick; pub use tick::{ControlLoop, ControlStep};
+
 /// Which computed-torque law tracks the plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Law {

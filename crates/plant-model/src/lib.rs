@@ -19,6 +19,15 @@
 //! preallocated for the whole run and written as CSV at exit.
 //!
 //! Nothing in [`Plant::step`] allocates.
+//!
+//! [`PlantLoop`] (module `tick`) is the service's tick without the
+//! transport: freshness of the held command, the `poll` and `legacy`
+//! schedules' steps, and the joint state to publish.
+#![warn(missing_docs)]
+
+mod tick;
+
+pub use tick::PlantLoop;
 
 use std::io::Write;
 use std::path::Path;
@@ -49,27 +58,36 @@ impl Default for PlantConfig {
 /// One recorded row of the executed trajectory.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Row {
+    /// Run time (s).
     pub t: f64,
+    /// Joint angles (rad).
     pub q: Joints,
+    /// Joint speeds (rad/s).
     pub qd: Joints,
+    /// The torque applied over the step that ended at `t` (N·m).
     pub tau: Joints,
+    /// True clearance to the obstacles at `t` (m).
     pub clearance: f64,
 }
 
 /// The plant's counters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantStats {
+    /// Steps integrated.
     pub steps: u64,
-    /// Steps run with a fresh command / with zero torque (stale or none).
+    /// Steps run with a fresh command.
     pub commanded_steps: u64,
+    /// Steps run with zero torque (the command stale or none).
     pub zero_torque_steps: u64,
     /// Commands that arrived with a torque outside the limits.
     pub over_limit_commands: u64,
-    /// Substeps with clearance < 0, and entries into collision.
+    /// Substeps with clearance < 0.
     pub collision_samples: u64,
+    /// Entries into collision.
     pub collisions: u64,
-    /// Smallest true clearance seen, and when (s).
+    /// Smallest true clearance seen (m).
     pub min_clearance: f64,
+    /// When it was seen (s).
     pub min_clearance_t: f64,
     /// Largest |τ_i| / limit_i applied.
     pub max_torque_ratio: f64,
@@ -113,6 +131,7 @@ pub struct Plant {
     last_clearance: f64,
     obstacles: [Obstacle; MAX_OBSTACLES],
     record: Vec<Row>,
+    /// The counters so far.
     pub stats: PlantStats,
 }
 
@@ -137,9 +156,11 @@ impl Plant {
         p.push_row();
         p
     }
+    /// The simulated arm.
     pub fn arm(&self) -> &Arm {
         &self.arm
     }
+    /// The state now (after the last step).
     pub fn state(&self) -> &ArmState {
         &self.state
     }
@@ -151,6 +172,7 @@ impl Plant {
     pub fn applied_torque(&self) -> &Joints {
         &self.last_tau
     }
+    /// The settings it was built with.
     pub fn config(&self) -> &PlantConfig {
         &self.cfg
     }

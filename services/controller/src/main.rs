@@ -26,12 +26,15 @@
 //! counters and percentiles.
 
 use clap::Parser;
-use horizon_arm::Joints;
-use horizon_control::{Controller, ControllerConfig, Law, Reject};
-use horizon_messages::{self as msg, Header, Horizon, JointState, TorqueCommand};
-use horizon_rt::{cli, first_deadline_on_grid, floor_loop, monotonic_ns, shutdown, DeadlineLoop, Latency, US};
+use horizon_control::{ControlLoop, Controller, ControllerConfig, Law, Reject};
+use horizon_messages::{self as msg, Horizon, JointState, TorqueCommand};
+use horizon_rt::{
+    first_deadline_on_grid, floor_loop, monotonic_ns, DeadlineLoop, FloorCompanion, Grant, KeepAwake, Latency,
+    LoopStats, OverrunPolicy, RtReport, US,
+};
+use horizon_service::summary::{ControllerSummary, FloorConcurrent, HorizonCounts, ModeCounts};
+use horizon_service::{real, whole, Choice, CommonArgs, End, Factory, Pacing, Schedule, Step, Task};
 use horizon_world::experiment;
-use serde_json::{json, Map, Value};
 
 /// Counts heap allocations by phase of the tick: [`PHASE_IPC`] = iceoryx2
 /// receive/publish, [`PHASE_LAW`] = the control law (0 = not counted).
@@ -41,6 +44,27 @@ const PHASE_IPC: usize = 1;
 const PHASE_LAW: usize = 2;
 use horizon_alloc_count::set_phase as phase;
 
+/// `--law`: the tracking laws by their names in the experiment files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum LawArg {
+    /// Joint-space computed-torque PD.
+    Joint,
+    /// Workspace PD on the tip (thesis eq. 5.3).
+    Workspace,
+    /// The planner's time-varying LQR gains (joint PD for a horizon without).
+    PlannedGains,
+}
+
+impl LawArg {
+    fn law(self) -> Law {
+        match self {
+            LawArg::Joint => Law::Joint,
+            LawArg::Workspace => Law::Workspace,
+            LawArg::PlannedGains => Law::PlannedGains,
+        }
+    }
+}
+
 #[derive(Parser, Debug)]
 #[command(
     name = "horizon-controller",
@@ -48,53 +72,53 @@ use horizon_alloc_count::set_phase as phase;
 )]
 struct Args {
     #[command(flatten)]
-    common: cli::CommonArgs,
+    common: CommonArgs,
     /// Tick period (µs, 100-100000: 10 kHz to 10 Hz).
-    #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = cli::whole::<u64>(100, 100_000, "a tick period in µs"))]
+    #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = whole::<u64>(100, 100_000, "a tick period in µs"))]
     period_us: u64,
     /// Tracking law: joint | workspace (thesis eq. 5.3) | planned-gains (the
     /// planner's time-varying LQR gains, τ = τ_plan + K·e; joint PD for a
     /// horizon without gains). Default: the experiment's `[controller] law`,
     /// else joint.
-    #[arg(long)]
-    law: Option<String>,
+    #[arg(long, value_parser = Choice::<LawArg>::new())]
+    law: Option<LawArg>,
     /// Joint-space PD gains (1/s², 1/s; each in [0, 1e6]).
-    #[arg(long, default_value_t = 400.0, allow_hyphen_values = true, value_parser = cli::real(0.0, false, 1e6, "a gain"))]
+    #[arg(long, default_value_t = 400.0, allow_hyphen_values = true, value_parser = real(0.0, false, 1e6, "a gain"))]
     kp: f64,
-    #[arg(long, default_value_t = 40.0, allow_hyphen_values = true, value_parser = cli::real(0.0, false, 1e6, "a gain"))]
+    #[arg(long, default_value_t = 40.0, allow_hyphen_values = true, value_parser = real(0.0, false, 1e6, "a gain"))]
     kd: f64,
     /// Validity of a horizon without `valid_until` (ms, in (0, 10000]); default: the experiment's control horizon.
-    #[arg(long, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 10_000.0, "a validity in ms"))]
+    #[arg(long, allow_hyphen_values = true, value_parser = real(0.0, true, 10_000.0, "a validity in ms"))]
     validity_ms: Option<f64>,
     /// Far-state thresholds: max |q_plan(now) − q| (rad, in (0, 10]) and |q̇_plan(now) − q̇| (rad/s, in (0, 100]).
-    #[arg(long, default_value_t = 0.15, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 10.0, "an angle in rad"))]
+    #[arg(long, default_value_t = 0.15, allow_hyphen_values = true, value_parser = real(0.0, true, 10.0, "an angle in rad"))]
     max_q_error: f64,
-    #[arg(long, default_value_t = 1.5, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 100.0, "a speed in rad/s"))]
+    #[arg(long, default_value_t = 1.5, allow_hyphen_values = true, value_parser = real(0.0, true, 100.0, "a speed in rad/s"))]
     max_qd_error: f64,
     /// Braking rate (1/s, in (0, 1000]).
-    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 1_000.0, "a braking rate in 1/s"))]
+    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true, value_parser = real(0.0, true, 1_000.0, "a braking rate in 1/s"))]
     brake_rate: f64,
     /// A joint state older than this counts as missing (ms, in (0, 10000]).
-    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 10_000.0, "a timeout in ms"))]
+    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true, value_parser = real(0.0, true, 10_000.0, "a timeout in ms"))]
     state_timeout_ms: f64,
     /// Tick schedule: `poll` (default): wake at the plant's publish time and
     /// busy-poll (≤ `--state-wait-us`) for the new state, then compute and
     /// publish at once; `legacy`: tick `--phase-us` after the plant and take
     /// whatever state is there.
-    #[arg(long, default_value = "poll")]
-    schedule: String,
+    #[arg(long, default_value = "poll", value_parser = Choice::<Schedule>::new())]
+    schedule: Schedule,
     /// Phase of the ticks after the plant's (µs) on the same grid; default 0
     /// with `poll` (the loop's spin margin already wakes it early), 250 with
     /// `legacy` (the state is read this long after the plant published it). 0-100000.
-    #[arg(long, allow_hyphen_values = true, value_parser = cli::whole::<u64>(0, 100_000, "a phase in µs"))]
+    #[arg(long, allow_hyphen_values = true, value_parser = whole::<u64>(0, 100_000, "a phase in µs"))]
     phase_us: Option<u64>,
     /// `poll` schedule: the longest busy-poll for a new state after the
     /// tick's deadline (µs; clamped to half the period). On timeout the tick
     /// runs on the previous state (`state_wait_timeouts`). 0-100000.
-    #[arg(long, default_value_t = 200, allow_hyphen_values = true, value_parser = cli::whole::<u64>(0, 100_000, "a wait in µs"))]
+    #[arg(long, default_value_t = 200, allow_hyphen_values = true, value_parser = whole::<u64>(0, 100_000, "a wait in µs"))]
     state_wait_us: u64,
     /// Ticks of the bare floor loop before the run (0: none; at most 100000).
-    #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = cli::whole::<u64>(0, 100_000, "a tick count"))]
+    #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = whole::<u64>(0, 100_000, "a tick count"))]
     floor_ticks: u64,
     /// Run only horizons solved as posed: brake instead of executing a
     /// least-violating (elastic) plan, even one the planner found clear of
@@ -122,23 +146,223 @@ struct Args {
     heap_in_loop: bool,
 }
 
-fn fail(m: String) -> ! {
-    cli::fail("controller", m)
+/// The controller's task: the control loop, its ports and the threads
+/// that run beside it.
+struct ControllerTask {
+    ctl: ControlLoop,
+    law: Law,
+    policy: OverrunPolicy,
+    schedule: Schedule,
+    phase_us: u64,
+    period_ns: u64,
+    epoch_ns: u64,
+    state_wait_ns: u64,
+    pool_in_loop: bool,
+    floor: Option<LoopStats>,
+    companion: Option<FloorCompanion>,
+    floor_concurrent: Option<(LoopStats, RtReport)>,
+    keep_awake: Option<KeepAwake>,
+    keep_awake_grant: Option<Grant>,
+    state: Option<JointState>,
+    last_state_seq: u64,
+    send_failures: u64,
+    state_wait_timeouts: u64,
+    /// Allocation totals read when the loop stopped: law, ipc, ipc pool, law pool.
+    allocations: [u64; 4],
+    hop_state: Latency,
+    hop_horizon: Latency,
+    e2e_horizon: Latency,
+    state_wait: Latency,
+    // Kept (zero-copy) until it can be checked against a fresh state; a
+    // newer horizon replaces it. Then the ports, then their services:
+    // dropped in this order.
+    pending: Option<msg::iceoryx2::sample::Sample<msg::Ipc, Horizon, ()>>,
+    torque_pub: msg::iceoryx2::port::publisher::Publisher<msg::Ipc, TorqueCommand, ()>,
+    horizon_sub: msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, Horizon, ()>,
+    state_sub: msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, JointState, ()>,
+    _torque_svc: Factory<TorqueCommand>,
+    _horizon_svc: Factory<Horizon>,
+    _state_svc: Factory<JointState>,
+}
+
+impl ControllerTask {
+    /// Takes the newest joint state: `poll` busy-polls (bounded) for the one
+    /// the plant publishes at this deadline, `legacy` takes what is there.
+    /// Returns the clock after it.
+    fn receive_state(&mut self, step: &Step) -> u64 {
+        let (tick, epoch) = (&step.tick, self.epoch_ns);
+        match self.schedule {
+            Schedule::Poll => {
+                // On a timeout, tick on the previous state. Only a state
+                // published in the last half period ends the wait: an unseen
+                // older one (the plant's previous state, late past the
+                // previous window) is taken but the wait goes on, else the
+                // loop would stay a tick behind the plant for good once a
+                // state came late.
+                let this_tick_ns = tick.deadline_ns.saturating_sub(self.period_ns / 2);
+                let (sub, hop, state, last) =
+                    (&self.state_sub, &mut self.hop_state, &mut self.state, &mut self.last_state_seq);
+                let (got, now) = horizon_rt::spin_poll(tick.woke_ns + self.state_wait_ns, || {
+                    let (s, _) = msg::drain_latest(sub);
+                    let s = s?;
+                    // The state published before the epoch (start-up, kept by
+                    // the service's history) is not a hop of the running loop.
+                    if s.header.publish_ns >= epoch {
+                        hop.record_since(s.header.publish_ns, monotonic_ns());
+                    }
+                    let new = s.header.seq > *last;
+                    if new {
+                        *last = s.header.seq;
+                    }
+                    *state = Some(*s);
+                    (new && s.header.publish_ns >= this_tick_ns).then_some(s.header.seq)
+                });
+                self.state_wait.record(now.saturating_sub(tick.woke_ns));
+                if got.is_none() {
+                    self.state_wait_timeouts += 1;
+                }
+                now
+            }
+            Schedule::Legacy => {
+                let (s, _) = msg::drain_latest(&self.state_sub);
+                let now = monotonic_ns();
+                if let Some(s) = s {
+                    if s.header.publish_ns >= epoch {
+                        self.hop_state.record_since(s.header.publish_ns, now);
+                    }
+                    self.last_state_seq = s.header.seq;
+                    self.state = Some(*s);
+                }
+                now
+            }
+        }
+    }
+}
+
+impl Task for ControllerTask {
+    type Summary = ControllerSummary;
+
+    fn tick(&mut self, step: &Step) {
+        let counting = step.ticks_done >= 10;
+        if counting {
+            phase(PHASE_IPC);
+        }
+        let now = self.receive_state(step);
+        let (h, _) = msg::drain_latest(&self.horizon_sub);
+        if let Some(h) = h {
+            self.hop_horizon.record_since(h.header.publish_ns, now);
+            self.e2e_horizon.record_since(h.header.origin_ns, now);
+            self.pending = Some(h);
+        }
+        if counting {
+            phase(PHASE_LAW);
+        }
+        let out = self.ctl.step(self.state.as_ref(), self.pending.as_deref(), now);
+        if counting {
+            phase(PHASE_IPC);
+        }
+        if out.took_horizon {
+            self.pending = None;
+        }
+        if !msg::publish(&self.torque_pub, out.cmd) {
+            self.send_failures += 1;
+        }
+        phase(0);
+    }
+
+    fn stop(&mut self) {
+        phase(0);
+        self.floor_concurrent = self.companion.take().and_then(|f| f.stop());
+        self.keep_awake_grant = self.keep_awake.take().and_then(|k| k.stop());
+        self.allocations = [
+            horizon_alloc_count::phase_total(PHASE_LAW),
+            horizon_alloc_count::phase_total(PHASE_IPC),
+            horizon_alloc_count::pool_phase_total(PHASE_IPC),
+            horizon_alloc_count::pool_phase_total(PHASE_LAW),
+        ];
+        horizon_alloc_count::use_pool(false);
+    }
+
+    fn summary(&self, end: &End<'_>) -> ControllerSummary {
+        let k = self.ctl.ctl.counters;
+        let stats = end.stats.map(LoopStats::summary).unwrap_or_default();
+        let [law_allocations, ipc_allocations, ipc_pool_allocations, law_pool_allocations] = self.allocations;
+        ControllerSummary {
+            service: "controller".into(),
+            run_id: end.run_id.into(),
+            exit: end.exit,
+            law: self.law.name().into(),
+            overrun_policy: self.policy.name().into(),
+            loop_stats: stats,
+            floor: self.floor.as_ref().map(LoopStats::summary),
+            floor_concurrent: self
+                .floor_concurrent
+                .as_ref()
+                .map(|(f, rt)| FloorConcurrent { stats: f.summary(), rt: rt.clone() }),
+            keep_awake: self.keep_awake_grant.clone(),
+            law_allocations,
+            ipc_allocations,
+            ipc_pool_allocations,
+            law_pool_allocations,
+            pool_in_loop: self.pool_in_loop,
+            counted_ticks: stats.ticks.saturating_sub(10),
+            torque_published: self.ctl.seq(),
+            send_failures: self.send_failures,
+            horizons: HorizonCounts {
+                offered: k.offered,
+                accepted: k.accepted,
+                accepted_relaxed: k.accepted_relaxed,
+                expired: k.expired,
+                rejected_total: k.rejected_total(),
+                rejected: Reject::ALL.iter().map(|r| (r.name().to_string(), k.rejected(*r))).collect(),
+                ticks_waiting_for_state: self.ctl.horizons_without_state,
+            },
+            modes: ModeCounts {
+                tracking: k.tracking_ticks,
+                gains: k.gains_ticks,
+                braking: k.braking_ticks,
+                holding: k.holding_ticks,
+                no_state: k.no_state_ticks,
+                saturated: k.saturated_ticks,
+            },
+            hop_state_us: self.hop_state.summary(),
+            schedule: self.schedule.name().into(),
+            phase_us: self.phase_us,
+            state_wait_timeouts: self.state_wait_timeouts,
+            state_wait_us: self.state_wait.summary(),
+            hop_horizon_us: self.hop_horizon.summary(),
+            e2e_horizon_us: self.e2e_horizon.summary(),
+            rt: end.rt.clone(),
+        }
+    }
+
+    fn histograms<'a>(&'a self, stats: Option<&'a LoopStats>) -> Vec<&'a Latency> {
+        let mut hists: Vec<&Latency> =
+            stats.map(|s| vec![&s.lateness, &s.sleep_lateness, &s.compute]).unwrap_or_default();
+        hists.extend([&self.hop_state, &self.hop_horizon, &self.e2e_horizon, &self.state_wait]);
+        if let Some(f) = &self.floor {
+            hists.push(&f.lateness);
+            hists.push(&f.sleep_lateness);
+        }
+        if let Some((f, _)) = &self.floor_concurrent {
+            hists.push(&f.lateness);
+            hists.push(&f.sleep_lateness);
+        }
+        hists
+    }
 }
 
 fn main() {
-    let start_ns = cli::begin();
+    let start_ns = horizon_service::begin();
     let args = Args::parse();
     let c = &args.common;
-    let setup = cli::setup("controller", c, start_ns, experiment::load);
-    let (policy, scenario) = (setup.policy, &setup.experiment);
-    let law = match &args.law {
-        Some(name) => Law::from_name(name)
-            .unwrap_or_else(|| fail(format!("--law: expected joint, workspace or planned-gains, got {name:?}"))),
+    let setup = horizon_service::setup("controller", c, start_ns, experiment::load);
+    let scenario = &setup.experiment;
+    let law = match args.law {
+        Some(l) => l.law(),
         None => Law::from_scenario(scenario.rhc.map(|r| r.controller.law).unwrap_or_default()),
     };
     let arm = scenario.arm.clone();
-    let n = arm.n();
     let validity_s = args.validity_ms.map(|m| m * 1e-3).or(scenario.rhc.map(|r| r.control)).unwrap_or(0.3);
     let cfg = ControllerConfig {
         law,
@@ -151,17 +375,10 @@ fn main() {
         run_relaxed_plans: !args.no_relaxed_plans,
         ..ControllerConfig::default()
     };
-    let mut ctl = Controller::new(arm, cfg);
-    let duration = c.run_duration(scenario.run.map(|r| r.duration), scenario.task.duration + 1.0);
+    let ctl = ControlLoop::new(Controller::new(arm, cfg), (args.state_timeout_ms * 1e6) as u64);
+    let duration = setup.duration(c);
     let period_ns = args.period_us.max(10) * US;
-    let state_timeout_ns = (args.state_timeout_ms * 1e6) as u64;
-    let poll_schedule = match args.schedule.as_str() {
-        "poll" => true,
-        "legacy" => false,
-        other => fail(format!("--schedule: expected poll or legacy, got {other:?}")),
-    };
-    let phase_us = args.phase_us.unwrap_or(if poll_schedule { 0 } else { 250 });
-    let state_wait_ns = (args.state_wait_us * US).min(period_ns / 2);
+    let phase_us = args.phase_us.unwrap_or(if args.schedule == Schedule::Poll { 0 } else { 250 });
 
     let ports = setup.connect();
     let (state_svc, state_sub) = ports.subscriber::<JointState>();
@@ -169,250 +386,59 @@ fn main() {
     let (torque_svc, torque_pub) = ports.publisher::<TorqueCommand>();
 
     let report = horizon_rt::apply(&c.rt_config());
-    let floor = if args.floor_ticks > 0 { Some(floor_loop(period_ns, c.spin_us * US, args.floor_ticks)) } else { None };
+    let floor = (args.floor_ticks > 0).then(|| floor_loop(period_ns, c.spin_us * US, args.floor_ticks));
 
-    let epoch = c.epoch(start_ns);
-    let end_ns = epoch + (duration * 1e9) as u64;
-    let mut hop_state = Latency::new("hop_state");
-    let mut hop_horizon = Latency::new("hop_horizon");
-    let mut e2e_horizon = Latency::new("e2e_horizon");
-    let mut state: Option<JointState> = None;
-    let mut horizons_without_state = 0u64;
-    let mut pending = None;
-    let mut seq = 0u64;
-    let mut send_failures = 0u64;
-    let mut state_wait = Latency::new("state_wait");
-    let mut state_wait_timeouts = 0u64;
-    let mut last_state_seq = 0u64;
+    let runtime = setup.runtime(c, duration);
+    let epoch = runtime.epoch_ns;
     let first = first_deadline_on_grid(epoch + phase_us * US, period_ns, monotonic_ns() + period_ns);
-    let mut lp = DeadlineLoop::new(period_ns, c.spin_us * US, policy, first);
+    let lp = DeadlineLoop::new(period_ns, c.spin_us * US, setup.policy, first);
     // From here on this thread's small allocations come from the static pool.
     horizon_alloc_count::use_pool(!args.heap_in_loop);
     let companion = if args.floor_companion {
-        match horizon_rt::FloorCompanion::spawn(c.rt_config(), period_ns, c.spin_us * US, first + period_ns / 2) {
-            Ok(f) => Some(f),
-            Err(e) => {
-                eprintln!("controller: floor companion not started: {e}");
-                None
-            }
-        }
+        FloorCompanion::spawn(c.rt_config(), period_ns, c.spin_us * US, first + period_ns / 2)
+            .map_err(|e| eprintln!("controller: floor companion not started: {e}"))
+            .ok()
     } else {
         None
     };
     let keep_awake = if args.keep_awake {
-        match horizon_rt::KeepAwake::spawn(c.rt_config().core) {
-            Ok(k) => Some(k),
-            Err(e) => {
-                eprintln!("controller: keep-awake thread not started: {e}");
-                None
-            }
-        }
+        KeepAwake::spawn(c.rt_config().core)
+            .map_err(|e| eprintln!("controller: keep-awake thread not started: {e}"))
+            .ok()
     } else {
         None
     };
-    let mut exit = "duration";
-    loop {
-        let tick = lp.wait();
-        if shutdown::requested() {
-            exit = "signal";
-            break;
-        }
-        if tick.deadline_ns > end_ns {
-            break;
-        }
-        let counting = lp.stats.ticks >= 10;
-        if counting {
-            phase(PHASE_IPC);
-        }
-        let now = if poll_schedule {
-            // Busy-poll (bounded) for the state the plant publishes at this
-            // deadline; on a timeout, tick on the previous state. Only a state
-            // published in the last half period ends the wait: an unseen
-            // older one (the plant's previous state, late past the previous
-            // window) is taken but the wait goes on, else the loop would stay
-            // a tick behind the plant for good once a state came late.
-            let this_tick_ns = tick.deadline_ns.saturating_sub(period_ns / 2);
-            let (got, now) = horizon_rt::spin_poll(tick.woke_ns + state_wait_ns, || {
-                let (s, _) = msg::drain_latest(&state_sub);
-                let s = s?;
-                // The state published before the epoch (start-up, kept by the
-                // service's history) is not a hop of the running loop.
-                if s.header.publish_ns >= epoch {
-                    hop_state.record_since(s.header.publish_ns, monotonic_ns());
-                }
-                let new = s.header.seq > last_state_seq;
-                if new {
-                    last_state_seq = s.header.seq;
-                }
-                state = Some(*s);
-                (new && s.header.publish_ns >= this_tick_ns).then_some(s.header.seq)
-            });
-            state_wait.record(now.saturating_sub(tick.woke_ns));
-            if got.is_none() {
-                state_wait_timeouts += 1;
-            }
-            now
-        } else {
-            let (s, _) = msg::drain_latest(&state_sub);
-            let now = monotonic_ns();
-            if let Some(s) = s {
-                if s.header.publish_ns >= epoch {
-                    hop_state.record_since(s.header.publish_ns, now);
-                }
-                last_state_seq = s.header.seq;
-                state = Some(*s);
-            }
-            now
-        };
-        let fresh =
-            state.as_ref().filter(|s| now.saturating_sub(s.header.publish_ns) <= state_timeout_ns && s.n as usize == n);
-        let (q, qd) = match fresh {
-            Some(s) => (Joints::from_fn(|i, _| s.q[i]), Joints::from_fn(|i, _| s.qd[i])),
-            None => (Joints::zeros(), Joints::zeros()),
-        };
-        let (h, _) = msg::drain_latest(&horizon_sub);
-        if let Some(h) = h {
-            hop_horizon.record_since(h.header.publish_ns, now);
-            e2e_horizon.record_since(h.header.origin_ns, now);
-            // Kept (zero-copy) until it can be checked against a fresh state;
-            // a newer horizon replaces it.
-            pending = Some(h);
-        }
-        if counting {
-            phase(PHASE_LAW);
-        }
-        if fresh.is_some() {
-            if let Some(h) = pending.take() {
-                let _ = ctl.offer(&h, &q, &qd, now);
-            }
-        } else if pending.is_some() {
-            horizons_without_state += 1;
-        }
-        let out = if fresh.is_some() {
-            ctl.tick(&q, &qd, now)
-        } else {
-            let last_q = state.as_ref().map(|s| Joints::from_fn(|i, _| s.q[i]));
-            ctl.no_state(last_q.as_ref())
-        };
-        if counting {
-            phase(PHASE_IPC);
-        }
-        seq += 1;
-        let (state_seq, origin) = match fresh {
-            Some(s) => (s.header.seq, s.header.origin_ns),
-            None => (0, now),
-        };
-        let mut cmd = TorqueCommand {
-            header: Header::default(),
-            n: n as u32,
-            mode: out.mode,
-            state_seq,
-            horizon_seq: out.horizon_seq,
-            seen_horizon_seq: ctl.seen_seq(),
-            tau: [0.0; msg::MAX_JOINTS],
-        };
-        for i in 0..n {
-            cmd.tau[i] = out.tau[i];
-        }
-        cmd.header = Header::derived(seq, origin);
-        if !msg::publish(&torque_pub, cmd) {
-            send_failures += 1;
-        }
-        phase(0);
-        lp.finish(&tick);
-    }
-    phase(0);
-    let floor_concurrent = companion.and_then(|f| f.stop());
-    let keep_awake = keep_awake.and_then(|k| k.stop());
-    let law_allocations = horizon_alloc_count::phase_total(PHASE_LAW);
-    let ipc_allocations = horizon_alloc_count::phase_total(PHASE_IPC);
-    let ipc_pool_allocations = horizon_alloc_count::pool_phase_total(PHASE_IPC);
-    let law_pool_allocations = horizon_alloc_count::pool_phase_total(PHASE_LAW);
-    horizon_alloc_count::use_pool(false);
-    let counted_ticks = lp.stats.ticks.saturating_sub(10);
-    let run_s = monotonic_ns().saturating_sub(epoch) as f64 * 1e-9;
-
-    let k = ctl.counters;
-    let mut rejected = Map::new();
-    for r in Reject::ALL {
-        rejected.insert(r.name().into(), json!(k.rejected(r)));
-    }
-    let summary = json!({
-        "service": "controller",
-        "run_id": c.run_id,
-        "exit": exit,
-        "law": law.name(),
-        "overrun_policy": policy.name(),
-        "loop": lp.stats.to_json(),
-        "floor": floor.as_ref().map(|f| f.to_json()).unwrap_or(Value::Null),
-        "floor_concurrent": floor_concurrent.as_ref().map(|(f, rt)| {
-            let mut j = f.to_json();
-            j["rt"] = rt.to_json();
-            j
-        }).unwrap_or(Value::Null),
-        "keep_awake": keep_awake.as_ref().map(|g| g.to_json()).unwrap_or(Value::Null),
-        "law_allocations": law_allocations,
-        "ipc_allocations": ipc_allocations,
-        "ipc_pool_allocations": ipc_pool_allocations,
-        "law_pool_allocations": law_pool_allocations,
-        "pool_in_loop": !args.heap_in_loop,
-        "counted_ticks": counted_ticks,
-        "torque_published": seq,
-        "send_failures": send_failures,
-        "horizons": {
-            "offered": k.offered,
-            "accepted": k.accepted,
-            "accepted_relaxed": k.accepted_relaxed,
-            "expired": k.expired,
-            "rejected_total": k.rejected_total(),
-            "rejected": rejected,
-            "ticks_waiting_for_state": horizons_without_state,
-        },
-        "modes": {
-            "tracking": k.tracking_ticks,
-            "gains": k.gains_ticks,
-            "braking": k.braking_ticks,
-            "holding": k.holding_ticks,
-            "no_state": k.no_state_ticks,
-            "saturated": k.saturated_ticks,
-        },
-        "hop_state_us": hop_state.summary_us(),
-        "schedule": args.schedule,
-        "phase_us": phase_us,
-        "state_wait_timeouts": state_wait_timeouts,
-        "state_wait_us": state_wait.summary_us(),
-        "hop_horizon_us": hop_horizon.summary_us(),
-        "e2e_horizon_us": e2e_horizon.summary_us(),
-        "rt": report.to_json(),
-    });
-    if let Some(dir) = &c.out {
-        let _ = std::fs::create_dir_all(dir);
-        let mut hists: Vec<&Latency> = vec![
-            &lp.stats.lateness,
-            &lp.stats.sleep_lateness,
-            &lp.stats.compute,
-            &hop_state,
-            &hop_horizon,
-            &e2e_horizon,
-            &state_wait,
-        ];
-        if let Some(f) = &floor {
-            hists.push(&f.lateness);
-            hists.push(&f.sleep_lateness);
-        }
-        if let Some((f, _)) = &floor_concurrent {
-            hists.push(&f.lateness);
-            hists.push(&f.sleep_lateness);
-        }
-        let _ = horizon_rt::write_hlog(&dir.join("controller.hlog"), run_s, &hists);
-    }
-    drop(pending);
-    drop(torque_pub);
-    drop(horizon_sub);
-    drop(state_sub);
-    drop(torque_svc);
-    drop(horizon_svc);
-    drop(state_svc);
-    drop(ports);
-    cli::emit_summary("controller", c.out.as_deref(), &summary);
+    let task = ControllerTask {
+        ctl,
+        law,
+        policy: setup.policy,
+        schedule: args.schedule,
+        phase_us,
+        period_ns,
+        epoch_ns: epoch,
+        state_wait_ns: (args.state_wait_us * US).min(period_ns / 2),
+        pool_in_loop: !args.heap_in_loop,
+        floor,
+        companion,
+        floor_concurrent: None,
+        keep_awake,
+        keep_awake_grant: None,
+        state: None,
+        last_state_seq: 0,
+        send_failures: 0,
+        state_wait_timeouts: 0,
+        allocations: [0; 4],
+        hop_state: Latency::new("hop_state"),
+        hop_horizon: Latency::new("hop_horizon"),
+        e2e_horizon: Latency::new("e2e_horizon"),
+        state_wait: Latency::new("state_wait"),
+        pending: None,
+        torque_pub,
+        horizon_sub,
+        state_sub,
+        _torque_svc: torque_svc,
+        _horizon_svc: horizon_svc,
+        _state_svc: state_svc,
+    };
+    runtime.run(ports, task, Pacing::Deadlines(lp), report);
 }

@@ -9,17 +9,18 @@
 
 use clap::Parser;
 use horizon_messages::{self as msg, Header, ObstacleSet};
-use horizon_rt::{cli, first_deadline_on_grid, monotonic_ns, shutdown, DeadlineLoop, US};
+use horizon_rt::{first_deadline_on_grid, monotonic_ns, DeadlineLoop, Latency, LoopStats, US};
+use horizon_service::summary::ObstaclesSummary;
+use horizon_service::{real, CommonArgs, End, Factory, Pacing, Step, Task};
 use horizon_world::{experiment, ObstacleScript};
-use serde_json::json;
 
 #[derive(Parser, Debug)]
 #[command(name = "horizon-obstacles", about = "horizon's obstacle source: publish the scripted obstacles")]
 struct Args {
     #[command(flatten)]
-    common: cli::CommonArgs,
+    common: CommonArgs,
     /// Publish rate (Hz, in (0, 10000]).
-    #[arg(long, default_value_t = 100.0, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 10_000.0, "a publish rate in Hz"))]
+    #[arg(long, default_value_t = 100.0, allow_hyphen_values = true, value_parser = real(0.0, true, 10_000.0, "a publish rate in Hz"))]
     rate: f64,
     #[arg(
         long = "obstacle",
@@ -28,68 +29,66 @@ struct Args {
     obstacles: Vec<String>,
 }
 
-fn fail(m: String) -> ! {
-    cli::fail("obstacles", m)
+/// The obstacle source's task: the script and its publisher.
+struct ObstaclesTask {
+    script: ObstacleScript,
+    epoch_ns: u64,
+    seq: u64,
+    send_failures: u64,
+    // The port before its service: dropped in this order.
+    publ: msg::iceoryx2::port::publisher::Publisher<msg::Ipc, ObstacleSet, ()>,
+    _svc: Factory<ObstacleSet>,
+}
+
+impl Task for ObstaclesTask {
+    type Summary = ObstaclesSummary;
+
+    fn tick(&mut self, step: &Step) {
+        let t = step.tick.deadline_ns.saturating_sub(self.epoch_ns) as f64 * 1e-9;
+        self.seq += 1;
+        if !msg::publish(&self.publ, self.script.set_at(t, Header::source(self.seq))) {
+            self.send_failures += 1;
+        }
+    }
+
+    fn summary(&self, end: &End<'_>) -> ObstaclesSummary {
+        ObstaclesSummary {
+            service: "obstacles".into(),
+            run_id: end.run_id.into(),
+            exit: end.exit,
+            obstacles: self.script.len() as u64,
+            published: self.seq,
+            send_failures: self.send_failures,
+            loop_stats: end.stats.map(LoopStats::summary).unwrap_or_default(),
+            rt: end.rt.clone(),
+        }
+    }
+
+    fn histograms<'a>(&'a self, stats: Option<&'a LoopStats>) -> Vec<&'a Latency> {
+        stats.map(|s| vec![&s.lateness, &s.compute]).unwrap_or_default()
+    }
 }
 
 fn main() {
-    let start_ns = cli::begin();
+    let start_ns = horizon_service::begin();
     let args = Args::parse();
     let c = &args.common;
-    let setup = cli::setup("obstacles", c, start_ns, experiment::load);
-    let (policy, scenario) = (setup.policy, &setup.experiment);
+    let setup = horizon_service::setup("obstacles", c, start_ns, experiment::load);
+    let scenario = &setup.experiment;
     let mut script = ObstacleScript::from_scenario(scenario);
     for spec in &args.obstacles {
-        script.add_spec(spec).unwrap_or_else(|e| fail(e.to_string()));
+        script.add_spec(spec).unwrap_or_else(|e| setup.fail(e));
     }
-    let duration = c.run_duration(scenario.run.map(|r| r.duration), scenario.task.duration + 1.0);
+    let duration = setup.duration(c);
     let period_ns = (1e9 / args.rate) as u64;
 
     let ports = setup.connect();
     let (svc, publ) = ports.publisher::<ObstacleSet>();
     let report = horizon_rt::apply(&c.rt_config());
-    let epoch = c.epoch(start_ns);
-    let end_ns = epoch + (duration * 1e9) as u64;
-
-    let mut seq = 0u64;
-    let mut send_failures = 0u64;
+    let runtime = setup.runtime(c, duration);
     // Publish the set at run time 0 at once, then on the deadline grid.
-    let first = first_deadline_on_grid(epoch, period_ns, monotonic_ns());
-    let mut lp = DeadlineLoop::new(period_ns, c.spin_us.min(period_ns / 2000) * US, policy, first);
-    let mut exit = "duration";
-    loop {
-        let tick = lp.wait();
-        if shutdown::requested() {
-            exit = "signal";
-            break;
-        }
-        if tick.deadline_ns > end_ns {
-            break;
-        }
-        let t = tick.deadline_ns.saturating_sub(epoch) as f64 * 1e-9;
-        seq += 1;
-        if !msg::publish(&publ, script.set_at(t, Header::source(seq))) {
-            send_failures += 1;
-        }
-        lp.finish(&tick);
-    }
-    let summary = json!({
-        "service": "obstacles",
-        "run_id": c.run_id,
-        "exit": exit,
-        "obstacles": script.len(),
-        "published": seq,
-        "send_failures": send_failures,
-        "loop": lp.stats.to_json(),
-        "rt": report.to_json(),
-    });
-    if let Some(dir) = &c.out {
-        let _ = std::fs::create_dir_all(dir);
-        let run_s = monotonic_ns().saturating_sub(epoch) as f64 * 1e-9;
-        let _ = horizon_rt::write_hlog(&dir.join("obstacles.hlog"), run_s, &[&lp.stats.lateness, &lp.stats.compute]);
-    }
-    drop(publ);
-    drop(svc);
-    drop(ports);
-    cli::emit_summary("obstacles", c.out.as_deref(), &summary);
+    let first = first_deadline_on_grid(runtime.epoch_ns, period_ns, monotonic_ns());
+    let lp = DeadlineLoop::new(period_ns, c.spin_us.min(period_ns / 2000) * US, setup.policy, first);
+    let task = ObstaclesTask { script, epoch_ns: runtime.epoch_ns, seq: 0, send_failures: 0, publ, _svc: svc };
+    runtime.run(ports, task, Pacing::Deadlines(lp), report);
 }

@@ -18,32 +18,36 @@
 //! flag and the main thread restarts from the fresh data. Counted.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, Sender};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use clap::Parser;
 use horizon_arm::{ArmState, Joints, Point};
 use horizon_messages::{self as msg, Header, Horizon, JointState, ObstacleSet, ServiceNames};
-use horizon_receding::{is_stale, ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr};
-use horizon_rt::{cli, monotonic_ns, shutdown, Latency};
+use horizon_receding::{
+    is_stale, GuideRequest, GuideSolution, ObstacleEstimate, Plan, PlanOutcome, PlannerSettings, RecedingHorizon, TvLqr,
+};
+use horizon_rt::{monotonic_ns, shutdown, Latency, LoopStats};
 use horizon_scenario::TrackingLaw;
+use horizon_service::summary::{NlpSize, PlannerHops, PlannerSummary, WindowObjective};
+use horizon_service::{real, CommonArgs, End, Factory, Pacing, Ports, Step, Task};
 use horizon_world::experiment;
-use serde_json::json;
 
 #[derive(Parser, Debug)]
 #[command(name = "horizon-planner", about = "horizon's receding-horizon planner: newest state + obstacles → horizon")]
 struct Args {
     #[command(flatten)]
-    common: cli::CommonArgs,
+    common: CommonArgs,
     /// Replan period (ms, in (0, 1000]); new obstacle data also triggers a replan.
-    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 1_000.0, "a replan period in ms"))]
+    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true, value_parser = real(0.0, true, 1_000.0, "a replan period in ms"))]
     period_ms: f64,
     /// Wall-clock budget of one replan (ms): the solve, and the elastic retry
     /// in its last 30 % when the solve fails; in (0, 10000].
-    #[arg(long, default_value_t = 50.0, allow_hyphen_values = true, value_parser = cli::real(0.0, true, 10_000.0, "a replan budget in ms"))]
+    #[arg(long, default_value_t = 50.0, allow_hyphen_values = true, value_parser = real(0.0, true, 10_000.0, "a replan budget in ms"))]
     budget_ms: f64,
     /// Obstacle change (m, in [0, 10]) that makes a solve in flight stale.
-    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true, value_parser = cli::real(0.0, false, 10.0, "a distance in m"))]
+    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true, value_parser = real(0.0, false, 10.0, "a distance in m"))]
     preempt_m: f64,
     /// Also compute time-varying LQR feedback gains for every plan (weights:
     /// the experiment's `[controller] lqr_q`, `lqr_qd`, `lqr_r`, `lqr_step`).
@@ -53,7 +57,7 @@ struct Args {
 }
 
 fn fail(m: impl std::fmt::Display) -> ! {
-    cli::fail("planner", m)
+    horizon_service::fail("planner", m)
 }
 
 fn estimates(set: &ObstacleSet) -> Vec<ObstacleEstimate> {
@@ -75,7 +79,7 @@ struct Shared {
 }
 
 fn watcher(shared: Arc<Shared>, names: ServiceNames, prediction: f64, preempt_m: f64) {
-    let ports = cli::Ports::new("planner-watch", &names);
+    let ports = Ports::new("planner-watch", &names);
     let (_svc, sub) = ports.subscriber::<ObstacleSet>();
     while !shared.stop.load(Ordering::Relaxed) && !shutdown::requested() {
         let (s, _) = msg::drain_latest(&sub);
@@ -118,11 +122,192 @@ fn publish(
     sample.send().is_ok()
 }
 
+/// The planner's task: the receding-horizon planner, its guide worker,
+/// its obstacle watcher and its ports.
+struct PlannerTask {
+    planner: RecedingHorizon,
+    n: usize,
+    epoch_ns: u64,
+    period_ns: u64,
+    control: f64,
+    objective_name: String,
+    shared: Arc<Shared>,
+    watch: Option<std::thread::JoinHandle<()>>,
+    guide_tx: Sender<GuideRequest>,
+    solved_rx: Receiver<GuideSolution>,
+    /// The windows' own objective values (what each solve minimised), to
+    /// set beside the executed effort: (count, sum, min, max, last).
+    window: (u64, f64, f64, f64, f64),
+    lqr: Option<TvLqr>,
+    gains_time: Latency,
+    gains_failed: u64,
+    hop_state: Latency,
+    /// Taken from the watcher when it has stopped.
+    hop_obstacles: Latency,
+    solve: Latency,
+    state: Option<JointState>,
+    seq: u64,
+    published: u64,
+    send_failures: u64,
+    last_obstacle_seq: u64,
+    next_ns: u64,
+    // The ports before their services: dropped in this order.
+    horizon_pub: msg::iceoryx2::port::publisher::Publisher<msg::Ipc, Horizon, ()>,
+    state_sub: msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, JointState, ()>,
+    _horizon_svc: Factory<Horizon>,
+    _state_svc: Factory<JointState>,
+}
+
+impl Task for PlannerTask {
+    type Summary = PlannerSummary;
+
+    fn tick(&mut self, step: &Step) {
+        let now = step.tick.woke_ns;
+        let n = self.n;
+        let (s, _) = msg::drain_latest(&self.state_sub);
+        if let Some(s) = s {
+            self.hop_state.record_since(s.header.publish_ns, now);
+            self.state = Some(*s);
+        }
+        let obstacles = *self.shared.newest.lock().unwrap();
+        let new_obstacles = obstacles.map(|o| o.header.seq != self.last_obstacle_seq).unwrap_or(false);
+        let (Some(st), Some(obs)) = (self.state, obstacles) else {
+            std::thread::sleep(Duration::from_millis(1));
+            return;
+        };
+        if now < self.next_ns && !new_obstacles {
+            std::thread::sleep(Duration::from_micros(500));
+            return;
+        }
+        if st.n as usize != n {
+            fail(format!("joint state has {} joints, the experiment's arm {}", st.n, n));
+        }
+        self.next_ns = now + self.period_ns;
+        self.last_obstacle_seq = obs.header.seq;
+        let est = estimates(&obs);
+        let arm_state = ArmState::new(
+            Joints::from_fn(|i, _| if i < n { st.q[i] } else { 0.0 }),
+            Joints::from_fn(|i, _| if i < n { st.qd[i] } else { 0.0 }),
+        );
+        // Obstacles were observed at obs.t; move the estimate to the state's time.
+        let lag = st.t - obs.t;
+        let est_now: Vec<ObstacleEstimate> =
+            est.iter().map(|o| ObstacleEstimate { at: o.at + o.velocity * lag, ..*o }).collect();
+        self.shared.cancel.store(false, Ordering::Relaxed);
+        *self.shared.in_flight.lock().unwrap() = Some((st.t, est_now.clone()));
+        while let Ok(g) = self.solved_rx.try_recv() {
+            self.planner.set_guide(g);
+        }
+        let t_solve = monotonic_ns();
+        let outcome = self.planner.plan(st.t, &arm_state, &est_now, &self.shared.cancel);
+        if let Some(req) = self.planner.take_guide_request() {
+            let _ = self.guide_tx.send(req);
+        }
+        *self.shared.in_flight.lock().unwrap() = None;
+        self.solve.record(monotonic_ns() - t_solve);
+        match outcome {
+            PlanOutcome::Planned(plan) => {
+                self.seq += 1;
+                if plan.objective.is_finite() {
+                    let w = self.window;
+                    self.window = (
+                        w.0 + 1,
+                        w.1 + plan.objective,
+                        w.2.min(plan.objective),
+                        w.3.max(plan.objective),
+                        plan.objective,
+                    );
+                }
+                let gains = match self.lqr.as_mut() {
+                    Some(g) => {
+                        let t_gains = monotonic_ns();
+                        let ok = g.compute(&plan.t, &plan.q, &plan.qd, &plan.tau).is_ok();
+                        self.gains_time.record(monotonic_ns() - t_gains);
+                        if !ok {
+                            self.gains_failed += 1;
+                        }
+                        ok.then_some(&*g)
+                    }
+                    None => None,
+                };
+                if publish(&self.horizon_pub, &plan, gains, self.epoch_ns, self.control, self.seq, &st, obs.header.seq)
+                {
+                    self.published += 1;
+                } else {
+                    self.send_failures += 1;
+                }
+            }
+            // Restart at once from the fresh data.
+            PlanOutcome::Preempted { .. } => self.next_ns = now,
+            PlanOutcome::Failed { .. } => {}
+        }
+    }
+
+    fn stop(&mut self) {
+        self.shared.stop.store(true, Ordering::Relaxed);
+        if let Some(w) = self.watch.take() {
+            let _ = w.join();
+        }
+        self.hop_obstacles = std::mem::replace(&mut *self.shared.hop_ns.lock().unwrap(), Latency::new("hop_obstacles"));
+    }
+
+    fn summary(&self, end: &End<'_>) -> PlannerSummary {
+        let stats = self.planner.stats();
+        let (vars, cons) = self.planner.size();
+        let w = self.window;
+        let planned = w.0 > 0;
+        PlannerSummary {
+            service: "planner".into(),
+            run_id: end.run_id.into(),
+            exit: end.exit,
+            nlp: NlpSize { variables: vars as u64, constraints: cons as u64 },
+            replans: stats.replans,
+            planned: stats.planned,
+            published: self.published,
+            preemptions: stats.preempted,
+            failed: stats.failed,
+            escapes: stats.escapes,
+            retries: stats.retries,
+            relaxed: stats.relaxed,
+            cold_starts: stats.cold_starts,
+            primal_warm_starts: stats.primal_warm_starts,
+            rebuilds: stats.rebuilds,
+            guides: stats.guides,
+            guide_failed: stats.guide_failed,
+            reguides: stats.reguides,
+            send_failures: self.send_failures,
+            obstacle_sets_received: self.shared.received.load(Ordering::Relaxed),
+            replan_rate_hz: if end.run_s > 0.0 { stats.replans as f64 / end.run_s } else { 0.0 },
+            solve_us: self.solve.summary(),
+            window_objective: WindowObjective {
+                objective: self.objective_name.clone(),
+                plans: w.0,
+                mean: planned.then(|| w.1 / w.0 as f64),
+                min: planned.then_some(w.2),
+                max: planned.then_some(w.3),
+                last: planned.then_some(w.4),
+            },
+            gains: self.lqr.is_some(),
+            gains_us: self.gains_time.summary(),
+            gains_failed: self.gains_failed,
+            hops: PlannerHops {
+                state_to_planner: self.hop_state.summary(),
+                obstacles_to_planner: self.hop_obstacles.summary(),
+            },
+            rt: end.rt.clone(),
+        }
+    }
+
+    fn histograms<'a>(&'a self, _stats: Option<&'a LoopStats>) -> Vec<&'a Latency> {
+        vec![&self.solve, &self.gains_time, &self.hop_state, &self.hop_obstacles]
+    }
+}
+
 fn main() {
-    let start_ns = cli::begin();
+    let start_ns = horizon_service::begin();
     let args = Args::parse();
     let c = &args.common;
-    let setup = cli::setup("planner", c, start_ns, experiment::load);
+    let setup = horizon_service::setup("planner", c, start_ns, experiment::load);
     let (names, scenario) = (&setup.names, &setup.experiment);
     let mut settings = PlannerSettings::from_scenario(scenario).unwrap_or_else(|e| fail(e));
     settings.budget = Duration::from_secs_f64(args.budget_ms * 1e-3);
@@ -131,12 +316,12 @@ fn main() {
     let prediction = settings.prediction;
     let controller_section = scenario.rhc.map(|r| r.controller).unwrap_or_default();
     let with_gains = args.gains || controller_section.law == TrackingLaw::PlannedGains;
-    let objective_name = settings.objective.name();
+    let objective_name = settings.objective.name().to_string();
     // The whole-task guide is solved on a worker thread, never in a replan:
     // it takes 20 ms to a second, and the windows must keep coming.
     settings.guide_inline = false;
-    let mut planner = RecedingHorizon::new(scenario, settings).unwrap_or_else(|e| fail(e));
-    let (guide_tx, guide_rx) = std::sync::mpsc::channel::<horizon_receding::GuideRequest>();
+    let planner = RecedingHorizon::new(scenario, settings).unwrap_or_else(|e| fail(e));
+    let (guide_tx, guide_rx) = std::sync::mpsc::channel::<GuideRequest>();
     let (solved_tx, solved_rx) = std::sync::mpsc::channel();
     std::thread::Builder::new()
         .name("guide".into())
@@ -148,14 +333,9 @@ fn main() {
             }
         })
         .unwrap_or_else(|e| fail(format!("cannot start the guide thread: {e}")));
-    // The windows' own objective values (what each solve minimised), to set
-    // beside the executed effort: (count, sum, min, max, last).
-    let mut window = (0u64, 0.0f64, f64::INFINITY, f64::NEG_INFINITY, f64::NAN);
-    let mut lqr = with_gains.then(|| TvLqr::new(&scenario.arm, controller_section.lqr, msg::MAX_NODES));
-    let mut gains_time = Latency::new("gains");
-    let mut gains_failed = 0u64;
+    let lqr = with_gains.then(|| TvLqr::new(&scenario.arm, controller_section.lqr, msg::MAX_NODES));
     let n = scenario.arm.n();
-    let duration = c.run_duration(scenario.run.map(|r| r.duration), scenario.task.duration + 1.0);
+    let duration = setup.duration(c);
 
     let ports = setup.connect();
     let (state_svc, state_sub) = ports.subscriber::<JointState>();
@@ -175,159 +355,35 @@ fn main() {
         std::thread::spawn(move || watcher(shared, names, prediction, args.preempt_m))
     };
 
-    let epoch = c.epoch(start_ns);
-    let end_ns = epoch + (duration * 1e9) as u64;
-    let period_ns = (args.period_ms * 1e6) as u64;
-    let mut hop_state = Latency::new("hop_state");
-    let mut solve = Latency::new("solve");
-    let mut state: Option<JointState> = None;
-    let mut seq = 0u64;
-    let mut published = 0u64;
-    let mut send_failures = 0u64;
-    let mut last_obstacle_seq = 0u64;
-    let mut next_ns = epoch;
-    let mut exit = "duration";
-    loop {
-        if shutdown::requested() {
-            exit = "signal";
-            break;
-        }
-        let now = monotonic_ns();
-        if now > end_ns {
-            break;
-        }
-        let (s, _) = msg::drain_latest(&state_sub);
-        if let Some(s) = s {
-            hop_state.record_since(s.header.publish_ns, now);
-            state = Some(*s);
-        }
-        let obstacles = *shared.newest.lock().unwrap();
-        let new_obstacles = obstacles.map(|o| o.header.seq != last_obstacle_seq).unwrap_or(false);
-        let (Some(st), Some(obs)) = (state, obstacles) else {
-            std::thread::sleep(Duration::from_millis(1));
-            continue;
-        };
-        if now < next_ns && !new_obstacles {
-            std::thread::sleep(Duration::from_micros(500));
-            continue;
-        }
-        if st.n as usize != n {
-            fail(format!("joint state has {} joints, the experiment's arm {}", st.n, n));
-        }
-        next_ns = now + period_ns;
-        last_obstacle_seq = obs.header.seq;
-        let est = estimates(&obs);
-        let arm_state = ArmState::new(
-            Joints::from_fn(|i, _| if i < n { st.q[i] } else { 0.0 }),
-            Joints::from_fn(|i, _| if i < n { st.qd[i] } else { 0.0 }),
-        );
-        // Obstacles were observed at obs.t; move the estimate to the state's time.
-        let lag = st.t - obs.t;
-        let est_now: Vec<ObstacleEstimate> =
-            est.iter().map(|o| ObstacleEstimate { at: o.at + o.velocity * lag, ..*o }).collect();
-        shared.cancel.store(false, Ordering::Relaxed);
-        *shared.in_flight.lock().unwrap() = Some((st.t, est_now.clone()));
-        while let Ok(g) = solved_rx.try_recv() {
-            planner.set_guide(g);
-        }
-        let t_solve = monotonic_ns();
-        let outcome = planner.plan(st.t, &arm_state, &est_now, &shared.cancel);
-        if let Some(req) = planner.take_guide_request() {
-            let _ = guide_tx.send(req);
-        }
-        *shared.in_flight.lock().unwrap() = None;
-        solve.record(monotonic_ns() - t_solve);
-        match outcome {
-            PlanOutcome::Planned(plan) => {
-                seq += 1;
-                if plan.objective.is_finite() {
-                    window = (
-                        window.0 + 1,
-                        window.1 + plan.objective,
-                        window.2.min(plan.objective),
-                        window.3.max(plan.objective),
-                        plan.objective,
-                    );
-                }
-                let gains = match lqr.as_mut() {
-                    Some(g) => {
-                        let t_gains = monotonic_ns();
-                        let ok = g.compute(&plan.t, &plan.q, &plan.qd, &plan.tau).is_ok();
-                        gains_time.record(monotonic_ns() - t_gains);
-                        if !ok {
-                            gains_failed += 1;
-                        }
-                        ok.then_some(&*g)
-                    }
-                    None => None,
-                };
-                if publish(&horizon_pub, &plan, gains, epoch, control, seq, &st, obs.header.seq) {
-                    published += 1;
-                } else {
-                    send_failures += 1;
-                }
-            }
-            // Restart at once from the fresh data.
-            PlanOutcome::Preempted { .. } => next_ns = now,
-            PlanOutcome::Failed { .. } => {}
-        }
-    }
-    shared.stop.store(true, Ordering::Relaxed);
-    let _ = watch.join();
-    let stats = planner.stats();
-    let (vars, cons) = planner.size();
-    let run_s = monotonic_ns().saturating_sub(epoch) as f64 * 1e-9;
-    let hop_obstacles = shared.hop_ns.lock().unwrap();
-    let summary = json!({
-        "service": "planner",
-        "run_id": c.run_id,
-        "exit": exit,
-        "nlp": { "variables": vars, "constraints": cons },
-        "replans": stats.replans,
-        "planned": stats.planned,
-        "published": published,
-        "preemptions": stats.preempted,
-        "failed": stats.failed,
-        "escapes": stats.escapes,
-        "retries": stats.retries,
-        "relaxed": stats.relaxed,
-        "cold_starts": stats.cold_starts,
-        "primal_warm_starts": stats.primal_warm_starts,
-        "rebuilds": stats.rebuilds,
-        "guides": stats.guides,
-        "guide_failed": stats.guide_failed,
-        "reguides": stats.reguides,
-        "send_failures": send_failures,
-        "obstacle_sets_received": shared.received.load(Ordering::Relaxed),
-        "replan_rate_hz": if run_s > 0.0 { stats.replans as f64 / run_s } else { 0.0 },
-        "solve_us": solve.summary_us(),
-        "window_objective": {
-            "objective": objective_name,
-            "plans": window.0,
-            "mean": if window.0 > 0 { Some(window.1 / window.0 as f64) } else { None },
-            "min": (window.0 > 0).then_some(window.2),
-            "max": (window.0 > 0).then_some(window.3),
-            "last": (window.0 > 0).then_some(window.4),
-        },
-        "gains": with_gains,
-        "gains_us": gains_time.summary_us(),
-        "gains_failed": gains_failed,
-        "hops": { "state_to_planner": hop_state.summary_us(), "obstacles_to_planner": hop_obstacles.summary_us() },
-        "rt": report.to_json(),
-    });
-    if let Some(dir) = &c.out {
-        let _ = std::fs::create_dir_all(dir);
-        let _ = horizon_rt::write_hlog(
-            &dir.join("planner.hlog"),
-            run_s,
-            &[&solve, &gains_time, &hop_state, &hop_obstacles],
-        );
-    }
-    drop(hop_obstacles);
-    drop(horizon_pub);
-    drop(state_sub);
-    drop(horizon_svc);
-    drop(state_svc);
-    drop(ports);
-    cli::emit_summary("planner", c.out.as_deref(), &summary);
+    let runtime = setup.runtime(c, duration);
+    let task = PlannerTask {
+        planner,
+        n,
+        epoch_ns: runtime.epoch_ns,
+        period_ns: (args.period_ms * 1e6) as u64,
+        control,
+        objective_name,
+        shared,
+        watch: Some(watch),
+        guide_tx,
+        solved_rx,
+        window: (0, 0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN),
+        lqr,
+        gains_time: Latency::new("gains"),
+        gains_failed: 0,
+        hop_state: Latency::new("hop_state"),
+        hop_obstacles: Latency::new("hop_obstacles"),
+        solve: Latency::new("solve"),
+        state: None,
+        seq: 0,
+        published: 0,
+        send_failures: 0,
+        last_obstacle_seq: 0,
+        next_ns: runtime.epoch_ns,
+        horizon_pub,
+        state_sub,
+        _horizon_svc: horizon_svc,
+        _state_svc: state_svc,
+    };
+    runtime.run(ports, task, Pacing::Free, report);
 }

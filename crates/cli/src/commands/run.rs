@@ -9,15 +9,16 @@
 //! at the end of the run, once the goal is held, on Ctrl-C, or as soon as any
 //! service fails; the run's iceoryx2 resources are then checked and cleaned.
 
-use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use horizon_messages::{self as msg, JointState, Qos, ServiceNames};
-use horizon_rt::{monotonic_ns, shutdown};
-use serde::Deserialize;
+use horizon_rt::{monotonic_ns, shutdown, LatencySummary};
+use horizon_service::summary::{ControllerSummary, ObstaclesSummary, PlannerSummary, PlantSummary};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
 use crate::exit;
@@ -201,8 +202,8 @@ fn read_small_file(path: &Path, cap: u64) -> Result<String, String> {
 /// online CPU, the priority within SCHED_FIFO's range.
 fn check_graph(g: &Graph) -> Result<(), Vec<String>> {
     let mut errors = Vec::new();
-    let cpus = horizon_rt::cli::online_cpus();
-    let (lo, hi) = horizon_rt::cli::fifo_priorities();
+    let cpus = horizon_rt::online_cpus();
+    let (lo, hi) = horizon_rt::fifo_priorities();
     for (name, p) in
         [("plant", &g.plant), ("obstacles", &g.obstacles), ("planner", &g.planner), ("controller", &g.controller)]
     {
@@ -291,19 +292,57 @@ fn stop_all(running: &mut [Running], grace: Duration) {
     }
 }
 
-fn last_json_line(text: &str) -> Option<Value> {
-    text.lines().rev().find_map(|l| serde_json::from_str::<Value>(l.trim()).ok())
+/// The last line of a service's stdout that is its summary.
+fn last_summary<T: DeserializeOwned>(text: &str) -> Option<T> {
+    text.lines().rev().find_map(|l| serde_json::from_str::<T>(l.trim()).ok())
 }
 
-fn pick(v: &Value, path: &[&str]) -> Value {
-    let mut cur = v;
-    for p in path {
-        cur = match cur.get(p) {
-            Some(x) => x,
-            None => return Value::Null,
-        };
+/// The summaries of the run's services (None: the service printed none).
+#[derive(Default)]
+struct Summaries {
+    plant: Option<PlantSummary>,
+    obstacles: Option<ObstaclesSummary>,
+    planner: Option<PlannerSummary>,
+    controller: Option<ControllerSummary>,
+}
+
+impl Summaries {
+    /// Reads `name`'s summary from its stdout; whether there was one.
+    fn read(&mut self, name: &str, text: &str) -> bool {
+        match name {
+            "plant" => self.plant = last_summary(text),
+            "obstacles" => self.obstacles = last_summary(text),
+            "planner" => self.planner = last_summary(text),
+            _ => self.controller = last_summary(text),
+        }
+        match name {
+            "plant" => self.plant.is_some(),
+            "obstacles" => self.obstacles.is_some(),
+            "planner" => self.planner.is_some(),
+            _ => self.controller.is_some(),
+        }
     }
-    cur.clone()
+}
+
+/// The percentiles of the report (`{p50, p99, p999, max, count}`; every
+/// figure null when the service or the histogram's values are missing).
+#[derive(Serialize)]
+struct Percentiles {
+    p50: Option<f64>,
+    p99: Option<f64>,
+    p999: Option<f64>,
+    max: Option<f64>,
+    count: Option<u64>,
+}
+
+fn percentiles(l: Option<&LatencySummary>) -> Percentiles {
+    Percentiles {
+        p50: l.and_then(|l| l.p50),
+        p99: l.and_then(|l| l.p99),
+        p999: l.and_then(|l| l.p999),
+        max: l.and_then(|l| l.max),
+        count: l.map(|l| l.count),
+    }
 }
 
 /// The controller's lateness p99 over the two floors measured beside it in
@@ -312,20 +351,17 @@ fn pick(v: &Value, path: &[&str]) -> Value {
 /// loop doing no work (`vs_sleep_spin`, the stricter one: a ratio near 1
 /// says the controller's work adds nothing to the host's tail). Null when a
 /// figure is missing or the floor's p99 is 0.
-fn lateness_ratios(ctl: &Value) -> Value {
-    let p99 = |path: &[&str]| pick(ctl, path).get("p99").and_then(Value::as_f64);
-    let ratio = |floor: Option<f64>| match (p99(&["loop", "lateness_us"]), floor) {
+fn lateness_ratios(ctl: Option<&ControllerSummary>) -> Value {
+    let lateness = ctl.and_then(|c| c.loop_stats.lateness_us.p99);
+    let floor = ctl.and_then(|c| c.floor_concurrent.as_ref()).map(|f| &f.stats);
+    let ratio = |floor: Option<f64>| match (lateness, floor) {
         (Some(c), Some(f)) if f > 0.0 => json!((c / f * 1000.0).round() / 1000.0),
         _ => Value::Null,
     };
     json!({
-        "vs_bare_sleep": ratio(p99(&["floor_concurrent", "sleep_lateness_us"])),
-        "vs_sleep_spin": ratio(p99(&["floor_concurrent", "lateness_us"])),
+        "vs_bare_sleep": ratio(floor.and_then(|f| f.sleep_lateness_us.p99)),
+        "vs_sleep_spin": ratio(floor.and_then(|f| f.lateness_us.p99)),
     })
-}
-
-fn percentiles(v: &Value) -> Value {
-    json!({ "p50": v.get("p50"), "p99": v.get("p99"), "p999": v.get("p999"), "max": v.get("max"), "count": v.get("count") })
 }
 
 /// Reads the plant's trajectory CSV: (t, q, qd) rows.
@@ -685,15 +721,13 @@ pub fn run(args: &Args) -> u8 {
     stop_all(&mut running, Duration::from_secs(5));
 
     // Collect each service's one-line JSON summary.
-    let mut summaries: BTreeMap<&str, Value> = BTreeMap::new();
+    let mut summaries = Summaries::default();
     for r in running.iter_mut() {
         let mut text = String::new();
         if let Some(mut so) = r.child.stdout.take() {
             let _ = so.read_to_string(&mut text);
         }
-        if let Some(v) = last_json_line(&text) {
-            summaries.insert(r.name, v);
-        } else if failed.is_none() && stop_reason != "interrupted" {
+        if !summaries.read(r.name, &text) && failed.is_none() && stop_reason != "interrupted" {
             failed =
                 Some(format!("horizon-{} printed no summary (see {}/{}.stderr.log)", r.name, out.display(), r.name));
         }
@@ -712,74 +746,75 @@ pub fn run(args: &Args) -> u8 {
     // The one-shot comparison solves now, with every service stopped, so it
     // never competes with the run for the cores.
     let effort = effort_report(&scenario, &goal, &traj, time_to_goal.is_some());
-    let null = Value::Null;
-    let plant = summaries.get("plant").unwrap_or(&null);
-    let ctl = summaries.get("controller").unwrap_or(&null);
-    let planner = summaries.get("planner").unwrap_or(&null);
-    let obstacles = summaries.get("obstacles").unwrap_or(&null);
+    let plant = summaries.plant.as_ref();
+    let ctl = summaries.controller.as_ref();
+    let planner = summaries.planner.as_ref();
+    let obstacles = summaries.obstacles.as_ref();
+    let ctl_loop = ctl.map(|c| &c.loop_stats);
+    let floor_concurrent = ctl.and_then(|c| c.floor_concurrent.as_ref()).map(|f| &f.stats);
     let mut report = json!({
         "experiment": args.experiment.display().to_string(),
         "run_id": run_id,
         "stop": stop_reason,
         "error": failed,
         "duration_s": duration,
-        "collisions": plant.get("collisions"),
-        "collision_samples": plant.get("collision_samples"),
-        "min_clearance": plant.get("min_clearance"),
+        "collisions": plant.map(|p| p.collisions),
+        "collision_samples": plant.map(|p| p.collision_samples),
+        "min_clearance": plant.and_then(|p| p.min_clearance),
         "goal_reached": time_to_goal.is_some(),
         "time_to_goal": time_to_goal,
         "goal_deadline": scenario.task.duration,
         "goal_in_time": time_to_goal.map(|t| t <= scenario.task.duration),
-        "over_limit_commands": plant.get("over_limit_commands"),
+        "over_limit_commands": plant.map(|p| p.over_limit_commands),
         "latency_us": {
-            "state_to_controller": percentiles(&pick(ctl, &["hop_state_us"])),
-            "torque_to_plant": percentiles(&pick(plant, &["hop_torque_us"])),
-            "horizon_to_controller": percentiles(&pick(ctl, &["hop_horizon_us"])),
-            "state_to_planner": percentiles(&pick(planner, &["hops", "state_to_planner"])),
-            "obstacles_to_planner": percentiles(&pick(planner, &["hops", "obstacles_to_planner"])),
+            "state_to_controller": percentiles(ctl.map(|c| &c.hop_state_us)),
+            "torque_to_plant": percentiles(plant.map(|p| &p.hop_torque_us)),
+            "horizon_to_controller": percentiles(ctl.map(|c| &c.hop_horizon_us)),
+            "state_to_planner": percentiles(planner.map(|p| &p.hops.state_to_planner)),
+            "obstacles_to_planner": percentiles(planner.map(|p| &p.hops.obstacles_to_planner)),
         },
         "controller": {
-            "law": pick(ctl, &["law"]),
-            "lateness_us": percentiles(&pick(ctl, &["loop", "lateness_us"])),
-            "compute_us": percentiles(&pick(ctl, &["loop", "compute_us"])),
-            "ticks": pick(ctl, &["loop", "ticks"]),
-            "deadline_misses": pick(ctl, &["loop", "deadline_misses"]),
-            "skipped_ticks": pick(ctl, &["loop", "skipped"]),
-            "sleep_lateness_us": percentiles(&pick(ctl, &["loop", "sleep_lateness_us"])),
-            "floor_lateness_us": percentiles(&pick(ctl, &["floor", "lateness_us"])),
-            "floor_concurrent_lateness_us": percentiles(&pick(ctl, &["floor_concurrent", "lateness_us"])),
-            "floor_concurrent_sleep_lateness_us": percentiles(&pick(ctl, &["floor_concurrent", "sleep_lateness_us"])),
+            "law": ctl.map(|c| &c.law),
+            "lateness_us": percentiles(ctl_loop.map(|l| &l.lateness_us)),
+            "compute_us": percentiles(ctl_loop.map(|l| &l.compute_us)),
+            "ticks": ctl_loop.map(|l| l.ticks),
+            "deadline_misses": ctl_loop.map(|l| l.deadline_misses),
+            "skipped_ticks": ctl_loop.map(|l| l.skipped),
+            "sleep_lateness_us": percentiles(ctl_loop.map(|l| &l.sleep_lateness_us)),
+            "floor_lateness_us": percentiles(ctl.and_then(|c| c.floor.as_ref()).map(|f| &f.lateness_us)),
+            "floor_concurrent_lateness_us": percentiles(floor_concurrent.map(|f| &f.lateness_us)),
+            "floor_concurrent_sleep_lateness_us": percentiles(floor_concurrent.map(|f| &f.sleep_lateness_us)),
             "lateness_p99_ratio": lateness_ratios(ctl),
             "loop_heap_allocations": {
-                "law": pick(ctl, &["law_allocations"]),
-                "ipc": pick(ctl, &["ipc_allocations"]),
+                "law": ctl.map(|c| c.law_allocations),
+                "ipc": ctl.map(|c| c.ipc_allocations),
             },
-            "loop_pool_allocations": pick(ctl, &["ipc_pool_allocations"]),
-            "modes": pick(ctl, &["modes"]),
+            "loop_pool_allocations": ctl.map(|c| c.ipc_pool_allocations),
+            "modes": ctl.map(|c| c.modes),
         },
         "planner": {
-            "solve_us": percentiles(&pick(planner, &["solve_us"])),
-            "replans": planner.get("replans"),
-            "replan_rate_hz": planner.get("replan_rate_hz"),
-            "published": planner.get("published"),
-            "preemptions": planner.get("preemptions"),
-            "failed": planner.get("failed"),
-            "escapes": planner.get("escapes"),
-            "retries": planner.get("retries"),
-            "relaxed": planner.get("relaxed"),
-            "gains": planner.get("gains"),
-            "gains_us": percentiles(&pick(planner, &["gains_us"])),
-            "gains_failed": planner.get("gains_failed"),
+            "solve_us": percentiles(planner.map(|p| &p.solve_us)),
+            "replans": planner.map(|p| p.replans),
+            "replan_rate_hz": planner.map(|p| p.replan_rate_hz),
+            "published": planner.map(|p| p.published),
+            "preemptions": planner.map(|p| p.preemptions),
+            "failed": planner.map(|p| p.failed),
+            "escapes": planner.map(|p| p.escapes),
+            "retries": planner.map(|p| p.retries),
+            "relaxed": planner.map(|p| p.relaxed),
+            "gains": planner.map(|p| p.gains),
+            "gains_us": percentiles(planner.map(|p| &p.gains_us)),
+            "gains_failed": planner.map(|p| p.gains_failed),
         },
-        "accepted_relaxed_horizons": pick(ctl, &["horizons", "accepted_relaxed"]),
-        "rejected_horizons": pick(ctl, &["horizons", "rejected_total"]),
-        "rejected_by_reason": pick(ctl, &["horizons", "rejected"]),
-        "obstacle_sets_published": obstacles.get("published"),
-        "rt": { "controller": pick(ctl, &["rt"]), "plant": pick(plant, &["rt"]) },
+        "accepted_relaxed_horizons": ctl.map(|c| c.horizons.accepted_relaxed),
+        "rejected_horizons": ctl.map(|c| c.horizons.rejected_total),
+        "rejected_by_reason": ctl.map(|c| &c.horizons.rejected),
+        "obstacle_sets_published": obstacles.map(|o| o.published),
+        "rt": { "controller": ctl.map(|c| &c.rt), "plant": plant.map(|p| &p.rt) },
         "leftover_iceoryx2": leftover,
         "stalls": stalls.iter().map(|s| json!({ "service": s.service, "at": s.at, "ms": s.ms, "injected": s.done })).collect::<Vec<_>>(),
         // The planner's objective over its windows, as the planner gives it (when it does).
-        "window_objective": planner.get("window_objective").cloned().unwrap_or(Value::Null),
+        "window_objective": planner.map(|p| &p.window_objective),
     });
     if let (Value::Object(r), Value::Object(e)) = (&mut report, effort) {
         r.extend(e);

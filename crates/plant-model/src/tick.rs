@@ -1,0 +1,144 @@
+//! One tick of the plant service's loop, without the transport: the
+//! service drains its torque subscriber and publishes what this returns;
+//! this holds the newest command, decides whether it is fresh, keeps
+//! simulated time locked to the wall clock and builds the joint state.
+
+use horizon_arm::Joints;
+use horizon_messages::{Header, JointState, TorqueCommand, MAX_JOINTS};
+
+use crate::Plant;
+
+/// The plant's side of the loop: the [`Plant`] and the torque it holds.
+///
+/// Tick k (k ≥ 1) is released at epoch + k·period. With the `poll`
+/// schedule it first catches up to run time k·period ([`PlantLoop::catch_up`]),
+/// publishes that state ([`PlantLoop::next_state`]), takes the answers
+/// ([`PlantLoop::receive`]) and integrates one step with the freshest
+/// ([`PlantLoop::step`]); with the `legacy` schedule it integrates with the
+/// command it holds, once per tick released and skipped
+/// ([`PlantLoop::step_ticks`]), then publishes.
+pub struct PlantLoop {
+    /// The simulated arm.
+    pub plant: Plant,
+    n: usize,
+    dt: f64,
+    timeout_ns: u64,
+    epoch_ns: u64,
+    period_ns: u64,
+    latest: Option<TorqueCommand>,
+    applied_seq: u64,
+    steps_done: u64,
+    seq: u64,
+    /// Torque commands received (every sample drained, not only the newest).
+    pub torque_received: u64,
+}
+
+impl PlantLoop {
+    /// The loop of `plant` stepping `period_ns` from `epoch_ns`; a command
+    /// older than `timeout_ns` is not applied (zero torque instead).
+    pub fn new(plant: Plant, timeout_ns: u64, epoch_ns: u64, period_ns: u64) -> PlantLoop {
+        let n = plant.arm().n();
+        let dt = period_ns as f64 * 1e-9;
+        PlantLoop {
+            plant,
+            n,
+            dt,
+            timeout_ns,
+            epoch_ns,
+            period_ns,
+            latest: None,
+            applied_seq: 0,
+            steps_done: 0,
+            seq: 0,
+            torque_received: 0,
+        }
+    }
+
+    /// The seq of the last state built by [`PlantLoop::next_state`] (the
+    /// number of states published).
+    pub fn seq(&self) -> u64 {
+        self.seq
+    }
+
+    /// The torque to integrate with: the newest command if it is fresh
+    /// (published ≤ the timeout before `now_ns`) and for this arm, else none
+    /// (zero torque); with its seq (0: none).
+    #[inline]
+    pub fn held_torque(&self, now_ns: u64) -> (Option<Joints>, u64) {
+        let n = self.n;
+        match self
+            .latest
+            .as_ref()
+            .filter(|t| now_ns.saturating_sub(t.header.publish_ns) <= self.timeout_ns && t.n as usize == n)
+        {
+            Some(t) => (Some(Joints::from_fn(|i, _| if i < n { t.tau[i] } else { 0.0 })), t.header.seq),
+            None => (None, 0),
+        }
+    }
+
+    /// The next joint state to publish (its seq is one more than the last):
+    /// the plant's state, its time and the torque it applies, stamped with
+    /// the seq of the command it integrated last.
+    pub fn next_state(&mut self) -> JointState {
+        self.seq += 1;
+        let (plant, n) = (&self.plant, self.n);
+        let s = plant.state();
+        let mut m = JointState {
+            header: Header::source(self.seq),
+            n: n as u32,
+            t: plant.time(),
+            applied_torque_seq: self.applied_seq,
+            ..Default::default()
+        };
+        for i in 0..n.min(MAX_JOINTS) {
+            m.q[i] = s.q[i];
+            m.qd[i] = s.qd[i];
+            m.tau[i] = plant.applied_torque()[i];
+        }
+        m
+    }
+
+    /// Takes a command (the newest of `count` drained); whether it answers
+    /// the state last built.
+    #[inline]
+    pub fn receive(&mut self, cmd: &TorqueCommand, count: usize) -> bool {
+        self.torque_received += count as u64;
+        self.latest = Some(*cmd);
+        cmd.state_seq == self.seq
+    }
+
+    /// `poll`: integrates with the held torque up to the run time of the
+    /// tick released at `deadline_ns` (the first tick, skipped ticks,
+    /// joining late); `now` is read only if there is a step to take.
+    pub fn catch_up(&mut self, deadline_ns: u64, now: impl FnOnce() -> u64) {
+        let k = (deadline_ns - self.epoch_ns) / self.period_ns;
+        if self.steps_done < k {
+            let (tau, a) = self.held_torque(now());
+            while self.steps_done < k {
+                self.plant.step(tau.as_ref(), self.dt);
+                self.steps_done += 1;
+            }
+            self.applied_seq = a;
+        }
+    }
+
+    /// `poll`: integrates the step k·period → (k+1)·period with the held
+    /// torque (the answer to the state, or the newest fresh one).
+    pub fn step(&mut self, now_ns: u64) {
+        let (tau, a) = self.held_torque(now_ns);
+        self.plant.step(tau.as_ref(), self.dt);
+        self.steps_done += 1;
+        self.applied_seq = a;
+    }
+
+    /// `legacy`: integrates `ticks` steps (this tick and the ones skipped
+    /// before it) with the same held torque, so that simulated time stays
+    /// locked to the wall clock.
+    pub fn step_ticks(&mut self, now_ns: u64, ticks: u64) {
+        let (tau, a) = self.held_torque(now_ns);
+        self.applied_seq = a;
+        for _ in 0..ticks {
+            self.plant.step(tau.as_ref(), self.dt);
+        }
+    }
+}

@@ -1,0 +1,111 @@
+//! Fixed-range latency histograms (HdrHistogram, ns), their percentile
+//! summaries and the interval log a run writes at its end.
+
+use std::io::Write;
+use std::path::Path;
+
+use hdrhistogram::Histogram;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+/// A fixed-range latency histogram in ns. Allocated at construction; recording
+/// never allocates.
+pub struct Latency {
+    /// The tag of this histogram in the interval log (`hop_state`, `compute`, …).
+    pub name: &'static str,
+    /// The recorded values, in ns, 1 ns … [`Latency::HIGH_NS`], 3 significant digits.
+    pub hist: Histogram<u64>,
+}
+
+/// The percentiles of a [`Latency`] in µs, as a service's summary writes them
+/// (`{count, p50, p99, p999, max, mean}`; only `count` for an empty one).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LatencySummary {
+    /// Values recorded.
+    pub count: u64,
+    /// Median (µs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p50: Option<f64>,
+    /// 99th percentile (µs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p99: Option<f64>,
+    /// 99.9th percentile (µs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p999: Option<f64>,
+    /// Largest value (µs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<f64>,
+    /// Mean (µs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean: Option<f64>,
+}
+
+impl Latency {
+    /// Highest trackable value: 60 s.
+    pub const HIGH_NS: u64 = 60_000_000_000;
+
+    /// An empty histogram tagged `name`; the only allocation it ever makes.
+    pub fn new(name: &'static str) -> Latency {
+        Latency { name, hist: Histogram::new_with_bounds(1, Self::HIGH_NS, 3).expect("static bounds are valid") }
+    }
+    /// Records one value (clamped into range; never allocates).
+    #[inline]
+    pub fn record(&mut self, ns: u64) {
+        self.hist.saturating_record(ns);
+    }
+    /// Records `now − stamp` (0 if the stamp is in the future or missing).
+    #[inline]
+    pub fn record_since(&mut self, stamp_ns: u64, now_ns: u64) {
+        if stamp_ns != 0 {
+            self.record(now_ns.saturating_sub(stamp_ns));
+        }
+    }
+    /// Values recorded so far.
+    pub fn count(&self) -> u64 {
+        self.hist.len()
+    }
+    /// `{count, p50, p99, p999, max, mean}` in µs (rounded to 1 ns).
+    pub fn summary(&self) -> LatencySummary {
+        let h = &self.hist;
+        if h.is_empty() {
+            return LatencySummary::default();
+        }
+        let us = |v: u64| (v as f64 / 1e3 * 1000.0).round() / 1000.0;
+        LatencySummary {
+            count: h.len(),
+            p50: Some(us(h.value_at_quantile(0.50))),
+            p99: Some(us(h.value_at_quantile(0.99))),
+            p999: Some(us(h.value_at_quantile(0.999))),
+            max: Some(us(h.max())),
+            mean: Some((h.mean() / 1e3 * 1000.0).round() / 1000.0),
+        }
+    }
+    /// [`Latency::summary`] as JSON.
+    pub fn summary_us(&self) -> Value {
+        serde_json::to_value(self.summary()).expect("a summary of numbers serialises")
+    }
+}
+
+/// Writes histograms as one HdrHistogram interval log (V2 + deflate, base64),
+/// one tagged interval per histogram, values in ns. `duration_s` is the run's
+/// length. Setup/teardown only (allocates, does I/O).
+pub fn write_hlog(path: &Path, duration_s: f64, hists: &[&Latency]) -> std::io::Result<()> {
+    use hdrhistogram::serialization::interval_log::{IntervalLogWriterBuilder, Tag};
+    use hdrhistogram::serialization::V2DeflateSerializer;
+    let mut file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut ser = V2DeflateSerializer::new();
+    let mut builder = IntervalLogWriterBuilder::new();
+    builder.add_comment("horizon latency histograms, values in ns");
+    let mut w = builder.begin_log_with(&mut file, &mut ser)?;
+    for l in hists {
+        w.write_histogram(
+            &l.hist,
+            std::time::Duration::ZERO,
+            std::time::Duration::from_secs_f64(duration_s.max(0.0)),
+            Tag::new(l.name),
+        )
+        .map_err(|e| std::io::Error::other(format!("{e:?}")))?;
+    }
+    drop(w);
+    file.flush()
+}

@@ -1,0 +1,167 @@
+//! The runtime that drives a service's task (copper-rs style): a `main`
+//! builds its [`Task`] (its state and its ports) and hands it over with a
+//! [`Pacing`]; the runtime runs the loop to the end of the run or the
+//! first SIGINT/SIGTERM, then writes what every service writes, the same
+//! way: the task's files and histograms under `--out`, its ports closed
+//! before the summary line, so that a collector waiting for the line finds
+//! the run's services already gone.
+
+use std::path::{Path, PathBuf};
+
+use horizon_rt::{monotonic_ns, shutdown, DeadlineLoop, Latency, LoopStats, RtReport, Tick};
+use serde::{Deserialize, Serialize};
+
+use crate::output;
+use crate::ports::Ports;
+
+/// How a run ended: the `exit` key of every summary.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Exit {
+    /// The run's duration elapsed.
+    Duration,
+    /// SIGINT or SIGTERM arrived.
+    Signal,
+}
+
+impl Exit {
+    /// `duration` or `signal`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Exit::Duration => "duration",
+            Exit::Signal => "signal",
+        }
+    }
+}
+
+/// How the runtime calls a task.
+// One value per process, built once and matched once: the size of the
+// loop's inline histograms is no cost here, and a box would only add an
+// indirection to the loop.
+#[allow(clippy::large_enum_variant)]
+pub enum Pacing {
+    /// Once per deadline of this loop (absolute deadlines, sleep then spin).
+    Deadlines(DeadlineLoop),
+    /// Back to back, as fast as the task returns (a best-effort task that
+    /// paces itself, like the planner).
+    Free,
+}
+
+/// Where the run stands when the runtime calls [`Task::tick`].
+#[derive(Clone, Copy, Debug)]
+pub struct Step {
+    /// The tick: its deadline and when it woke (for [`Pacing::Free`]
+    /// both are the time of the call and the index counts the calls).
+    pub tick: Tick,
+    /// Ticks the loop skipped just before this one (its overrun policy).
+    pub skipped: u64,
+    /// Ticks finished before this one.
+    pub ticks_done: u64,
+}
+
+/// What the runtime knows at the end of a run, for the task's summary.
+pub struct End<'a> {
+    /// How the run ended.
+    pub exit: Exit,
+    /// Seconds from the epoch to the end of the loop.
+    pub run_s: f64,
+    /// What the OS granted the service's thread.
+    pub rt: &'a RtReport,
+    /// The deadline loop's counters ([`Pacing::Deadlines`] only).
+    pub stats: Option<&'a LoopStats>,
+    /// The run id.
+    pub run_id: &'a str,
+}
+
+/// A service's work, driven by the [`Runtime`].
+pub trait Task {
+    /// The summary the service prints at the end (one JSON line).
+    type Summary: Serialize;
+    /// One tick of work.
+    fn tick(&mut self, step: &Step);
+    /// Called once after the last tick, before the summary (stop helper
+    /// threads, read final counters).
+    fn stop(&mut self) {}
+    /// The summary of the run.
+    fn summary(&self, end: &End<'_>) -> Self::Summary;
+    /// The histograms of the interval log `<out>/<service>.hlog`, in order
+    /// (the loop's own are in `stats`).
+    fn histograms<'a>(&'a self, stats: Option<&'a LoopStats>) -> Vec<&'a Latency>;
+    /// Files beyond the summary and the histograms (e.g. the plant's
+    /// trajectory), written under `--out` before them.
+    fn write_files(&self, _dir: &Path) {}
+}
+
+/// The run as the runtime sees it: its name, its clock and its outputs.
+pub struct Runtime {
+    /// The service's short name (`plant`, …): the summary's and the log's file name.
+    pub service: &'static str,
+    /// The run id (`--run-id`).
+    pub run_id: String,
+    /// `--out`.
+    pub out: Option<PathBuf>,
+    /// CLOCK_MONOTONIC ns of run time 0.
+    pub epoch_ns: u64,
+    /// CLOCK_MONOTONIC ns of the end of the run: no tick is released after it.
+    pub end_ns: u64,
+}
+
+impl Runtime {
+    /// Runs `task` on `pacing` to the end of the run or a signal, then
+    /// writes its files, its histograms and its summary; `ports` (the node)
+    /// and the task (its ports) are dropped before the summary line.
+    pub fn run<T: Task>(&self, ports: Ports, mut task: T, mut pacing: Pacing, rt: RtReport) {
+        let exit = match &mut pacing {
+            Pacing::Deadlines(lp) => drive_deadlines(lp, self.end_ns, &mut task),
+            Pacing::Free => drive_free(self.end_ns, &mut task),
+        };
+        task.stop();
+        let run_s = monotonic_ns().saturating_sub(self.epoch_ns) as f64 * 1e-9;
+        let stats = match &pacing {
+            Pacing::Deadlines(lp) => Some(&lp.stats),
+            Pacing::Free => None,
+        };
+        let end = End { exit, run_s, rt: &rt, stats, run_id: &self.run_id };
+        let summary = serde_json::to_value(task.summary(&end)).unwrap_or_default();
+        if let Some(dir) = &self.out {
+            let _ = std::fs::create_dir_all(dir);
+            task.write_files(dir);
+            output::write_histograms(dir, self.service, run_s, &task.histograms(stats));
+        }
+        drop(task);
+        drop(ports);
+        output::emit_summary(self.service, self.out.as_deref(), &summary);
+    }
+}
+
+/// The deadline loop: wait, stop on a signal or past the end, tick, finish.
+fn drive_deadlines<T: Task>(lp: &mut DeadlineLoop, end_ns: u64, task: &mut T) -> Exit {
+    let mut skipped = 0;
+    loop {
+        let tick = lp.wait();
+        if shutdown::requested() {
+            return Exit::Signal;
+        }
+        if tick.deadline_ns > end_ns {
+            return Exit::Duration;
+        }
+        task.tick(&Step { tick, skipped, ticks_done: lp.stats.ticks });
+        skipped = lp.finish(&tick);
+    }
+}
+
+/// The free loop: stop on a signal or past the end, else tick.
+fn drive_free<T: Task>(end_ns: u64, task: &mut T) -> Exit {
+    let mut index = 0;
+    loop {
+        if shutdown::requested() {
+            return Exit::Signal;
+        }
+        let now = monotonic_ns();
+        if now > end_ns {
+            return Exit::Duration;
+        }
+        task.tick(&Step { tick: Tick { index, deadline_ns: now, woke_ns: now }, skipped: 0, ticks_done: index });
+        index += 1;
+    }
+}

@@ -1,0 +1,115 @@
+//! The controller's summary.
+
+use std::collections::BTreeMap;
+
+use horizon_rt::{Grant, LatencySummary, LoopSummary, RtReport};
+use serde::{Deserialize, Serialize};
+
+use crate::runtime::Exit;
+
+/// The floor loop that ran beside the controller's loop, and what its
+/// thread was granted.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FloorConcurrent {
+    /// Its counters and percentiles.
+    #[serde(flatten)]
+    pub stats: LoopSummary,
+    /// What the OS granted its thread.
+    pub rt: RtReport,
+}
+
+/// What became of the horizons offered to the control law.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HorizonCounts {
+    /// Offered (with a fresh state).
+    pub offered: u64,
+    /// Accepted.
+    pub accepted: u64,
+    /// Accepted although least-violating (elastic).
+    pub accepted_relaxed: u64,
+    /// Ran out of validity.
+    pub expired: u64,
+    /// Rejected, all reasons.
+    pub rejected_total: u64,
+    /// Rejected, by reason.
+    pub rejected: BTreeMap<String, u64>,
+    /// Ticks a received horizon waited for a fresh state.
+    pub ticks_waiting_for_state: u64,
+}
+
+/// Ticks in each mode of the control law.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ModeCounts {
+    /// Tracking a horizon.
+    pub tracking: u64,
+    /// Tracking with the planner's feedback gains.
+    pub gains: u64,
+    /// Braking.
+    pub braking: u64,
+    /// Holding still.
+    pub holding: u64,
+    /// Without a fresh state (gravity compensation only).
+    pub no_state: u64,
+    /// Saturated at a torque limit.
+    pub saturated: u64,
+}
+
+/// What `horizon-controller` reports at the end of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerSummary {
+    /// `controller`.
+    pub service: String,
+    /// The run id.
+    pub run_id: String,
+    /// How the run ended.
+    pub exit: Exit,
+    /// The tracking law.
+    pub law: String,
+    /// The overrun policy.
+    pub overrun_policy: String,
+    /// The control loop's counters.
+    #[serde(rename = "loop")]
+    pub loop_stats: LoopSummary,
+    /// The bare floor loop before the run (null: not run).
+    pub floor: Option<LoopSummary>,
+    /// The floor loop beside the run (null: not run).
+    pub floor_concurrent: Option<FloorConcurrent>,
+    /// The keep-awake thread (null: not run).
+    pub keep_awake: Option<Grant>,
+    /// Heap allocations of the control law in the counted ticks.
+    pub law_allocations: u64,
+    /// Heap allocations of the iceoryx2 calls in the counted ticks.
+    pub ipc_allocations: u64,
+    /// Block-pool allocations of the iceoryx2 calls.
+    pub ipc_pool_allocations: u64,
+    /// Block-pool allocations of the control law.
+    pub law_pool_allocations: u64,
+    /// Whether the loop's small allocations came from the block pool.
+    pub pool_in_loop: bool,
+    /// Ticks counted by the allocation counter (all but the first ten).
+    pub counted_ticks: u64,
+    /// Torque commands published.
+    pub torque_published: u64,
+    /// Commands that could not be sent.
+    pub send_failures: u64,
+    /// What became of the horizons.
+    pub horizons: HorizonCounts,
+    /// Ticks per mode.
+    pub modes: ModeCounts,
+    /// Joint state publish → receive (µs).
+    pub hop_state_us: LatencySummary,
+    /// The tick schedule (`poll` or `legacy`).
+    pub schedule: String,
+    /// The ticks' phase after the plant's (µs).
+    pub phase_us: u64,
+    /// `poll`: ticks that ran on the previous state.
+    pub state_wait_timeouts: u64,
+    /// `poll`: wake-up → new state (µs).
+    pub state_wait_us: LatencySummary,
+    /// Horizon publish → receive (µs).
+    pub hop_horizon_us: LatencySummary,
+    /// The horizon's origin (the state it was planned from) → receive (µs).
+    pub e2e_horizon_us: LatencySummary,
+    /// What the OS granted the loop thread.
+    pub rt: RtReport,
+}
