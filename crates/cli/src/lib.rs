@@ -3,6 +3,8 @@
 //! `src/main.rs` only parses the command line (clap) and dispatches to one
 //! module per command under [`commands`]; each command returns the process
 //! exit status.
+#![warn(missing_docs)]
+
 pub mod commands;
 pub mod limits;
 

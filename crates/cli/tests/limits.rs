@@ -104,7 +104,7 @@ fn run_duration_and_stalls_are_bounded() {
     run(&["--stall", "controller@1:-30"], &["--stall", "MS in (0, 10000]"]);
     run(&["--stall", "controller@1:20000"], &["--stall", "MS in (0, 10000]"]);
     run(&["--stall", "-controller@1:30"], &["--stall", "SERVICE"]);
-    let many: Vec<&str> = std::iter::repeat(["--stall", "plant@1:1"]).take(65).flatten().collect();
+    let many: Vec<&str> = std::iter::repeat_n(["--stall", "plant@1:1"], 65).flatten().collect();
     run(&many, &["--stall", "at most 64"]);
 }
 

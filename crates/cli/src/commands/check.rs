@@ -53,6 +53,7 @@ pub fn run(args: &Args) -> u8 {
 
 /// The outcome for one file.
 pub struct Report {
+    /// The exit status of this file ([`crate::exit`]).
     pub status: u8,
     /// Human summary (stdout).
     pub text: String,

@@ -103,30 +103,46 @@ pub struct Args {
 /// One method at one node count.
 #[derive(Clone, Debug)]
 pub struct Row {
+    /// The transcription method.
     pub method: Method,
+    /// Its node count.
     pub nodes: usize,
+    /// The solver's status, snake_case as `horizon solve` prints it.
     pub status: String,
+    /// Whether the solve succeeded (solved or almost solved).
     pub success: bool,
+    /// The objective value J.
     pub objective: f64,
     /// |J − J_ref| / |J_ref|.
     pub objective_error: f64,
     /// max |q(t) − q_ref(t)| over the method's dense interpolant (rad).
     pub q_error: f64,
+    /// Replay error: the planned torques integrated by the plant's RK4 from
+    /// the start state, max |q − q_plan| over the nodes (rad).
     pub replay_q_error: f64,
+    /// The same replay's max |q̇ − q̇_plan| over the nodes (rad/s).
     pub replay_qd_error: f64,
+    /// Smallest clearance at the nodes (m).
     pub node_clearance: f64,
+    /// Smallest clearance along the dense interpolant (m).
     pub continuous_clearance: f64,
+    /// Interior-point iterations.
     pub iterations: usize,
+    /// Wall time of the solve (ms).
     pub solve_ms: f64,
 }
 
 /// One scenario's comparison.
 pub struct ScenarioResult {
+    /// The scenario file.
     pub file: PathBuf,
+    /// The scenario it holds.
     pub scenario: Scenario,
+    /// The fine reference solution every row is compared with.
     pub reference: Report,
     /// Every reference candidate tried: (nodes, status, objective).
     pub candidates: Vec<(usize, String, f64)>,
+    /// One row per method and node count.
     pub rows: Vec<Row>,
 }
 

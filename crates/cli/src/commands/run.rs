@@ -21,9 +21,11 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
+use super::run_plots::Row as TrajectoryRow;
 use crate::exit;
 use crate::limits::{self, real};
 
+/// `horizon run`'s command line.
 #[derive(clap::Args, Debug)]
 #[command(
     about = "Run an experiment: plant, obstacles, planner and controller as real processes",
@@ -105,7 +107,7 @@ fn parse_stall(spec: &str, duration: f64) -> Result<Stall, String> {
     let (at, ms) = rest.split_once(':').ok_or_else(bad)?;
     let at: f64 = at.trim().parse().map_err(|_| bad())?;
     let ms: f64 = ms.trim().parse().map_err(|_| bad())?;
-    if !SERVICES.contains(&service) || !(at >= 0.0 && at < duration) || !(ms > 0.0 && ms <= limits::MAX_STALL_MS) {
+    if !(SERVICES.contains(&service) && at >= 0.0 && at < duration && ms > 0.0 && ms <= limits::MAX_STALL_MS) {
         return Err(bad());
     }
     Ok(Stall { service: service.to_string(), at, ms, done: false })
@@ -365,7 +367,7 @@ fn lateness_ratios(ctl: Option<&ControllerSummary>) -> Value {
 }
 
 /// Reads the plant's trajectory CSV: (t, q, qd) rows.
-fn read_trajectory(path: &Path, n: usize) -> Vec<(f64, Vec<f64>, Vec<f64>, Vec<f64>)> {
+fn read_trajectory(path: &Path, n: usize) -> Vec<TrajectoryRow> {
     let Ok(text) = std::fs::read_to_string(path) else { return Vec::new() };
     text.lines()
         .skip(1)
@@ -379,7 +381,7 @@ fn read_trajectory(path: &Path, n: usize) -> Vec<(f64, Vec<f64>, Vec<f64>, Vec<f
 
 /// First time the goal is reached (within 0.02 rad, at rest within 0.05
 /// rad/s) after which it is held (within 0.05 rad) to the end.
-fn goal_time(traj: &[(f64, Vec<f64>, Vec<f64>, Vec<f64>)], goal: &[f64]) -> Option<f64> {
+fn goal_time(traj: &[TrajectoryRow], goal: &[f64]) -> Option<f64> {
     let err = |q: &[f64]| q.iter().zip(goal).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let mut reached = None;
     for (t, q, qd, _) in traj {
@@ -398,7 +400,7 @@ fn goal_time(traj: &[(f64, Vec<f64>, Vec<f64>, Vec<f64>)], goal: &[f64]) -> Opti
 /// the torque of the step that ended at t_k; row 0 is the start, before any
 /// torque), so the rectangle rule over the rows is exact for the plant's
 /// zero-order hold. None without at least two rows.
-fn executed_effort(traj: &[(f64, Vec<f64>, Vec<f64>, Vec<f64>)]) -> Option<(f64, f64)> {
+fn executed_effort(traj: &[TrajectoryRow]) -> Option<(f64, f64)> {
     if traj.len() < 2 {
         return None;
     }
@@ -461,12 +463,7 @@ fn num(x: Option<f64>) -> Value {
 /// shorter side is extended by holding at the goal, ‖g(q_goal)‖² per second
 /// (zero for a horizontal arm), the executed side only if the goal was
 /// reached.
-fn effort_report(
-    s: &horizon_scenario::Scenario,
-    goal: &[f64],
-    traj: &[(f64, Vec<f64>, Vec<f64>, Vec<f64>)],
-    goal_reached: bool,
-) -> Value {
+fn effort_report(s: &horizon_scenario::Scenario, goal: &[f64], traj: &[TrajectoryRow], goal_reached: bool) -> Value {
     let executed = executed_effort(traj);
     let (oneshot, oneshot_status) = oneshot_effort(s);
     let t_task = s.task.duration;
@@ -515,6 +512,7 @@ fn effort_report(
     })
 }
 
+/// Runs the command; returns the exit status.
 pub fn run(args: &Args) -> u8 {
     let scenario = match horizon_scenario::load(&args.experiment) {
         Ok(s) => s,

@@ -7,7 +7,8 @@ use horizon_plot::{joint_plot, latency_plot, torque_plot, workspace_plot, Latenc
 use horizon_scenario::Scenario;
 use serde_json::Value;
 
-type Row = (f64, Vec<f64>, Vec<f64>, Vec<f64>);
+/// One row of the executed trajectory: (t, q, qd, tau).
+pub(super) type Row = (f64, Vec<f64>, Vec<f64>, Vec<f64>);
 
 fn joints(v: &[f64]) -> Joints {
     let mut j = Joints::zeros();

@@ -136,7 +136,9 @@ pub struct Args {
 /// A failure before or outside the solve: the message (for stderr) and the exit status.
 #[derive(Debug)]
 pub struct Failure {
+    /// The exit status ([`crate::exit`]).
     pub status: u8,
+    /// The messages, one a line on stderr.
     pub messages: Vec<String>,
 }
 
