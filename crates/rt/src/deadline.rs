@@ -14,7 +14,7 @@ use crate::shutdown;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum OverrunPolicy {
     /// Re-phase to the next deadline in the future; the missed ticks are
-    /// skipped and counted (`LoopStats::skipped`).
+    /// skipped and counted (the loop's `skipped`).
     #[value(name = "skip-missed", alias = "skip")]
     SkipMissed,
     /// Keep the schedule: missed ticks run back to back until caught up.
