@@ -5,7 +5,7 @@ use crate::shutdown;
 
 /// Busy-polls `poll` until it returns `Some` or the clock reaches `until_ns`
 /// (or shutdown is requested): the bounded "spin for an expected arrival"
-/// that follows a [`DeadlineLoop::wait`]. `poll` is called at least once, so
+/// that follows a [`DeadlineLoop::wait`](crate::DeadlineLoop::wait). `poll` is called at least once, so
 /// a value that is already there is always taken. Returns the value, if any,
 /// and the clock at the last poll. Never sleeps and never allocates (unless
 /// `poll` does); the caller bounds `until_ns` so that the thread still sleeps

@@ -3,7 +3,7 @@
 //! The four services (`horizon-plant`, `horizon-obstacles`,
 //! `horizon-planner`, `horizon-controller`) and the coming supervisor are
 //! thin mains over this crate: each parses its options (the [`CommonArgs`]
-//! flattened into its own), calls [`setup`], opens its [`Ports`], builds its
+//! flattened into its own), calls [`setup()`], opens its [`Ports`], builds its
 //! [`Task`] and hands it to the [`Runtime`], which drives it on a
 //! [`Schedule`] and writes the outputs every service writes, the same way.
 //! The summaries they print are typed ([`summary`]) and read back by

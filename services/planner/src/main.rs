@@ -1,6 +1,8 @@
 //! `horizon-planner`: the receding-horizon planner service.
 //!
-//! Best effort, not pinned. It replans every `--period-ms` (default 10 ms)
+//! Best effort: no real-time priority (`ops/graph.toml` only pins it, to
+//! core 0 beside the plant and the obstacle source), driven by the runtime
+//! back to back ([`Pacing::Free`]), pacing itself. It replans every `--period-ms` (default 10 ms)
 //! and whenever a new obstacle set arrives, from the newest joint state and
 //! the newest obstacles (constant-velocity prediction), warm-started from the
 //! previous horizon, and publishes a [`Horizon`] stamped with the state and
