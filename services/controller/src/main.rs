@@ -26,23 +26,25 @@
 //! counters and percentiles.
 
 use clap::Parser;
-use horizon_control::{ControlLoop, Controller, ControllerConfig, Law, Reject};
-use horizon_messages::{self as msg, Horizon, JointState, TorqueCommand};
+use horizon_control::{ControlLoop, Controller, ControllerConfig, Law};
+use horizon_messages::{Horizon, JointState, TorqueCommand};
 use horizon_rt::{
-    first_deadline_on_grid, floor_loop, monotonic_ns, DeadlineLoop, FloorCompanion, Grant, KeepAwake, Latency,
-    LoopStats, OverrunPolicy, RtReport, US,
+    first_deadline_on_grid, floor_loop, monotonic_ns, DeadlineLoop, FloorCompanion, KeepAwake, Latency, US,
 };
-use horizon_service::summary::{ControllerSummary, FloorConcurrent, HorizonCounts, ModeCounts};
-use horizon_service::{real, whole, Choice, CommonArgs, End, Factory, Pacing, Schedule, Step, Task};
+use horizon_service::{real, whole, Choice, CommonArgs, Pacing, Schedule};
 use horizon_world::experiment;
+
+mod task;
+
+use task::ControllerTask;
 
 /// Counts heap allocations by phase of the tick: [`PHASE_IPC`] = iceoryx2
 /// receive/publish, [`PHASE_LAW`] = the control law (0 = not counted).
 #[global_allocator]
 static GLOBAL: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;
-const PHASE_IPC: usize = 1;
-const PHASE_LAW: usize = 2;
-use horizon_alloc_count::set_phase as phase;
+pub(crate) const PHASE_IPC: usize = 1;
+pub(crate) const PHASE_LAW: usize = 2;
+pub(crate) use horizon_alloc_count::set_phase as phase;
 
 /// `--law`: the tracking laws by their names in the experiment files.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -144,212 +146,6 @@ struct Args {
     /// count) from the heap instead of the real-time block pool.
     #[arg(long)]
     heap_in_loop: bool,
-}
-
-/// The controller's task: the control loop, its ports and the threads
-/// that run beside it.
-struct ControllerTask {
-    ctl: ControlLoop,
-    law: Law,
-    policy: OverrunPolicy,
-    schedule: Schedule,
-    phase_us: u64,
-    period_ns: u64,
-    epoch_ns: u64,
-    state_wait_ns: u64,
-    pool_in_loop: bool,
-    floor: Option<LoopStats>,
-    companion: Option<FloorCompanion>,
-    floor_concurrent: Option<(LoopStats, RtReport)>,
-    keep_awake: Option<KeepAwake>,
-    keep_awake_grant: Option<Grant>,
-    state: Option<JointState>,
-    last_state_seq: u64,
-    send_failures: u64,
-    state_wait_timeouts: u64,
-    /// Allocation totals read when the loop stopped: law, ipc, ipc pool, law pool.
-    allocations: [u64; 4],
-    hop_state: Latency,
-    hop_horizon: Latency,
-    e2e_horizon: Latency,
-    state_wait: Latency,
-    // Kept (zero-copy) until it can be checked against a fresh state; a
-    // newer horizon replaces it. Then the ports, then their services:
-    // dropped in this order.
-    pending: Option<msg::iceoryx2::sample::Sample<msg::Ipc, Horizon, ()>>,
-    torque_pub: msg::iceoryx2::port::publisher::Publisher<msg::Ipc, TorqueCommand, ()>,
-    horizon_sub: msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, Horizon, ()>,
-    state_sub: msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, JointState, ()>,
-    _torque_svc: Factory<TorqueCommand>,
-    _horizon_svc: Factory<Horizon>,
-    _state_svc: Factory<JointState>,
-}
-
-impl ControllerTask {
-    /// Takes the newest joint state: `poll` busy-polls (bounded) for the one
-    /// the plant publishes at this deadline, `legacy` takes what is there.
-    /// Returns the clock after it.
-    fn receive_state(&mut self, step: &Step) -> u64 {
-        let (tick, epoch) = (&step.tick, self.epoch_ns);
-        match self.schedule {
-            Schedule::Poll => {
-                // On a timeout, tick on the previous state. Only a state
-                // published in the last half period ends the wait: an unseen
-                // older one (the plant's previous state, late past the
-                // previous window) is taken but the wait goes on, else the
-                // loop would stay a tick behind the plant for good once a
-                // state came late.
-                let this_tick_ns = tick.deadline_ns.saturating_sub(self.period_ns / 2);
-                let (sub, hop, state, last) =
-                    (&self.state_sub, &mut self.hop_state, &mut self.state, &mut self.last_state_seq);
-                let (got, now) = horizon_rt::spin_poll(tick.woke_ns + self.state_wait_ns, || {
-                    let (s, _) = msg::drain_latest(sub);
-                    let s = s?;
-                    // The state published before the epoch (start-up, kept by
-                    // the service's history) is not a hop of the running loop.
-                    if s.header.publish_ns >= epoch {
-                        hop.record_since(s.header.publish_ns, monotonic_ns());
-                    }
-                    let new = s.header.seq > *last;
-                    if new {
-                        *last = s.header.seq;
-                    }
-                    *state = Some(*s);
-                    (new && s.header.publish_ns >= this_tick_ns).then_some(s.header.seq)
-                });
-                self.state_wait.record(now.saturating_sub(tick.woke_ns));
-                if got.is_none() {
-                    self.state_wait_timeouts += 1;
-                }
-                now
-            }
-            Schedule::Legacy => {
-                let (s, _) = msg::drain_latest(&self.state_sub);
-                let now = monotonic_ns();
-                if let Some(s) = s {
-                    if s.header.publish_ns >= epoch {
-                        self.hop_state.record_since(s.header.publish_ns, now);
-                    }
-                    self.last_state_seq = s.header.seq;
-                    self.state = Some(*s);
-                }
-                now
-            }
-        }
-    }
-}
-
-impl Task for ControllerTask {
-    type Summary = ControllerSummary;
-
-    fn tick(&mut self, step: &Step) {
-        let counting = step.ticks_done >= 10;
-        if counting {
-            phase(PHASE_IPC);
-        }
-        let now = self.receive_state(step);
-        let (h, _) = msg::drain_latest(&self.horizon_sub);
-        if let Some(h) = h {
-            self.hop_horizon.record_since(h.header.publish_ns, now);
-            self.e2e_horizon.record_since(h.header.origin_ns, now);
-            self.pending = Some(h);
-        }
-        if counting {
-            phase(PHASE_LAW);
-        }
-        let out = self.ctl.step(self.state.as_ref(), self.pending.as_deref(), now);
-        if counting {
-            phase(PHASE_IPC);
-        }
-        if out.took_horizon {
-            self.pending = None;
-        }
-        if !msg::publish(&self.torque_pub, out.cmd) {
-            self.send_failures += 1;
-        }
-        phase(0);
-    }
-
-    fn stop(&mut self) {
-        phase(0);
-        self.floor_concurrent = self.companion.take().and_then(|f| f.stop());
-        self.keep_awake_grant = self.keep_awake.take().and_then(|k| k.stop());
-        self.allocations = [
-            horizon_alloc_count::phase_total(PHASE_LAW),
-            horizon_alloc_count::phase_total(PHASE_IPC),
-            horizon_alloc_count::pool_phase_total(PHASE_IPC),
-            horizon_alloc_count::pool_phase_total(PHASE_LAW),
-        ];
-        horizon_alloc_count::use_pool(false);
-    }
-
-    fn summary(&self, end: &End<'_>) -> ControllerSummary {
-        let k = self.ctl.ctl.counters;
-        let stats = end.stats.map(LoopStats::summary).unwrap_or_default();
-        let [law_allocations, ipc_allocations, ipc_pool_allocations, law_pool_allocations] = self.allocations;
-        ControllerSummary {
-            service: "controller".into(),
-            run_id: end.run_id.into(),
-            exit: end.exit,
-            law: self.law.name().into(),
-            overrun_policy: self.policy.name().into(),
-            loop_stats: stats,
-            floor: self.floor.as_ref().map(LoopStats::summary),
-            floor_concurrent: self
-                .floor_concurrent
-                .as_ref()
-                .map(|(f, rt)| FloorConcurrent { stats: f.summary(), rt: rt.clone() }),
-            keep_awake: self.keep_awake_grant.clone(),
-            law_allocations,
-            ipc_allocations,
-            ipc_pool_allocations,
-            law_pool_allocations,
-            pool_in_loop: self.pool_in_loop,
-            counted_ticks: stats.ticks.saturating_sub(10),
-            torque_published: self.ctl.seq(),
-            send_failures: self.send_failures,
-            horizons: HorizonCounts {
-                offered: k.offered,
-                accepted: k.accepted,
-                accepted_relaxed: k.accepted_relaxed,
-                expired: k.expired,
-                rejected_total: k.rejected_total(),
-                rejected: Reject::ALL.iter().map(|r| (r.name().to_string(), k.rejected(*r))).collect(),
-                ticks_waiting_for_state: self.ctl.horizons_without_state,
-            },
-            modes: ModeCounts {
-                tracking: k.tracking_ticks,
-                gains: k.gains_ticks,
-                braking: k.braking_ticks,
-                holding: k.holding_ticks,
-                no_state: k.no_state_ticks,
-                saturated: k.saturated_ticks,
-            },
-            hop_state_us: self.hop_state.summary(),
-            schedule: self.schedule.name().into(),
-            phase_us: self.phase_us,
-            state_wait_timeouts: self.state_wait_timeouts,
-            state_wait_us: self.state_wait.summary(),
-            hop_horizon_us: self.hop_horizon.summary(),
-            e2e_horizon_us: self.e2e_horizon.summary(),
-            rt: end.rt.clone(),
-        }
-    }
-
-    fn histograms<'a>(&'a self, stats: Option<&'a LoopStats>) -> Vec<&'a Latency> {
-        let mut hists: Vec<&Latency> =
-            stats.map(|s| vec![&s.lateness, &s.sleep_lateness, &s.compute]).unwrap_or_default();
-        hists.extend([&self.hop_state, &self.hop_horizon, &self.e2e_horizon, &self.state_wait]);
-        if let Some(f) = &self.floor {
-            hists.push(&f.lateness);
-            hists.push(&f.sleep_lateness);
-        }
-        if let Some((f, _)) = &self.floor_concurrent {
-            hists.push(&f.lateness);
-            hists.push(&f.sleep_lateness);
-        }
-        hists
-    }
 }
 
 fn main() {

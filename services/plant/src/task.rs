@@ -1,0 +1,127 @@
+//! The plant's [`Task`]: its tick under the `poll` and `legacy` schedules
+//! (the ports here, the simulation in [`PlantLoop`]), its summary and its
+//! files.
+
+use horizon_messages::{self as msg, JointState, TorqueCommand};
+use horizon_plant_model::PlantLoop;
+use horizon_rt::{monotonic_ns, Latency, LoopStats};
+use horizon_service::summary::PlantSummary;
+use horizon_service::{End, Factory, Schedule, Step, Task};
+
+/// The plant's task: the simulated arm's loop and its two ports.
+pub(crate) struct PlantTask {
+    pub(crate) sim: PlantLoop,
+    pub(crate) schedule: Schedule,
+    pub(crate) torque_wait_ns: u64,
+    /// Ticks the first tick is late by (joining after epoch + period): the
+    /// legacy schedule integrates them with it.
+    pub(crate) late_ticks: u64,
+    pub(crate) hop_torque: Latency,
+    pub(crate) e2e: Latency,
+    pub(crate) torque_wait: Latency,
+    pub(crate) torque_wait_timeouts: u64,
+    pub(crate) torque_matched: u64,
+    // Ports before their services: dropped in this order.
+    pub(crate) state_pub: msg::iceoryx2::port::publisher::Publisher<msg::Ipc, JointState, ()>,
+    pub(crate) torque_sub: msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, TorqueCommand, ()>,
+    pub(crate) _state_svc: Factory<JointState>,
+    pub(crate) _torque_svc: Factory<TorqueCommand>,
+}
+
+impl Task for PlantTask {
+    type Summary = PlantSummary;
+
+    fn tick(&mut self, step: &Step) {
+        let tick = &step.tick;
+        match self.schedule {
+            Schedule::Poll => {
+                // 1. Catch up to run time k·period (first tick, skipped ticks,
+                //    joining late) with the held torque.
+                self.sim.catch_up(tick.deadline_ns, monotonic_ns);
+                // 2. Publish the state of run time k·period at its deadline.
+                msg::publish(&self.state_pub, self.sim.next_state());
+                let published_ns = monotonic_ns();
+                // 3. Busy-poll (bounded) for the torque computed from this state.
+                let (sim, sub) = (&mut self.sim, &self.torque_sub);
+                let (hop, e2e) = (&mut self.hop_torque, &mut self.e2e);
+                let (hit, now) = horizon_rt::spin_poll(published_ns + self.torque_wait_ns, || {
+                    let (sample, count) = msg::drain_latest(sub);
+                    let s = sample?;
+                    let now = monotonic_ns();
+                    hop.record_since(s.header.publish_ns, now);
+                    e2e.record_since(s.header.origin_ns, now);
+                    sim.receive(&s, count).then_some(())
+                });
+                self.torque_wait.record(now.saturating_sub(published_ns));
+                if hit.is_some() {
+                    self.torque_matched += 1;
+                } else {
+                    self.torque_wait_timeouts += 1;
+                }
+                // 4. Integrate the step k·period → (k+1)·period with it (or
+                //    with the newest fresh torque on a timeout).
+                self.sim.step(now);
+            }
+            Schedule::Legacy => {
+                let (sample, count) = msg::drain_latest(&self.torque_sub);
+                let now = monotonic_ns();
+                if let Some(s) = sample {
+                    self.hop_torque.record_since(s.header.publish_ns, now);
+                    self.e2e.record_since(s.header.origin_ns, now);
+                    self.sim.receive(&s, count);
+                }
+                // Skipped ticks are integrated too (same held torque, same
+                // step), so simulated time stays locked to the wall clock.
+                let pending = step.skipped + std::mem::take(&mut self.late_ticks);
+                self.sim.step_ticks(now, pending + 1);
+                msg::publish(&self.state_pub, self.sim.next_state());
+            }
+        }
+    }
+
+    fn summary(&self, end: &End<'_>) -> PlantSummary {
+        let plant = &self.sim.plant;
+        let st = plant.stats;
+        let n = plant.arm().n();
+        PlantSummary {
+            service: "plant".into(),
+            run_id: end.run_id.into(),
+            exit: end.exit,
+            sim_time: plant.time(),
+            loop_stats: end.stats.map(LoopStats::summary).unwrap_or_default(),
+            states_published: self.sim.seq(),
+            torque_received: self.sim.torque_received,
+            commanded_steps: st.commanded_steps,
+            zero_torque_steps: st.zero_torque_steps,
+            over_limit_commands: st.over_limit_commands,
+            max_torque_ratio: st.max_torque_ratio,
+            collisions: st.collisions,
+            collision_samples: st.collision_samples,
+            min_clearance: st.min_clearance.is_finite().then_some(st.min_clearance),
+            min_clearance_t: st.min_clearance_t,
+            limit_violations: st.limit_violations,
+            diverged: st.diverged,
+            final_q: plant.state().q.as_slice()[..n].to_vec(),
+            final_qd: plant.state().qd.as_slice()[..n].to_vec(),
+            hop_torque_us: self.hop_torque.summary(),
+            schedule: self.schedule.name().into(),
+            torque_wait_timeouts: self.torque_wait_timeouts,
+            torque_matched: self.torque_matched,
+            torque_wait_us: self.torque_wait.summary(),
+            e2e_state_to_torque_us: self.e2e.summary(),
+            rt: end.rt.clone(),
+        }
+    }
+
+    fn histograms<'a>(&'a self, stats: Option<&'a LoopStats>) -> Vec<&'a Latency> {
+        let mut h: Vec<&Latency> = stats.map(|s| vec![&s.lateness, &s.compute]).unwrap_or_default();
+        h.extend([&self.hop_torque, &self.e2e, &self.torque_wait]);
+        h
+    }
+
+    fn write_files(&self, dir: &std::path::Path) {
+        if let Err(e) = self.sim.plant.write_csv(&dir.join("trajectory.csv")) {
+            eprintln!("horizon-plant: trajectory.csv: {e}");
+        }
+    }
+}
