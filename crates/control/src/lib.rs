@@ -36,10 +36,12 @@ pub mod feasible;
 pub mod law;
 pub mod plan;
 pub mod reference;
+mod tick;
 pub mod validate;
 
 pub use config::{ControllerConfig, Law};
 pub use controller::{Controller, Output};
 pub use counters::Counters;
 pub use reference::{interpolate, RefPoint};
+pub use tick::{ControlLoop, ControlStep};
 pub use validate::Reject;
