@@ -302,7 +302,7 @@ impl Plant {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use horizon_world::experiment;
+    use horizon_scenario::experiment;
 
     #[test]
     fn coasts_conserving_energy_and_records() {

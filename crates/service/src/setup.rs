@@ -45,7 +45,7 @@ pub struct Setup<E> {
 /// [`Setup`] for `service` (e.g. `"plant"`): checks `--core`,
 /// `--priority` and `--epoch-ns` ([`CommonArgs::check`]) and `--run-id`,
 /// and loads `--experiment` with `load` (the services pass
-/// `horizon_world::experiment::load`, which knows the built-ins).
+/// `horizon_scenario::experiment::load`, which knows the built-ins).
 pub fn setup<E, X: std::fmt::Display>(
     service: &'static str,
     common: &CommonArgs,

@@ -22,16 +22,13 @@
 //!   obstacle with constant velocity over its horizon;
 //! * [`spec`]: the command line's obstacle specs.
 //!
-//! The experiment loader lives in `horizon_scenario::experiment`;
-//! [`experiment`] here re-exports it for the callers that still name it
-//! through this crate.
+//! Experiment files are loaded by `horizon_scenario::experiment`.
 #![warn(missing_docs)]
 
 pub mod motion;
 pub mod script;
 pub mod spec;
 
-pub use horizon_scenario::experiment;
 pub use motion::{random_walk, Motion, Scripted};
 pub use script::ObstacleScript;
 pub use spec::SpecError;

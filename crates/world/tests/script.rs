@@ -4,6 +4,7 @@
 
 use horizon_arm::{Obstacle, Point};
 use horizon_messages::{Header, MAX_OBSTACLES};
+use horizon_scenario::experiment;
 use horizon_world::*;
 
 #[test]

@@ -32,7 +32,7 @@ use horizon_rt::{
     first_deadline_on_grid, floor_loop, monotonic_ns, DeadlineLoop, FloorCompanion, KeepAwake, Latency, US,
 };
 use horizon_service::{real, whole, Choice, CommonArgs, Pacing, Schedule};
-use horizon_world::experiment;
+use horizon_scenario::experiment;
 
 mod task;
 

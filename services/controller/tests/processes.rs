@@ -19,7 +19,8 @@ use horizon_control::plan;
 use horizon_messages::{
     self as msg, mode, status, Header, Horizon, JointState, ObstacleSet, Qos, ServiceNames, TorqueCommand,
 };
-use horizon_world::{experiment, ObstacleScript};
+use horizon_scenario::experiment;
+use horizon_world::ObstacleScript;
 use serde_json::Value;
 
 fn bin(name: &str) -> PathBuf {

@@ -12,7 +12,8 @@ use horizon_messages::{self as msg, Header, ObstacleSet};
 use horizon_rt::{first_deadline_on_grid, monotonic_ns, DeadlineLoop, Latency, LoopStats, US};
 use horizon_service::summary::ObstaclesSummary;
 use horizon_service::{real, CommonArgs, End, Factory, Pacing, Step, Task};
-use horizon_world::{experiment, ObstacleScript};
+use horizon_scenario::experiment;
+use horizon_world::ObstacleScript;
 
 #[derive(Parser, Debug)]
 #[command(name = "horizon-obstacles", about = "horizon's obstacle source: publish the scripted obstacles")]

@@ -29,7 +29,7 @@ use horizon_receding::{GuideRequest, PlannerSettings, RecedingHorizon, TvLqr};
 use horizon_rt::Latency;
 use horizon_scenario::TrackingLaw;
 use horizon_service::{real, CommonArgs, Pacing};
-use horizon_world::experiment;
+use horizon_scenario::experiment;
 
 mod task;
 
