@@ -19,11 +19,13 @@
 #![warn(missing_docs)]
 
 mod event;
+pub mod fault;
 mod policy;
 mod spec;
 mod supervisor;
 
 pub use event::Event;
+pub use fault::{Fault, FaultKind};
 pub use policy::{Backoff, Budget, Policy, PolicyKeys, Restart};
 pub use spec::ServiceSpec;
 pub use supervisor::{ServiceState, StartError, Supervisor};
