@@ -199,13 +199,24 @@ impl Arm {
     pub fn inner_reach(&self) -> f64 {
         annulus(self.links().iter().map(|l| l.length)).0
     }
+    /// Joint position limits as (lo, hi) joint vectors (entries past n are 0).
+    pub fn position_limits(&self) -> (crate::Joints, crate::Joints) {
+        self.limit_vectors(|l| l.q)
+    }
+    /// Joint velocity limits as (lo, hi) joint vectors (entries past n are 0).
+    pub fn velocity_limits(&self) -> (crate::Joints, crate::Joints) {
+        self.limit_vectors(|l| l.qd)
+    }
     /// Torque limits as (lo, hi) joint vectors.
     pub fn torque_limits(&self) -> (crate::Joints, crate::Joints) {
+        self.limit_vectors(|l| l.tau)
+    }
+    fn limit_vectors(&self, which: impl Fn(&Link) -> Limits) -> (crate::Joints, crate::Joints) {
         let mut lo = crate::Joints::zeros();
         let mut hi = crate::Joints::zeros();
         for (i, l) in self.links().iter().enumerate() {
-            lo[i] = l.tau.lo;
-            hi[i] = l.tau.hi;
+            lo[i] = which(l).lo;
+            hi[i] = which(l).hi;
         }
         (lo, hi)
     }

@@ -25,7 +25,7 @@
 use horizon_arm::{Arm, ArmState, Joints, Obstacle, Point, MAX_LINKS};
 use horizon_scenario::{Goal, MovingObstacle, Reference, Scenario};
 
-use crate::OcpError;
+use crate::error::OcpError;
 
 /// Soft joint-space goal terms.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -205,6 +205,16 @@ impl Ocp {
         }
         pts.push(o.position(self.time_offset + t1));
         pts
+    }
+
+    /// Whether link L can touch obstacle j at some time in [t0, t1] (problem
+    /// time): the obstacle's path over the window is a polyline, each segment
+    /// tested with [`horizon_arm::Arm::link_can_reach_segment`]
+    /// (conservative). A link that cannot is passive there: no clearance rows.
+    pub fn link_active(&self, link: usize, j: usize, t0: f64, t1: f64) -> bool {
+        let pts = self.obstacle_polyline(j, t0, t1);
+        let r = self.obstacles[j].radius;
+        pts.windows(2).any(|w| self.arm.link_can_reach_segment(link, w[0], w[1], r))
     }
 
     /// The goal configuration used by the straight-line guess, if any.

@@ -262,7 +262,7 @@ mod tests {
         let o = ocp(2.0);
         let tr = transcribe_with(&o, Method::Trapezoidal, 12, &CheckPlan::nodes_only(11), TranscribeOptions::default())
             .unwrap();
-        let x: Vec<f64> = (0..tr.x_lo.len()).map(|i| 1e-3 * (i as f64).sin()).collect();
+        let x: Vec<f64> = (0..tr.rows.x_lo.len()).map(|i| 1e-3 * (i as f64).sin()).collect();
         // Under the cap: the step asked for (2 s / 11 / 20 samples = 9.1 ms > 1e-3: 10 substeps).
         let r = replay(&tr, &o, &x, 20, 1e-3);
         assert!(r.step <= 1e-3 && r.step > 0.9e-3, "{}", r.step);

@@ -8,10 +8,12 @@ use horizon_nlp::{Evaluations, Settings, Solution, Solver, Start, Status};
 use horizon_scenario::{Method, Scenario, SolverSection};
 
 use crate::clearance::{self, CheckPlan, ClearanceMode, ClearanceOptions};
+use crate::error::OcpError;
+use crate::guess;
 use crate::problem::Ocp;
 use crate::report::{self, Report};
+use crate::transcription::transcribe;
 use crate::transcription::Transcription;
-use crate::{guess, transcribe, OcpError};
 
 /// Initial barrier parameter of the cold solve when it is a nodes-only
 /// problem (the `Adaptive` homotopy's first stage, or `NodesOnly`); the
@@ -136,14 +138,15 @@ fn carry_over(prev: &Transcription, next: &Transcription, sol: &Solution) -> Sol
 /// method's rows (before the first clearance row of either) by index, the
 /// clearance rows by link, obstacle and time.
 fn matched_rows(prev: &Transcription, next: &Transcription) -> Vec<Option<usize>> {
-    let first_prev = prev.clearance.first().map_or(prev.g_lo.len(), |c| c.row);
-    let first_next = next.clearance.first().map_or(next.g_lo.len(), |c| c.row);
-    let mut out = vec![None; next.g_lo.len()];
+    let first_prev = prev.rows.clearance.first().map_or(prev.rows.g_lo.len(), |c| c.row);
+    let first_next = next.rows.clearance.first().map_or(next.rows.g_lo.len(), |c| c.row);
+    let mut out = vec![None; next.rows.g_lo.len()];
     for (r, m) in out.iter_mut().enumerate().take(first_next.min(first_prev)) {
         *m = Some(r);
     }
-    for c in &next.clearance {
+    for c in &next.rows.clearance {
         if let Some(p) = prev
+            .rows
             .clearance
             .iter()
             .find(|p| p.link == c.link && p.obstacle_index == c.obstacle_index && (p.t - c.t).abs() < 1e-12)
@@ -170,21 +173,21 @@ fn matched_rows(prev: &Transcription, next: &Transcription) -> Vec<Option<usize>
 /// × every method; of that, carrying from the nodes-only round is 0.5–3 %
 /// (S2 trapezoidal +0.3 %). The same iterations and optima.
 fn carry_ordering(prev: &Transcription, next: &Transcription, ordering: &[usize]) -> Option<Vec<usize>> {
-    let n = next.x_lo.len();
-    let first_prev = prev.clearance.first().map_or(prev.g_lo.len(), |c| c.row);
-    let first_next = next.clearance.first().map_or(next.g_lo.len(), |c| c.row);
-    if first_prev != first_next || ordering.len() != n + prev.g_lo.len() {
+    let n = next.rows.x_lo.len();
+    let first_prev = prev.rows.clearance.first().map_or(prev.rows.g_lo.len(), |c| c.row);
+    let first_next = next.rows.clearance.first().map_or(next.rows.g_lo.len(), |c| c.row);
+    if first_prev != first_next || ordering.len() != n + prev.rows.g_lo.len() {
         return None;
     }
     let matched = matched_rows(prev, next);
-    let mut map = vec![usize::MAX; prev.g_lo.len()];
+    let mut map = vec![usize::MAX; prev.rows.g_lo.len()];
     for (r, m) in matched.iter().enumerate() {
         if let Some(p) = *m {
             map[p] = r;
         }
     }
     let kept: Vec<bool> = matched.iter().map(Option::is_some).collect();
-    let mut out = Vec::with_capacity(n + next.g_lo.len());
+    let mut out = Vec::with_capacity(n + next.rows.g_lo.len());
     out.extend(kept.iter().enumerate().filter(|(_, &k)| !k).map(|(r, _)| n + r));
     for &o in ordering {
         if o < n {
@@ -195,7 +198,7 @@ fn carry_ordering(prev: &Transcription, next: &Transcription, ordering: &[usize]
     }
     // A row of `prev` that two rows of `next` matched (or none) would leave
     // `out` short or long; AMD is the safe answer.
-    (out.len() == n + next.g_lo.len()).then_some(out)
+    (out.len() == n + next.rows.g_lo.len()).then_some(out)
 }
 
 /// Transcribes `plan`; in adaptive mode the rows at check points between
@@ -204,8 +207,8 @@ pub(crate) fn transcribe_plan(ocp: &Ocp, options: &SolveOptions, plan: &CheckPla
     let mut tr = transcribe(ocp, options.method, options.nodes, plan, true)?;
     let margin = options.clearance.check_margin;
     if options.clearance.mode == ClearanceMode::Adaptive && margin > 0.0 {
-        for c in tr.clearance.iter().filter(|c| !c.at_node) {
-            tr.g_lo[c.row] = margin;
+        for c in tr.rows.clearance.iter().filter(|c| !c.at_node) {
+            tr.rows.g_lo[c.row] = margin;
         }
     }
     Ok(tr)
@@ -274,11 +277,11 @@ fn refine_plan(
 ) -> (bool, usize, (usize, f64)) {
     let mut changed = false;
     if copts.mode == ClearanceMode::Adaptive {
-        for (k, m) in clearance::adaptive_counts(tr, ocp, x, copts).into_iter().enumerate() {
+        for (k, m) in clearance::adaptive_counts(tr.interpolant(), ocp, x, copts).into_iter().enumerate() {
             changed |= plan.ensure(k, m);
         }
     }
-    let (viol, overall) = clearance::dense_violations(tr, ocp, x, copts.dense_samples, copts.tolerance);
+    let (viol, overall) = clearance::dense_violations(tr.interpolant(), ocp, x, copts.dense_samples, copts.tolerance);
     if debug {
         eprintln!("  viol: {viol:?}");
     }
@@ -387,7 +390,7 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
         ClearanceMode::Adaptive if copts.nodes_first => CheckPlan::nodes_only(intervals),
         ClearanceMode::Adaptive => {
             let mut p = CheckPlan::nodes_only(intervals);
-            for (k, m) in clearance::adaptive_counts(&base, ocp, &x0, &copts).into_iter().enumerate() {
+            for (k, m) in clearance::adaptive_counts(base.interpolant(), ocp, &x0, &copts).into_iter().enumerate() {
                 p.ensure(k, m);
             }
             p
@@ -483,7 +486,7 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
                 let mut next = transcribe_plan(ocp, options, &next_plan)?;
                 if next.max_violation(&central.x) > options.constraint_tolerance {
                     if debug {
-                        eprintln!("round {rounds}: checks={} cons={} paused at the central point after {} iterations: more checks needed", plan.total(), tr.g_lo.len(), info.iterations);
+                        eprintln!("round {rounds}: checks={} cons={} paused at the central point after {} iterations: more checks needed", plan.total(), tr.rows.g_lo.len(), info.iterations);
                     }
                     plan = next_plan;
                     pending = Some(next);
@@ -500,7 +503,7 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
             eprintln!(
                 "round {rounds}: checks={} cons={} {:?} iters={} J={:.6} t={:?}",
                 plan.total(),
-                tr.g_lo.len(),
+                tr.rows.g_lo.len(),
                 info.status,
                 info.iterations,
                 info.objective,
@@ -592,7 +595,7 @@ fn report_of(ocp: &Ocp, options: &SolveOptions, plan: Plan) -> Report {
         iterations: plan.iterations,
         evaluations: plan.evaluations,
         num_vars: tr.layout.num_vars,
-        num_cons: tr.g_lo.len(),
+        num_cons: tr.rows.g_lo.len(),
         jacobian_nnz: tr.jacobian_nnz(),
         hessian_nnz: tr.hessian_nnz(),
         clearance_rows: tr.clearance_rows(),

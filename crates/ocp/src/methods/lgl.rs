@@ -17,9 +17,28 @@
 
 use horizon_arm::Joints;
 
-use crate::layout::{Combo, Layout};
+use super::Scheme;
+use crate::assembly::{CostPoint, Rows};
+use crate::layout::{Combo, Layout, PointVars};
 use crate::problem::Ocp;
-use crate::transcription::{CostPoint, Transcription};
+
+/// LGL pseudospectral collocation.
+pub(crate) struct Lgl;
+
+impl Scheme for Lgl {
+    fn min_nodes(&self) -> usize {
+        3
+    }
+    fn build(&self, ocp: &Ocp, nodes: usize) -> (Layout, Rows) {
+        build(ocp, nodes)
+    }
+    fn q_combo(&self, layout: &Layout, k: usize, s: f64) -> Combo {
+        q_combo(layout, k, s)
+    }
+    fn interpolate(&self, layout: &Layout, x: &[f64], k: usize, s: f64) -> (Joints, Joints, Joints) {
+        interpolate(layout, x, k, s)
+    }
+}
 
 /// LGL nodes (ascending) and quadrature weights on [−1, 1] for `count` >= 2 points.
 pub fn lgl_nodes(count: usize) -> (Vec<f64>, Vec<f64>) {
@@ -115,17 +134,16 @@ pub fn lagrange_basis(ts: &[f64], t: f64) -> Vec<f64> {
     terms.iter().map(|v| v / s).collect()
 }
 
-/// Builds the LGL transcription (without clearance rows).
-pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
+/// Builds the LGL rows (without clearance rows).
+fn build(ocp: &Ocp, nodes: usize) -> (Layout, Rows) {
     let n = ocp.n();
     let tf = ocp.duration;
     let (xs, ws) = lgl_nodes(nodes);
     let times: Vec<f64> = xs.iter().map(|x| 0.5 * tf * (x + 1.0)).collect();
     let d = lgl_differentiation(&xs);
     let layout = Layout::collocation(n, &times, (0..nodes).collect());
-    let mut tr =
-        Transcription::new(horizon_scenario::Method::Lgl, layout.clone(), &ocp.arm, ocp.w_u, ocp.w_e, ocp.penalty);
-    tr.set_collocation_bounds(ocp);
+    let mut tr = Rows::new(&layout);
+    tr.set_collocation_bounds(&layout, ocp);
     let p = &layout.points;
     for pt in p {
         tr.add_id(pt.q, pt.qd.unwrap(), pt.a.unwrap(), pt.tau.unwrap());
@@ -133,7 +151,7 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
     let mut terms = Vec::with_capacity(nodes + 1);
     for i in 0..nodes {
         for (state, deriv) in [(0usize, 1usize), (1, 2)] {
-            let off = |pt: &crate::layout::PointVars, which: usize| match which {
+            let off = |pt: &PointVars, which: usize| match which {
                 0 => pt.q,
                 1 => pt.qd.unwrap(),
                 _ => pt.a.unwrap(),
@@ -157,8 +175,8 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
             r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]),
         });
     }
-    tr.set_collocation_terminal();
-    tr
+    tr.set_collocation_terminal(&layout, ocp);
+    (layout, tr)
 }
 
 fn node_times(layout: &Layout) -> Vec<f64> {
@@ -166,7 +184,7 @@ fn node_times(layout: &Layout) -> Vec<f64> {
 }
 
 /// q at fraction s of interval k (the global polynomial).
-pub(crate) fn q_combo(layout: &Layout, k: usize, s: f64) -> Combo {
+fn q_combo(layout: &Layout, k: usize, s: f64) -> Combo {
     let ts = node_times(layout);
     let t = ts[k] + s * (ts[k + 1] - ts[k]);
     let l = lagrange_basis(&ts, t);
@@ -174,7 +192,7 @@ pub(crate) fn q_combo(layout: &Layout, k: usize, s: f64) -> Combo {
 }
 
 /// (q, q̇, τ) at fraction s of interval k.
-pub(crate) fn interpolate(layout: &Layout, x: &[f64], k: usize, s: f64) -> (Joints, Joints, Joints) {
+fn interpolate(layout: &Layout, x: &[f64], k: usize, s: f64) -> (Joints, Joints, Joints) {
     let n = layout.n;
     let ts = node_times(layout);
     let t = ts[k] + s * (ts[k + 1] - ts[k]);

@@ -21,27 +21,39 @@
 
 use horizon_arm::Joints;
 
+use super::Scheme;
+use crate::assembly::{CostPoint, Rows};
 use crate::layout::{Combo, Layout};
 use crate::problem::Ocp;
-use crate::transcription::{CostPoint, Transcription};
 
-/// Builds the Hermite-Simpson transcription (without clearance rows).
-pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
+/// Hermite-Simpson collocation (separated).
+pub(crate) struct HermiteSimpson;
+
+impl Scheme for HermiteSimpson {
+    fn build(&self, ocp: &Ocp, nodes: usize) -> (Layout, Rows) {
+        build(ocp, nodes)
+    }
+    fn q_combo(&self, layout: &Layout, k: usize, s: f64) -> Combo {
+        q_combo(layout, k, s)
+    }
+    fn interpolate(&self, layout: &Layout, x: &[f64], k: usize, s: f64) -> (Joints, Joints, Joints) {
+        interpolate(layout, x, k, s)
+    }
+    fn interpolate_q(&self, layout: &Layout, x: &[f64], k: usize, s: f64) -> Joints {
+        interpolate_q(layout, x, k, s)
+    }
+}
+
+/// Builds the Hermite-Simpson rows (without clearance rows).
+fn build(ocp: &Ocp, nodes: usize) -> (Layout, Rows) {
     let n = ocp.n();
     let intervals = nodes - 1;
     let h = ocp.duration / intervals as f64;
     let count = 2 * intervals + 1;
     let times: Vec<f64> = (0..count).map(|p| p as f64 * 0.5 * h).collect();
     let layout = Layout::collocation(n, &times, (0..nodes).map(|k| 2 * k).collect());
-    let mut tr = Transcription::new(
-        horizon_scenario::Method::HermiteSimpson,
-        layout.clone(),
-        &ocp.arm,
-        ocp.w_u,
-        ocp.w_e,
-        ocp.penalty,
-    );
-    tr.set_collocation_bounds(ocp);
+    let mut tr = Rows::new(&layout);
+    tr.set_collocation_bounds(&layout, ocp);
     let p = &layout.points;
     for pt in p {
         tr.add_id(pt.q, pt.qd.unwrap(), pt.a.unwrap(), pt.tau.unwrap());
@@ -83,14 +95,14 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
             r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]),
         });
     }
-    tr.set_collocation_terminal();
-    tr
+    tr.set_collocation_terminal(&layout, ocp);
+    (layout, tr)
 }
 
-pub(crate) use horizon_arm::hermite::basis as hermite;
+use horizon_arm::hermite::basis as hermite;
 
 /// q at fraction s of interval k (cubic Hermite).
-pub(crate) fn q_combo(layout: &Layout, k: usize, s: f64) -> Combo {
+fn q_combo(layout: &Layout, k: usize, s: f64) -> Combo {
     let (a, b) = (&layout.points[2 * k], &layout.points[2 * k + 2]);
     let h = b.t - a.t;
     let c = hermite(s);
@@ -98,7 +110,7 @@ pub(crate) fn q_combo(layout: &Layout, k: usize, s: f64) -> Combo {
 }
 
 /// (q, q̇, τ) at fraction s of interval k.
-pub(crate) fn interpolate(layout: &Layout, x: &[f64], k: usize, s: f64) -> (Joints, Joints, Joints) {
+fn interpolate(layout: &Layout, x: &[f64], k: usize, s: f64) -> (Joints, Joints, Joints) {
     let n = layout.n;
     let (a, m, b) = (&layout.points[2 * k], &layout.points[2 * k + 1], &layout.points[2 * k + 2]);
     let h = b.t - a.t;
@@ -116,4 +128,19 @@ pub(crate) fn interpolate(layout: &Layout, x: &[f64], k: usize, s: f64) -> (Join
         tau[i] = l[0] * x[a.tau.unwrap() + i] + l[1] * x[m.tau.unwrap() + i] + l[2] * x[b.tau.unwrap() + i];
     }
     (q, qd, tau)
+}
+
+/// q alone of [`interpolate`] (the same operations).
+fn interpolate_q(layout: &Layout, x: &[f64], k: usize, s: f64) -> Joints {
+    let n = layout.n;
+    let mut q = Joints::zeros();
+    let (a, b) = (&layout.points[2 * k], &layout.points[2 * k + 2]);
+    let h = b.t - a.t;
+    let c = hermite(s);
+    for i in 0..n {
+        let (qa, qb) = (x[a.q + i], x[b.q + i]);
+        let (va, vb) = (x[a.qd.unwrap() + i], x[b.qd.unwrap() + i]);
+        q[i] = c[0] * qa + c[1] * h * va + c[2] * qb + c[3] * h * vb;
+    }
+    q
 }

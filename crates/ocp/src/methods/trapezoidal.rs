@@ -19,25 +19,37 @@
 
 use horizon_arm::Joints;
 
+use super::Scheme;
+use crate::assembly::{CostPoint, Rows};
 use crate::layout::{Combo, Layout};
 use crate::problem::Ocp;
-use crate::transcription::{CostPoint, Transcription};
 
-/// Builds the trapezoidal transcription (without clearance rows).
-pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
+/// Trapezoidal collocation.
+pub(crate) struct Trapezoidal;
+
+impl Scheme for Trapezoidal {
+    fn build(&self, ocp: &Ocp, nodes: usize) -> (Layout, Rows) {
+        build(ocp, nodes)
+    }
+    fn q_combo(&self, layout: &Layout, k: usize, s: f64) -> Combo {
+        q_combo(layout, k, s)
+    }
+    fn interpolate(&self, layout: &Layout, x: &[f64], k: usize, s: f64) -> (Joints, Joints, Joints) {
+        interpolate(layout, x, k, s)
+    }
+    fn interpolate_q(&self, layout: &Layout, x: &[f64], k: usize, s: f64) -> Joints {
+        interpolate_q(layout, x, k, s)
+    }
+}
+
+/// Builds the trapezoidal rows (without clearance rows).
+fn build(ocp: &Ocp, nodes: usize) -> (Layout, Rows) {
     let n = ocp.n();
     let h = ocp.duration / (nodes - 1) as f64;
     let times: Vec<f64> = (0..nodes).map(|k| k as f64 * h).collect();
     let layout = Layout::collocation(n, &times, (0..nodes).collect());
-    let mut tr = Transcription::new(
-        horizon_scenario::Method::Trapezoidal,
-        layout.clone(),
-        &ocp.arm,
-        ocp.w_u,
-        ocp.w_e,
-        ocp.penalty,
-    );
-    tr.set_collocation_bounds(ocp);
+    let mut tr = Rows::new(&layout);
+    tr.set_collocation_bounds(&layout, ocp);
     let p = &layout.points;
     for pt in p {
         tr.add_id(pt.q, pt.qd.unwrap(), pt.a.unwrap(), pt.tau.unwrap());
@@ -72,12 +84,12 @@ pub(crate) fn build(ocp: &Ocp, nodes: usize) -> Transcription {
             r: ocp.reference_at(pt.t).map(|r| [r.x, r.y]),
         });
     }
-    tr.set_collocation_terminal();
-    tr
+    tr.set_collocation_terminal(&layout, ocp);
+    (layout, tr)
 }
 
 /// q at fraction s of interval k (the quadratic interpolant).
-pub(crate) fn q_combo(layout: &Layout, k: usize, s: f64) -> Combo {
+fn q_combo(layout: &Layout, k: usize, s: f64) -> Combo {
     let (a, b) = (&layout.points[k], &layout.points[k + 1]);
     let h = b.t - a.t;
     let sig = s * h;
@@ -85,7 +97,7 @@ pub(crate) fn q_combo(layout: &Layout, k: usize, s: f64) -> Combo {
 }
 
 /// (q, q̇, τ) at fraction s of interval k.
-pub(crate) fn interpolate(layout: &Layout, x: &[f64], k: usize, s: f64) -> (Joints, Joints, Joints) {
+fn interpolate(layout: &Layout, x: &[f64], k: usize, s: f64) -> (Joints, Joints, Joints) {
     let n = layout.n;
     let (a, b) = (&layout.points[k], &layout.points[k + 1]);
     let h = b.t - a.t;
@@ -102,4 +114,19 @@ pub(crate) fn interpolate(layout: &Layout, x: &[f64], k: usize, s: f64) -> (Join
         tau[i] = (1.0 - s) * x[a.tau.unwrap() + i] + s * x[b.tau.unwrap() + i];
     }
     (q, qd, tau)
+}
+
+/// q alone of [`interpolate`] (the same operations).
+fn interpolate_q(layout: &Layout, x: &[f64], k: usize, s: f64) -> Joints {
+    let n = layout.n;
+    let mut q = Joints::zeros();
+    let (a, b) = (&layout.points[k], &layout.points[k + 1]);
+    let h = b.t - a.t;
+    let sig = s * h;
+    let c = sig * sig / (2.0 * h);
+    for i in 0..n {
+        let (va, vb) = (x[a.qd.unwrap() + i], x[b.qd.unwrap() + i]);
+        q[i] = x[a.q + i] + va * sig + (vb - va) * c;
+    }
+    q
 }
