@@ -27,9 +27,11 @@ pub struct Obstacle {
 }
 
 impl Obstacle {
+    /// A point obstacle at (x, y) in the base frame (m).
     pub fn point(x: f64, y: f64) -> Self {
         Obstacle { at: Point::new(x, y), radius: 0.0 }
     }
+    /// A round obstacle of `radius` centred at (x, y) in the base frame (m).
     pub fn round(x: f64, y: f64, radius: f64) -> Self {
         Obstacle { at: Point::new(x, y), radius }
     }
@@ -49,6 +51,7 @@ pub struct Clearance {
 impl Clearance {
     /// No obstacle at all: clearance is +∞.
     pub const CLEAR: Clearance = Clearance { value: f64::INFINITY, link: 0, obstacle: 0 };
+    /// Whether no link is inside an obstacle's inflated ellipse (h ≥ 0).
     pub fn is_clear(&self) -> bool {
         self.value >= 0.0
     }

@@ -9,11 +9,14 @@ use crate::{Arm, Joints};
 /// Joint positions and velocities.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ArmState {
+    /// Joint angles q (rad).
     pub q: Joints,
+    /// Joint velocities q̇ (rad/s).
     pub qd: Joints,
 }
 
 impl ArmState {
+    /// The state with angles `q` and velocities `qd`.
     pub fn new(q: Joints, qd: Joints) -> Self {
         Self { q, qd }
     }
@@ -26,6 +29,7 @@ impl ArmState {
 /// A fixed-step RK4 integrator with `substeps` steps per call.
 #[derive(Clone, Copy, Debug)]
 pub struct Integrator {
+    /// RK4 steps per call (each of dt / substeps), at least 1.
     pub substeps: usize,
 }
 
@@ -36,6 +40,7 @@ impl Default for Integrator {
 }
 
 impl Integrator {
+    /// An integrator with `substeps` RK4 steps per call (0 is taken as 1).
     pub fn new(substeps: usize) -> Self {
         Integrator { substeps: substeps.max(1) }
     }

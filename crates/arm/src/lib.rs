@@ -22,6 +22,8 @@
 //! `MAX_LINKS`; entries past `n` are zero). Nothing in this crate allocates
 //! on the heap after an [`Arm`] is built.
 
+#![warn(missing_docs)]
+
 pub mod clearance;
 pub mod dynamics;
 pub mod hermite;

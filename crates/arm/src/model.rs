@@ -16,14 +16,18 @@ pub struct Ellipse {
 /// A closed interval `[lo, hi]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Limits {
+    /// Lower end (may be −∞).
     pub lo: f64,
+    /// Upper end (may be +∞).
     pub hi: f64,
 }
 
 impl Limits {
+    /// The interval [lo, hi].
     pub const fn new(lo: f64, hi: f64) -> Self {
         Self { lo, hi }
     }
+    /// No limit: (−∞, +∞).
     pub const UNBOUNDED: Limits = Limits { lo: f64::NEG_INFINITY, hi: f64::INFINITY };
     /// Whether `x` lies in the interval (within `tol`).
     pub fn contains(&self, x: f64, tol: f64) -> bool {
@@ -65,10 +69,27 @@ pub struct Link {
 /// Why an arm could not be built.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ArmError {
+    /// Too few or too many links.
     #[error("an arm needs between 1 and {max} links, got {got}")]
-    LinkCount { got: usize, max: usize },
+    LinkCount {
+        /// Links given.
+        got: usize,
+        /// The most an arm may have ([`crate::MAX_LINKS`]).
+        max: usize,
+    },
+    /// A link parameter out of its range.
     #[error("link {link}: `{key}` must be {expected}, got {value}")]
-    BadParameter { link: usize, key: &'static str, expected: &'static str, value: f64 },
+    BadParameter {
+        /// 0-based index of the link.
+        link: usize,
+        /// The parameter's name.
+        key: &'static str,
+        /// What it must be, in words.
+        expected: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// Gravity is not a finite number (the payload: the value given).
     #[error("gravity must be a finite number, got {0}")]
     BadGravity(f64),
 }

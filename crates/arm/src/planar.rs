@@ -90,7 +90,7 @@ fn prefix(n: usize, x: &[f64]) -> Vec8 {
     out
 }
 
-/// In place: m[a][b] ← Σ_{i≥a, j≥b} m[i][j] (the map Sᵀ m S).
+/// In place: `m[a][b] ← Σ_{i≥a, j≥b} m[i][j]` (the map Sᵀ m S).
 #[inline(always)]
 fn suffix2(n: usize, m: &mut Mat8) {
     for row in m.iter_mut().take(n) {

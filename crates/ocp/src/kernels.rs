@@ -323,7 +323,7 @@ impl IdKernel {
         self.jacobian_trig(&self.trig(z), &z[n..2 * n], &z[2 * n..3 * n], jac)
     }
 
-    /// [`Self::jacobian`] with `t = self.trig(q)`.
+    /// `Self::jacobian` with `t = self.trig(q)`.
     pub fn jacobian_trig(&self, t: &Trig, qd: &[f64], qdd: &[f64], jac: &mut [[f64; MAX_LINKS]; ZMAX]) {
         let n = self.n;
         let mut b = [[[0.0; MAX_LINKS]; MAX_LINKS]; 3];
@@ -382,7 +382,7 @@ impl IdKernel {
         self.hessian_trig(&self.trig(z), &z[n..2 * n], &z[2 * n..3 * n], lambda, out)
     }
 
-    /// [`Self::hessian`] with `t = self.trig(q)`.
+    /// `Self::hessian` with `t = self.trig(q)`.
     pub fn hessian_trig(&self, t: &Trig, qd: &[f64], qdd: &[f64], lambda: &[f64], out: &mut [f64]) {
         let n = self.n;
         let mut h = [[[0.0; MAX_LINKS]; MAX_LINKS]; 4];

@@ -95,6 +95,8 @@ impl Layout {
 /// `Σ coef · x[offset .. offset + n]` (an interpolant evaluated at a fixed time).
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Combo {
+    /// (block offset, coefficient) pairs ([`Combo::new`] drops zero
+    /// coefficients and merges repeated offsets).
     pub terms: Vec<(usize, f64)>,
 }
 

@@ -14,6 +14,8 @@
 //! assembly; the [`methods`]; the [`clearance`] rows, plan and dense check;
 //! the [`transcription`]; then [`guess`], [`report`] and [`solve`].
 
+#![warn(missing_docs)]
+
 mod error;
 pub(crate) mod kernels;
 pub mod layout;
@@ -28,6 +30,9 @@ pub mod transcription;
 pub mod guess;
 pub mod report;
 pub mod solve;
+
+#[cfg(test)]
+mod tests;
 
 pub use clearance::{CheckPlan, ClearanceMode, ClearanceOptions};
 pub use error::OcpError;

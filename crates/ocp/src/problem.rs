@@ -66,12 +66,14 @@ pub struct TerminalQuadratic {
     pub q: Joints,
     /// x*'s q̇ part.
     pub qd: Joints,
+    /// P, in the top-left 2n × 2n corner.
     pub p: [[f64; 2 * MAX_LINKS]; 2 * MAX_LINKS],
 }
 
 /// One continuous OCP over [0, duration].
 #[derive(Clone, Debug)]
 pub struct Ocp {
+    /// The arm: links, limits, gravity.
     pub arm: Arm,
     /// Fixed start state.
     pub start: ArmState,

@@ -17,8 +17,11 @@ use crate::transcription::Transcription;
 pub struct Sample {
     /// Problem time (s).
     pub t: f64,
+    /// Joint angles (rad).
     pub q: Joints,
+    /// Joint velocities (rad/s).
     pub qd: Joints,
+    /// Joint torques (N m).
     pub tau: Joints,
 }
 
@@ -48,9 +51,11 @@ pub const MAX_REPLAY_STEPS: usize = 200_000;
 /// The result of [`crate::solve_scenario`] / [`crate::solve_ocp`].
 #[derive(Clone, Debug)]
 pub struct Report {
+    /// The transcription method.
     pub method: Method,
     /// Number of nodes.
     pub nodes: usize,
+    /// The solver's status of the last solve.
     pub status: Status,
     /// Objective of the last solve.
     pub objective: f64,
@@ -60,8 +65,11 @@ pub struct Report {
     pub evaluations: Evaluations,
     /// NLP size (of the last round).
     pub num_vars: usize,
+    /// Constraint rows of the last round.
     pub num_cons: usize,
+    /// Nonzeros of the constraint Jacobian of the last round.
     pub jacobian_nnz: usize,
+    /// Nonzeros of the Hessian's lower triangle of the last round.
     pub hessian_nnz: usize,
     /// Clearance rows (nodes and check points) of the last round.
     pub clearance_rows: usize,

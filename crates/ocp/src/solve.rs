@@ -18,8 +18,7 @@ use crate::transcription::Transcription;
 /// Initial barrier parameter of the cold solve when it is a nodes-only
 /// problem (the `Adaptive` homotopy's first stage, or `NodesOnly`); the
 /// solver's default is IPOPT's 0.1. From the straight-line guess 0.01 takes
-/// 11 % fewer iterations over S1–S6 × all methods, with the same local
-/// optima. `Fixed` check points (and `Adaptive` without the homotopy) keep
+/// fewer iterations over S1–S6 × all methods, with the same local optima. `Fixed` check points (and `Adaptive` without the homotopy) keep
 /// 0.1: a single solve with check points from the straight line is
 /// sensitive to it (either value leads some scenario into a worse local
 /// optimum, different ones).
@@ -28,6 +27,7 @@ const MU_INIT: f64 = 0.01;
 /// Options of a one-shot solve.
 #[derive(Clone, Debug)]
 pub struct SolveOptions {
+    /// The transcription method.
     pub method: Method,
     /// Number of nodes (grid points, both ends included).
     pub nodes: usize,
@@ -40,6 +40,7 @@ pub struct SolveOptions {
     /// Wall-clock budget of each interior-point solve (each refinement
     /// round; a round paused at its central point and resumed counts once).
     pub max_time: Option<Duration>,
+    /// Where clearance is imposed and how the check points are refined.
     pub clearance: ClearanceOptions,
     /// Samples per interval of the dense trajectory in the report.
     pub dense_samples: usize,
@@ -52,10 +53,9 @@ pub struct SolveOptions {
     pub verbose: bool,
     /// Order every refinement round's KKT matrix by extending the previous
     /// round's ordering (see `carry_ordering`) instead of running AMD again.
-    /// It changes only the factor's fill and rounding: over the 24 one-shots
-    /// the iterations and every J to 6 digits are the same as with AMD every
-    /// round, for 1.2–7.1 % fewer instructions on the refined ones (S1, S2,
-    /// S5 × every method; Dec 17). Off: AMD every round.
+    /// It changes only the factor's fill and rounding (the same iterations and
+    /// optima as AMD every round) and saves the refined rounds' AMD. Off: AMD
+    /// every round.
     pub carry_ordering: bool,
 }
 
@@ -167,11 +167,8 @@ fn matched_rows(prev: &Transcription, next: &Transcription) -> Vec<Option<usize>
 /// it first fills nothing outside that block. When `prev` already had a
 /// check between the same nodes for the same link, the block is already in
 /// the pattern and the factor's fill equals AMD's on the new matrix. From
-/// the nodes-only round the blocks are new and the fill is 0–11 % above
-/// AMD's, but the AMD it saves costs more. Over the 24 one-shots (Dec 17,
-/// instructions): against AMD every round, 1.2–7.1 % less on S1, S2 and S5
-/// × every method; of that, carrying from the nodes-only round is 0.5–3 %
-/// (S2 trapezoidal +0.3 %). The same iterations and optima.
+/// the nodes-only round the blocks are new and the fill is a little above
+/// AMD's, but the AMD it saves costs more. The same iterations and optima.
 fn carry_ordering(prev: &Transcription, next: &Transcription, ordering: &[usize]) -> Option<Vec<usize>> {
     let n = next.rows.x_lo.len();
     let first_prev = prev.rows.clearance.first().map_or(prev.rows.g_lo.len(), |c| c.row);
@@ -326,12 +323,17 @@ pub struct Plan {
     pub transcription: Transcription,
     /// The NLP solution (the optimum of the final round).
     pub x: Vec<f64>,
+    /// The solver's status of the final round.
     pub status: Status,
+    /// Objective of the final round.
     pub objective: f64,
     /// Iterations over every round (and the coarse stage).
     pub iterations: usize,
+    /// Interior-point solves run (as [`crate::Report::rounds`]).
     pub rounds: usize,
+    /// Check points between nodes of the final round.
     pub check_points: usize,
+    /// Function evaluations over every round.
     pub evaluations: Evaluations,
     /// Interior-point time over every round.
     pub solve_time: Duration,
@@ -369,7 +371,7 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
     // of 0.46); the solution on a coarse grid, interpolated, does not.
     let mut coarse: Option<Plan> = None;
     let x0 = match coarse_nodes(nodes) {
-        Some(cn) if cn >= crate::min_nodes(method) => {
+        Some(cn) if cn >= crate::methods::min_nodes(method) => {
             let mut o = options.clone();
             o.nodes = cn;
             let r = plan_ocp(ocp, &o)?;
@@ -438,8 +440,8 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
         // remaining iterations (2–8 on S1–S5) would only polish a point
         // that no later round uses. Later rounds run to the optimum: their
         // central points miss shallow dips that appear only as the barrier
-        // relaxes (measured Dec 17: pausing every round 832 iterations over
-        // the 24 one-shots, the homotopy stage only 820, none 870).
+        // relaxes (pausing every round takes more iterations over the
+        // one-shots than pausing the homotopy stage only).
         round_settings.pause_at_central_point = first_of_homotopy && copts.homotopy_pause;
         let ordering = match (&prev, &prev_ordering) {
             (Some((ptr, _, _)), Some(o)) if options.carry_ordering => carry_ordering(ptr, &tr, o),
@@ -479,9 +481,9 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
             let (changed, found, _) =
                 refine_plan(&mut next_plan, &tr, ocp, &central.x, &copts, first_of_homotopy, debug);
             // Only a trajectory through an obstacle moves on: new sweep
-            // counts alone are left to the check at the optimum (S4
-            // trapezoidal's central point, at iteration 9 of 22, violates
-            // sweep rows that its optimum satisfies: 22 → 32 iterations).
+            // counts alone are left to the check at the optimum (a central
+            // point can violate sweep rows that its optimum satisfies, and
+            // re-solving from it then costs more iterations).
             if changed && found > 0 {
                 let mut next = transcribe_plan(ocp, options, &next_plan)?;
                 if next.max_violation(&central.x) > options.constraint_tolerance {
@@ -516,13 +518,10 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
         // optimum: there every bound pair has slack × multiplier ≈ μ. The
         // optimum's pairs are at ≈ 1e-7 while the warm solve restarts at
         // μ = 1e-5, which made the active rows so stiff that the first
-        // steps were cut to α ≈ 1e-3 (dual α 2.5e-4 at the start of S1
-        // trapezoidal round 3, by an active row the step moves off its
-        // bound). Measured Dec 14, with the central-path start of the new
-        // rows (NaN multipliers, `carry_over`): S1/S2/S5 × trapezoidal and
-        // Hermite-Simpson 338 → 309 iterations, 498 → 446 M instructions;
-        // all 24 one-shots 929 → 870 iterations, same optima. The central
-        // point alone: 322 and 1050 (S5 LGL 55 → 216).
+        // steps were cut to α ≈ 1e-3 (by an active row the step moves off
+        // its bound). Together with the central-path start of the new rows
+        // (NaN multipliers, `carry_over`) this takes fewer iterations to the
+        // same optima; the central point alone does not.
         let warm_sol = solver.central_solution().unwrap_or(&sol).clone();
         let x = sol.x.clone();
         let mut changed = false;

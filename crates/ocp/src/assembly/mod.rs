@@ -41,7 +41,7 @@ pub(crate) struct Rows {
     /// The terminal penalty's end state (with a goal penalty).
     pub terminal: Option<Terminal>,
     /// Linear rows: row `lin_rows[k]` is Σ over
-    /// `lin_terms[lin_start[k]..lin_start[k + 1]]` of coef · x[col].
+    /// `lin_terms[lin_start[k]..lin_start[k + 1]]` of coef · x\[col\].
     pub lin_rows: Vec<usize>,
     pub lin_start: Vec<usize>,
     pub lin_terms: Vec<(usize, f64)>,
@@ -89,7 +89,7 @@ impl Rows {
         r
     }
 
-    /// Appends one linear row Σ coef·x[col] in [lo, hi].
+    /// Appends one linear row Σ coef·x\[col\] in \[lo, hi\].
     pub(crate) fn add_linear(&mut self, terms: &[(usize, f64)], lo: f64, hi: f64) -> usize {
         let r = self.add_rows(1, lo, hi);
         self.lin_rows.push(r);

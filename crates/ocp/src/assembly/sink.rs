@@ -53,8 +53,8 @@ impl Sink for AddSink<'_> {
 /// stores `0.0 + v` (bitwise what adding it to a zeroed slot gives, −0
 /// included) instead of adding. Every slot has a first entry: the pushes are
 /// the structure's (same sequence at every x). Used for the Jacobian, where
-/// most slots get a single entry (the zero-fill was a quarter of
-/// `jacobian_values`); the Hessian, with many repeated slots, is cheaper
+/// most slots get a single entry (so the zero-fill would cost more than
+/// the select); the Hessian, with many repeated slots, is cheaper
 /// with zero-fill and a plain add ([`AddSink`]).
 pub(crate) struct StoreSink<'a> {
     /// Slot << 1 | first-flag of every pushed entry ([`merge`]).
@@ -88,11 +88,9 @@ pub(crate) type FxMap<K, V> = rustc_hash::FxHashMap<K, V>;
 /// Entries are bucketed by row (a stable counting sort) and deduplicated per
 /// row with a column marker, then numbered in first-seen order: the same
 /// result as a hash map from entry to slot, but in two `u32` arrays of
-/// `raw.len()` instead of a table of 24-byte buckets. That table (over
-/// 128 KiB on S5 Hermite-Simpson) came from a fresh `mmap` in every
-/// round's transcription, and its first touch was 60 % of the one-shot's
-/// page faults (S5 Hermite-Simpson: 80 → 56 per one-shot, kernel time
-/// 72 → 36 ms over 300 runs; instructions +0.2 %).
+/// `raw.len()` instead of a table of 24-byte buckets: a table that large
+/// comes from a fresh `mmap` in every round's transcription, and its first
+/// touch costs page faults a one-shot solve does not otherwise have.
 pub(crate) fn merge(raw: &[(usize, usize)]) -> (Vec<(usize, usize)>, Vec<usize>) {
     let rows = raw.iter().map(|e| e.0 + 1).max().unwrap_or(0);
     let cols = raw.iter().map(|e| e.1 + 1).max().unwrap_or(0);
@@ -155,7 +153,12 @@ mod tests {
         let raw = [(3, 1), (0, 2), (3, 1), (0, 0), (0, 2), (5, 4), (3, 1), (0, 0)];
         let (unique, map) = merge(&raw);
         assert_eq!(unique, vec![(3, 1), (0, 2), (0, 0), (5, 4)]);
-        assert_eq!(map, vec![0 << 1 | 1, 1 << 1 | 1, 0 << 1, 2 << 1 | 1, 1 << 1, 3 << 1 | 1, 0 << 1, 2 << 1]);
+        // A map entry: slot << 1 | whether it is the slot's first occurrence.
+        let e = |slot: usize, first: bool| slot << 1 | usize::from(first);
+        assert_eq!(
+            map,
+            vec![e(0, true), e(1, true), e(0, false), e(2, true), e(1, false), e(3, true), e(0, false), e(2, false)]
+        );
         for (e, &m) in raw.iter().zip(&map) {
             assert_eq!(unique[m >> 1], *e);
         }

@@ -30,9 +30,8 @@
 //! adaptive mode the rows at check points between nodes require
 //! h ≥ [`ClearanceOptions::check_margin`] (1e-5) rather than h ≥ 0: the dips
 //! left between touching checks after a cluster are a few 1e-6 (S1, S2),
-//! which the margin absorbs instead of a further round (S1 trapezoidal /
-//! Hermite-Simpson and S2 trapezoidal: 4 → 3 rounds; objective unchanged to
-//! 5 digits). Node rows keep h ≥ 0; `Fixed` and `NodesOnly` use no margin.
+//! which the margin absorbs instead of a further round (the objective
+//! moves by about Σλ·margin). Node rows keep h ≥ 0; `Fixed` and `NodesOnly` use no margin.
 //!
 //! **Passive links** (the thesis's inactive ellipses): a link gets no row in
 //! an interval if it cannot reach the obstacle anywhere in the interval's time

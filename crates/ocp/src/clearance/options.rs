@@ -15,6 +15,7 @@ pub enum ClearanceMode {
 /// Clearance settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClearanceOptions {
+    /// Nodes only, a fixed count, or adaptive with refinement.
     pub mode: ClearanceMode,
     /// κ: the largest sweep between two checks, as a fraction of the semi-minor axis.
     pub sweep_fraction: f64,

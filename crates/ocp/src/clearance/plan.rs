@@ -11,6 +11,7 @@ use crate::problem::Ocp;
 /// Check-point fractions s ∈ (0, 1) per interval (sorted).
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct CheckPlan {
+    /// Per interval, the sorted fractions s ∈ (0, 1) of its check points.
     pub fractions: Vec<Vec<f64>>,
 }
 

@@ -19,7 +19,7 @@
 //! (q_{N−1} − q_{N−2})/h.
 //!
 //! The rows themselves, with their derivatives (dual, hyper-dual and
-//! hyper-hyper-dual passes through L_d), are [`crate::assembly::DmocRows`].
+//! hyper-hyper-dual passes through L_d), are `assembly::DmocRows`.
 //!
 //! Node velocities for the report come from the discrete Legendre transforms
 //! p_k = D₂L_d(q_{k−1}, q_k) + f⁺_{k−1} (p₀ from the start transform), q̇ = M⁻¹p;

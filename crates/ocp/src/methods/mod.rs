@@ -1,5 +1,5 @@
-//! The four transcription methods, each in its own file behind [`Scheme`],
-//! and the one place that picks a method's implementation ([`scheme`]).
+//! The four transcription methods, each in its own file behind one trait (`Scheme`),
+//! and the one place that picks a method's implementation (`scheme`).
 //!
 //! * **Trapezoidal** ([`trapezoidal`]): nodes carry (q, q̇, q̈, τ); rows
 //!   ID(q_k, q̇_k, q̈_k) = τ_k and the trapezoidal defects of (q, q̇) with
@@ -30,7 +30,7 @@
 //! needs only second derivatives of RNEA. The price is n extra variables
 //! and rows per point, which the sparse solver hardly notices.
 //!
-//! The methods build [`crate::assembly::Rows`]; nothing here evaluates them.
+//! The methods build the shared row assembly's `Rows`; nothing here evaluates them.
 
 pub mod dmoc;
 pub mod hermite_simpson;

@@ -3,7 +3,7 @@
 //!
 //! [`transcribe`] asks the method ([`crate::methods`]) for its layout and
 //! rows, adds the clearance rows ([`crate::clearance`]) and finalizes a
-//! [`Transcription`]: a list of elements ([`crate::assembly`]) over a
+//! [`Transcription`]: a list of elements (the crate's `assembly` module) over a
 //! [`Layout`] that implements [`NlpProblem`]. At finalization a structure
 //! sink records every element's (row, col) pairs in push order and merges
 //! duplicates; later the value sinks put the values into the slots. One code
@@ -22,7 +22,7 @@
 //! ([`horizon_arm::kinematics::tip_error_derivatives`]). All three are
 //! tested against the generic functions on (hyper-)dual numbers, which
 //! remain the reference. The DMOC rows use dual-number passes through the
-//! discrete Lagrangian ([`crate::assembly::DmocRows`]). Why exact: the
+//! discrete Lagrangian (`assembly::DmocRows`). Why exact: the
 //! clearance rows are nonconvex (the obstacle pushes the ellipse outwards)
 //! and their curvature is what lets the interior-point method slide around
 //! an obstacle in few iterations; Gauss-Newton would drop exactly that term
@@ -39,8 +39,6 @@
 mod cache;
 mod cost;
 mod nlp;
-#[cfg(test)]
-mod tests;
 mod trajectory;
 mod update;
 mod visit;
@@ -224,7 +222,7 @@ pub struct Transcription {
     // Structures.
     jac_struct: Vec<(usize, usize)>,
     /// Slot of every pushed entry and whether it is the slot's first
-    /// ([`StoreSink`]).
+    /// ([`crate::assembly::sink::StoreSink`]).
     jac_map: Vec<usize>,
     hess_struct: Vec<(usize, usize)>,
     hess_map: Vec<usize>,

@@ -27,8 +27,8 @@ impl Transcription {
         self.interpolant().q_combo(k, s)
     }
     /// q alone of [`Transcription::interpolate`] (bitwise the same): the
-    /// dense clearance check samples only q, and the full interpolation
-    /// (q̇ and τ too) was a third of its cost.
+    /// dense clearance check samples only q, and interpolating q̇ and τ too
+    /// would be a large part of its cost.
     pub fn interpolate_q(&self, x: &[f64], k: usize, s: f64) -> Joints {
         self.interpolant().interpolate_q(x, k, s)
     }

@@ -155,9 +155,8 @@ impl Transcription {
         }
         // Clearance, one dense block per group of rows on the same blocks:
         // Σ_rows λ_r Σ_{a,b} c_a c_b H_r at blocks (o_a, o_b). Pushing every
-        // row's terms instead made the clearance most of the Hessian's
-        // entries (S5 Hermite-Simpson round 3: 4 418 pushes for 774 slots, 1 128 grouped)
-        // and of its evaluation time.
+        // row's terms instead would make the clearance most of the Hessian's
+        // entries (several pushes per slot) and of its evaluation time.
         for grp in &self.clear_groups {
             let (t, m) = (grp.offsets.len(), grp.m);
             let w = t * m;

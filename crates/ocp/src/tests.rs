@@ -1,5 +1,6 @@
-//! Tests of the transcription as a whole: the clearance rows it builds, the
-//! methods' interpolants and `update`'s structure checks.
+//! Tests of the crate as a whole: the clearance rows a transcription gets
+//! (and the margin the one-shot solve puts on them), the methods'
+//! interpolants and `update`'s structure checks.
 
 use std::f64::consts::PI;
 use std::sync::atomic::AtomicBool;
@@ -8,8 +9,9 @@ use horizon_arm::{Arm, ArmState, Joints, Point};
 use horizon_nlp::{Settings, Solver, Start};
 use horizon_scenario::{Goal, Method, MovingObstacle};
 
-use super::*;
 use crate::clearance::{CheckPlan, ClearanceMode};
+use crate::problem::Ocp;
+use crate::transcription::{transcribe_with, Transcription};
 use crate::{guess, GoalPenalty, OcpError, TranscribeOptions};
 
 fn arm() -> Arm {
