@@ -361,7 +361,7 @@ impl IdKernel {
     }
 
     /// The Jacobian by one `Dual64` RNEA pass per column (reference implementation).
-    #[allow(dead_code)]
+    #[allow(dead_code)] // only the tests call the reference
     pub fn jacobian_passes(&self, arm: &Arm, z: &[f64], jac: &mut [[f64; MAX_LINKS]; ZMAX]) {
         let base: [Dual64; ZMAX] = lift(&z[..3 * self.n]);
         for (k, &c) in self.cols.iter().enumerate() {
@@ -403,7 +403,7 @@ impl IdKernel {
     /// `HyperDualSVec64<3n, 2n>` pass was measured 2x slower for n = 2:
     /// nalgebra's small-matrix products in every operation cost more than the
     /// repeated scalar passes.)
-    #[allow(dead_code)]
+    #[allow(dead_code)] // only the tests call the reference
     pub fn hessian_passes(&self, arm: &Arm, z: &[f64], lambda: &[f64], out: &mut [f64]) {
         let base: [HyperDual64; ZMAX] = lift(&z[..3 * self.n]);
         for (p, &(r, c)) in self.pairs.iter().enumerate() {

@@ -12,6 +12,10 @@
 //! so `x = [q₀ q̇₀ q̈₀ τ₀ | q₁ q̇₁ …]`: every constraint touches a few
 //! neighbouring blocks, which keeps the KKT matrix banded (LGL's differentiation
 //! rows are the exception: dense over the nodes).
+//!
+//! Start (and given goal) values are imposed as fixed variables
+//! (x_lo = x_hi), which the solver removes from the step; DMOC's start and
+//! goal *velocities* are rows (discrete Legendre transforms).
 
 /// Offsets of the blocks of one point (each block has `n` entries).
 #[derive(Clone, Copy, Debug, PartialEq)]

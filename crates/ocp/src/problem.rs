@@ -132,7 +132,7 @@ impl Ocp {
     /// A problem from parts, for receding-horizon use: the scenario's arm,
     /// weights and reference; a new start state, goal handling, obstacle set,
     /// time offset and duration.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments)] // one parameter per part of the problem, each named at the call
     pub fn from_parts(
         arm: Arm,
         start: ArmState,

@@ -61,9 +61,6 @@ pub(crate) struct ClearanceRow {
     pub obstacle_index: usize,
     /// Problem time of the check.
     pub t: f64,
-    /// Interval it belongs to and whether it sits at a node.
-    #[allow(dead_code)]
-    pub interval: usize,
-    #[allow(dead_code)]
+    /// Whether it sits at a node (else at a check point between nodes).
     pub at_node: bool,
 }

@@ -3,7 +3,15 @@
 //! A row h_L(q(t), o_j(t)) >= 0 is imposed at every node and at check points
 //! inside every interval, with q(t) the method's own interpolant (so each row
 //! is a fixed linear combination of variable blocks, see
-//! [`crate::Transcription::q_combo`]).
+//! [`crate::Transcription::q_combo`]): trapezoidal a quadratic q,
+//! Hermite-Simpson the cubic Hermite, LGL the global polynomial, DMOC
+//! linear. By default the first solve is nodes-only (a homotopy step, see
+//! [`ClearanceOptions::nodes_first`]), then the check points are placed from
+//! its solution and refined.
+//!
+//! The files: `options` (the settings), `plan` (which check points: the
+//! [`CheckPlan`] and the adaptive counts), `rows` (the clearance rows of a
+//! transcription) and `dense` (the dense check of a solution).
 //!
 //! **How many check points** ([`ClearanceMode::Adaptive`], the default). For
 //! interval k and link L, the distance any point of L's ellipse can move is

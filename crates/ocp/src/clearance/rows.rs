@@ -47,7 +47,7 @@ pub(crate) fn add_rows(
                         continue;
                     }
                     let q = Combo::block(path.layout.node(i).q);
-                    push_row(tr, ocp, q, link, j, t, i.min(intervals - 1), true);
+                    push_row(tr, ocp, q, link, j, t, true);
                 }
             }
             // Between nodes.
@@ -58,7 +58,7 @@ pub(crate) fn add_rows(
                 }
                 for &s in &plan.fractions[k] {
                     let q = path.q_combo(k, s);
-                    push_row(tr, ocp, q, link, j, t0 + s * (t1 - t0), k, false);
+                    push_row(tr, ocp, q, link, j, t0 + s * (t1 - t0), false);
                 }
             }
         }
@@ -66,8 +66,9 @@ pub(crate) fn add_rows(
     out
 }
 
-#[allow(clippy::too_many_arguments)]
-fn push_row(tr: &mut Rows, ocp: &Ocp, q: Combo, link: usize, j: usize, t: f64, interval: usize, at_node: bool) {
+/// Appends the row of `link` against obstacle `j` at time t with q = `q`,
+/// unless all its variables are fixed.
+fn push_row(tr: &mut Rows, ocp: &Ocp, q: Combo, link: usize, j: usize, t: f64, at_node: bool) {
     // Drop rows whose relevant variables are all fixed.
     let all_fixed = q.terms.iter().all(|&(o, _)| (0..=link).all(|i| tr.is_fixed(o + i)));
     if all_fixed {
@@ -83,7 +84,6 @@ fn push_row(tr: &mut Rows, ocp: &Ocp, q: Combo, link: usize, j: usize, t: f64, i
         obstacle: ocp.obstacle_at(j, t),
         obstacle_index: j,
         t,
-        interval,
         at_node,
     });
 }

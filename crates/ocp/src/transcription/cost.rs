@@ -99,7 +99,7 @@ impl Transcription {
         self.refresh_cost_frames(x);
         let mut f = 0.0;
         let mut y = [0.0; MAX_LINKS];
-        for (p, fr) in self.rows.cost.iter().zip(&self.cost_frames) {
+        for (p, fr) in self.rows.cost.iter().zip(&self.cache.cost_frames) {
             let mut l = 0.0;
             if let Some(t) = p.tau {
                 let tau = &x[t..t + n];
@@ -150,7 +150,7 @@ impl Transcription {
         grad.iter_mut().for_each(|g| *g = 0.0);
         let mut y = [0.0; MAX_LINKS];
         let mut g = [0.0; MAX_LINKS];
-        for (p, fr) in self.rows.cost.iter().zip(&self.cost_frames) {
+        for (p, fr) in self.rows.cost.iter().zip(&self.cache.cost_frames) {
             if let Some(t) = p.tau {
                 if self.effort_gravity {
                     // ∂/∂τ = W_u r, ∂/∂q = −W_u (∂g/∂q)ᵀ r.

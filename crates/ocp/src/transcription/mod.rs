@@ -30,11 +30,12 @@
 //! The tests compare every Jacobian and Hessian entry with central
 //! differences.
 //!
-//! The parts: [`cache`](self) of kinematics shared between evaluations at the
-//! same x, the cost terms, the element visitors (Jacobian and Hessian
-//! pushes), the [`NlpProblem`] implementation, the trajectory of a solution
-//! (interpolation, warm-start shift) and [`Transcription::update`] for
-//! receding-horizon re-solves.
+//! The parts, one file each: `cache` (kinematics shared between the
+//! evaluations at one x), `cost` (the cost terms' values and gradients),
+//! `visit` (every element's Jacobian and Hessian pushes), `nlp` (the
+//! [`NlpProblem`] implementation), `trajectory` (interpolation, node states,
+//! the warm-start shift) and `update` ([`Transcription::update`] for
+//! receding-horizon re-solves).
 
 mod cache;
 mod cost;
@@ -43,8 +44,7 @@ mod trajectory;
 mod update;
 mod visit;
 
-use horizon_arm::kinematics::{frames, Frames};
-use horizon_arm::planar::Trig;
+use horizon_arm::kinematics::frames;
 use horizon_arm::{Arm, MAX_LINKS};
 use horizon_nlp::NlpProblem;
 use horizon_scenario::Method;
@@ -57,6 +57,7 @@ use crate::kernels::IdKernel;
 use crate::layout::Layout;
 use crate::methods::{self, Interpolant};
 use crate::problem::{Effort, GoalPenalty, Ocp};
+use cache::Cache;
 
 /// How [`transcribe_with`] lays out the clearance rows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -130,23 +131,14 @@ pub fn transcribe_with(
         effort_gravity: ocp.effort == Effort::BeyondGravity && ocp.arm.gravity() != 0.0,
         rows,
         id_kernel: IdKernel::new(&ocp.arm),
-        clear_groups: Vec::new(),
-        clear_block: Vec::new(),
-        clear_frames: Vec::new(),
-        clear_frames_x: Vec::new(),
-        id_trig: Vec::new(),
-        cost_frames: Vec::new(),
-        cost_frames_x: Vec::new(),
-        cost_tracking: false,
-        active,
-        goal_shape: (ocp.goal.q.is_some(), ocp.goal.qd.is_some()),
-        all_links: opts.all_links,
-        num_obstacles: ocp.obstacles.len(),
-        jac_struct: Vec::new(),
-        jac_map: Vec::new(),
-        hess_struct: Vec::new(),
-        hess_map: Vec::new(),
-        finalized: false,
+        cache: Cache::default(),
+        structure: Structure::default(),
+        built: BuiltFor {
+            active,
+            goal_shape: (ocp.goal.q.is_some(), ocp.goal.qd.is_some()),
+            all_links: opts.all_links,
+            num_obstacles: ocp.obstacles.len(),
+        },
     };
     tr.finalize();
     Ok(tr)
@@ -182,51 +174,48 @@ pub struct Transcription {
     /// Bounds and elements, as the method and the clearance rows built them.
     pub(crate) rows: Rows,
     pub(crate) id_kernel: IdKernel,
-    // Evaluation caches (see `cache`).
-    /// The clearance rows grouped for the Hessian, and the dense block the
-    /// largest group needs (scratch of `visit_hessian`). Built in
-    /// `finalize`.
-    clear_groups: Vec<ClearGroup>,
-    clear_block: Vec<f64>,
-    /// Frames of every clearance configuration ([`Rows::clear_points`]) at
-    /// the last evaluated x (refreshed on entry to every evaluation that
-    /// reads them; allocated in `finalize`).
-    clear_frames: Vec<Frames<f64>>,
-    /// solver asks for the constraints, Jacobian and Hessian at the same x in
-    /// turn.
-    clear_frames_x: Vec<f64>,
-    /// The link angles' sin/cos of every inverse-dynamics row's q at
-    /// `clear_frames_x` (the ID value, Jacobian and Hessian each computed
-    /// them). Allocated in `finalize`.
-    id_trig: Vec<Trig>,
-    /// Frames of every running-cost point's q at the x of `cost_frames_x`
-    /// (bitwise; empty: none yet), for the tracking term: the solver asks for
-    /// f at a trial point and then ∇f and the Hessian at the same point once
-    /// it is accepted, and each recomputed the frames (`sin_cos` per link and
-    /// point). Allocated in `finalize`.
-    cost_frames: Vec<Frames<f64>>,
-    cost_frames_x: Vec<f64>,
-    /// Whether any cost point has a tracking term (else the cache is idle).
-    cost_tracking: bool,
-    // What the structure was built for (checked by `update`).
-    /// (link, obstacle, interval) triples that have clearance rows between nodes
-    /// or at the interval's nodes (for structure checks in `update`).
-    pub(crate) active: Vec<(usize, usize, usize)>,
-    /// Whether the goal parts were given at build time (q, q̇).
-    pub(crate) goal_shape: (bool, bool),
-    /// Clearance rows for every link (passive ones included): see
-    /// [`crate::TranscribeOptions::all_links`].
-    pub(crate) all_links: bool,
-    /// Number of obstacles at build time.
-    pub(crate) num_obstacles: usize,
-    // Structures.
-    jac_struct: Vec<(usize, usize)>,
+    /// Kinematics at the last evaluated x.
+    cache: Cache,
+    /// The merged Jacobian and Hessian structures.
+    structure: Structure,
+    /// What the structure was built for (checked by `update`).
+    built: BuiltFor,
+}
+
+/// The merged sparsity structures and what the Hessian visitor needs to
+/// push into them. Built in `finalize`.
+#[derive(Clone, Debug, Default)]
+struct Structure {
+    /// Distinct Jacobian entries (row, col), in first-pushed order.
+    jac: Vec<(usize, usize)>,
     /// Slot of every pushed entry and whether it is the slot's first
     /// ([`crate::assembly::sink::StoreSink`]).
     jac_map: Vec<usize>,
-    hess_struct: Vec<(usize, usize)>,
+    /// Distinct entries of the Hessian's lower triangle.
+    hess: Vec<(usize, usize)>,
+    /// Slot of every pushed Hessian entry.
     hess_map: Vec<usize>,
+    /// The clearance rows grouped for the Hessian, and the dense block the
+    /// largest group needs (scratch of `visit_hessian`).
+    clear_groups: Vec<ClearGroup>,
+    clear_block: Vec<f64>,
+    /// Whether `finalize` has run.
     finalized: bool,
+}
+
+/// The structure-determining parts of the problem at build time.
+#[derive(Clone, Debug)]
+struct BuiltFor {
+    /// (link, obstacle, interval) triples that have clearance rows between nodes
+    /// or at the interval's nodes.
+    active: Vec<(usize, usize, usize)>,
+    /// Whether the goal parts were given (q, q̇).
+    goal_shape: (bool, bool),
+    /// Clearance rows for every link (passive ones included): see
+    /// [`crate::TranscribeOptions::all_links`].
+    all_links: bool,
+    /// Number of obstacles.
+    num_obstacles: usize,
 }
 
 impl Transcription {
@@ -240,53 +229,53 @@ impl Transcription {
     /// all elements are added).
     fn finalize(&mut self) {
         let x = vec![0.5; self.layout.num_vars];
-        self.id_trig = vec![self.id_kernel.trig(&[0.0; MAX_LINKS]); self.rows.id.len()];
-        self.clear_frames = vec![frames(&self.arm, &[0.0; MAX_LINKS][..self.n()]); self.rows.clear_points.len()];
-        self.clear_frames_x.clear();
+        self.cache.id_trig = vec![self.id_kernel.trig(&[0.0; MAX_LINKS]); self.rows.id.len()];
+        self.cache.clear_frames = vec![frames(&self.arm, &[0.0; MAX_LINKS][..self.n()]); self.rows.clear_points.len()];
+        self.cache.clear_frames_x.clear();
         self.refresh_frames(&x);
-        self.cost_frames = vec![frames(&self.arm, &[0.0; MAX_LINKS][..self.n()]); self.rows.cost.len()];
-        self.cost_frames_x.clear();
-        self.cost_tracking = self.rows.cost.iter().any(|p| p.r.is_some());
+        self.cache.cost_frames = vec![frames(&self.arm, &[0.0; MAX_LINKS][..self.n()]); self.rows.cost.len()];
+        self.cache.cost_frames_x.clear();
+        self.cache.cost_tracking = self.rows.cost.iter().any(|p| p.r.is_some());
         // Reserve the key's room even without tracking (`update` may add it).
-        self.cost_frames_x.reserve(x.len());
+        self.cache.cost_frames_x.reserve(x.len());
         self.refresh_cost_frames(&x);
         let mut index: FxMap<Vec<usize>, usize> = FxMap::default();
-        self.clear_groups.clear();
+        self.structure.clear_groups.clear();
         for (i, c) in self.rows.clearance.iter().enumerate() {
             let offsets: Vec<usize> = c.q.terms.iter().map(|t| t.0).collect();
             let g = *index.entry(offsets.clone()).or_insert_with(|| {
-                self.clear_groups.push(ClearGroup { offsets, m: 0, rows: Vec::new() });
-                self.clear_groups.len() - 1
+                self.structure.clear_groups.push(ClearGroup { offsets, m: 0, rows: Vec::new() });
+                self.structure.clear_groups.len() - 1
             });
-            let group = &mut self.clear_groups[g];
+            let group = &mut self.structure.clear_groups[g];
             group.m = group.m.max(c.link + 1);
             group.rows.push(i);
         }
-        let block = self.clear_groups.iter().map(|g| (g.offsets.len() * g.m).pow(2)).max().unwrap_or(0);
-        self.clear_block = vec![0.0; block];
+        let block = self.structure.clear_groups.iter().map(|g| (g.offsets.len() * g.m).pow(2)).max().unwrap_or(0);
+        self.structure.clear_block = vec![0.0; block];
         let lambda = vec![1.0; self.rows.g_lo.len()];
         let mut raw = Vec::new();
         self.visit_jacobian(&x, &mut StructureSink { entries: &mut raw, lower: false });
         let (s, m) = merge(&raw);
-        self.jac_struct = s;
-        self.jac_map = m;
+        self.structure.jac = s;
+        self.structure.jac_map = m;
         let mut raw = Vec::new();
-        let mut block = std::mem::take(&mut self.clear_block);
+        let mut block = std::mem::take(&mut self.structure.clear_block);
         self.visit_hessian(&x, 1.0, &lambda, &mut block, &mut StructureSink { entries: &mut raw, lower: true });
-        self.clear_block = block;
+        self.structure.clear_block = block;
         let (s, m) = merge(&raw);
-        self.hess_struct = s;
-        self.hess_map = m;
-        self.finalized = true;
+        self.structure.hess = s;
+        self.structure.hess_map = m;
+        self.structure.finalized = true;
     }
 
     /// Nonzeros of the Jacobian.
     pub fn jacobian_nnz(&self) -> usize {
-        self.jac_struct.len()
+        self.structure.jac.len()
     }
     /// Nonzeros of the lower triangle of the Hessian.
     pub fn hessian_nnz(&self) -> usize {
-        self.hess_struct.len()
+        self.structure.hess.len()
     }
     /// Variable bounds.
     pub fn variable_bounds(&self) -> (&[f64], &[f64]) {
@@ -302,7 +291,7 @@ impl Transcription {
     }
     /// Whether every link has clearance rows (see [`crate::TranscribeOptions::all_links`]).
     pub fn all_links(&self) -> bool {
-        self.all_links
+        self.built.all_links
     }
 
     /// Largest violation of the equality rows (the dynamics defects) at x.

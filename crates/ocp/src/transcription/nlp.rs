@@ -20,12 +20,12 @@ impl NlpProblem for Transcription {
         g_hi.copy_from_slice(&self.rows.g_hi);
     }
     fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        assert!(self.finalized, "transcription not finalized");
-        self.jac_struct.clone()
+        assert!(self.structure.finalized, "transcription not finalized");
+        self.structure.jac.clone()
     }
     fn hessian_structure(&self) -> Vec<(usize, usize)> {
-        assert!(self.finalized, "transcription not finalized");
-        self.hess_struct.clone()
+        assert!(self.structure.finalized, "transcription not finalized");
+        self.structure.hess.clone()
     }
 
     fn objective(&mut self, x: &[f64]) -> f64 {
@@ -47,14 +47,14 @@ impl NlpProblem for Transcription {
         self.refresh_frames(x);
         // q̇, q̈ straight from x (the kernels no longer need a gathered z:
         // the q part enters through the cached trig).
-        for (r, t) in self.rows.id.iter().zip(&self.id_trig) {
+        for (r, t) in self.rows.id.iter().zip(&self.cache.id_trig) {
             let tau = self.id_kernel.value_trig(t, &x[r.qd..r.qd + n], &x[r.a..r.a + n]);
             for i in 0..n {
                 g[r.row + i] = tau[i] - x[r.tau + i];
             }
         }
         for c in &self.rows.clearance {
-            g[c.row] = link_clearance_generic(&self.arm, &self.clear_frames[c.point], c.link, &c.obstacle);
+            g[c.row] = link_clearance_generic(&self.arm, &self.cache.clear_frames[c.point], c.link, &c.obstacle);
         }
         if let Some(d) = &self.rows.dmoc {
             d.constraints(&self.arm, x, g);
@@ -64,20 +64,20 @@ impl NlpProblem for Transcription {
     fn jacobian_values(&mut self, x: &[f64], vals: &mut [f64]) {
         self.refresh_frames(x);
         // No zero-fill: the sink's first entry per slot stores (StoreSink).
-        debug_assert_eq!(vals.len(), self.jac_struct.len());
-        let mut sink = StoreSink { map: &self.jac_map, vals, k: 0 };
+        debug_assert_eq!(vals.len(), self.structure.jac.len());
+        let mut sink = StoreSink { map: &self.structure.jac_map, vals, k: 0 };
         self.visit_jacobian(x, &mut sink);
-        debug_assert_eq!(sink.k, self.jac_map.len());
+        debug_assert_eq!(sink.k, self.structure.jac_map.len());
     }
 
     fn hessian_values(&mut self, x: &[f64], obj_factor: f64, lambda: &[f64], vals: &mut [f64]) {
         self.refresh_frames(x);
         self.refresh_cost_frames(x);
         vals.iter_mut().for_each(|v| *v = 0.0);
-        let mut block = std::mem::take(&mut self.clear_block);
-        let mut sink = AddSink { map: &self.hess_map, vals, k: 0 };
+        let mut block = std::mem::take(&mut self.structure.clear_block);
+        let mut sink = AddSink { map: &self.structure.hess_map, vals, k: 0 };
         self.visit_hessian(x, obj_factor, lambda, &mut block, &mut sink);
-        debug_assert_eq!(sink.k, self.hess_map.len());
-        self.clear_block = block;
+        debug_assert_eq!(sink.k, self.structure.hess_map.len());
+        self.structure.clear_block = block;
     }
 }

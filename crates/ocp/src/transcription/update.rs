@@ -15,27 +15,27 @@ impl Transcription {
     /// [`OcpError::StructureChanged`] if an obstacle moved into reach of
     /// a link that had no rows (the passive set changed): rebuild then.
     pub fn update(&mut self, ocp: &Ocp) -> Result<(), OcpError> {
-        if ocp.n() != self.n() || (ocp.goal.q.is_some(), ocp.goal.qd.is_some()) != self.goal_shape {
+        if ocp.n() != self.n() || (ocp.goal.q.is_some(), ocp.goal.qd.is_some()) != self.built.goal_shape {
             return Err(OcpError::StructureChanged("links or goal parts differ".into()));
         }
         let (_, t_end) = self.interval_span(self.num_intervals() - 1);
         if (t_end - ocp.duration).abs() > 1e-12 * ocp.duration.max(1.0) {
             return Err(OcpError::StructureChanged("duration differs".into()));
         }
-        if ocp.obstacles.len() != self.num_obstacles {
+        if ocp.obstacles.len() != self.built.num_obstacles {
             return Err(OcpError::StructureChanged(format!(
                 "{} obstacles, built for {}",
                 ocp.obstacles.len(),
-                self.num_obstacles
+                self.built.num_obstacles
             )));
         }
         // Passive set: every (link, obstacle, interval) now in reach must have
         // rows (always true when every link has rows).
-        for j in 0..if self.all_links { 0 } else { ocp.obstacles.len() } {
+        for j in 0..if self.built.all_links { 0 } else { ocp.obstacles.len() } {
             for link in 0..ocp.n() {
                 for k in 0..self.num_intervals() {
                     let (t0, t1) = self.interval_span(k);
-                    if ocp.link_active(link, j, t0, t1) && !self.active.contains(&(link, j, k)) {
+                    if ocp.link_active(link, j, t0, t1) && !self.built.active.contains(&(link, j, k)) {
                         return Err(OcpError::StructureChanged(format!(
                             "obstacle {} came into reach of link {} in interval {k}",
                             j + 1,
@@ -71,8 +71,8 @@ impl Transcription {
             self.rows.cost[i].r = ocp.reference_at(t).map(|p| [p.x, p.y]);
         }
         // Which points have a tracking term may have changed.
-        self.cost_frames_x.clear();
-        self.cost_tracking = self.rows.cost.iter().any(|p| p.r.is_some());
+        self.cache.cost_frames_x.clear();
+        self.cache.cost_tracking = self.rows.cost.iter().any(|p| p.r.is_some());
         for c in self.rows.clearance.iter_mut() {
             c.obstacle = ocp.obstacle_at(c.obstacle_index, c.t);
         }

@@ -32,8 +32,8 @@ impl Transcription {
         }
         // Inverse dynamics rows.
         let mut jac = [[0.0; MAX_LINKS]; ZMAX];
-        debug_assert_eq!(self.id_trig.len(), self.rows.id.len());
-        for (r, t) in self.rows.id.iter().zip(&self.id_trig) {
+        debug_assert_eq!(self.cache.id_trig.len(), self.rows.id.len());
+        for (r, t) in self.rows.id.iter().zip(&self.cache.id_trig) {
             self.id_kernel.jacobian_trig(t, &x[r.qd..r.qd + n], &x[r.a..r.a + n], &mut jac);
             for (k, &c) in self.id_kernel.cols.iter().enumerate() {
                 let var = self.id_var(r, c);
@@ -48,7 +48,7 @@ impl Transcription {
         // Clearance rows.
         for c in &self.rows.clearance {
             let mut g = [0.0; MAX_LINKS];
-            link_clearance_derivatives(&self.arm, &self.clear_frames[c.point], c.link, &c.obstacle, &mut g, None);
+            link_clearance_derivatives(&self.arm, &self.cache.clear_frames[c.point], c.link, &c.obstacle, &mut g, None);
             for &(o, coef) in &c.q.terms {
                 for (j, gj) in g.iter().enumerate().take(c.link + 1) {
                     sink.push(c.row, o + j, coef * gj);
@@ -75,8 +75,8 @@ impl Transcription {
         let mut g = [0.0; MAX_LINKS];
         let mut h = [[0.0; MAX_LINKS]; MAX_LINKS];
         // Running cost (the tracking frames: `refresh_cost_frames` at x).
-        debug_assert_eq!(self.cost_frames.len(), self.rows.cost.len());
-        for (p, fr) in self.rows.cost.iter().zip(&self.cost_frames) {
+        debug_assert_eq!(self.cache.cost_frames.len(), self.rows.cost.len());
+        for (p, fr) in self.rows.cost.iter().zip(&self.cache.cost_frames) {
             if let Some(t) = p.tau {
                 for i in 0..n {
                     sink.push(t + i, t + i, sigma * p.w * self.w_u);
@@ -146,8 +146,8 @@ impl Transcription {
         }
         // Inverse dynamics.
         let mut out = [0.0; ZMAX * ZMAX];
-        debug_assert_eq!(self.id_trig.len(), self.rows.id.len());
-        for (r, t) in self.rows.id.iter().zip(&self.id_trig) {
+        debug_assert_eq!(self.cache.id_trig.len(), self.rows.id.len());
+        for (r, t) in self.rows.id.iter().zip(&self.cache.id_trig) {
             self.id_kernel.hessian_trig(t, &x[r.qd..r.qd + n], &x[r.a..r.a + n], &lambda[r.row..r.row + n], &mut out);
             for (p, &(a, b)) in self.id_kernel.pairs.iter().enumerate() {
                 sink.push(self.id_var(r, a), self.id_var(r, b), out[p]);
@@ -157,7 +157,7 @@ impl Transcription {
         // Σ_rows λ_r Σ_{a,b} c_a c_b H_r at blocks (o_a, o_b). Pushing every
         // row's terms instead would make the clearance most of the Hessian's
         // entries (several pushes per slot) and of its evaluation time.
-        for grp in &self.clear_groups {
+        for grp in &self.structure.clear_groups {
             let (t, m) = (grp.offsets.len(), grp.m);
             let w = t * m;
             let d = &mut block[..w * w];
@@ -168,7 +168,7 @@ impl Transcription {
                 let l = lambda[c.row];
                 link_clearance_derivatives(
                     &self.arm,
-                    &self.clear_frames[c.point],
+                    &self.cache.clear_frames[c.point],
                     c.link,
                     &c.obstacle,
                     &mut g,
