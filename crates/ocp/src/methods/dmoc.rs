@@ -27,8 +27,7 @@
 
 use horizon_arm::{Arm, Joints};
 
-use super::scheme::joints;
-use super::Scheme;
+use super::scheme::{joints, Scheme};
 use crate::assembly::{CostPoint, DmocInterval, DmocRows, Momentum, Rows, Terminal};
 use crate::layout::{Combo, Layout};
 use crate::problem::Ocp;

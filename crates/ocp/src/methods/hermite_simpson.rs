@@ -21,7 +21,7 @@
 
 use horizon_arm::Joints;
 
-use super::Scheme;
+use super::scheme::Scheme;
 use crate::assembly::{CostPoint, Rows};
 use crate::layout::{Combo, Layout};
 use crate::problem::Ocp;

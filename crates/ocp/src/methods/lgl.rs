@@ -17,7 +17,7 @@
 
 use horizon_arm::Joints;
 
-use super::Scheme;
+use super::scheme::Scheme;
 use crate::assembly::{CostPoint, Rows};
 use crate::layout::{Combo, Layout, PointVars};
 use crate::problem::Ocp;

@@ -19,7 +19,7 @@
 
 use horizon_arm::Joints;
 
-use super::Scheme;
+use super::scheme::Scheme;
 use crate::assembly::{CostPoint, Rows};
 use crate::layout::{Combo, Layout};
 use crate::problem::Ocp;
