@@ -25,7 +25,7 @@
 use horizon_arm::{Arm, ArmState, Joints, Obstacle, Point, MAX_LINKS};
 use horizon_scenario::{Goal, MovingObstacle, Reference, Scenario};
 
-use crate::OcpError;
+use crate::error::OcpError;
 
 /// Soft joint-space goal terms.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,12 +66,14 @@ pub struct TerminalQuadratic {
     pub q: Joints,
     /// x*'s q̇ part.
     pub qd: Joints,
+    /// P, in the top-left 2n × 2n corner.
     pub p: [[f64; 2 * MAX_LINKS]; 2 * MAX_LINKS],
 }
 
 /// One continuous OCP over [0, duration].
 #[derive(Clone, Debug)]
 pub struct Ocp {
+    /// The arm: links, limits, gravity.
     pub arm: Arm,
     /// Fixed start state.
     pub start: ArmState,
@@ -130,7 +132,7 @@ impl Ocp {
     /// A problem from parts, for receding-horizon use: the scenario's arm,
     /// weights and reference; a new start state, goal handling, obstacle set,
     /// time offset and duration.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments)] // one parameter per part of the problem, each named at the call
     pub fn from_parts(
         arm: Arm,
         start: ArmState,
@@ -205,6 +207,16 @@ impl Ocp {
         }
         pts.push(o.position(self.time_offset + t1));
         pts
+    }
+
+    /// Whether link L can touch obstacle j at some time in [t0, t1] (problem
+    /// time): the obstacle's path over the window is a polyline, each segment
+    /// tested with [`horizon_arm::Arm::link_can_reach_segment`]
+    /// (conservative). A link that cannot is passive there: no clearance rows.
+    pub fn link_active(&self, link: usize, j: usize, t0: f64, t1: f64) -> bool {
+        let pts = self.obstacle_polyline(j, t0, t1);
+        let r = self.obstacles[j].radius;
+        pts.windows(2).any(|w| self.arm.link_can_reach_segment(link, w[0], w[1], r))
     }
 
     /// The goal configuration used by the straight-line guess, if any.

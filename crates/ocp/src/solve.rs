@@ -8,16 +8,17 @@ use horizon_nlp::{Evaluations, Settings, Solution, Solver, Start, Status};
 use horizon_scenario::{Method, Scenario, SolverSection};
 
 use crate::clearance::{self, CheckPlan, ClearanceMode, ClearanceOptions};
+use crate::error::OcpError;
+use crate::guess;
 use crate::problem::Ocp;
 use crate::report::{self, Report};
+use crate::transcription::transcribe;
 use crate::transcription::Transcription;
-use crate::{guess, transcribe, OcpError};
 
 /// Initial barrier parameter of the cold solve when it is a nodes-only
 /// problem (the `Adaptive` homotopy's first stage, or `NodesOnly`); the
 /// solver's default is IPOPT's 0.1. From the straight-line guess 0.01 takes
-/// 11 % fewer iterations over S1–S6 × all methods, with the same local
-/// optima. `Fixed` check points (and `Adaptive` without the homotopy) keep
+/// fewer iterations over S1–S6 × all methods, with the same local optima. `Fixed` check points (and `Adaptive` without the homotopy) keep
 /// 0.1: a single solve with check points from the straight line is
 /// sensitive to it (either value leads some scenario into a worse local
 /// optimum, different ones).
@@ -26,6 +27,7 @@ const MU_INIT: f64 = 0.01;
 /// Options of a one-shot solve.
 #[derive(Clone, Debug)]
 pub struct SolveOptions {
+    /// The transcription method.
     pub method: Method,
     /// Number of nodes (grid points, both ends included).
     pub nodes: usize,
@@ -38,6 +40,7 @@ pub struct SolveOptions {
     /// Wall-clock budget of each interior-point solve (each refinement
     /// round; a round paused at its central point and resumed counts once).
     pub max_time: Option<Duration>,
+    /// Where clearance is imposed and how the check points are refined.
     pub clearance: ClearanceOptions,
     /// Samples per interval of the dense trajectory in the report.
     pub dense_samples: usize,
@@ -50,10 +53,9 @@ pub struct SolveOptions {
     pub verbose: bool,
     /// Order every refinement round's KKT matrix by extending the previous
     /// round's ordering (see `carry_ordering`) instead of running AMD again.
-    /// It changes only the factor's fill and rounding: over the 24 one-shots
-    /// the iterations and every J to 6 digits are the same as with AMD every
-    /// round, for 1.2–7.1 % fewer instructions on the refined ones (S1, S2,
-    /// S5 × every method; Dec 17). Off: AMD every round.
+    /// It changes only the factor's fill and rounding (the same iterations and
+    /// optima as AMD every round) and saves the refined rounds' AMD. Off: AMD
+    /// every round.
     pub carry_ordering: bool,
 }
 
@@ -136,14 +138,15 @@ fn carry_over(prev: &Transcription, next: &Transcription, sol: &Solution) -> Sol
 /// method's rows (before the first clearance row of either) by index, the
 /// clearance rows by link, obstacle and time.
 fn matched_rows(prev: &Transcription, next: &Transcription) -> Vec<Option<usize>> {
-    let first_prev = prev.clearance.first().map_or(prev.g_lo.len(), |c| c.row);
-    let first_next = next.clearance.first().map_or(next.g_lo.len(), |c| c.row);
-    let mut out = vec![None; next.g_lo.len()];
+    let first_prev = prev.rows.clearance.first().map_or(prev.rows.g_lo.len(), |c| c.row);
+    let first_next = next.rows.clearance.first().map_or(next.rows.g_lo.len(), |c| c.row);
+    let mut out = vec![None; next.rows.g_lo.len()];
     for (r, m) in out.iter_mut().enumerate().take(first_next.min(first_prev)) {
         *m = Some(r);
     }
-    for c in &next.clearance {
+    for c in &next.rows.clearance {
         if let Some(p) = prev
+            .rows
             .clearance
             .iter()
             .find(|p| p.link == c.link && p.obstacle_index == c.obstacle_index && (p.t - c.t).abs() < 1e-12)
@@ -164,27 +167,24 @@ fn matched_rows(prev: &Transcription, next: &Transcription) -> Vec<Option<usize>
 /// it first fills nothing outside that block. When `prev` already had a
 /// check between the same nodes for the same link, the block is already in
 /// the pattern and the factor's fill equals AMD's on the new matrix. From
-/// the nodes-only round the blocks are new and the fill is 0–11 % above
-/// AMD's, but the AMD it saves costs more. Over the 24 one-shots (Dec 17,
-/// instructions): against AMD every round, 1.2–7.1 % less on S1, S2 and S5
-/// × every method; of that, carrying from the nodes-only round is 0.5–3 %
-/// (S2 trapezoidal +0.3 %). The same iterations and optima.
+/// the nodes-only round the blocks are new and the fill is a little above
+/// AMD's, but the AMD it saves costs more. The same iterations and optima.
 fn carry_ordering(prev: &Transcription, next: &Transcription, ordering: &[usize]) -> Option<Vec<usize>> {
-    let n = next.x_lo.len();
-    let first_prev = prev.clearance.first().map_or(prev.g_lo.len(), |c| c.row);
-    let first_next = next.clearance.first().map_or(next.g_lo.len(), |c| c.row);
-    if first_prev != first_next || ordering.len() != n + prev.g_lo.len() {
+    let n = next.rows.x_lo.len();
+    let first_prev = prev.rows.clearance.first().map_or(prev.rows.g_lo.len(), |c| c.row);
+    let first_next = next.rows.clearance.first().map_or(next.rows.g_lo.len(), |c| c.row);
+    if first_prev != first_next || ordering.len() != n + prev.rows.g_lo.len() {
         return None;
     }
     let matched = matched_rows(prev, next);
-    let mut map = vec![usize::MAX; prev.g_lo.len()];
+    let mut map = vec![usize::MAX; prev.rows.g_lo.len()];
     for (r, m) in matched.iter().enumerate() {
         if let Some(p) = *m {
             map[p] = r;
         }
     }
     let kept: Vec<bool> = matched.iter().map(Option::is_some).collect();
-    let mut out = Vec::with_capacity(n + next.g_lo.len());
+    let mut out = Vec::with_capacity(n + next.rows.g_lo.len());
     out.extend(kept.iter().enumerate().filter(|(_, &k)| !k).map(|(r, _)| n + r));
     for &o in ordering {
         if o < n {
@@ -195,7 +195,7 @@ fn carry_ordering(prev: &Transcription, next: &Transcription, ordering: &[usize]
     }
     // A row of `prev` that two rows of `next` matched (or none) would leave
     // `out` short or long; AMD is the safe answer.
-    (out.len() == n + next.g_lo.len()).then_some(out)
+    (out.len() == n + next.rows.g_lo.len()).then_some(out)
 }
 
 /// Transcribes `plan`; in adaptive mode the rows at check points between
@@ -204,8 +204,8 @@ pub(crate) fn transcribe_plan(ocp: &Ocp, options: &SolveOptions, plan: &CheckPla
     let mut tr = transcribe(ocp, options.method, options.nodes, plan, true)?;
     let margin = options.clearance.check_margin;
     if options.clearance.mode == ClearanceMode::Adaptive && margin > 0.0 {
-        for c in tr.clearance.iter().filter(|c| !c.at_node) {
-            tr.g_lo[c.row] = margin;
+        for c in tr.rows.clearance.iter().filter(|c| !c.at_node) {
+            tr.rows.g_lo[c.row] = margin;
         }
     }
     Ok(tr)
@@ -274,11 +274,11 @@ fn refine_plan(
 ) -> (bool, usize, (usize, f64)) {
     let mut changed = false;
     if copts.mode == ClearanceMode::Adaptive {
-        for (k, m) in clearance::adaptive_counts(tr, ocp, x, copts).into_iter().enumerate() {
+        for (k, m) in clearance::adaptive_counts(tr.interpolant(), ocp, x, copts).into_iter().enumerate() {
             changed |= plan.ensure(k, m);
         }
     }
-    let (viol, overall) = clearance::dense_violations(tr, ocp, x, copts.dense_samples, copts.tolerance);
+    let (viol, overall) = clearance::dense_violations(tr.interpolant(), ocp, x, copts.dense_samples, copts.tolerance);
     if debug {
         eprintln!("  viol: {viol:?}");
     }
@@ -323,12 +323,17 @@ pub struct Plan {
     pub transcription: Transcription,
     /// The NLP solution (the optimum of the final round).
     pub x: Vec<f64>,
+    /// The solver's status of the final round.
     pub status: Status,
+    /// Objective of the final round.
     pub objective: f64,
     /// Iterations over every round (and the coarse stage).
     pub iterations: usize,
+    /// Interior-point solves run (as [`crate::Report::rounds`]).
     pub rounds: usize,
+    /// Check points between nodes of the final round.
     pub check_points: usize,
+    /// Function evaluations over every round.
     pub evaluations: Evaluations,
     /// Interior-point time over every round.
     pub solve_time: Duration,
@@ -366,7 +371,7 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
     // of 0.46); the solution on a coarse grid, interpolated, does not.
     let mut coarse: Option<Plan> = None;
     let x0 = match coarse_nodes(nodes) {
-        Some(cn) if cn >= crate::min_nodes(method) => {
+        Some(cn) if cn >= crate::methods::min_nodes(method) => {
             let mut o = options.clone();
             o.nodes = cn;
             let r = plan_ocp(ocp, &o)?;
@@ -387,7 +392,7 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
         ClearanceMode::Adaptive if copts.nodes_first => CheckPlan::nodes_only(intervals),
         ClearanceMode::Adaptive => {
             let mut p = CheckPlan::nodes_only(intervals);
-            for (k, m) in clearance::adaptive_counts(&base, ocp, &x0, &copts).into_iter().enumerate() {
+            for (k, m) in clearance::adaptive_counts(base.interpolant(), ocp, &x0, &copts).into_iter().enumerate() {
                 p.ensure(k, m);
             }
             p
@@ -435,8 +440,8 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
         // remaining iterations (2–8 on S1–S5) would only polish a point
         // that no later round uses. Later rounds run to the optimum: their
         // central points miss shallow dips that appear only as the barrier
-        // relaxes (measured Dec 17: pausing every round 832 iterations over
-        // the 24 one-shots, the homotopy stage only 820, none 870).
+        // relaxes (pausing every round takes more iterations over the
+        // one-shots than pausing the homotopy stage only).
         round_settings.pause_at_central_point = first_of_homotopy && copts.homotopy_pause;
         let ordering = match (&prev, &prev_ordering) {
             (Some((ptr, _, _)), Some(o)) if options.carry_ordering => carry_ordering(ptr, &tr, o),
@@ -476,14 +481,14 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
             let (changed, found, _) =
                 refine_plan(&mut next_plan, &tr, ocp, &central.x, &copts, first_of_homotopy, debug);
             // Only a trajectory through an obstacle moves on: new sweep
-            // counts alone are left to the check at the optimum (S4
-            // trapezoidal's central point, at iteration 9 of 22, violates
-            // sweep rows that its optimum satisfies: 22 → 32 iterations).
+            // counts alone are left to the check at the optimum (a central
+            // point can violate sweep rows that its optimum satisfies, and
+            // re-solving from it then costs more iterations).
             if changed && found > 0 {
                 let mut next = transcribe_plan(ocp, options, &next_plan)?;
                 if next.max_violation(&central.x) > options.constraint_tolerance {
                     if debug {
-                        eprintln!("round {rounds}: checks={} cons={} paused at the central point after {} iterations: more checks needed", plan.total(), tr.g_lo.len(), info.iterations);
+                        eprintln!("round {rounds}: checks={} cons={} paused at the central point after {} iterations: more checks needed", plan.total(), tr.rows.g_lo.len(), info.iterations);
                     }
                     plan = next_plan;
                     pending = Some(next);
@@ -500,7 +505,7 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
             eprintln!(
                 "round {rounds}: checks={} cons={} {:?} iters={} J={:.6} t={:?}",
                 plan.total(),
-                tr.g_lo.len(),
+                tr.rows.g_lo.len(),
                 info.status,
                 info.iterations,
                 info.objective,
@@ -513,13 +518,10 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
         // optimum: there every bound pair has slack × multiplier ≈ μ. The
         // optimum's pairs are at ≈ 1e-7 while the warm solve restarts at
         // μ = 1e-5, which made the active rows so stiff that the first
-        // steps were cut to α ≈ 1e-3 (dual α 2.5e-4 at the start of S1
-        // trapezoidal round 3, by an active row the step moves off its
-        // bound). Measured Dec 14, with the central-path start of the new
-        // rows (NaN multipliers, `carry_over`): S1/S2/S5 × trapezoidal and
-        // Hermite-Simpson 338 → 309 iterations, 498 → 446 M instructions;
-        // all 24 one-shots 929 → 870 iterations, same optima. The central
-        // point alone: 322 and 1050 (S5 LGL 55 → 216).
+        // steps were cut to α ≈ 1e-3 (by an active row the step moves off
+        // its bound). Together with the central-path start of the new rows
+        // (NaN multipliers, `carry_over`) this takes fewer iterations to the
+        // same optima; the central point alone does not.
         let warm_sol = solver.central_solution().unwrap_or(&sol).clone();
         let x = sol.x.clone();
         let mut changed = false;
@@ -592,7 +594,7 @@ fn report_of(ocp: &Ocp, options: &SolveOptions, plan: Plan) -> Report {
         iterations: plan.iterations,
         evaluations: plan.evaluations,
         num_vars: tr.layout.num_vars,
-        num_cons: tr.g_lo.len(),
+        num_cons: tr.rows.g_lo.len(),
         jacobian_nnz: tr.jacobian_nnz(),
         hessian_nnz: tr.hessian_nnz(),
         clearance_rows: tr.clearance_rows(),
