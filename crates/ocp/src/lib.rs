@@ -41,5 +41,5 @@ pub use layout::{Combo, Layout, PointVars};
 pub use methods::{dmoc, lgl, min_nodes};
 pub use problem::{Effort, GoalPenalty, Ocp, TerminalQuadratic};
 pub use report::{Replay, Report, Sample};
-pub use solve::{plan_ocp, plan_scenario, solve_ocp, solve_scenario, Plan, SolveOptions};
+pub use solve::{plan_ocp, plan_scenario, solve_ocp, solve_scenario, SolveOptions, SolvedOcp};
 pub use transcription::{transcribe, transcribe_with, TranscribeOptions, Transcription};

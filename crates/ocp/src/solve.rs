@@ -310,7 +310,7 @@ pub fn solve_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Report, OcpError> 
 
 /// Solves a scenario with its own `[solver]` section, without the report's
 /// analysis (see [`plan_ocp`]).
-pub fn plan_scenario(s: &Scenario, options: &SolveOptions) -> Result<Plan, OcpError> {
+pub fn plan_scenario(s: &Scenario, options: &SolveOptions) -> Result<SolvedOcp, OcpError> {
     plan_ocp(&Ocp::from_scenario(s), options)
 }
 
@@ -318,7 +318,7 @@ pub fn plan_scenario(s: &Scenario, options: &SolveOptions) -> Result<Plan, OcpEr
 /// counters, before the report's analysis (dense trajectory, replay through
 /// the plant integrator, clearance summaries).
 #[derive(Clone, Debug)]
-pub struct Plan {
+pub struct SolvedOcp {
     /// The transcription of the final round (its layout reads `x`).
     pub transcription: Transcription,
     /// The NLP solution (the optimum of the final round).
@@ -347,7 +347,7 @@ pub struct Plan {
     dense_min: Option<(usize, f64)>,
 }
 
-impl Plan {
+impl SolvedOcp {
     /// `Solved` or `AlmostSolved`.
     pub fn is_success(&self) -> bool {
         self.status.is_success()
@@ -358,7 +358,7 @@ impl Plan {
 /// that needs only the trajectory pays for (and what the one-shot
 /// benchmark's `plan` group times against IPOPT's `solver(...)` call,
 /// which has no analysis either).
-pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
+pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<SolvedOcp, OcpError> {
     let started = std::time::Instant::now();
     ocp.validate()?;
     let method = options.method;
@@ -369,7 +369,7 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
     // Coarse-to-fine: on a fine grid the straight-line guess can lead to a
     // worse local optimum (S1 Hermite-Simpson at >= 80 nodes: J ≈ 1.7 instead
     // of 0.46); the solution on a coarse grid, interpolated, does not.
-    let mut coarse: Option<Plan> = None;
+    let mut coarse: Option<SolvedOcp> = None;
     let x0 = match coarse_nodes(nodes) {
         Some(cn) if cn >= crate::methods::min_nodes(method) => {
             let mut o = options.clone();
@@ -552,7 +552,7 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
         prev = Some((tr, sol, warm_sol));
     };
     let pipeline_time = started.elapsed();
-    Ok(Plan {
+    Ok(SolvedOcp {
         transcription: tr,
         x,
         status: info.status,
@@ -568,11 +568,11 @@ pub fn plan_ocp(ocp: &Ocp, options: &SolveOptions) -> Result<Plan, OcpError> {
     })
 }
 
-/// The report of a [`Plan`]: defects, node and dense trajectories,
+/// The report of a [`SolvedOcp`]: defects, node and dense trajectories,
 /// clearance at the nodes and along the motion, replay.
-fn report_of(ocp: &Ocp, options: &SolveOptions, plan: Plan) -> Report {
+fn report_of(ocp: &Ocp, options: &SolveOptions, plan: SolvedOcp) -> Report {
     let copts = options.clearance;
-    let Plan { transcription: mut tr, x, dense_min, .. } = plan;
+    let SolvedOcp { transcription: mut tr, x, dense_min, .. } = plan;
     let max_defect = tr.max_defect(&x);
     let max_violation = tr.max_violation(&x);
     let trajectory = report::node_trajectory(&tr, &x);
