@@ -31,8 +31,8 @@ use horizon_messages::{Horizon, JointState, TorqueCommand};
 use horizon_rt::{
     first_deadline_on_grid, floor_loop, monotonic_ns, DeadlineLoop, FloorCompanion, KeepAwake, Latency, US,
 };
-use horizon_service::{real, whole, Choice, CommonArgs, Pacing, Schedule};
 use horizon_scenario::experiment;
+use horizon_service::{real, whole, Choice, CommonArgs, Pacing, Schedule};
 
 mod task;
 

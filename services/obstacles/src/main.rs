@@ -10,9 +10,9 @@
 use clap::Parser;
 use horizon_messages::{self as msg, Header, ObstacleSet};
 use horizon_rt::{first_deadline_on_grid, monotonic_ns, DeadlineLoop, Latency, LoopStats, US};
+use horizon_scenario::experiment;
 use horizon_service::summary::ObstaclesSummary;
 use horizon_service::{real, CommonArgs, End, Factory, Pacing, Step, Task};
-use horizon_scenario::experiment;
 use horizon_world::ObstacleScript;
 
 #[derive(Parser, Debug)]

@@ -27,9 +27,9 @@ use clap::Parser;
 use horizon_messages::{self as msg, Horizon, JointState};
 use horizon_receding::{GuideRequest, PlannerSettings, RecedingHorizon, TvLqr};
 use horizon_rt::Latency;
+use horizon_scenario::experiment;
 use horizon_scenario::TrackingLaw;
 use horizon_service::{real, CommonArgs, Pacing};
-use horizon_scenario::experiment;
 
 mod task;
 

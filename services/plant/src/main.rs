@@ -15,8 +15,8 @@ use horizon_arm::{ArmState, Joints};
 use horizon_messages::{self as msg, JointState, TorqueCommand};
 use horizon_plant_model::{Plant, PlantConfig, PlantLoop};
 use horizon_rt::{first_deadline_on_grid, monotonic_ns, DeadlineLoop, Latency, US};
-use horizon_service::{real, whole, Choice, CommonArgs, Pacing, Schedule};
 use horizon_scenario::experiment;
+use horizon_service::{real, whole, Choice, CommonArgs, Pacing, Schedule};
 use horizon_world::ObstacleScript;
 
 mod task;
