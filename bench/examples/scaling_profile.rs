@@ -5,7 +5,7 @@
 //! N = 16). Prints status, iterations and factorisations.
 //!
 //! Run: `NODES=64 valgrind --tool=callgrind
-//! --toggle-collect='horizon_nlp::solver::Solver::solve*'
+//! --toggle-collect='horizon_nlp::solver::Solver::solve' (the exact name: a glob also toggles at solve_direction)
 //! target/release/examples/scaling_profile` (Solver::new, i.e. the symbolic
 //! analysis, is outside the toggle, as in the bench).
 
