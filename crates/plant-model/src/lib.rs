@@ -4,8 +4,22 @@
 //! (`horizon_arm::Integrator`, one RK4 step per substep), applying the newest
 //! torque command as a zero-order hold. The service (`services/plant`) calls
 //! [`Plant::step`] once per 1 kHz tick with the command if it is fresh, or
-//! `None` (zero torque) if the newest command is older than the timeout — a
-//! drive that loses its controller coasts, it does not replay an old command.
+//! `None` if the newest command is older than the timeout (5 ms in the
+//! service) or there is none yet.
+//!
+//! Without a fresh command the plant does what a drive with a command
+//! watchdog and a holding brake does, never replaying an old command: it
+//! brakes with its motors (q̈ = −[`PlantConfig::brake_rate`]·q̇ with gravity
+//! and Coriolis compensation, each torque saturated to its limit), and its
+//! holding brake locks the joints (q̇ = 0, q held) once every |q̇| is below
+//! [`PlantConfig::brake_rest_speed`], or at the latest
+//! [`PlantConfig::brake_max_s`] after braking began: an arm whose controller
+//! is lost is at rest within that time. The lock holds against gravity until
+//! a fresh command releases it (a drive starts locked, so an arm under
+//! gravity does not sag before its controller's first command). A command
+//! with a non-finite torque or for another joint count is not applied
+//! (counted in `rejected_commands`; the plant brakes instead).
+//!
 //! Every torque is saturated to the arm's limits here as well (the plant is
 //! the last line of defence); a command that arrived outside the limits is
 //! counted (`over_limit_commands`), which the tests use to check the
@@ -47,11 +61,33 @@ pub struct PlantConfig {
     pub record_capacity: usize,
     /// Record every k-th step.
     pub record_every: usize,
+    /// Motor braking without a fresh command: q̈ = −rate·q̇ (1/s).
+    pub brake_rate: f64,
+    /// Joint speed below which the holding brake locks (rad/s).
+    pub brake_rest_speed: f64,
+    /// Longest motor braking before the holding brake locks anyway (s).
+    pub brake_max_s: f64,
 }
+
+/// Default [`PlantConfig::brake_rate`] (1/s): from 3 rad/s to rest in about 0.4 s.
+pub const BRAKE_RATE: f64 = 10.0;
+/// Default [`PlantConfig::brake_rest_speed`] (rad/s).
+pub const BRAKE_REST_SPEED: f64 = 0.05;
+/// Default [`PlantConfig::brake_max_s`] (s): the promised bound from the
+/// loss of commands to an arm at rest.
+pub const BRAKE_MAX_S: f64 = 1.0;
 
 impl Default for PlantConfig {
     fn default() -> Self {
-        PlantConfig { dt: 1e-3, substeps: 4, record_capacity: 60_000, record_every: 1 }
+        PlantConfig {
+            dt: 1e-3,
+            substeps: 4,
+            record_capacity: 60_000,
+            record_every: 1,
+            brake_rate: BRAKE_RATE,
+            brake_rest_speed: BRAKE_REST_SPEED,
+            brake_max_s: BRAKE_MAX_S,
+        }
     }
 }
 
@@ -77,8 +113,17 @@ pub struct PlantStats {
     pub steps: u64,
     /// Steps run with a fresh command.
     pub commanded_steps: u64,
-    /// Steps run with zero torque (the command stale or none).
+    /// Steps run without a fresh command (braking or locked).
     pub zero_torque_steps: u64,
+    /// Of those, steps of motor braking.
+    pub brake_steps: u64,
+    /// Of those, steps with the holding brake locked after the first
+    /// command (the lock before it is the drive's power-up state).
+    pub locked_steps: u64,
+    /// Times the holding brake locked.
+    pub brake_locks: u64,
+    /// Commands not applied: a non-finite torque.
+    pub rejected_commands: u64,
     /// Commands that arrived with a torque outside the limits.
     pub over_limit_commands: u64,
     /// Substeps with clearance < 0.
@@ -105,6 +150,10 @@ impl Default for PlantStats {
             steps: 0,
             commanded_steps: 0,
             zero_torque_steps: 0,
+            brake_steps: 0,
+            locked_steps: 0,
+            brake_locks: 0,
+            rejected_commands: 0,
             over_limit_commands: 0,
             collision_samples: 0,
             collisions: 0,
@@ -131,6 +180,10 @@ pub struct Plant {
     last_clearance: f64,
     obstacles: [Obstacle; MAX_OBSTACLES],
     record: Vec<Row>,
+    /// The holding brake is locked (starts locked: a drive powers up braked).
+    locked: bool,
+    /// Run time motor braking began (`None`: not braking).
+    braking_since: Option<f64>,
     /// The counters so far.
     pub stats: PlantStats,
 }
@@ -150,6 +203,8 @@ impl Plant {
             last_tau: Joints::zeros(),
             last_clearance: f64::INFINITY,
             obstacles: [Obstacle::point(0.0, 0.0); MAX_OBSTACLES],
+            locked: true,
+            braking_since: None,
             stats: PlantStats::default(),
         };
         p.check_clearance();
@@ -228,21 +283,71 @@ impl Plant {
         }
     }
 
+    /// Whether the holding brake is locked.
+    pub fn brake_locked(&self) -> bool {
+        self.locked
+    }
+
+    /// The drive's own braking torque: q̈ = −rate·q̇ with the arm's bias
+    /// (Coriolis and gravity) compensated, saturated per joint.
+    fn brake_torque(&self) -> Joints {
+        let (q, qd) = (&self.state.q, &self.state.qd);
+        let m = self.arm.mass_matrix(q);
+        let b = self.arm.bias(q, qd);
+        self.arm.saturate(&(m * (qd * -self.cfg.brake_rate) + b))
+    }
+
     /// Advances by `dt` (normally `config().dt`; a multiple of it after
-    /// skipped ticks) with `tau` held, or zero torque for `None`.
+    /// skipped ticks) with `tau` held, or, for `None` (no fresh command),
+    /// braking and then locked (see the crate docs).
     pub fn step(&mut self, tau: Option<&Joints>, dt: f64) -> &ArmState {
         let n = self.arm.n();
+        let tau = match tau {
+            Some(cmd) if (0..n).any(|i| !cmd[i].is_finite()) => {
+                self.stats.rejected_commands += 1;
+                None
+            }
+            t => t,
+        };
         let applied = match tau {
             Some(cmd) => {
                 self.stats.commanded_steps += 1;
-                if (0..n).any(|i| !self.arm.link(i).tau.contains(cmd[i], 1e-9) || !cmd[i].is_finite()) {
+                self.locked = false;
+                self.braking_since = None;
+                if (0..n).any(|i| !self.arm.link(i).tau.contains(cmd[i], 1e-9)) {
                     self.stats.over_limit_commands += 1;
                 }
                 self.arm.saturate(cmd)
             }
             None => {
                 self.stats.zero_torque_steps += 1;
-                Joints::zeros()
+                if !self.locked {
+                    let since = *self.braking_since.get_or_insert(self.t);
+                    let at_rest = (0..n).all(|i| self.state.qd[i].abs() < self.cfg.brake_rest_speed);
+                    if at_rest || self.t - since >= self.cfg.brake_max_s {
+                        self.locked = true;
+                        self.braking_since = None;
+                        self.stats.brake_locks += 1;
+                    }
+                }
+                if self.locked {
+                    // The holding brake carries the load; the motors are off.
+                    if self.stats.commanded_steps > 0 {
+                        self.stats.locked_steps += 1;
+                    }
+                    self.state.qd = Joints::zeros();
+                    self.last_tau = Joints::zeros();
+                    let h = dt / self.cfg.substeps.max(1) as f64;
+                    for _ in 0..self.cfg.substeps.max(1) {
+                        self.t += h;
+                        self.check_clearance();
+                    }
+                    self.stats.steps += 1;
+                    self.push_row();
+                    return &self.state;
+                }
+                self.stats.brake_steps += 1;
+                self.brake_torque()
             }
         };
         for i in 0..n {
@@ -305,20 +410,20 @@ mod tests {
     use horizon_scenario::experiment;
 
     #[test]
-    fn coasts_conserving_energy_and_records() {
+    fn coasts_under_zero_torque_conserving_energy_and_records() {
         let s = experiment::load("builtin:safe").unwrap();
         let arm = s.arm.clone();
         let start = ArmState::new(s.task.start.q, Joints::from_column_slice(&[1.0, -1.0, 0., 0., 0., 0., 0., 0.]));
         let e0 = arm.kinetic_energy(&start.q, &start.qd);
         let mut p = Plant::new(arm.clone(), ObstacleScript::from_scenario(&s), start, PlantConfig::default());
         for _ in 0..1000 {
-            p.step(None, 1e-3);
+            p.step(Some(&Joints::zeros()), 1e-3);
         }
         let e1 = arm.kinetic_energy(&p.state().q, &p.state().qd);
         assert!((e1 - e0).abs() < 1e-6 * e0.max(1.0), "energy {e0} → {e1}");
         assert!((p.time() - 1.0).abs() < 1e-9);
         assert_eq!(p.record().len(), 1001);
-        assert_eq!(p.stats.zero_torque_steps, 1000);
+        assert_eq!(p.stats.commanded_steps, 1000);
         assert_eq!(p.stats.collisions, 0);
         assert!(p.stats.min_clearance > 0.0);
         let dir = std::env::temp_dir().join(format!("horizon-plant-{}", std::process::id()));
@@ -347,5 +452,60 @@ mod tests {
         assert!((p.stats.max_torque_ratio - 1.0).abs() < 1e-12);
         assert!(p.stats.min_clearance < 0.0);
         assert_eq!(p.stats.collisions, 1, "still the same collision");
+    }
+
+    fn vertical() -> horizon_scenario::Scenario {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/experiments/vertical.toml");
+        horizon_scenario::load(&p).unwrap()
+    }
+
+    /// A drive that loses its commands brakes to rest within the promised
+    /// time and its holding brake then holds the arm against gravity.
+    #[test]
+    fn without_commands_it_brakes_to_rest_and_holds_against_gravity() {
+        let s = vertical();
+        let arm = s.arm.clone();
+        assert!(arm.gravity() != 0.0, "the test needs gravity");
+        let qd0 = Joints::from_column_slice(&[2.0, -2.5, 0., 0., 0., 0., 0., 0.]);
+        let mut p =
+            Plant::new(arm, ObstacleScript::default(), ArmState::new(s.task.start.q, qd0), PlantConfig::default());
+        assert!(p.brake_locked(), "a drive powers up locked");
+        p.step(Some(&Joints::zeros()), 1e-3);
+        assert!(!p.brake_locked(), "a fresh command releases the brake");
+        let lost_at = p.time();
+        for _ in 0..3000 {
+            p.step(None, 1e-3);
+        }
+        assert_eq!(p.stats.brake_locks, 1);
+        let rest = p.record().iter().find(|r| r.t > lost_at && r.qd.iter().all(|&v| v == 0.0)).expect("came to rest");
+        assert!(rest.t - lost_at <= BRAKE_MAX_S + 2e-3, "at rest {} s after the loss", rest.t - lost_at);
+        let held = p.record().iter().filter(|r| r.t >= rest.t);
+        assert!(held.clone().all(|r| r.q == rest.q), "the brake holds the pose against gravity");
+        assert!(p.stats.brake_steps > 0 && p.stats.locked_steps > 0);
+        assert!(p.stats.max_torque_ratio <= 1.0 + 1e-12);
+        // A fresh command releases it again.
+        p.step(Some(&Joints::zeros()), 1e-3);
+        assert!(!p.brake_locked());
+    }
+
+    /// A command with a NaN or an infinity is never applied: the drive
+    /// brakes instead, and the command is counted.
+    #[test]
+    fn a_non_finite_command_is_not_applied() {
+        let s = experiment::load("builtin:safe").unwrap();
+        let mut p = Plant::new(
+            s.arm.clone(),
+            ObstacleScript::default(),
+            ArmState::new(s.task.start.q, Joints::zeros()),
+            PlantConfig::default(),
+        );
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let cmd = Joints::from_column_slice(&[bad, 1.0, 0., 0., 0., 0., 0., 0.]);
+            p.step(Some(&cmd), 1e-3);
+            assert!(p.state().q.iter().all(|v| v.is_finite()) && !p.stats.diverged);
+            assert!(p.applied_torque().iter().all(|t| t.is_finite()));
+        }
+        assert_eq!(p.stats.rejected_commands, 3);
+        assert_eq!(p.stats.commanded_steps, 0);
     }
 }

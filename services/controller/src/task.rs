@@ -156,6 +156,7 @@ impl Task for ControllerTask {
             run_id: end.run_id.into(),
             exit: end.exit,
             law: self.law.name().into(),
+            period_us: self.period_ns / 1_000,
             overrun_policy: self.policy.name().into(),
             loop_stats: stats,
             floor: self.floor.as_ref().map(LoopStats::summary),

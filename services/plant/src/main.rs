@@ -79,8 +79,13 @@ fn main() {
         start = ArmState::new(Joints::from_fn(|i, _| q.get(i).copied().unwrap_or(0.0)), Joints::zeros());
     }
     let steps = (duration / dt).ceil() as usize + 16;
-    let cfg =
-        PlantConfig { dt, substeps: args.substeps.max(1), record_capacity: steps.min(2_000_000), record_every: 1 };
+    let cfg = PlantConfig {
+        dt,
+        substeps: args.substeps.max(1),
+        record_capacity: steps.min(2_000_000),
+        record_every: 1,
+        ..PlantConfig::default()
+    };
     let plant = Plant::new(arm, script, start, cfg);
 
     let ports = setup.connect();

@@ -2,6 +2,9 @@
 //! one `horizon run … --json` report parsed and checked to leave nothing
 //! behind, and the checks every experiment's report must pass.
 
+// Each test binary includes this module and uses a part of it.
+#![allow(dead_code)]
+
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -39,13 +42,25 @@ pub fn processes_with(needle: &str) -> Vec<String> {
 }
 
 pub fn run_experiment(file: &str) -> serde_json::Value {
-    let out = horizon().args(["run", file, "--json"]).output().unwrap();
+    run_with(file, &[], true)
+}
+
+/// `horizon run FILE --json EXTRA...`, checked to print one JSON line, to
+/// exit 0 (`success`) or 1, and to leave nothing behind.
+pub fn run_with(file: &str, extra: &[&str], success: bool) -> serde_json::Value {
+    let out = horizon().args(["run", file, "--json"]).args(extra).output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     let lines: Vec<&str> = stdout.lines().filter(|l| !l.trim().is_empty()).collect();
     assert_eq!(lines.len(), 1, "--json must print exactly one line; stdout: {stdout}\nstderr: {stderr}");
     let r: serde_json::Value = serde_json::from_str(lines[0]).unwrap();
-    assert!(out.status.success(), "{file}: exit {:?}\nstderr: {stderr}\nreport: {r:#}", out.status);
+    let want = if success { 0 } else { 1 };
+    assert_eq!(
+        out.status.code(),
+        Some(want),
+        "{file} {extra:?}: exit {:?}\nstderr: {stderr}\nreport: {r:#}",
+        out.status
+    );
     // Nothing left behind: processes of this run, shared memory of this run.
     let run_id = r["run_id"].as_str().unwrap();
     assert!(processes_with(run_id).is_empty(), "processes left: {:?}", processes_with(run_id));

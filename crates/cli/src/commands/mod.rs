@@ -2,5 +2,4 @@
 pub mod check;
 pub mod compare;
 pub mod run;
-mod run_plots;
 pub mod solve;

@@ -65,6 +65,9 @@ pub struct ControllerSummary {
     pub exit: Exit,
     /// The tracking law.
     pub law: String,
+    /// The tick period (µs); 0 in a summary from before it was reported.
+    #[serde(default)]
+    pub period_us: u64,
     /// The overrun policy.
     pub overrun_policy: String,
     /// The control loop's counters.

@@ -27,8 +27,20 @@ pub struct PlantSummary {
     pub torque_received: u64,
     /// Steps integrated with a fresh command.
     pub commanded_steps: u64,
-    /// Steps integrated with zero torque (no fresh command).
+    /// Steps integrated without a fresh command (the drive braking or locked).
     pub zero_torque_steps: u64,
+    /// Of those, steps of the drive's motor braking.
+    #[serde(default)]
+    pub brake_steps: u64,
+    /// Of those, steps with the holding brake locked.
+    #[serde(default)]
+    pub locked_steps: u64,
+    /// Times the holding brake locked.
+    #[serde(default)]
+    pub brake_locks: u64,
+    /// Commands not applied (a non-finite torque).
+    #[serde(default)]
+    pub rejected_commands: u64,
     /// Commands that arrived outside the arm's torque limits.
     pub over_limit_commands: u64,
     /// Largest |τ| / τ_max commanded.

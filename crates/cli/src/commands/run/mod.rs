@@ -9,19 +9,24 @@
 //! at the end of the run, once the goal is held, on Ctrl-C, or as soon as any
 //! service fails; the run's iceoryx2 resources are then checked and cleaned.
 
-use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use horizon_messages::{self as msg, JointState, Qos, ServiceNames};
 use horizon_rt::{monotonic_ns, shutdown, LatencySummary};
 use horizon_service::summary::{ControllerSummary, ObstaclesSummary, PlannerSummary, PlantSummary};
+use horizon_supervisor::{Event, Fault, FaultKind, ServiceSpec, Supervisor};
 use serde::de::DeserializeOwned;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use serde_json::{json, Value};
 
-use super::run_plots::Row as TrajectoryRow;
+pub use graph::check_graph_file;
+use graph::load_graph;
+use plots::Row as TrajectoryRow;
+
+mod faults;
+mod graph;
+mod plots;
 use crate::exit;
 use crate::limits::{self, real};
 
@@ -30,8 +35,8 @@ use crate::limits::{self, real};
 #[command(
     about = "Run an experiment: plant, obstacles, planner and controller as real processes",
     long_about = "Run an experiment: start the plant, obstacle, planner and controller services \
-as separate processes talking over iceoryx2, show live progress on stderr, stop them all \
-(at the end, once the goal is held, on Ctrl-C, or when any of them fails), and report \
+as separate processes talking over iceoryx2 under a supervisor, show live progress on stderr, \
+stop them all (at the end, once the goal is held, on Ctrl-C, or on a protective stop), and report \
 collisions, clearance, goal, per-hop latencies, controller lateness and deadline misses, \
 planner solve times, replans, preemptions and rejected horizons, and the effort \
 ∫‖τ‖² dt of the executed motion beside the one-shot optimum of the whole task (solved after \
@@ -40,11 +45,18 @@ The service binaries must be built: `cargo build --release --workspace`.\n\n\
 Examples:\n  \
 horizon run                                   # data/experiments/default.toml\n  \
 horizon run data/experiments/exp2.toml --json\n  \
-horizon run data/experiments/default.toml --duration 4 --out out/run1\n\n\
+horizon run data/experiments/default.toml --duration 4 --out out/run1\n  \
+horizon run data/experiments/orbit-walk.toml --fault kill:planner@0.5   # restarted, see `restarts`\n\n\
+Supervision (the graph file, per service): restart = \"on-failure\" | \"always\" | \"never\", \
+critical = true | false, restart_backoff_ms (20), restart_backoff_max_ms (2000), max_restarts (5) \
+within restart_window_s (60). Defaults: the planner and the obstacle source restart on failure; \
+the controller and the plant are critical, and their loss is a protective stop of the set \
+(reported as protective_stop, exit 1). A service given up on ends the run as failed.\n\n\
 Everything is checked before any process starts, and refused with exit 2 naming the \
 file or flag, the key and the bound: the experiment (it needs task.goal.q), --duration \
-in (0, 86400] s, each --stall (SERVICE@AT:MS with AT within the run, MS in (0, 10000], \
-at most 64), and the graph file: each service's core must be an online CPU of this \
+in (0, 86400] s, each --fault (kill:SERVICE@T, stall:SERVICE@T:MS) and --stall \
+(SERVICE@AT:MS) with T within the run, MS in (0, 10000], at most 64 in all, and the graph file \
+(its supervision keys included): each service's core must be an online CPU of this \
 machine (0 to the number of online CPUs - 1) and its priority a SCHED_FIFO priority \
 (sched_get_priority_min/max: 1 to 99 on Linux).\n\n\
 Exit status: 0 the run went through (see the report for collisions and the goal); 1 a \
@@ -83,19 +95,17 @@ pub struct Args {
     /// Repeatable, e.g. `--stall controller@1.0:30 --stall plant@1.5:30`.
     #[arg(long, value_name = "SERVICE@AT:MS", allow_hyphen_values = true)]
     pub stall: Vec<String>,
-}
-
-/// One injected stall.
-#[derive(Debug, Clone)]
-struct Stall {
-    service: String,
-    at: f64,
-    ms: f64,
-    done: bool,
+    /// Fault injection, repeatable: `kill:SERVICE@T` (SIGKILL at run time T
+    /// s; the supervisor restarts the planner and the obstacle source, the
+    /// loss of the controller or the plant is a protective stop) or
+    /// `stall:SERVICE@T:MS` (as --stall). `silence:SERVICE@T:MS` and
+    /// `corrupt:TOPIC@T` are refused by this build. At most 64 faults.
+    #[arg(long, value_name = "KIND:TARGET@T[:MS]", allow_hyphen_values = true)]
+    pub fault: Vec<String>,
 }
 
 /// One `--stall` spec of a run of `duration` seconds.
-fn parse_stall(spec: &str, duration: f64) -> Result<Stall, String> {
+fn parse_stall(spec: &str, duration: f64) -> Result<Fault, String> {
     let bad = || {
         format!(
             "--stall {spec:?}: expected SERVICE@AT:MS with SERVICE one of {SERVICES:?}, AT in [0, {}) s (within the run's duration), MS in (0, {}]",
@@ -110,126 +120,15 @@ fn parse_stall(spec: &str, duration: f64) -> Result<Stall, String> {
     if !(SERVICES.contains(&service) && at >= 0.0 && at < duration && ms > 0.0 && ms <= limits::MAX_STALL_MS) {
         return Err(bad());
     }
-    Ok(Stall { service: service.to_string(), at, ms, done: false })
-}
-
-#[derive(Deserialize, Default, Debug, Clone)]
-#[serde(deny_unknown_fields)]
-struct Placement {
-    // Signed, so that a negative value gets our message, not serde's.
-    core: Option<i64>,
-    priority: Option<i64>,
-    #[serde(default)]
-    lock_memory: bool,
-    #[serde(default)]
-    args: Vec<String>,
-}
-
-#[derive(Deserialize, Default, Debug)]
-#[serde(deny_unknown_fields)]
-struct Graph {
-    #[serde(default)]
-    plant: Placement,
-    #[serde(default)]
-    obstacles: Placement,
-    #[serde(default)]
-    planner: Placement,
-    #[serde(default)]
-    controller: Placement,
+    Ok(Fault { kind: FaultKind::Stall { ms }, target: service.to_string(), at })
 }
 
 /// The services, in start order (sources first, so no one waits on an empty topic long).
 const SERVICES: [&str; 4] = ["plant", "obstacles", "planner", "controller"];
 
-struct Running {
-    name: &'static str,
-    child: Child,
-    status: Option<std::process::ExitStatus>,
-}
-
 fn fail(code: u8, m: impl std::fmt::Display) -> u8 {
     eprintln!("horizon run: {m}");
     code
-}
-
-/// The default placement file, used when `--graph` is not given.
-const DEFAULT_GRAPH: &str = "ops/graph.toml";
-
-/// Largest graph file (bytes): a placement file is a few hundred bytes.
-const MAX_GRAPH_BYTES: u64 = 1 << 20;
-
-/// Loads and checks a graph file as `horizon run --graph FILE` does, before
-/// anything starts (for tests: the mutation fuzz goes through it).
-pub fn check_graph_file(path: &Path) -> Result<(), String> {
-    load_graph(Some(path)).map(|_| ())
-}
-
-fn load_graph(given: Option<&Path>) -> Result<Graph, String> {
-    let path = match given {
-        Some(p) if !p.exists() => return Err(format!("--graph {}: no such file", p.display())),
-        Some(p) => p,
-        // No default graph file (run from outside the repository): no
-        // pinning, no priorities (a plain default).
-        None if !Path::new(DEFAULT_GRAPH).is_file() => return Ok(Graph::default()),
-        None => Path::new(DEFAULT_GRAPH),
-    };
-    let text = read_small_file(path, MAX_GRAPH_BYTES).map_err(|e| format!("{}: {e}", path.display()))?;
-    let graph: Graph = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    check_graph(&graph).map_err(|errors| {
-        errors.iter().map(|e| format!("{}: {e}", path.display())).collect::<Vec<_>>().join("\nhorizon run: ")
-    })?;
-    Ok(graph)
-}
-
-/// A regular file of at most `cap` bytes, as text: a FIFO, a device or a
-/// directory is refused before it is opened (a FIFO would block, /dev/zero
-/// never ends), and the read itself stops after `cap` + 1 bytes.
-fn read_small_file(path: &Path, cap: u64) -> Result<String, String> {
-    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
-    if !meta.is_file() {
-        return Err("expected a regular file (not a directory, FIFO or device)".into());
-    }
-    if meta.len() > cap {
-        return Err(format!("expected a file of at most {cap} bytes, got {}", meta.len()));
-    }
-    let mut bytes = Vec::new();
-    std::fs::File::open(path).and_then(|f| f.take(cap + 1).read_to_end(&mut bytes)).map_err(|e| e.to_string())?;
-    if bytes.len() as u64 > cap {
-        return Err(format!("expected a file of at most {cap} bytes, got more"));
-    }
-    String::from_utf8(bytes).map_err(|_| "expected UTF-8 text".to_string())
-}
-
-/// Each service's core and priority against this machine: the core an
-/// online CPU, the priority within SCHED_FIFO's range.
-fn check_graph(g: &Graph) -> Result<(), Vec<String>> {
-    let mut errors = Vec::new();
-    let cpus = horizon_rt::online_cpus();
-    let (lo, hi) = horizon_rt::fifo_priorities();
-    for (name, p) in
-        [("plant", &g.plant), ("obstacles", &g.obstacles), ("planner", &g.planner), ("controller", &g.controller)]
-    {
-        if let Some(core) = p.core {
-            if !(0..cpus as i64).contains(&core) {
-                errors.push(format!(
-                    "[{name}] core = {core}: expected a CPU from 0 to {} (this machine has {cpus} online CPUs)",
-                    cpus - 1
-                ));
-            }
-        }
-        if let Some(prio) = p.priority {
-            if !(lo as i64..=hi as i64).contains(&prio) {
-                errors.push(format!(
-                    "[{name}] priority = {prio}: expected a SCHED_FIFO priority from {lo} to {hi} (sched_get_priority_min/max)"
-                ));
-            }
-        }
-    }
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(errors)
-    }
 }
 
 fn bin_dir(args: &Args) -> Result<PathBuf, String> {
@@ -252,46 +151,6 @@ fn bin_dir(args: &Args) -> Result<PathBuf, String> {
         }
     }
     Ok(dir)
-}
-
-fn signal_all(running: &mut [Running], sig: i32) {
-    for r in running.iter_mut() {
-        if r.status.is_none() {
-            // SAFETY: plain kill(2) on a child we started and have not reaped.
-            unsafe {
-                libc::kill(r.child.id() as i32, sig);
-            }
-        }
-    }
-}
-
-fn reap(running: &mut [Running]) {
-    for r in running.iter_mut() {
-        if r.status.is_none() {
-            if let Ok(Some(s)) = r.child.try_wait() {
-                r.status = Some(s);
-            }
-        }
-    }
-}
-
-/// Stops every child: SIGTERM, then SIGKILL after a grace period.
-fn stop_all(running: &mut [Running], grace: Duration) {
-    signal_all(running, libc::SIGTERM);
-    let until = Instant::now() + grace;
-    while Instant::now() < until {
-        reap(running);
-        if running.iter().all(|r| r.status.is_some()) {
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    signal_all(running, libc::SIGKILL);
-    for r in running.iter_mut() {
-        if r.status.is_none() {
-            r.status = r.child.wait().ok();
-        }
-    }
 }
 
 /// The last line of a service's stdout that is its summary.
@@ -377,6 +236,30 @@ fn read_trajectory(path: &Path, n: usize) -> Vec<TrajectoryRow> {
                 .then(|| (v[0], v[1..1 + n].to_vec(), v[1 + n..1 + 2 * n].to_vec(), v[1 + 2 * n..1 + 3 * n].to_vec()))
         })
         .collect()
+}
+
+/// Time spent braking or holding (s): the controller's braking and holding
+/// ticks, plus the plant's own braking and locked steps (1 kHz) when its
+/// commands were lost; `None` when neither summary is there.
+fn braking_s(ctl: Option<&ControllerSummary>, plant: Option<&PlantSummary>) -> Option<f64> {
+    let c = ctl.map(|c| (c.modes.braking + c.modes.holding) as f64 * c.period_us as f64 * 1e-6);
+    let p = plant.map(|p| (p.brake_steps + p.locked_steps) as f64 * 1e-3);
+    match (c, p) {
+        (None, None) => None,
+        (c, p) => Some(c.unwrap_or(0.0) + p.unwrap_or(0.0)),
+    }
+}
+
+/// Largest |τ| ÷ its limit over the executed trajectory (the applied,
+/// saturated torque: ≤ 1 unless the plant's own saturation failed); `None`
+/// without a trajectory.
+fn max_torque_ratio(traj: &[TrajectoryRow], arm: &horizon_arm::Arm) -> Option<f64> {
+    let (lo, hi) = arm.torque_limits();
+    traj.iter()
+        .flat_map(|(_, _, _, tau)| {
+            tau.iter().enumerate().map(move |(i, &t)| if t >= 0.0 { t / hi[i] } else { t / lo[i] })
+        })
+        .fold(None, |m: Option<f64>, r| Some(m.map_or(r, |m| m.max(r))))
 }
 
 /// First time the goal is reached (within 0.02 rad, at rest within 0.05
@@ -553,19 +436,10 @@ pub fn run(args: &Args) -> u8 {
             ),
         );
     }
-    if args.stall.len() > limits::MAX_STALLS {
-        return fail(
-            exit::BAD_INPUT,
-            format!("--stall: expected at most {} stalls, got {}", limits::MAX_STALLS, args.stall.len()),
-        );
-    }
-    let mut stalls = Vec::new();
-    for spec in &args.stall {
-        match parse_stall(spec, duration) {
-            Ok(st) => stalls.push(st),
-            Err(e) => return fail(exit::BAD_INPUT, e),
-        }
-    }
+    let mut injections = match faults::parse(&args.fault, &args.stall, duration) {
+        Ok(f) => f,
+        Err(e) => return fail(exit::BAD_INPUT, e),
+    };
     let graph = match load_graph(args.graph.as_deref()) {
         Ok(g) => g,
         Err(e) => return fail(exit::BAD_INPUT, e),
@@ -604,46 +478,37 @@ pub fn run(args: &Args) -> u8 {
     // Start-up (the planner builds its transcription and symbolic analysis)
     // happens before run time 0.
     let epoch = monotonic_ns() + 2_000_000_000;
-    let mut running: Vec<Running> = Vec::new();
+    let mut specs = Vec::with_capacity(SERVICES.len());
     for name in SERVICES {
-        let p = match name {
-            "plant" => &graph.plant,
-            "obstacles" => &graph.obstacles,
-            "planner" => &graph.planner,
-            _ => &graph.controller,
-        };
-        let mut cmd = Command::new(bins.join(format!("horizon-{name}")));
-        cmd.arg("--experiment")
-            .arg(&args.experiment)
+        let p = graph.placement(name);
+        let (stdout, stderr) = (out.join(format!("{name}.stdout.log")), out.join(format!("{name}.stderr.log")));
+        // Each run starts its logs afresh; the supervisor appends per start.
+        for f in [&stdout, &stderr] {
+            if let Err(e) = std::fs::File::create(f) {
+                return fail(exit::FAILED, format!("{}: {e}", f.display()));
+            }
+        }
+        let mut spec = ServiceSpec::new(name, bins.join(format!("horizon-{name}")), stdout, stderr)
+            .args(["--experiment".into(), args.experiment.clone().into_os_string()])
             .args(["--run-id", &run_id, "--epoch-ns", &epoch.to_string(), "--duration", &duration.to_string()])
-            .arg("--out")
-            .arg(out.join(name));
+            .args(["--out".into(), out.join(name).into_os_string()]);
         if let Some(core) = p.core {
-            cmd.args(["--core", &core.to_string()]);
+            spec = spec.args(["--core".to_string(), core.to_string()]);
         }
         if let Some(prio) = p.priority {
-            cmd.args(["--priority", &prio.to_string()]);
+            spec = spec.args(["--priority".to_string(), prio.to_string()]);
         }
         if p.lock_memory {
-            cmd.arg("--lock-memory");
+            spec = spec.args(["--lock-memory"]);
         }
-        cmd.args(&p.args);
-        let log = match std::fs::File::create(out.join(format!("{name}.stderr.log"))) {
-            Ok(f) => f,
-            Err(e) => {
-                stop_all(&mut running, Duration::from_secs(3));
-                return fail(exit::FAILED, format!("{}: {e}", out.display()));
-            }
-        };
-        cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::from(log));
-        match cmd.spawn() {
-            Ok(child) => running.push(Running { name, child, status: None }),
-            Err(e) => {
-                stop_all(&mut running, Duration::from_secs(3));
-                return fail(exit::FAILED, format!("cannot start horizon-{name}: {e}"));
-            }
-        }
+        // Checked by `load_graph` already.
+        let policy = p.policy(name).unwrap_or_else(|_| horizon_supervisor::Policy::default_for(name));
+        specs.push(spec.args(&p.args).policy(policy));
     }
+    let mut sup = match Supervisor::start(specs) {
+        Ok(s) => s,
+        Err(e) => return fail(exit::FAILED, format!("cannot start horizon-{}: {}", e.service, e.error)),
+    };
 
     // Watch: progress from the joint state; stop on failure, signal, goal or time.
     let watch = msg::node("run", &names)
@@ -656,34 +521,51 @@ pub fn run(args: &Args) -> u8 {
     let end_ns = epoch + (duration * 1e9) as u64;
     let mut failed: Option<String> = None;
     let mut stop_reason = "duration";
+    let mut protective_stop: Option<Value> = None;
+    let mut supervision: Vec<Value> = Vec::new();
     let mut held_since: Option<f64> = None;
     let mut last_print = Instant::now();
     loop {
         std::thread::sleep(Duration::from_millis(20));
-        reap(&mut running);
-        if let Some(r) = running.iter().find(|r| r.status.map(|s| !s.success()).unwrap_or(false)) {
-            failed = Some(format!("horizon-{} failed ({})", r.name, r.status.unwrap()));
+        let now = monotonic_ns();
+        let t_run = (now as f64 - epoch as f64) * 1e-9;
+        for event in sup.poll(Instant::now()) {
+            eprintln!("horizon run: t = {t_run:5.2} s  {event}");
+            supervision.push(json!({ "t_s": t_run, "service": event.service(), "event": event.to_string() }));
+            match &event {
+                // The dead process's iceoryx2 node holds publisher and
+                // subscriber slots; free them before its restart opens new ones.
+                Event::Exited { status, .. } if !status.success() => {
+                    msg::cleanup_dead_nodes();
+                }
+                Event::CriticalFailure { service, reason } => {
+                    failed = Some(format!("protective stop: horizon-{service} lost ({reason})"));
+                    protective_stop = Some(json!({ "service": service, "reason": reason, "at_s": t_run }));
+                }
+                Event::GaveUp { service, reason } if failed.is_none() => {
+                    failed = Some(format!("horizon-{service} stays down ({reason})"));
+                }
+                _ => {}
+            }
+        }
+        if protective_stop.is_some() {
+            stop_reason = "protective stop";
+            break;
+        }
+        if failed.is_some() {
             stop_reason = "service failed";
             break;
         }
-        if running.iter().all(|r| r.status.is_some()) {
+        if sup.all_down() {
             break;
         }
         if shutdown::requested() {
             stop_reason = "interrupted";
             break;
         }
-        let now = monotonic_ns();
-        let t_run = now.saturating_sub(epoch) as f64 * 1e-9;
-        for st in stalls.iter_mut().filter(|st| !st.done && now >= epoch && t_run >= st.at) {
-            st.done = true;
-            if let Some(r) = running.iter().find(|r| r.name == st.service && r.status.is_none()) {
-                let pid = r.child.id() as i32;
-                // SAFETY: kill(2) on a child we started and have not reaped.
-                unsafe { libc::kill(pid, libc::SIGSTOP) };
-                std::thread::sleep(Duration::from_secs_f64(st.ms * 1e-3));
-                unsafe { libc::kill(pid, libc::SIGCONT) };
-                eprintln!("horizon run: stalled {} at t = {:.2} s for {} ms", st.service, t_run, st.ms);
+        if now >= epoch {
+            for line in faults::step(&mut injections, t_run, Instant::now(), &sup) {
+                eprintln!("horizon run: {line}");
             }
         }
         if now > end_ns + 3_000_000_000 {
@@ -715,19 +597,45 @@ pub fn run(args: &Args) -> u8 {
             }
         }
     }
-    drop(watch);
-    stop_all(&mut running, Duration::from_secs(5));
-
-    // Collect each service's one-line JSON summary.
-    let mut summaries = Summaries::default();
-    for r in running.iter_mut() {
-        let mut text = String::new();
-        if let Some(mut so) = r.child.stdout.take() {
-            let _ = so.read_to_string(&mut text);
+    // A protective stop lets the drive come to rest before the set stops:
+    // the plant, alone now, brakes and locks its holding brake (within
+    // horizon_plant_model::BRAKE_MAX_S); the report says when.
+    if let (Some(ps), Some((_, _, sub))) = (protective_stop.as_mut(), &watch) {
+        if ps["service"] != "plant" {
+            let until = Instant::now() + Duration::from_secs_f64(horizon_plant_model::BRAKE_MAX_S + 1.0);
+            let mut rest_at = None;
+            while rest_at.is_none() && Instant::now() < until && sup.pid("plant").is_some() {
+                std::thread::sleep(Duration::from_millis(5));
+                if let (Some(s), _) = msg::drain_latest(sub) {
+                    if (0..n).all(|i| s.qd[i] == 0.0) {
+                        rest_at = Some(s.t);
+                    }
+                }
+            }
+            let at = ps["at_s"].as_f64().unwrap_or(0.0);
+            ps["arm_at_rest_s"] = json!(rest_at);
+            ps["rest_after_s"] = json!(rest_at.map(|t| (t - at).max(0.0)));
+            eprintln!(
+                "horizon run: protective stop: {}",
+                match rest_at {
+                    Some(t) => format!("arm at rest, brake locked at t = {t:.3} s"),
+                    None => "the arm did not report rest".into(),
+                }
+            );
         }
-        if !summaries.read(r.name, &text) && failed.is_none() && stop_reason != "interrupted" {
-            failed =
-                Some(format!("horizon-{} printed no summary (see {}/{}.stderr.log)", r.name, out.display(), r.name));
+    }
+    drop(watch);
+    faults::resume_all(&mut injections, &sup);
+    sup.stop_all(Duration::from_secs(5));
+    let restarts: serde_json::Map<String, Value> =
+        sup.restarts().into_iter().map(|(s, n)| (s.to_string(), json!(n))).collect();
+
+    // Collect each service's one-line JSON summary (its last process's).
+    let mut summaries = Summaries::default();
+    for name in SERVICES {
+        let text = std::fs::read_to_string(out.join(format!("{name}.stdout.log"))).unwrap_or_default();
+        if !summaries.read(name, &text) && failed.is_none() && stop_reason != "interrupted" {
+            failed = Some(format!("horizon-{name} printed no summary (see {}/{name}.stderr.log)", out.display()));
         }
     }
     // The run must leave nothing behind in shared memory.
@@ -810,7 +718,15 @@ pub fn run(args: &Args) -> u8 {
         "obstacle_sets_published": obstacles.map(|o| o.published),
         "rt": { "controller": ctl.map(|c| &c.rt), "plant": plant.map(|p| &p.rt) },
         "leftover_iceoryx2": leftover,
-        "stalls": stalls.iter().map(|s| json!({ "service": s.service, "at": s.at, "ms": s.ms, "injected": s.done })).collect::<Vec<_>>(),
+        "stalls": faults::stalls_report(&injections),
+        "faults": faults::report(&injections),
+        "restarts": restarts,
+        "protective_stop": protective_stop.unwrap_or(Value::Bool(false)),
+        "supervision": supervision,
+        // The controller's braking and holding, plus the drive's own
+        // braking and locked time after the controller was lost.
+        "braking_s": braking_s(ctl, plant),
+        "max_torque_ratio": max_torque_ratio(&traj, &scenario.arm),
         // The planner's objective over its windows, as the planner gives it (when it does).
         "window_objective": planner.map(|p| &p.window_objective),
     });
@@ -820,7 +736,7 @@ pub fn run(args: &Args) -> u8 {
 
     if !scratch {
         let _ = std::fs::write(out.join("report.json"), format!("{report:#}\n"));
-        if let Err(e) = super::run_plots::write(&out, &scenario, &traj, &report) {
+        if let Err(e) = plots::write(&out, &scenario, &traj, &report) {
             eprintln!("horizon run: plots: {e}");
         }
     } else {

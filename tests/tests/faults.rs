@@ -1,0 +1,71 @@
+//! Faults with real processes: `horizon run --fault` kills a service mid-run
+//! and the supervisor answers by its policy (ops/graph.toml's defaults): the
+//! planner and the obstacle source are restarted and the goal is still
+//! reached; the loss of the controller is a protective stop, the drive
+//! (plant) brakes and locks its holding brake, the arm comes to rest within
+//! the promised time. Judged by what cannot flake on a loaded 2-core
+//! machine: restart counts, no collision, no torque beyond a limit, goal
+//! reached (the default experiment's deadline is 2.5 s of a 5 s run), the
+//! brake bound, nothing left behind.
+
+mod common;
+
+use std::sync::Mutex;
+
+use common::{check_safe_and_at_goal, run_with};
+use serde_json::json;
+
+/// One run at a time: every run pins its controller to the same core.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+fn run(file: &str, fault: &str, success: bool) -> serde_json::Value {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    run_with(file, &["--fault", fault], success)
+}
+
+fn restarts(r: &serde_json::Value) -> [u64; 4] {
+    ["plant", "obstacles", "planner", "controller"].map(|s| r["restarts"][s].as_u64().unwrap_or(u64::MAX))
+}
+
+fn check_fault_injected(r: &serde_json::Value, spec: &str) {
+    let f = &r["faults"][0];
+    assert_eq!(f["spec"], spec, "{r:#}");
+    assert!(f["injected_at_s"].as_f64().is_some(), "{spec} not injected: {r:#}");
+    assert!(f["effect"].as_str().unwrap().starts_with("killed"), "{r:#}");
+    assert!(r["max_torque_ratio"].as_f64().unwrap() <= 1.0 + 1e-9, "{r:#}");
+}
+
+#[test]
+fn a_killed_planner_is_restarted_and_the_goal_still_reached() {
+    let file = "data/experiments/default.toml";
+    let r = run(file, "kill:planner@0.5", true);
+    check_fault_injected(&r, "kill:planner@0.5");
+    assert_eq!(restarts(&r), [0, 0, 1, 0], "{r:#}");
+    assert_eq!(r["protective_stop"], json!(false), "{r:#}");
+    check_safe_and_at_goal(file, &r);
+}
+
+#[test]
+fn a_killed_obstacle_source_is_restarted_and_the_goal_still_reached() {
+    let file = "data/experiments/default.toml";
+    let r = run(file, "kill:obstacles@0.3", true);
+    check_fault_injected(&r, "kill:obstacles@0.3");
+    assert_eq!(restarts(&r), [0, 1, 0, 0], "{r:#}");
+    check_safe_and_at_goal(file, &r);
+}
+
+#[test]
+fn a_killed_controller_is_a_protective_stop_with_the_arm_braked_to_rest() {
+    // Under gravity: the brake must also hold the arm up.
+    let file = "data/experiments/vertical.toml";
+    let r = run(file, "kill:controller@1.0", false);
+    check_fault_injected(&r, "kill:controller@1");
+    assert_eq!(r["stop"], "protective stop", "{r:#}");
+    let ps = &r["protective_stop"];
+    assert_eq!(ps["service"], "controller", "{r:#}");
+    let rest = ps["rest_after_s"].as_f64().unwrap_or_else(|| panic!("the arm did not come to rest: {r:#}"));
+    assert!(rest <= horizon_plant_model::BRAKE_MAX_S + 0.25, "at rest {rest} s after the loss: {r:#}");
+    assert_eq!(restarts(&r), [0, 0, 0, 0], "a critical service is not restarted: {r:#}");
+    assert_eq!(r["collisions"], 0, "{r:#}");
+    assert_eq!(r["over_limit_commands"], 0, "{r:#}");
+}
