@@ -27,6 +27,7 @@
 #![warn(missing_docs)]
 
 mod gains;
+pub mod inputs;
 mod plan;
 mod prediction;
 mod receding;

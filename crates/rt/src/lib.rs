@@ -48,6 +48,7 @@ pub mod latency;
 pub mod os;
 pub mod poll;
 pub mod shutdown;
+pub mod silence;
 
 pub use clock::{first_deadline_on_grid, monotonic_ns, sleep_until, MS, US};
 pub use deadline::{DeadlineLoop, LoopStats, LoopSummary, OverrunPolicy, Tick};

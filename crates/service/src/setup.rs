@@ -22,6 +22,7 @@ pub fn fail(service: &str, msg: impl std::fmt::Display) -> ! {
 pub fn begin() -> u64 {
     let start_ns = monotonic_ns();
     shutdown::install();
+    horizon_rt::silence::install();
     start_ns
 }
 

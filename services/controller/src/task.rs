@@ -128,7 +128,7 @@ impl Task for ControllerTask {
         if out.took_horizon {
             self.pending = None;
         }
-        if !msg::publish(&self.torque_pub, out.cmd) {
+        if !horizon_rt::silence::active() && !msg::publish(&self.torque_pub, out.cmd) {
             self.send_failures += 1;
         }
         phase(0);

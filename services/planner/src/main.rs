@@ -106,6 +106,7 @@ fn main() {
         cancel: AtomicBool::new(false),
         stop: AtomicBool::new(false),
         received: AtomicU64::new(0),
+        rejected: Mutex::new(Default::default()),
         hop_ns: Mutex::new(Latency::new("hop_obstacles")),
     });
     let watch = {
@@ -138,6 +139,9 @@ fn main() {
         send_failures: 0,
         last_obstacle_seq: 0,
         next_ns: runtime.epoch_ns,
+        rejected_states: Default::default(),
+        stale_world_skips: 0,
+        stale_state_skips: 0,
         horizon_pub,
         state_sub,
         _horizon_svc: horizon_svc,

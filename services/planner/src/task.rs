@@ -8,6 +8,7 @@ use std::time::Duration;
 
 use horizon_arm::{ArmState, Joints, Point};
 use horizon_messages::{self as msg, Header, Horizon, JointState, ObstacleSet, ServiceNames};
+use horizon_receding::inputs::{self, LieCounts};
 use horizon_receding::{
     is_stale, GuideRequest, GuideSolution, ObstacleEstimate, Plan, PlanOutcome, RecedingHorizon, TvLqr,
 };
@@ -15,12 +16,19 @@ use horizon_rt::{monotonic_ns, shutdown, Latency, LoopStats};
 use horizon_service::summary::{NlpSize, PlannerHops, PlannerSummary, WindowObjective};
 use horizon_service::{End, Factory, Ports, Step, Task};
 
-use crate::fail;
-
 pub(crate) fn estimates(set: &ObstacleSet) -> Vec<ObstacleEstimate> {
     set.active()
         .iter()
         .map(|o| ObstacleEstimate { at: Point::new(o.x, o.y), velocity: Point::new(o.vx, o.vy), radius: o.radius })
+        .collect()
+}
+
+/// Rejections by reason name, for the summary.
+fn lie_map(c: &LieCounts) -> std::collections::BTreeMap<String, u64> {
+    use horizon_receding::inputs::Lie;
+    [Lie::WrongJoints, Lie::BadCount, Lie::NonFinite, Lie::FutureStamp]
+        .into_iter()
+        .map(|l| (l.name().to_string(), c.0[l as usize]))
         .collect()
 }
 
@@ -32,6 +40,8 @@ pub(crate) struct Shared {
     pub(crate) cancel: AtomicBool,
     pub(crate) stop: AtomicBool,
     pub(crate) received: AtomicU64,
+    /// Obstacle sets refused (`horizon_receding::inputs`), by reason.
+    pub(crate) rejected: Mutex<LieCounts>,
     pub(crate) hop_ns: Mutex<Latency>,
 }
 
@@ -41,9 +51,15 @@ pub(crate) fn watcher(shared: Arc<Shared>, names: ServiceNames, prediction: f64,
     while !shared.stop.load(Ordering::Relaxed) && !shutdown::requested() {
         let (s, _) = msg::drain_latest(&sub);
         if let Some(s) = s {
-            shared.hop_ns.lock().unwrap().record_since(s.header.publish_ns, monotonic_ns());
+            let now = monotonic_ns();
+            shared.hop_ns.lock().unwrap().record_since(s.header.publish_ns, now);
             let set = *s;
             shared.received.fetch_add(1, Ordering::Relaxed);
+            if let Err(lie) = inputs::check_obstacles(&set, now) {
+                shared.rejected.lock().unwrap().add(lie);
+                std::thread::sleep(Duration::from_millis(1));
+                continue;
+            }
             if let Some((t_planned, planned)) = shared.in_flight.lock().unwrap().as_ref() {
                 if is_stale(planned, &estimates(&set), set.t - t_planned, prediction, preempt_m) {
                     shared.cancel.store(true, Ordering::Relaxed);
@@ -108,6 +124,12 @@ pub(crate) struct PlannerTask {
     pub(crate) send_failures: u64,
     pub(crate) last_obstacle_seq: u64,
     pub(crate) next_ns: u64,
+    /// Joint states refused, by reason.
+    pub(crate) rejected_states: LieCounts,
+    /// Replan slots skipped because the newest obstacle data (the world) or
+    /// the newest state was older than its timeout.
+    pub(crate) stale_world_skips: u64,
+    pub(crate) stale_state_skips: u64,
     // The ports before their services: dropped in this order.
     pub(crate) horizon_pub: msg::iceoryx2::port::publisher::Publisher<msg::Ipc, Horizon, ()>,
     pub(crate) state_sub: msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, JointState, ()>,
@@ -124,7 +146,10 @@ impl Task for PlannerTask {
         let (s, _) = msg::drain_latest(&self.state_sub);
         if let Some(s) = s {
             self.hop_state.record_since(s.header.publish_ns, now);
-            self.state = Some(*s);
+            match inputs::check_state(&s, n, now) {
+                Ok(()) => self.state = Some(*s),
+                Err(lie) => self.rejected_states.add(lie),
+            }
         }
         let obstacles = *self.shared.newest.lock().unwrap();
         let new_obstacles = obstacles.map(|o| o.header.seq != self.last_obstacle_seq).unwrap_or(false);
@@ -136,11 +161,22 @@ impl Task for PlannerTask {
             std::thread::sleep(Duration::from_micros(500));
             return;
         }
-        if st.n as usize != n {
-            fail(format!("joint state has {} joints, the experiment's arm {}", st.n, n));
-        }
         self.next_ns = now + self.period_ns;
         self.last_obstacle_seq = obs.header.seq;
+        // Never plan on a stale world or from a stale state: no horizon then,
+        // and the controller brakes and holds once its horizon runs out.
+        // Data published before the epoch is the world and the state as of
+        // run time 0 (the sources publish one before they start ticking), so
+        // its age counts from the epoch.
+        let since = |publish_ns: u64| publish_ns.max(self.epoch_ns);
+        if inputs::too_old(since(obs.header.publish_ns), now, inputs::WORLD_TIMEOUT_NS) {
+            self.stale_world_skips += 1;
+            return;
+        }
+        if inputs::too_old(since(st.header.publish_ns), now, inputs::STATE_TIMEOUT_NS) {
+            self.stale_state_skips += 1;
+            return;
+        }
         let est = estimates(&obs);
         let arm_state = ArmState::new(
             Joints::from_fn(|i, _| if i < n { st.q[i] } else { 0.0 }),
@@ -187,7 +223,17 @@ impl Task for PlannerTask {
                     }
                     None => None,
                 };
-                if publish(&self.horizon_pub, &plan, gains, self.epoch_ns, self.control, self.seq, &st, obs.header.seq)
+                if !horizon_rt::silence::active()
+                    && publish(
+                        &self.horizon_pub,
+                        &plan,
+                        gains,
+                        self.epoch_ns,
+                        self.control,
+                        self.seq,
+                        &st,
+                        obs.header.seq,
+                    )
                 {
                     self.published += 1;
                 } else {
@@ -234,6 +280,10 @@ impl Task for PlannerTask {
             reguides: stats.reguides,
             send_failures: self.send_failures,
             obstacle_sets_received: self.shared.received.load(Ordering::Relaxed),
+            rejected_states: lie_map(&self.rejected_states),
+            rejected_obstacle_sets: lie_map(&self.shared.rejected.lock().unwrap()),
+            stale_world_skips: self.stale_world_skips,
+            stale_state_skips: self.stale_state_skips,
             replan_rate_hz: if end.run_s > 0.0 { stats.replans as f64 / end.run_s } else { 0.0 },
             solve_us: self.solve.summary(),
             window_objective: WindowObjective {

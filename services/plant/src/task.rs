@@ -39,7 +39,10 @@ impl Task for PlantTask {
                 //    joining late) with the held torque.
                 self.sim.catch_up(tick.deadline_ns, monotonic_ns);
                 // 2. Publish the state of run time k·period at its deadline.
-                msg::publish(&self.state_pub, self.sim.next_state());
+                let state = self.sim.next_state();
+                if !horizon_rt::silence::active() {
+                    msg::publish(&self.state_pub, state);
+                }
                 let published_ns = monotonic_ns();
                 // 3. Busy-poll (bounded) for the torque computed from this state.
                 let (sim, sub) = (&mut self.sim, &self.torque_sub);
@@ -74,7 +77,10 @@ impl Task for PlantTask {
                 // step), so simulated time stays locked to the wall clock.
                 let pending = step.skipped + std::mem::take(&mut self.late_ticks);
                 self.sim.step_ticks(now, pending + 1);
-                msg::publish(&self.state_pub, self.sim.next_state());
+                let state = self.sim.next_state();
+                if !horizon_rt::silence::active() {
+                    msg::publish(&self.state_pub, state);
+                }
             }
         }
     }

@@ -86,6 +86,20 @@ pub struct PlannerSummary {
     pub send_failures: u64,
     /// Obstacle sets the watcher received.
     pub obstacle_sets_received: u64,
+    /// Joint states refused as lies, by reason (`horizon_receding::inputs`).
+    #[serde(default)]
+    pub rejected_states: std::collections::BTreeMap<String, u64>,
+    /// Obstacle sets refused as lies, by reason.
+    #[serde(default)]
+    pub rejected_obstacle_sets: std::collections::BTreeMap<String, u64>,
+    /// Replan slots skipped: the newest obstacle data was older than
+    /// `horizon_receding::inputs::WORLD_TIMEOUT_NS`.
+    #[serde(default)]
+    pub stale_world_skips: u64,
+    /// Replan slots skipped: the newest valid joint state was older than
+    /// `horizon_receding::inputs::STATE_TIMEOUT_NS`.
+    #[serde(default)]
+    pub stale_state_skips: u64,
     /// Replans per second of the run.
     #[serde(deserialize_with = "f64_or_nan")]
     pub replan_rate_hz: f64,

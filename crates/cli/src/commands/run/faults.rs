@@ -1,10 +1,15 @@
 //! The faults `horizon run` injects on schedule: `--fault SPEC` (the grammar
 //! of `horizon_supervisor::fault`) and `--stall SERVICE@AT:MS`, its older
 //! alias. Injection never blocks the run's watch loop: a stall is a SIGSTOP
-//! now and a SIGCONT when it is due, so supervision goes on meanwhile.
+//! now and a SIGCONT when it is due, a silence a SIGUSR1 now and a SIGUSR2
+//! when it is due (`horizon_rt::silence`), so supervision goes on meanwhile.
+//! A corruption is one malformed message that `horizon run` itself publishes
+//! on the run's topic (NaN where the receiver must look), which every
+//! receiver must refuse and count.
 
 use std::time::{Duration, Instant};
 
+use horizon_messages::{self as msg, status, Header, JointState, ObstacleSet, Qos, ServiceNames, TorqueCommand};
 use horizon_supervisor::{Fault, FaultKind, Supervisor};
 use serde_json::{json, Value};
 
@@ -18,14 +23,9 @@ pub(super) struct Injection {
     pub injected_at: Option<f64>,
     /// What the injection did, in words.
     pub effect: String,
-    /// A stall's pending SIGCONT: when, and to which process.
-    resume: Option<(Instant, u32)>,
-}
-
-/// The kinds `horizon run` can inject so far; `silence` and `corrupt` parse
-/// (the grammar is the contract) but are refused until they are built.
-fn supported(f: &Fault) -> bool {
-    matches!(f.kind, FaultKind::Kill | FaultKind::Stall { .. })
+    /// A stall's pending SIGCONT or a silence's SIGUSR2: when, to which
+    /// process, which signal.
+    resume: Option<(Instant, u32, i32)>,
 }
 
 /// Every `--fault` and `--stall` of a run of `duration` seconds, checked.
@@ -40,13 +40,6 @@ pub(super) fn parse(faults: &[String], stalls: &[String], duration: f64) -> Resu
     let mut out = Vec::with_capacity(total);
     for spec in faults {
         let fault = Fault::parse(spec, duration)?;
-        if !supported(&fault) {
-            return Err(format!(
-                "--fault {spec:?}: {} faults are not supported by this build yet; \
-                 expected kill:SERVICE@T or stall:SERVICE@T:MS",
-                if fault.kind == FaultKind::Corrupt { "corrupt" } else { "silence" }
-            ));
-        }
         out.push(Injection { fault, flag: "--fault", injected_at: None, effect: "not injected".into(), resume: None });
     }
     for spec in stalls {
@@ -64,26 +57,126 @@ fn signal_pid(pid: u32, sig: i32) {
     }
 }
 
-/// Injects the faults due at run time `t_run` and resumes the stalls due at
-/// `now`; returns a line per action for the progress output.
-pub(super) fn step(injections: &mut [Injection], t_run: f64, now: Instant, sup: &Supervisor) -> Vec<String> {
+/// What a corruption publishes through: `horizon run`'s own node on the
+/// run's services (opened at the first corruption).
+pub(super) struct Corrupter<'a> {
+    names: &'a ServiceNames,
+    node: Option<msg::iceoryx2::prelude::Node<msg::Ipc>>,
+    /// The services and publishers opened, kept open to the end of the run
+    /// (a publisher dropped at once might take its sample with it).
+    keep: Vec<Box<dyn std::any::Any>>,
+    n: usize,
+    seq: u64,
+}
+
+impl<'a> Corrupter<'a> {
+    /// A corrupter for an arm of `n` joints on the run's `names`.
+    pub fn new(names: &'a ServiceNames, n: usize) -> Self {
+        Corrupter { names, node: None, keep: Vec::new(), n, seq: 1 << 40 }
+    }
+
+    /// Publishes one malformed message on `topic`; says what it sent.
+    fn publish(&mut self, topic: &str) -> Result<String, String> {
+        if self.node.is_none() {
+            self.node = Some(msg::node("run-corrupt", self.names).map_err(|e| e.to_string())?);
+        }
+        let node = self.node.as_ref().expect("opened above");
+        let keep = &mut self.keep;
+        let (n, now) = (self.n as u32, msg::monotonic_ns());
+        self.seq += 1;
+        let mut header = Header::source(self.seq);
+        header.publish_ns = now;
+        let sent = match topic {
+            "state" => {
+                let mut m = JointState { header, n, ..Default::default() };
+                m.q[0] = f64::NAN;
+                send(node, self.names, m, keep)?
+            }
+            "torque" => {
+                let mut m = TorqueCommand { header, n, ..Default::default() };
+                m.tau[0] = f64::NAN;
+                send(node, self.names, m, keep)?
+            }
+            "obstacles" => {
+                let mut m = ObstacleSet { header, count: 1, ..Default::default() };
+                m.obstacles[0].x = f64::NAN;
+                m.obstacles[0].radius = 0.05;
+                send(node, self.names, m, keep)?
+            }
+            _ => {
+                let svc = msg::open_service::<horizon_messages::Horizon>(node, self.names, Qos::LATEST_VALUE)
+                    .map_err(|e| e.to_string())?;
+                let publ = msg::publisher(&svc).map_err(|e| e.to_string())?;
+                let mut sample = msg::loan_horizon(&publ).map_err(|e| e.to_string())?;
+                let h = sample.payload_mut();
+                h.header = header;
+                h.n = n;
+                h.nodes = 2;
+                h.status = status::SOLVED;
+                h.t0_ns = now;
+                h.t[1] = 0.1;
+                h.q[1][0] = f64::NAN;
+                let sent = sample.send().is_ok();
+                keep.push(Box::new(publ));
+                keep.push(Box::new(svc));
+                sent
+            }
+        };
+        Ok(if sent {
+            format!("published a {topic} message with a NaN (seq {})", self.seq)
+        } else {
+            format!("could not publish the {topic} message")
+        })
+    }
+}
+
+fn send<M: horizon_messages::Message + 'static>(
+    node: &msg::iceoryx2::prelude::Node<msg::Ipc>,
+    names: &ServiceNames,
+    m: M,
+    keep: &mut Vec<Box<dyn std::any::Any>>,
+) -> Result<bool, String> {
+    let svc = msg::open_service::<M>(node, names, Qos::LATEST_VALUE).map_err(|e| e.to_string())?;
+    let publ = msg::publisher(&svc).map_err(|e| e.to_string())?;
+    let sent = msg::publish(&publ, m);
+    // Publishers first: dropped in the order pushed.
+    keep.push(Box::new(publ));
+    keep.push(Box::new(svc));
+    Ok(sent)
+}
+
+/// Injects the faults due at run time `t_run` and ends the stalls and
+/// silences due at `now`; returns a line per action for the progress output.
+pub(super) fn step(
+    injections: &mut [Injection],
+    t_run: f64,
+    now: Instant,
+    sup: &Supervisor,
+    corrupter: &mut Corrupter<'_>,
+) -> Vec<String> {
     let mut said = Vec::new();
     for inj in injections.iter_mut() {
-        if let Some((at, pid)) = inj.resume {
+        if let Some((at, pid, sig)) = inj.resume {
             if now >= at {
                 inj.resume = None;
                 // The process may have been replaced meanwhile (a kill): only
-                // the stopped one is continued.
+                // the one the fault reached gets the signal.
                 if sup.pid(&inj.fault.target) == Some(pid) {
-                    signal_pid(pid, libc::SIGCONT);
+                    signal_pid(pid, sig);
                 }
-                said.push(format!("resumed {} at t = {t_run:.2} s", inj.fault.target));
+                let what = if sig == libc::SIGCONT { "resumed" } else { "speaking again:" };
+                said.push(format!("{what} {} at t = {t_run:.2} s", inj.fault.target));
             }
         }
         if inj.injected_at.is_some() || t_run < inj.fault.at {
             continue;
         }
         inj.injected_at = Some(t_run);
+        if inj.fault.kind == FaultKind::Corrupt {
+            inj.effect = corrupter.publish(&inj.fault.target).unwrap_or_else(|e| format!("not published: {e}"));
+            said.push(format!("{} at t = {t_run:.2} s: {}", inj.fault, inj.effect));
+            continue;
+        }
         let Some(pid) = sup.pid(&inj.fault.target) else {
             inj.effect = format!("{} was not running", inj.fault.target);
             said.push(format!("{}: {}", inj.fault, inj.effect));
@@ -96,24 +189,30 @@ pub(super) fn step(injections: &mut [Injection], t_run: f64, now: Instant, sup: 
             }
             FaultKind::Stall { ms } => {
                 signal_pid(pid, libc::SIGSTOP);
-                inj.resume = Some((now + Duration::from_secs_f64(ms * 1e-3), pid));
+                inj.resume = Some((now + Duration::from_secs_f64(ms * 1e-3), pid, libc::SIGCONT));
                 inj.effect = format!("stopped {} (pid {pid}) for {ms} ms", inj.fault.target);
             }
-            // Refused by `parse`.
-            FaultKind::Silence { .. } | FaultKind::Corrupt => {}
+            FaultKind::Silence { ms } => {
+                signal_pid(pid, libc::SIGUSR1);
+                inj.resume = Some((now + Duration::from_secs_f64(ms * 1e-3), pid, libc::SIGUSR2));
+                inj.effect = format!("silenced {} (pid {pid}) for {ms} ms", inj.fault.target);
+            }
+            // Handled above.
+            FaultKind::Corrupt => {}
         }
         said.push(format!("{} at t = {t_run:.2} s: {}", inj.fault, inj.effect));
     }
     said
 }
 
-/// Continues every process still stopped by a stall (before the set is
-/// stopped, so that each can handle its SIGTERM).
+/// Continues every process still stopped by a stall and lets every silenced
+/// one speak (before the set is stopped, so that each can handle its
+/// SIGTERM and print its summary).
 pub(super) fn resume_all(injections: &mut [Injection], sup: &Supervisor) {
     for inj in injections.iter_mut() {
-        if let Some((_, pid)) = inj.resume.take() {
+        if let Some((_, pid, sig)) = inj.resume.take() {
             if sup.pid(&inj.fault.target) == Some(pid) {
-                signal_pid(pid, libc::SIGCONT);
+                signal_pid(pid, sig);
             }
         }
     }

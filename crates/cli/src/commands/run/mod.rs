@@ -54,7 +54,8 @@ the controller and the plant are critical, and their loss is a protective stop o
 (reported as protective_stop, exit 1). A service given up on ends the run as failed.\n\n\
 Everything is checked before any process starts, and refused with exit 2 naming the \
 file or flag, the key and the bound: the experiment (it needs task.goal.q), --duration \
-in (0, 86400] s, each --fault (kill:SERVICE@T, stall:SERVICE@T:MS) and --stall \
+in (0, 86400] s, each --fault (kill:SERVICE@T, stall:SERVICE@T:MS, silence:SERVICE@T:MS, \
+corrupt:TOPIC@T) and --stall \
 (SERVICE@AT:MS) with T within the run, MS in (0, 10000], at most 64 in all, and the graph file \
 (its supervision keys included): each service's core must be an online CPU of this \
 machine (0 to the number of online CPUs - 1) and its priority a SCHED_FIFO priority \
@@ -98,8 +99,10 @@ pub struct Args {
     /// Fault injection, repeatable: `kill:SERVICE@T` (SIGKILL at run time T
     /// s; the supervisor restarts the planner and the obstacle source, the
     /// loss of the controller or the plant is a protective stop) or
-    /// `stall:SERVICE@T:MS` (as --stall). `silence:SERVICE@T:MS` and
-    /// `corrupt:TOPIC@T` are refused by this build. At most 64 faults.
+    /// `stall:SERVICE@T:MS` (as --stall), `silence:SERVICE@T:MS` (it runs
+    /// but publishes nothing) or `corrupt:TOPIC@T` (one message with a NaN
+    /// on state, torque, horizon or obstacles, which its receivers must
+    /// refuse). At most 64 faults.
     #[arg(long, value_name = "KIND:TARGET@T[:MS]", allow_hyphen_values = true)]
     pub fault: Vec<String>,
 }
@@ -519,6 +522,7 @@ pub fn run(args: &Args) -> u8 {
         })
         .ok();
     let end_ns = epoch + (duration * 1e9) as u64;
+    let mut corrupter = faults::Corrupter::new(&names, n);
     let mut failed: Option<String> = None;
     let mut stop_reason = "duration";
     let mut protective_stop: Option<Value> = None;
@@ -564,7 +568,7 @@ pub fn run(args: &Args) -> u8 {
             break;
         }
         if now >= epoch {
-            for line in faults::step(&mut injections, t_run, Instant::now(), &sup) {
+            for line in faults::step(&mut injections, t_run, Instant::now(), &sup, &mut corrupter) {
                 eprintln!("horizon run: {line}");
             }
         }
@@ -625,6 +629,7 @@ pub fn run(args: &Args) -> u8 {
         }
     }
     drop(watch);
+    drop(corrupter);
     faults::resume_all(&mut injections, &sup);
     sup.stop_all(Duration::from_secs(5));
     let restarts: serde_json::Map<String, Value> =
@@ -711,6 +716,10 @@ pub fn run(args: &Args) -> u8 {
             "gains": planner.map(|p| p.gains),
             "gains_us": percentiles(planner.map(|p| &p.gains_us)),
             "gains_failed": planner.map(|p| p.gains_failed),
+            "rejected_states": planner.map(|p| &p.rejected_states),
+            "rejected_obstacle_sets": planner.map(|p| &p.rejected_obstacle_sets),
+            "stale_world_skips": planner.map(|p| p.stale_world_skips),
+            "stale_state_skips": planner.map(|p| p.stale_state_skips),
         },
         "accepted_relaxed_horizons": ctl.map(|c| c.horizons.accepted_relaxed),
         "rejected_horizons": ctl.map(|c| c.horizons.rejected_total),
