@@ -73,7 +73,9 @@ pub fn check_obstacles(o: &ObstacleSet, now_ns: u64) -> Result<(), Lie> {
         return Err(Lie::BadCount);
     }
     let bad = |x: f64| !x.is_finite();
-    if bad(o.t) || o.active().iter().any(|b| bad(b.x) || bad(b.y) || bad(b.vx) || bad(b.vy) || bad(b.radius) || b.radius < 0.0) {
+    if bad(o.t)
+        || o.active().iter().any(|b| bad(b.x) || bad(b.y) || bad(b.vx) || bad(b.vy) || bad(b.radius) || b.radius < 0.0)
+    {
         return Err(Lie::NonFinite);
     }
     if future(o.header.publish_ns, now_ns) {

@@ -7,19 +7,15 @@ use horizon_receding::inputs::{check_obstacles, check_state, too_old, Lie, FUTUR
 const NOW: u64 = 10_000_000_000;
 
 fn state(n: u32) -> JointState {
-    let mut s = JointState::default();
-    s.header = Header::source(1);
+    let mut s = JointState { header: Header::source(1), n, ..Default::default() };
     s.header.publish_ns = NOW - 1_000;
-    s.n = n;
     s.q[0] = 0.3;
     s
 }
 
 fn obstacles() -> ObstacleSet {
-    let mut o = ObstacleSet::default();
-    o.header = Header::source(1);
+    let mut o = ObstacleSet { header: Header::source(1), count: 1, ..Default::default() };
     o.header.publish_ns = NOW - 1_000;
-    o.count = 1;
     o.obstacles[0].x = 0.4;
     o.obstacles[0].radius = 0.05;
     o
