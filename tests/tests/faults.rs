@@ -6,7 +6,9 @@
 //! the promised time. Judged by what cannot flake on a loaded 2-core
 //! machine: restart counts, no collision, no torque beyond a limit, goal
 //! reached (the default experiment's deadline is 2.5 s of a 5 s run), the
-//! brake bound, nothing left behind.
+//! brake bound, nothing left behind. A silenced source (running, publishing
+//! nothing) makes the arm brake and hold, and it resumes; a corrupt message
+//! on any topic is refused and counted by its receivers.
 
 mod common;
 
@@ -68,4 +70,50 @@ fn a_killed_controller_is_a_protective_stop_with_the_arm_braked_to_rest() {
     assert_eq!(restarts(&r), [0, 0, 0, 0], "a critical service is not restarted: {r:#}");
     assert_eq!(r["collisions"], 0, "{r:#}");
     assert_eq!(r["over_limit_commands"], 0, "{r:#}");
+}
+
+fn braking_s(r: &serde_json::Value) -> f64 {
+    r["braking_s"].as_f64().unwrap_or_else(|| panic!("braking_s: {r:#}"))
+}
+
+#[test]
+fn a_silent_obstacle_source_stops_the_arm_until_the_world_is_fresh_again() {
+    let file = "data/experiments/default.toml";
+    let r = run(file, "silence:obstacles@0.3:1000", true);
+    assert!(r["faults"][0]["effect"].as_str().unwrap().starts_with("silenced"), "{r:#}");
+    // A second of silence is four times the world timeout: the planner must
+    // have refused to plan on it, and the arm braked while it waited.
+    assert!(r["planner"]["stale_world_skips"].as_u64().unwrap() > 0, "{r:#}");
+    assert!(braking_s(&r) > 0.0, "{r:#}");
+    assert_eq!(restarts(&r), [0, 0, 0, 0], "{r:#}");
+    check_safe_and_at_goal(file, &r);
+}
+
+#[test]
+fn a_silent_planner_makes_the_arm_brake_and_hold_then_resume() {
+    let file = "data/experiments/default.toml";
+    let r = run(file, "silence:planner@0.5:800", true);
+    assert!(braking_s(&r) > 0.0, "{r:#}");
+    check_safe_and_at_goal(file, &r);
+}
+
+#[test]
+fn corrupt_messages_are_refused_and_counted_by_every_receiver() {
+    let file = "data/experiments/default.toml";
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let faults = ["corrupt:state@0.4", "corrupt:obstacles@0.6", "corrupt:torque@0.8", "corrupt:horizon@1"];
+    let args: Vec<&str> = faults.iter().flat_map(|f| ["--fault", f]).collect();
+    let r = run_with(file, &args, true);
+    for (i, f) in faults.iter().enumerate() {
+        assert_eq!(r["faults"][i]["spec"], *f, "{r:#}");
+        assert!(r["faults"][i]["effect"].as_str().unwrap().starts_with("published"), "{f}: {r:#}");
+    }
+    // Each lie reached its receivers and was refused there.
+    assert!(r["planner"]["rejected_states"]["non_finite"].as_u64().unwrap() >= 1, "{r:#}");
+    assert!(r["planner"]["rejected_obstacle_sets"]["non_finite"].as_u64().unwrap() >= 1, "{r:#}");
+    assert!(r["rejected_commands"].as_u64().unwrap() >= 1, "the plant applied a NaN torque? {r:#}");
+    assert!(r["rejected_by_reason"]["non_finite"].as_u64().unwrap() >= 1, "{r:#}");
+    // Nothing was acted on: the motion stayed finite, within the limits and clear.
+    assert!(r["max_torque_ratio"].as_f64().unwrap() <= 1.0 + 1e-9, "{r:#}");
+    check_safe_and_at_goal(file, &r);
 }

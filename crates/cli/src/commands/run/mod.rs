@@ -677,6 +677,7 @@ pub fn run(args: &Args) -> u8 {
         "goal_deadline": scenario.task.duration,
         "goal_in_time": time_to_goal.map(|t| t <= scenario.task.duration),
         "over_limit_commands": plant.map(|p| p.over_limit_commands),
+        "rejected_commands": plant.map(|p| p.rejected_commands),
         "latency_us": {
             "state_to_controller": percentiles(ctl.map(|c| &c.hop_state_us)),
             "torque_to_plant": percentiles(plant.map(|p| &p.hop_torque_us)),
