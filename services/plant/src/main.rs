@@ -2,8 +2,9 @@
 //!
 //! Every tick (1 kHz by default, absolute deadlines from the run's epoch) it
 //! takes the newest [`TorqueCommand`] without blocking, applies it if it is
-//! fresh (published less than `--torque-timeout-ms` ago; otherwise zero
-//! torque), integrates one step (one more per skipped tick, so that simulated
+//! fresh (published less than `--torque-timeout-ms` ago; otherwise the
+//! drive brakes and then locks its holding brake, see horizon-plant-model),
+//! integrates one step (one more per skipped tick, so that simulated
 //! time stays locked to the wall clock: run time t is published at about
 //! epoch + t), publishes the [`JointState`] and
 //! tracks the true clearance against the experiment's obstacles. At the end
@@ -34,7 +35,7 @@ struct Args {
     /// RK4 substeps per step (1-100).
     #[arg(long, default_value_t = 4, allow_hyphen_values = true, value_parser = whole::<usize>(1, 100, "a substep count"))]
     substeps: usize,
-    /// A torque command older than this (ms, in (0, 10000]) is not applied (zero torque instead).
+    /// A torque command older than this (ms, in (0, 10000]) is not applied: the drive brakes to rest and locks its holding brake.
     #[arg(long, default_value_t = 5.0, allow_hyphen_values = true, value_parser = real(0.0, true, 10_000.0, "a timeout in ms"))]
     torque_timeout_ms: f64,
     /// Extra scripted obstacles (circle:…, walk:…, point:…), also given to the obstacle service.
