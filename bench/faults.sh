@@ -79,7 +79,7 @@ for f in sorted(os.listdir(out)):
     rows.append((exp, spec, r))
 kinds = {}
 collisions = over = reached = noncritical = critical_stops = unexpected_stops = broken = 0
-delays, restart_ms = [], []
+delays, restart_ms, replan_ms = [], [], []
 for exp, spec, r in rows:
     kind = spec.split(":")[0]
     kinds[kind] = kinds.get(kind, 0) + 1
@@ -110,6 +110,13 @@ for exp, spec, r in rows:
             prior = [x for x in exits if x["service"] == e["service"] and x["t_s"] <= e["t_s"]]
             if prior:
                 restart_ms.append((e["t_s"] - prior[-1]["t_s"]) * 1e3)
+    # A killed planner: from its exit (as the supervisor saw it) to the
+    # first horizon the new process published.
+    if spec.startswith("kill:planner"):
+        first = (r.get("planner") or {}).get("first_published_s")
+        died = [e["t_s"] for e in ev if e["service"] == "planner" and " failed " in e["event"]]
+        if first is not None and died:
+            replan_ms.append((first - died[0]) * 1e3)
 restarts = sum(sum((r.get("restarts") or {}).values()) for _, _, r in rows if r)
 def pq(v, q):
     v = sorted(v)
@@ -126,6 +133,8 @@ print("| protective stops: after a critical kill / otherwise | %d / %d |" % (cri
 print("| restarts | %d |" % restarts)
 print("| supervisor restart time, exit seen → new process (ms) | p50 %s, max %s (%d) |" % (
     "%.1f" % pq(restart_ms, .5) if restart_ms else "-", "%.1f" % max(restart_ms) if restart_ms else "-", len(restart_ms)))
+print("| killed planner: exit seen → the new process's first horizon (ms) | p50 %s, max %s (%d) |" % (
+    "%.1f" % pq(replan_ms, .5) if replan_ms else "-", "%.1f" % max(replan_ms) if replan_ms else "-", len(replan_ms)))
 print("| time-to-goal delay vs the fault-free run (s) | p50 %s, max %s (%d) |" % (
     "%.3f" % pq(delays, .5) if delays else "-", "%.3f" % max(delays) if delays else "-", len(delays)))
 PY

@@ -142,6 +142,7 @@ fn main() {
         rejected_states: Default::default(),
         stale_world_skips: 0,
         stale_state_skips: 0,
+        first_published_s: None,
         horizon_pub,
         state_sub,
         _horizon_svc: horizon_svc,

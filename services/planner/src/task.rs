@@ -130,6 +130,8 @@ pub(crate) struct PlannerTask {
     /// the newest state was older than its timeout.
     pub(crate) stale_world_skips: u64,
     pub(crate) stale_state_skips: u64,
+    /// Run time of this process's first published horizon (s).
+    pub(crate) first_published_s: Option<f64>,
     // The ports before their services: dropped in this order.
     pub(crate) horizon_pub: msg::iceoryx2::port::publisher::Publisher<msg::Ipc, Horizon, ()>,
     pub(crate) state_sub: msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, JointState, ()>,
@@ -236,6 +238,9 @@ impl Task for PlannerTask {
                     )
                 {
                     self.published += 1;
+                    if self.first_published_s.is_none() {
+                        self.first_published_s = Some((monotonic_ns() as f64 - self.epoch_ns as f64) * 1e-9);
+                    }
                 } else {
                     self.send_failures += 1;
                 }
@@ -284,6 +289,7 @@ impl Task for PlannerTask {
             rejected_obstacle_sets: lie_map(&self.shared.rejected.lock().unwrap()),
             stale_world_skips: self.stale_world_skips,
             stale_state_skips: self.stale_state_skips,
+            first_published_s: self.first_published_s,
             replan_rate_hz: if end.run_s > 0.0 { stats.replans as f64 / end.run_s } else { 0.0 },
             solve_us: self.solve.summary(),
             window_objective: WindowObjective {

@@ -100,6 +100,11 @@ pub struct PlannerSummary {
     /// `horizon_receding::inputs::STATE_TIMEOUT_NS`.
     #[serde(default)]
     pub stale_state_skips: u64,
+    /// Run time of this process's first published horizon (s; negative:
+    /// before the epoch). For a restarted planner, how long it took to plan
+    /// again.
+    #[serde(default)]
+    pub first_published_s: Option<f64>,
     /// Replans per second of the run.
     #[serde(deserialize_with = "f64_or_nan")]
     pub replan_rate_hz: f64,

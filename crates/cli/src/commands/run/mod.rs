@@ -721,6 +721,7 @@ pub fn run(args: &Args) -> u8 {
             "rejected_obstacle_sets": planner.map(|p| &p.rejected_obstacle_sets),
             "stale_world_skips": planner.map(|p| p.stale_world_skips),
             "stale_state_skips": planner.map(|p| p.stale_state_skips),
+            "first_published_s": planner.and_then(|p| p.first_published_s),
         },
         "accepted_relaxed_horizons": ctl.map(|c| c.horizons.accepted_relaxed),
         "rejected_horizons": ctl.map(|c| c.horizons.rejected_total),
