@@ -6,6 +6,12 @@
 //!
 //! Each tick:
 //!
+//! 0. the service's loop ([`ControlLoop`]) checks the newest joint state
+//!    ([`state`]: joint count, finite q and q̇, no publish stamp more than
+//!    [`FUTURE_TOLERANCE_NS`] ahead, not older than the timeout); a state
+//!    that fails is counted by [`StateReject`] reason and the tick runs as
+//!    without a state (gravity compensation at the last sound position, the
+//!    horizon kept for a later tick);
 //! 1. a newly received [`Horizon`](horizon_messages::Horizon) is offered with
 //!    [`Controller::offer`]: it is validated ([`validate`]) and either copied
 //!    into the controller's own preallocated slot, becoming the active plan,
@@ -36,6 +42,7 @@ pub mod feasible;
 pub mod law;
 pub mod plan;
 pub mod reference;
+pub mod state;
 mod tick;
 pub mod validate;
 
@@ -43,5 +50,6 @@ pub use config::{ControllerConfig, Law};
 pub use controller::{Controller, Output};
 pub use counters::Counters;
 pub use reference::{interpolate, RefPoint};
+pub use state::{check_state, StateReject, FUTURE_TOLERANCE_NS};
 pub use tick::{ControlLoop, ControlStep};
 pub use validate::Reject;

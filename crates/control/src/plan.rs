@@ -8,7 +8,8 @@ use horizon_messages::{horizon_flags, status, Header, Horizon, MAX_NODES};
 /// `from` to `to` (quintic in time, `duration` s, starting at monotonic
 /// `move_t0_ns`, held at `to` afterwards): `nodes` nodes over
 /// [`offset`, `offset + span`] s of the move; the horizon's `t0_ns` is
-/// `move_t0_ns + offset`. Torques from the arm's inverse dynamics.
+/// `move_t0_ns + offset`, its header's publish stamp the clock now or
+/// `t0_ns`, whichever is earlier. Torques from the arm's inverse dynamics.
 #[allow(clippy::too_many_arguments)]
 pub fn fill_move(
     h: &mut Horizon,
@@ -26,6 +27,11 @@ pub fn fill_move(
     let nodes = nodes.clamp(2, MAX_NODES);
     let t0_ns = move_t0_ns + (offset * 1e9) as u64;
     h.header = Header::derived(seq, t0_ns);
+    // Never stamped after the time the plan is for: on simulated time (t0
+    // far from the real clock) a real-clock stamp would be in the future of
+    // the simulated now and refused (`Reject::FutureStamp`), depending on the
+    // machine's uptime; on the real clock it is the real stamp, or earlier.
+    h.header.publish_ns = h.header.publish_ns.min(t0_ns);
     h.n = n as u32;
     h.nodes = nodes as u32;
     h.status = status::SOLVED;

@@ -1,12 +1,17 @@
 //! One tick of the controller service's loop, without the transport: the
 //! service drains its subscribers and hands the newest joint state and the
-//! pending horizon to [`ControlLoop::step`], which checks the state's
-//! freshness, offers the horizon to the law, computes the torque and
-//! returns the command to publish. Nothing here allocates.
+//! pending horizon to [`ControlLoop::step`], which checks the state
+//! ([`check_state`]: joint count, finite values, no stamp from the future,
+//! not older than the timeout), offers the horizon to the law, computes the
+//! torque and returns the command to publish. A state that fails a check is
+//! counted by [`StateReject`] reason and treated as no fresh state; its
+//! values are never used, not even for the gravity compensation of the
+//! no-state output. Nothing here allocates.
 
 use horizon_arm::Joints;
 use horizon_messages::{Header, Horizon, JointState, TorqueCommand, MAX_JOINTS};
 
+use crate::state::{check_state, StateReject};
 use crate::Controller;
 
 /// The controller's side of the loop: the control law and the counters
@@ -19,6 +24,18 @@ pub struct ControlLoop {
     seq: u64,
     /// Ticks on which a received horizon waited for a fresh state.
     pub horizons_without_state: u64,
+    /// Received states not used, by [`StateReject`] reason (index = `as
+    /// usize`). Each state is counted once per verdict: a state taken again
+    /// on the next tick is not counted again, and a state that was used and
+    /// then aged past the timeout (the plant silent) counts once as stale.
+    pub state_rejected: [u64; StateReject::COUNT],
+    /// The (seq, publish stamp, verdict) of the state judged last, so that a
+    /// state held over several ticks is counted once.
+    last_verdict: Option<(u64, u64, Result<(), StateReject>)>,
+    /// The position of the newest state that passed the integrity checks
+    /// (joint count, finite, no future stamp), fresh or not: where the
+    /// no-state output compensates gravity. A lying state never replaces it.
+    last_sound_q: Option<Joints>,
 }
 
 /// What one tick produced.
@@ -36,7 +53,25 @@ impl ControlLoop {
     /// as missing.
     pub fn new(ctl: Controller, state_timeout_ns: u64) -> ControlLoop {
         let n = ctl.arm().n();
-        ControlLoop { ctl, n, state_timeout_ns, seq: 0, horizons_without_state: 0 }
+        ControlLoop {
+            ctl,
+            n,
+            state_timeout_ns,
+            seq: 0,
+            horizons_without_state: 0,
+            state_rejected: [0; StateReject::COUNT],
+            last_verdict: None,
+            last_sound_q: None,
+        }
+    }
+
+    /// Received states not used for reason `r`.
+    pub fn state_rejected(&self, r: StateReject) -> u64 {
+        self.state_rejected[r as usize]
+    }
+    /// Received states not used, all reasons.
+    pub fn state_rejected_total(&self) -> u64 {
+        self.state_rejected.iter().sum()
     }
 
     /// Commands built so far (the seq of the last one).
@@ -45,17 +80,34 @@ impl ControlLoop {
     }
 
     /// One tick at `now_ns` on the newest `state` (if any) and the horizon
-    /// received and not yet offered (if any): a fresh state (published
-    /// within the timeout, for this arm) gets the horizon offered and the
-    /// law's torque (tracking, braking or holding); without one the law
-    /// holds on the last state seen (gravity compensation only).
+    /// received and not yet offered (if any): a fresh state (one that passes
+    /// [`check_state`]) gets the horizon offered and the law's torque
+    /// (tracking, braking or holding); without one the law holds on the
+    /// last sound state seen (gravity compensation only), and the horizon
+    /// waits.
     #[inline]
     pub fn step(&mut self, state: Option<&JointState>, pending: Option<&Horizon>, now_ns: u64) -> ControlStep {
         let n = self.n;
-        let fresh =
-            state.filter(|s| now_ns.saturating_sub(s.header.publish_ns) <= self.state_timeout_ns && s.n as usize == n);
+        let fresh = match state {
+            Some(s) => {
+                let verdict = check_state(s, n, self.state_timeout_ns, now_ns);
+                let judged = (s.header.seq, s.header.publish_ns, verdict);
+                if self.last_verdict != Some(judged) {
+                    if let Err(r) = verdict {
+                        self.state_rejected[r as usize] += 1;
+                    }
+                    self.last_verdict = Some(judged);
+                }
+                // An old state still says where the arm was; a lying one says nothing.
+                if matches!(verdict, Ok(()) | Err(StateReject::Stale)) {
+                    self.last_sound_q = Some(first_n(&s.q, n));
+                }
+                verdict.ok().map(|()| s)
+            }
+            None => None,
+        };
         let (q, qd) = match fresh {
-            Some(s) => (Joints::from_fn(|i, _| s.q[i]), Joints::from_fn(|i, _| s.qd[i])),
+            Some(s) => (first_n(&s.q, n), first_n(&s.qd, n)),
             None => (Joints::zeros(), Joints::zeros()),
         };
         let mut took_horizon = false;
@@ -70,8 +122,7 @@ impl ControlLoop {
         let out = if fresh.is_some() {
             self.ctl.tick(&q, &qd, now_ns)
         } else {
-            let last_q = state.map(|s| Joints::from_fn(|i, _| s.q[i]));
-            self.ctl.no_state(last_q.as_ref())
+            self.ctl.no_state(self.last_sound_q.as_ref())
         };
         self.seq += 1;
         let (state_seq, origin) = match fresh {
@@ -93,4 +144,11 @@ impl ControlLoop {
         cmd.header = Header::derived(self.seq, origin);
         ControlStep { cmd, took_horizon }
     }
+}
+
+/// The first `n` values of a message's joint array, zeros after them: the
+/// padding beyond n is never checked, so it is never used either.
+#[inline]
+fn first_n(a: &[f64; MAX_JOINTS], n: usize) -> Joints {
+    Joints::from_fn(|i, _| if i < n { a[i] } else { 0.0 })
 }

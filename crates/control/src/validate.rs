@@ -1,6 +1,9 @@
 //! Validation of an offered horizon, and the [`Reject`] reasons.
 //!
-//! A horizon is executed only if its joint count is the arm's, it has 2 to
+//! A horizon is executed only if its joint count is the arm's, it does not
+//! lie about its time (its header's publish stamp is at most
+//! [`FUTURE_TOLERANCE_NS`] ahead of now, and its `t0_ns` at most the default
+//! validity, i.e. a control horizon, ahead of now), it has 2 to
 //! `MAX_NODES` nodes with strictly increasing times, all its data is finite,
 //! its solver status is a success (a least-violating `SOLVED_ELASTIC` plan
 //! counts as one only with `CLEAR_OF_OBSTACLES`, and only with
@@ -12,10 +15,14 @@
 //! from the measured one (the plan evaluated now differs from the measured
 //! state by more than a threshold in q or q̇: the arm is not where the plan
 //! thinks it is, e.g. because it was braking while the planner solved).
+//!
+//! A `valid_until_ns` far in the future needs no check of its own: the
+//! validity never runs past the plan's last node ([`Horizon::end_ns`]).
 
 use horizon_arm::Joints;
 use horizon_messages::{status, Horizon, MAX_JOINTS, MAX_NODES};
 
+use crate::state::FUTURE_TOLERANCE_NS;
 use crate::{interpolate, Controller};
 
 /// Why a horizon was not executed.
@@ -34,14 +41,29 @@ pub enum Reject {
     Stale,
     /// Planned from a state too far from the measured one.
     FarState,
+    /// Its header's publish stamp is more than [`FUTURE_TOLERANCE_NS`] after
+    /// now: a stamp that hides the message's age.
+    FutureStamp,
+    /// Its `t0_ns` is more than the default validity (a control horizon)
+    /// after now: a plan for a time that has not come, which would be held at
+    /// its first node until then.
+    FutureStart,
 }
 
 impl Reject {
     /// Number of reasons.
-    pub const COUNT: usize = 6;
+    pub const COUNT: usize = 8;
     /// Every reason, in the order of their `as usize` indices.
-    pub const ALL: [Reject; Reject::COUNT] =
-        [Reject::WrongJoints, Reject::BadNodes, Reject::NonFinite, Reject::Status, Reject::Stale, Reject::FarState];
+    pub const ALL: [Reject; Reject::COUNT] = [
+        Reject::WrongJoints,
+        Reject::BadNodes,
+        Reject::NonFinite,
+        Reject::Status,
+        Reject::Stale,
+        Reject::FarState,
+        Reject::FutureStamp,
+        Reject::FutureStart,
+    ];
     /// The reason's name in the service's summary (`wrong_joints`, …).
     pub fn name(&self) -> &'static str {
         match self {
@@ -51,6 +73,8 @@ impl Reject {
             Reject::Status => "status",
             Reject::Stale => "stale",
             Reject::FarState => "far_state",
+            Reject::FutureStamp => "future_stamp",
+            Reject::FutureStart => "future_start",
         }
     }
 }
@@ -67,6 +91,14 @@ impl Controller {
         let n = self.arm.n();
         if h.n as usize != n {
             return Err(Reject::WrongJoints);
+        }
+        // The stamps before the data: a horizon from the future is refused
+        // whatever it holds (a future t0 would otherwise pass as not stale).
+        if h.header.publish_ns > now_ns.saturating_add(FUTURE_TOLERANCE_NS) {
+            return Err(Reject::FutureStamp);
+        }
+        if h.t0_ns > now_ns.saturating_add(self.cfg.default_validity_ns) {
+            return Err(Reject::FutureStart);
         }
         let m = h.nodes as usize;
         if !(2..=MAX_NODES).contains(&m) {

@@ -1,10 +1,12 @@
 //! The control law must not touch the heap after setup: a counting global
 //! allocator is armed while the controller ticks with horizons arriving,
-//! being accepted, rejected for every reason, expiring and braking.
+//! being accepted, rejected for every reason, expiring and braking; and
+//! while the service's loop ([`ControlLoop`]) checks joint states, lying
+//! ones among them.
 
 use horizon_arm::{Arm, ArmState, Integrator, Joints};
-use horizon_control::{plan, Controller, ControllerConfig, Law, Reject};
-use horizon_messages::{horizon_flags, mode, status, Horizon};
+use horizon_control::{plan, ControlLoop, Controller, ControllerConfig, Law, Reject, StateReject};
+use horizon_messages::{horizon_flags, mode, status, Header, Horizon, JointState};
 
 #[global_allocator]
 static ALLOC: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;
@@ -74,4 +76,66 @@ fn control_law_ticks_without_allocating() {
         assert!(k.tracking_ticks > 0 && k.holding_ticks > 0, "{k:?}");
         assert_eq!(modes & mode::GAINS != 0, law == Law::PlannedGains, "{law:?}: gains law applied iff selected");
     }
+}
+
+/// The loop's state checks and the horizon's stamp checks, every reason of
+/// both in turn, on the tick path the service runs (`ControlLoop::step`).
+#[test]
+fn the_loop_rejects_lies_without_allocating() {
+    const MS: u64 = 1_000_000;
+    let arm = arm();
+    let mut c = ControlLoop::new(Controller::new(arm.clone(), ControllerConfig::default()), 5 * MS);
+    let integ = Integrator::new(4);
+    let from = Joints::from_column_slice(&[0.0, 1.0, 0., 0., 0., 0., 0., 0.]);
+    let to = Joints::from_column_slice(&[0.6, 0.4, 0., 0., 0., 0., 0., 0.]);
+    let t0 = 1_000 * MS;
+    let mut s = ArmState::new(from, Joints::zeros());
+    let mut h = Horizon::boxed_zeroed();
+    let mut pending = false;
+    let ((), allocations) = horizon_alloc_count::count(|| {
+        for k in 0..3000u64 {
+            let now = t0 + k * MS;
+            let mut st = JointState {
+                header: Header { seq: k + 1, publish_ns: now, origin_ns: now },
+                n: 2,
+                ..Default::default()
+            };
+            for i in 0..2 {
+                st.q[i] = s.q[i];
+                st.qd[i] = s.qd[i];
+            }
+            match k % 40 {
+                5 => st.q[1] = f64::NAN,
+                12 => st.n = 7,
+                19 => st.header.publish_ns = now + 3 * MS,
+                26 => st.header.publish_ns = now - 6 * MS,
+                _ => {}
+            }
+            if k % 25 == 0 && k < 1500 {
+                plan::fill_move(&mut h, &arm, k + 1, t0, (now - t0) as f64 * 1e-9, &from, &to, 1.2, 0.6, 16);
+                h.header.publish_ns = now;
+                match (k / 25) % 4 {
+                    1 => h.header.publish_ns = now + 2 * MS,
+                    2 => h.t0_ns = now + 10_000 * MS,
+                    _ => {}
+                }
+                pending = true;
+            }
+            let out = c.step(Some(&st), pending.then_some(&*h), now);
+            if out.took_horizon {
+                pending = false;
+            }
+            let tau = Joints::from_fn(|i, _| out.cmd.tau[i]);
+            s = integ.step(&arm, &s, &tau, 1e-3);
+        }
+    });
+    assert_eq!(allocations, 0, "heap allocations in the loop's checks");
+    for r in StateReject::ALL {
+        assert!(c.state_rejected(r) > 0, "{r:?}");
+    }
+    let k = c.ctl.counters;
+    for r in [Reject::FutureStamp, Reject::FutureStart] {
+        assert!(k.rejected(r) > 0, "{r:?}: {k:?}");
+    }
+    assert!(k.accepted > 10 && k.tracking_ticks > 0 && k.no_state_ticks > 0, "{k:?}");
 }

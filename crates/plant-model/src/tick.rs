@@ -2,6 +2,15 @@
 //! service drains its torque subscriber and publishes what this returns;
 //! this holds the newest command, decides whether it is fresh, keeps
 //! simulated time locked to the wall clock and builds the joint state.
+//!
+//! A command that lies about what it is for is refused when it is received
+//! and counted by reason: one for another joint count, or one published more
+//! than [`PlantLoop::FUTURE_TOLERANCE_NS`] after the plant's clock (its age
+//! would read 0, and the command watchdog would never see it go stale). The
+//! refused command also drops the one held before it: the plant then has no
+//! fresh command and its drive brakes ([`Plant::step`] with `None`), as it
+//! does when the controller is silent. Non-finite torques are refused by
+//! [`Plant::step`] itself (`rejected_commands`).
 
 use horizon_arm::Joints;
 use horizon_messages::{Header, JointState, TorqueCommand, MAX_JOINTS};
@@ -31,6 +40,11 @@ pub struct PlantLoop {
     seq: u64,
     /// Torque commands received (every sample drained, not only the newest).
     pub torque_received: u64,
+    /// Commands refused on receipt: for another joint count.
+    pub rejected_wrong_joints: u64,
+    /// Commands refused on receipt: published more than
+    /// [`PlantLoop::FUTURE_TOLERANCE_NS`] after the plant's clock.
+    pub rejected_future_stamp: u64,
 }
 
 impl PlantLoop {
@@ -51,7 +65,22 @@ impl PlantLoop {
             steps_done: 0,
             seq: 0,
             torque_received: 0,
+            rejected_wrong_joints: 0,
+            rejected_future_stamp: 0,
         }
+    }
+
+    /// How far ahead of the plant's clock a command's publish stamp may be
+    /// (1 ms): the controller's rule for its inputs
+    /// (`horizon_control::FUTURE_TOLERANCE_NS`, the same value). Stamps are
+    /// CLOCK_MONOTONIC on one host and the plant reads its clock after it
+    /// received a command, so an honest one is never ahead: a margin only.
+    pub const FUTURE_TOLERANCE_NS: u64 = 1_000_000;
+
+    /// Commands refused on receipt, by reason: (`wrong_joints`,
+    /// `future_stamp`) with their counts, for the service's summary.
+    pub fn rejected_by_reason(&self) -> [(&'static str, u64); 2] {
+        [("wrong_joints", self.rejected_wrong_joints), ("future_stamp", self.rejected_future_stamp)]
     }
 
     /// The seq of the last state built by [`PlantLoop::next_state`] (the
@@ -98,13 +127,24 @@ impl PlantLoop {
         m
     }
 
-    /// Takes a command (the newest of `count` drained); whether it answers
-    /// the state last built.
+    /// Takes a command (the newest of `count` drained) received at
+    /// `now_ns`; whether it answers the state last built. A command for
+    /// another joint count or stamped in the future is refused and counted:
+    /// it is not held, nor is the command held before it (the plant brakes
+    /// until a sound command comes), and it answers nothing.
     #[inline]
-    pub fn receive(&mut self, cmd: &TorqueCommand, count: usize) -> bool {
+    pub fn receive(&mut self, cmd: &TorqueCommand, count: usize, now_ns: u64) -> bool {
         self.torque_received += count as u64;
-        self.latest = Some(*cmd);
-        cmd.state_seq == self.seq
+        if cmd.n as usize != self.n {
+            self.rejected_wrong_joints += 1;
+        } else if cmd.header.publish_ns > now_ns.saturating_add(Self::FUTURE_TOLERANCE_NS) {
+            self.rejected_future_stamp += 1;
+        } else {
+            self.latest = Some(*cmd);
+            return cmd.state_seq == self.seq;
+        }
+        self.latest = None;
+        false
     }
 
     /// `poll`: integrates with the held torque up to the run time of the

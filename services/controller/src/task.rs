@@ -2,7 +2,7 @@
 //! step the control law, publish the command), what it stops at the end,
 //! and its summary.
 
-use horizon_control::{ControlLoop, Law, Reject};
+use horizon_control::{check_state, ControlLoop, Law, Reject, StateReject};
 use horizon_messages::{self as msg, Horizon, JointState, TorqueCommand};
 use horizon_rt::{monotonic_ns, FloorCompanion, Grant, KeepAwake, Latency, LoopStats, OverrunPolicy, RtReport};
 use horizon_service::summary::{ControllerSummary, FloorConcurrent, HorizonCounts, ModeCounts};
@@ -64,17 +64,24 @@ impl ControllerTask {
                 // loop would stay a tick behind the plant for good once a
                 // state came late.
                 let this_tick_ns = tick.deadline_ns.saturating_sub(self.period_ns / 2);
+                let n = self.ctl.ctl.arm().n();
                 let (sub, hop, state, last) =
                     (&self.state_sub, &mut self.hop_state, &mut self.state, &mut self.last_state_seq);
                 let (got, now) = horizon_rt::spin_poll(tick.woke_ns + self.state_wait_ns, || {
                     let (s, _) = msg::drain_latest(sub);
                     let s = s?;
+                    let received_ns = monotonic_ns();
                     // The state published before the epoch (start-up, kept by
                     // the service's history) is not a hop of the running loop.
                     if s.header.publish_ns >= epoch {
-                        hop.record_since(s.header.publish_ns, monotonic_ns());
+                        hop.record_since(s.header.publish_ns, received_ns);
                     }
-                    let new = s.header.seq > *last;
+                    // A state that lies (its age aside: the tick judges that)
+                    // neither ends the wait nor moves `last`, so the plant's
+                    // own state of this tick can still replace it, and a lying
+                    // seq cannot make every later state look old.
+                    let sound = check_state(&s, n, u64::MAX, received_ns).is_ok();
+                    let new = sound && s.header.seq > *last;
                     if new {
                         *last = s.header.seq;
                     }
@@ -113,6 +120,11 @@ impl Task for ControllerTask {
         }
         let now = self.receive_state(step);
         let (h, _) = msg::drain_latest(&self.horizon_sub);
+        // The clock after the last receive: every message taken was then
+        // stamped before it, so the future-stamp checks can only catch lies
+        // (a horizon published after the state's wait ended would else look
+        // early by however long this thread was preempted in between).
+        let now = if h.is_some() { monotonic_ns() } else { now };
         if let Some(h) = h {
             self.hop_horizon.record_since(h.header.publish_ns, now);
             self.e2e_horizon.record_since(h.header.origin_ns, now);
@@ -182,6 +194,11 @@ impl Task for ControllerTask {
                 rejected: Reject::ALL.iter().map(|r| (r.name().to_string(), k.rejected(*r))).collect(),
                 ticks_waiting_for_state: self.ctl.horizons_without_state,
             },
+            states_rejected_total: self.ctl.state_rejected_total(),
+            states_rejected: StateReject::ALL
+                .iter()
+                .map(|r| (r.name().to_string(), self.ctl.state_rejected(*r)))
+                .collect(),
             modes: ModeCounts {
                 tracking: k.tracking_ticks,
                 gains: k.gains_ticks,

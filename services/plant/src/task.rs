@@ -50,7 +50,7 @@ impl Task for PlantTask {
                     let now = monotonic_ns();
                     hop.record_since(s.header.publish_ns, now);
                     e2e.record_since(s.header.origin_ns, now);
-                    sim.receive(&s, count).then_some(())
+                    sim.receive(&s, count, now).then_some(())
                 });
                 self.torque_wait.record(now.saturating_sub(published_ns));
                 if hit.is_some() {
@@ -68,7 +68,7 @@ impl Task for PlantTask {
                 if let Some(s) = sample {
                     self.hop_torque.record_since(s.header.publish_ns, now);
                     self.e2e.record_since(s.header.origin_ns, now);
-                    self.sim.receive(&s, count);
+                    self.sim.receive(&s, count, now);
                 }
                 // Skipped ticks are integrated too (same held torque, same
                 // step), so simulated time stays locked to the wall clock.
@@ -97,6 +97,12 @@ impl Task for PlantTask {
             locked_steps: st.locked_steps,
             brake_locks: st.brake_locks,
             rejected_commands: st.rejected_commands,
+            rejected_commands_by_reason: self
+                .sim
+                .rejected_by_reason()
+                .iter()
+                .map(|(reason, count)| (reason.to_string(), *count))
+                .collect(),
             over_limit_commands: st.over_limit_commands,
             max_torque_ratio: st.max_torque_ratio,
             collisions: st.collisions,

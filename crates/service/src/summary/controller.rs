@@ -97,6 +97,18 @@ pub struct ControllerSummary {
     pub send_failures: u64,
     /// What became of the horizons.
     pub horizons: HorizonCounts,
+    /// Joint states received and not used, all reasons (0 in a summary from
+    /// before they were counted).
+    #[serde(default)]
+    pub states_rejected_total: u64,
+    /// Joint states received and not used, by reason: `wrong_joints`,
+    /// `non_finite` (q or q̇), `future_stamp` (published more than 1 ms
+    /// after the controller's clock), `stale` (older than the state timeout;
+    /// a state used and then aged past it counts once). Each state counts
+    /// once, however many ticks it was the newest; the ticks themselves are
+    /// `modes.no_state`.
+    #[serde(default)]
+    pub states_rejected: BTreeMap<String, u64>,
     /// Ticks per mode.
     pub modes: ModeCounts,
     /// Joint state publish → receive (µs).

@@ -1,5 +1,7 @@
 //! The plant's summary.
 
+use std::collections::BTreeMap;
+
 use horizon_rt::{LatencySummary, LoopSummary, RtReport};
 use serde::{Deserialize, Serialize};
 
@@ -41,6 +43,12 @@ pub struct PlantSummary {
     /// Commands not applied (a non-finite torque).
     #[serde(default)]
     pub rejected_commands: u64,
+    /// Commands refused on receipt, by reason: `wrong_joints` (for another
+    /// joint count), `future_stamp` (published more than 1 ms after the
+    /// plant's clock). Each is counted once and not applied; the drive
+    /// brakes as without a command. Non-finite torques are `rejected_commands`.
+    #[serde(default)]
+    pub rejected_commands_by_reason: BTreeMap<String, u64>,
     /// Commands that arrived outside the arm's torque limits.
     pub over_limit_commands: u64,
     /// Largest |τ| / τ_max commanded.

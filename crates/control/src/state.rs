@@ -1,0 +1,76 @@
+//! The checks of a received joint state, the [`StateReject`] reasons, and
+//! the tolerance on stamps from the future shared with the horizon's checks
+//! ([`validate`](crate::validate)).
+//!
+//! A state is used only if it is for this arm (its joint count), its q and
+//! q̇ are finite (the first n of them: the rest is padding), it was not
+//! published in the future (beyond [`FUTURE_TOLERANCE_NS`]) and it is not
+//! older than the state timeout. Anything else is a message that lies, or an
+//! old one: [`ControlLoop`](crate::ControlLoop) treats it as no fresh state.
+
+use horizon_messages::JointState;
+
+/// How far ahead of the receiver's clock a publish stamp may be before the
+/// message counts as lying about its time (1 ms).
+///
+/// Every stamp is CLOCK_MONOTONIC on one host, and the services read their
+/// clock after they received the messages they judge, so an honest stamp is
+/// never ahead at all: this is a margin, not a clock-skew estimate. It is
+/// kept small because a stamp from the future hides a message's age (now −
+/// publish saturates to 0, so the staleness rules would pass it forever),
+/// and one period of the 1 kHz loop is the most a margin may forgive.
+/// The plant uses the same value (`horizon_plant_model::PlantLoop::FUTURE_TOLERANCE_NS`).
+pub const FUTURE_TOLERANCE_NS: u64 = 1_000_000;
+
+/// Why a received joint state was not used.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateReject {
+    /// Its joint count is not the arm's.
+    WrongJoints,
+    /// A NaN or infinity in its q or q̇.
+    NonFinite,
+    /// Published more than [`FUTURE_TOLERANCE_NS`] after now.
+    FutureStamp,
+    /// Published longer than the state timeout before now.
+    Stale,
+}
+
+impl StateReject {
+    /// Number of reasons.
+    pub const COUNT: usize = 4;
+    /// Every reason, in the order of their `as usize` indices.
+    pub const ALL: [StateReject; StateReject::COUNT] =
+        [StateReject::WrongJoints, StateReject::NonFinite, StateReject::FutureStamp, StateReject::Stale];
+    /// The reason's name in the service's summary (`wrong_joints`, …).
+    pub fn name(&self) -> &'static str {
+        match self {
+            StateReject::WrongJoints => "wrong_joints",
+            StateReject::NonFinite => "non_finite",
+            StateReject::FutureStamp => "future_stamp",
+            StateReject::Stale => "stale",
+        }
+    }
+}
+
+/// Checks a received state for an arm of `n` joints at `now_ns`: a state
+/// older than `timeout_ns` is [`StateReject::Stale`]. The integrity checks
+/// come first, so a state that lies is never reported as merely old. O(n)
+/// comparisons, nothing else.
+#[inline]
+pub fn check_state(s: &JointState, n: usize, timeout_ns: u64, now_ns: u64) -> Result<(), StateReject> {
+    // Before any indexing by n: a state for more joints than the message holds is refused here too.
+    if s.n as usize != n {
+        return Err(StateReject::WrongJoints);
+    }
+    if !s.q[..n].iter().chain(s.qd[..n].iter()).all(|x| x.is_finite()) {
+        return Err(StateReject::NonFinite);
+    }
+    let published = s.header.publish_ns;
+    if published > now_ns.saturating_add(FUTURE_TOLERANCE_NS) {
+        return Err(StateReject::FutureStamp);
+    }
+    if now_ns.saturating_sub(published) > timeout_ns {
+        return Err(StateReject::Stale);
+    }
+    Ok(())
+}

@@ -1,0 +1,128 @@
+//! Torque commands that lie (issue 15): one for another joint count or
+//! stamped in the future is refused by the plant's tick when received,
+//! counted by reason, never applied, and the drive brakes as without a
+//! command. Simulated time: every stamp is set by hand.
+
+use horizon_arm::{ArmState, Joints};
+use horizon_messages::{Header, TorqueCommand, MAX_JOINTS};
+use horizon_plant_model::{Plant, PlantConfig, PlantLoop};
+use horizon_scenario::experiment;
+use horizon_world::ObstacleScript;
+
+const MS: u64 = 1_000_000;
+/// The service's command timeout (5 ms).
+const TIMEOUT: u64 = 5 * MS;
+const EPOCH: u64 = 1_000_000 * MS;
+
+/// The 2-link arm of the builtin experiment, at rest at its start pose, in
+/// a loop of 1 ms ticks from `EPOCH`.
+fn plant_loop() -> PlantLoop {
+    let s = experiment::load("builtin:safe").unwrap();
+    let plant = Plant::new(
+        s.arm.clone(),
+        ObstacleScript::default(),
+        ArmState::new(s.task.start.q, Joints::zeros()),
+        PlantConfig::default(),
+    );
+    PlantLoop::new(plant, TIMEOUT, EPOCH, MS)
+}
+
+/// A command answering state `state_seq`, published at `publish_ns`, with
+/// torques within the arm's limits (|τ₁| ≤ 30, |τ₂| ≤ 6 N m).
+fn command(seq: u64, state_seq: u64, publish_ns: u64, tau: [f64; 2]) -> TorqueCommand {
+    let mut c = TorqueCommand {
+        header: Header { seq, publish_ns, origin_ns: publish_ns },
+        n: 2,
+        mode: 0,
+        state_seq,
+        horizon_seq: 0,
+        seen_horizon_seq: 0,
+        tau: [0.0; MAX_JOINTS],
+    };
+    c.tau[..2].copy_from_slice(&tau);
+    c
+}
+
+#[test]
+fn the_tolerance_on_future_stamps_is_one_millisecond() {
+    assert_eq!(PlantLoop::FUTURE_TOLERANCE_NS, MS);
+}
+
+/// A sound command is applied; each lie after it is refused, counted once,
+/// answers nothing, and is not applied — nor is the sound command held
+/// before it: the plant integrates as without a command (its drive brakes).
+#[test]
+fn a_command_that_lies_is_refused_counted_and_not_applied() {
+    let mut p = plant_loop();
+    let mut now = EPOCH;
+    let st = p.next_state();
+    assert!(p.receive(&command(1, st.header.seq, now, [1.0, 0.5]), 1, now));
+    p.step(now);
+    assert_eq!(p.plant.stats.commanded_steps, 1);
+    assert_eq!(p.plant.applied_torque()[0], 1.0);
+
+    let mut three = command(2, 0, 0, [20.0, 5.0]);
+    three.n = 3;
+    three.tau[2] = 1.0;
+    let mut huge_n = command(3, 0, 0, [20.0, 5.0]);
+    huge_n.n = u32::MAX;
+    // (The lie and its publish stamp after now: 1 ms + 1 ns is just past
+    // the tolerance, 0 is honest, u64::MAX is the end of time.)
+    let lies = [
+        (three, 0, "wrong_joints"),
+        (huge_n, 0, "wrong_joints"),
+        (command(4, 0, 0, [20.0, 5.0]), PlantLoop::FUTURE_TOLERANCE_NS + 1, "future_stamp"),
+        (command(5, 0, 0, [20.0, 5.0]), u64::MAX, "future_stamp"),
+    ];
+    for (mut lie, ahead, reason) in lies {
+        now += MS;
+        let st = p.next_state();
+        lie.state_seq = st.header.seq;
+        lie.header.publish_ns = now.saturating_add(ahead);
+        let (commanded, zero) = (p.plant.stats.commanded_steps, p.plant.stats.zero_torque_steps);
+        assert!(!p.receive(&lie, 1, now), "{reason}: a lie answers no state");
+        assert_eq!(p.held_torque(now), (None, 0), "{reason}: nothing held, not even the command before");
+        p.step(now);
+        assert_eq!(p.plant.stats.commanded_steps, commanded, "{reason}: not applied");
+        assert_eq!(p.plant.stats.zero_torque_steps, zero + 1, "{reason}: as without a command");
+        let applied = p.plant.applied_torque();
+        assert!(applied[0] != 20.0 && applied[1] != 5.0, "{reason}: {applied:?}");
+        assert_eq!(p.next_state().applied_torque_seq, 0, "{reason}: no command applied");
+    }
+    assert_eq!(p.rejected_wrong_joints, 2);
+    assert_eq!(p.rejected_future_stamp, 2);
+    assert_eq!(p.rejected_by_reason(), [("wrong_joints", 2), ("future_stamp", 2)]);
+    assert_eq!(p.torque_received, 5);
+    assert_eq!(p.plant.stats.rejected_commands, 0, "the non-finite counter is the plant's own");
+    assert_eq!(p.plant.stats.over_limit_commands, 0);
+
+    // Exactly at the tolerance is not a lie; the next sound command is applied.
+    now += MS;
+    let st = p.next_state();
+    assert!(p.receive(&command(6, st.header.seq, now + PlantLoop::FUTURE_TOLERANCE_NS, [2.0, -1.0]), 1, now));
+    p.step(now);
+    assert_eq!(p.plant.applied_torque()[0], 2.0);
+    assert_eq!(p.next_state().applied_torque_seq, 6);
+    assert_eq!(p.rejected_wrong_joints + p.rejected_future_stamp, 4);
+}
+
+/// The legacy schedule and the catch-up after skipped ticks use what was
+/// received too: a refused command is not integrated over any of them.
+#[test]
+fn a_refused_command_is_not_integrated_over_skipped_ticks() {
+    let mut p = plant_loop();
+    let now = EPOCH + 3 * MS;
+    let mut lie = command(1, 0, now + 2 * MS, [20.0, 5.0]);
+    assert!(!p.receive(&lie, 1, now));
+    p.step_ticks(now, 3);
+    p.catch_up(now + 5 * MS, || now + 5 * MS);
+    lie.header.publish_ns = now;
+    lie.n = 1;
+    p.receive(&lie, 1, now + 5 * MS);
+    p.step_ticks(now + 5 * MS, 2);
+    assert_eq!(p.plant.stats.commanded_steps, 0);
+    assert!(p.plant.stats.zero_torque_steps >= 5);
+    assert_eq!((p.rejected_future_stamp, p.rejected_wrong_joints), (1, 1));
+    // The drive started locked and, never released, is still locked.
+    assert!(p.plant.brake_locked());
+}
