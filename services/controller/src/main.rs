@@ -7,9 +7,14 @@
 //!
 //! 1. take the newest [`JointState`] and the newest [`Horizon`] without
 //!    blocking (latest-value QoS, drained to the newest sample), recording
-//!    each hop's receive − publish latency;
+//!    each hop's receive − publish latency; a state for another joint
+//!    count, with a NaN or infinity, stamped more than 1 ms in the future
+//!    ([`horizon_control::FUTURE_TOLERANCE_NS`]) or older than
+//!    `--state-timeout-ms` is not used (`states_rejected`, by reason), and a
+//!    lying one does not end the `poll` wait for the plant's own state;
 //! 2. offer a new horizon to the control law, which validates it (counting
-//!    each rejection reason) against the measured state;
+//!    each rejection reason, `future_stamp` and `future_start` among them)
+//!    against the measured state, with a fresh state only;
 //! 3. compute the torque (tracking, braking or holding; gravity compensation
 //!    only if no fresh state) and publish it as a [`TorqueCommand`].
 //!
