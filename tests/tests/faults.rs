@@ -111,7 +111,9 @@ fn corrupt_messages_are_refused_and_counted_by_every_receiver() {
     // Each lie reached its receivers and was refused there.
     assert!(r["planner"]["rejected_states"]["non_finite"].as_u64().unwrap() >= 1, "{r:#}");
     assert!(r["planner"]["rejected_obstacle_sets"]["non_finite"].as_u64().unwrap() >= 1, "{r:#}");
-    assert!(r["rejected_commands"].as_u64().unwrap() >= 1, "the plant applied a NaN torque? {r:#}");
+    assert!(r["rejected_states"]["non_finite"].as_u64().unwrap() >= 1, "the controller used a NaN state? {r:#}");
+    let plant_refused = r["rejected_commands_by_reason"]["non_finite"].as_u64().unwrap();
+    assert!(plant_refused >= 1, "the plant never saw the NaN torque? {r:#}");
     assert!(r["rejected_by_reason"]["non_finite"].as_u64().unwrap() >= 1, "{r:#}");
     // Nothing was acted on: the motion stayed finite, within the limits and clear.
     assert!(r["max_torque_ratio"].as_f64().unwrap() <= 1.0 + 1e-9, "{r:#}");

@@ -10,17 +10,8 @@
 
 use horizon_messages::JointState;
 
-/// How far ahead of the receiver's clock a publish stamp may be before the
-/// message counts as lying about its time (1 ms).
-///
-/// Every stamp is CLOCK_MONOTONIC on one host, and the services read their
-/// clock after they received the messages they judge, so an honest stamp is
-/// never ahead at all: this is a margin, not a clock-skew estimate. It is
-/// kept small because a stamp from the future hides a message's age (now −
-/// publish saturates to 0, so the staleness rules would pass it forever),
-/// and one period of the 1 kHz loop is the most a margin may forgive.
-/// The plant uses the same value (`horizon_plant_model::PlantLoop::FUTURE_TOLERANCE_NS`).
-pub const FUTURE_TOLERANCE_NS: u64 = 1_000_000;
+/// The tolerance for stamps from the future (`horizon_messages::FUTURE_TOLERANCE_NS`).
+pub use horizon_messages::FUTURE_TOLERANCE_NS;
 
 /// Why a received joint state was not used.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -17,3 +17,10 @@ pub fn monotonic_ns() -> u64 {
 pub fn sleep(d: Duration) {
     std::thread::sleep(d)
 }
+
+/// How far ahead of a receiver's clock a publish stamp may be (ns) before
+/// the message counts as a lie ("a stamp from the future"): every process of
+/// a set reads this one CLOCK_MONOTONIC, and a receiver reads it after the
+/// sample arrived, so an honest stamp is never ahead; 1 ms is a margin only.
+/// The controller, the plant and the planner all judge by it.
+pub const FUTURE_TOLERANCE_NS: u64 = 1_000_000;

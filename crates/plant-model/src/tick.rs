@@ -45,11 +45,13 @@ pub struct PlantLoop {
     /// Commands refused on receipt: published more than
     /// [`PlantLoop::FUTURE_TOLERANCE_NS`] after the plant's clock.
     pub rejected_future_stamp: u64,
+    /// Commands refused on receipt: a NaN or an infinite torque.
+    pub rejected_non_finite: u64,
 }
 
 impl PlantLoop {
     /// The loop of `plant` stepping `period_ns` from `epoch_ns`; a command
-    /// older than `timeout_ns` is not applied (zero torque instead).
+    /// older than `timeout_ns` is not applied (the drive brakes instead).
     pub fn new(plant: Plant, timeout_ns: u64, epoch_ns: u64, period_ns: u64) -> PlantLoop {
         let n = plant.arm().n();
         let dt = period_ns as f64 * 1e-9;
@@ -67,20 +69,22 @@ impl PlantLoop {
             torque_received: 0,
             rejected_wrong_joints: 0,
             rejected_future_stamp: 0,
+            rejected_non_finite: 0,
         }
     }
 
-    /// How far ahead of the plant's clock a command's publish stamp may be
-    /// (1 ms): the controller's rule for its inputs
-    /// (`horizon_control::FUTURE_TOLERANCE_NS`, the same value). Stamps are
-    /// CLOCK_MONOTONIC on one host and the plant reads its clock after it
-    /// received a command, so an honest one is never ahead: a margin only.
-    pub const FUTURE_TOLERANCE_NS: u64 = 1_000_000;
+    /// How far ahead of the plant's clock a command's publish stamp may be:
+    /// the one rule of every receiver (`horizon_messages::FUTURE_TOLERANCE_NS`).
+    pub const FUTURE_TOLERANCE_NS: u64 = horizon_messages::FUTURE_TOLERANCE_NS;
 
     /// Commands refused on receipt, by reason: (`wrong_joints`,
-    /// `future_stamp`) with their counts, for the service's summary.
-    pub fn rejected_by_reason(&self) -> [(&'static str, u64); 2] {
-        [("wrong_joints", self.rejected_wrong_joints), ("future_stamp", self.rejected_future_stamp)]
+    /// `future_stamp`, `non_finite`) with their counts, for the service's summary.
+    pub fn rejected_by_reason(&self) -> [(&'static str, u64); 3] {
+        [
+            ("wrong_joints", self.rejected_wrong_joints),
+            ("future_stamp", self.rejected_future_stamp),
+            ("non_finite", self.rejected_non_finite),
+        ]
     }
 
     /// The seq of the last state built by [`PlantLoop::next_state`] (the
@@ -139,6 +143,10 @@ impl PlantLoop {
             self.rejected_wrong_joints += 1;
         } else if cmd.header.publish_ns > now_ns.saturating_add(Self::FUTURE_TOLERANCE_NS) {
             self.rejected_future_stamp += 1;
+        } else if cmd.tau[..self.n].iter().any(|t| !t.is_finite()) {
+            // Refused here, where every received command is seen (a NaN one
+            // replaced before its step would never reach `Plant::step`).
+            self.rejected_non_finite += 1;
         } else {
             self.latest = Some(*cmd);
             return cmd.state_seq == self.seq;

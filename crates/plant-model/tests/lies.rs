@@ -91,7 +91,7 @@ fn a_command_that_lies_is_refused_counted_and_not_applied() {
     }
     assert_eq!(p.rejected_wrong_joints, 2);
     assert_eq!(p.rejected_future_stamp, 2);
-    assert_eq!(p.rejected_by_reason(), [("wrong_joints", 2), ("future_stamp", 2)]);
+    assert_eq!(p.rejected_by_reason(), [("wrong_joints", 2), ("future_stamp", 2), ("non_finite", 0)]);
     assert_eq!(p.torque_received, 5);
     assert_eq!(p.plant.stats.rejected_commands, 0, "the non-finite counter is the plant's own");
     assert_eq!(p.plant.stats.over_limit_commands, 0);

@@ -12,9 +12,8 @@
 
 use horizon_messages::{JointState, ObstacleSet, MAX_JOINTS, MAX_OBSTACLES};
 
-/// How far ahead of the receiver's clock a publish stamp may be (ns): the
-/// clocks are the same, so only a reading between publish and receive.
-pub const FUTURE_TOLERANCE_NS: u64 = 1_000_000;
+/// The tolerance for stamps from the future (`horizon_messages::FUTURE_TOLERANCE_NS`).
+pub use horizon_messages::FUTURE_TOLERANCE_NS;
 /// Oldest obstacle data the planner plans on (ns): 25 periods of the 100 Hz
 /// obstacle source. Older, the world is stale and no horizon is published.
 pub const WORLD_TIMEOUT_NS: u64 = 250_000_000;

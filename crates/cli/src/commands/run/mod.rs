@@ -678,6 +678,8 @@ pub fn run(args: &Args) -> u8 {
         "goal_in_time": time_to_goal.map(|t| t <= scenario.task.duration),
         "over_limit_commands": plant.map(|p| p.over_limit_commands),
         "rejected_commands": plant.map(|p| p.rejected_commands),
+        "rejected_commands_by_reason": plant.map(|p| &p.rejected_commands_by_reason),
+        "rejected_states": ctl.map(|c| &c.states_rejected),
         "latency_us": {
             "state_to_controller": percentiles(ctl.map(|c| &c.hop_state_us)),
             "torque_to_plant": percentiles(plant.map(|p| &p.hop_torque_us)),
