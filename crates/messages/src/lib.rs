@@ -83,6 +83,6 @@ pub use message::Message;
 pub use obstacle_set::{ObstacleSet, ObstacleState};
 pub use port::{drain_latest, loan_horizon, node, open_service, publish, publisher, subscriber, Ipc, IpcError};
 pub use qos::Qos;
-pub use resources::{cleanup_dead_nodes, leftover_nodes, leftover_services};
+pub use resources::{cleanup_dead_nodes, dead_nodes, leftover_nodes, leftover_services};
 pub use services::{BadRunId, ServiceNames};
 pub use torque_command::{mode, TorqueCommand};

@@ -44,6 +44,18 @@ pub fn leftover_nodes(names: &ServiceNames) -> Vec<(String, bool)> {
     found
 }
 
+/// Nodes of processes that died without cleaning up (read only).
+pub fn dead_nodes() -> usize {
+    let mut dead = 0;
+    let _ = Node::<Ipc>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(_) = state {
+            dead += 1;
+        }
+        CallbackProgression::Continue
+    });
+    dead
+}
+
 /// Removes the resources of dead nodes (e.g. of a process killed with
 /// SIGKILL), so that their services can be recreated. Returns how many.
 pub fn cleanup_dead_nodes() -> usize {

@@ -1,5 +1,6 @@
 //! One module per `horizon` subcommand.
 pub mod check;
 pub mod compare;
+pub mod doctor;
 pub mod run;
 pub mod solve;
