@@ -39,8 +39,10 @@
 //! schedules' steps, and the joint state to publish.
 #![warn(missing_docs)]
 
+pub mod recording;
 mod tick;
 
+pub use recording::TrajectoryWriter;
 pub use tick::PlantLoop;
 
 use std::io::Write;
@@ -57,7 +59,9 @@ pub struct PlantConfig {
     pub dt: f64,
     /// RK4 substeps per step (clearance is checked after each).
     pub substeps: usize,
-    /// Rows of trajectory to preallocate (further rows are counted, not kept).
+    /// Rows of trajectory to preallocate when it is kept in memory (further
+    /// rows are counted, not kept); a streamed trajectory ([`Plant::stream_to`])
+    /// needs none.
     pub record_capacity: usize,
     /// Record every k-th step.
     pub record_every: usize,
@@ -180,6 +184,8 @@ pub struct Plant {
     last_clearance: f64,
     obstacles: [Obstacle; MAX_OBSTACLES],
     record: Vec<Row>,
+    /// Where rows go instead of `record` when streaming ([`Plant::stream_to`]).
+    stream: Option<rtrb::Producer<Row>>,
     /// The holding brake is locked (starts locked: a drive powers up braked).
     locked: bool,
     /// Run time motor braking began (`None`: not braking).
@@ -203,6 +209,7 @@ impl Plant {
             last_tau: Joints::zeros(),
             last_clearance: f64::INFINITY,
             obstacles: [Obstacle::point(0.0, 0.0); MAX_OBSTACLES],
+            stream: None,
             locked: true,
             braking_since: None,
             stats: PlantStats::default(),
@@ -270,17 +277,37 @@ impl Plant {
         if !self.stats.steps.is_multiple_of(self.cfg.record_every.max(1) as u64) {
             return;
         }
-        if self.record.len() < self.record.capacity() {
-            self.record.push(Row {
-                t: self.t,
-                q: self.state.q,
-                qd: self.state.qd,
-                tau: self.last_tau,
-                clearance: self.last_clearance,
-            });
-        } else {
+        let row =
+            Row { t: self.t, q: self.state.q, qd: self.state.qd, tau: self.last_tau, clearance: self.last_clearance };
+        let kept = match &mut self.stream {
+            // Wait-free; a full queue (the writer far behind) drops the row, counted.
+            Some(p) => p.push(row).is_ok(),
+            None if self.record.len() < self.record.capacity() => {
+                self.record.push(row);
+                true
+            }
+            None => false,
+        };
+        if !kept {
             self.stats.dropped_rows += 1;
         }
+    }
+
+    /// Streams the trajectory into `producer` from now on (a
+    /// [`TrajectoryWriter`]'s) instead of keeping it in memory; the rows
+    /// recorded so far go first.
+    pub fn stream_to(&mut self, mut producer: rtrb::Producer<Row>) {
+        for r in self.record.drain(..) {
+            if producer.push(r).is_err() {
+                self.stats.dropped_rows += 1;
+            }
+        }
+        self.stream = Some(producer);
+    }
+
+    /// Whether the trajectory is streamed ([`Plant::stream_to`]).
+    pub fn is_streaming(&self) -> bool {
+        self.stream.is_some()
     }
 
     /// Whether the holding brake is locked.
@@ -377,28 +404,13 @@ impl Plant {
         &self.state
     }
 
-    /// Writes the recorded trajectory: `t,q1..qn,qd1..qdn,tau1..taun,clearance`.
+    /// Writes the trajectory kept in memory: `t,q1..qn,qd1..qdn,tau1..taun,clearance`.
     pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
         let n = self.arm.n();
         let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-        let mut head = vec!["t".to_string()];
-        for p in ["q", "qd", "tau"] {
-            head.extend((1..=n).map(|i| format!("{p}{i}")));
-        }
-        head.push("clearance".into());
-        writeln!(w, "{}", head.join(","))?;
+        writeln!(w, "{}", recording::header(n))?;
         for r in &self.record {
-            write!(w, "{:.6}", r.t)?;
-            for v in [&r.q, &r.qd, &r.tau] {
-                for i in 0..n {
-                    write!(w, ",{:.9}", v[i])?;
-                }
-            }
-            if r.clearance.is_finite() {
-                writeln!(w, ",{:.9}", r.clearance)?;
-            } else {
-                writeln!(w, ",")?;
-            }
+            recording::write_row(&mut w, n, r)?;
         }
         w.flush()
     }

@@ -14,7 +14,7 @@
 use clap::Parser;
 use horizon_arm::{ArmState, Joints};
 use horizon_messages::{self as msg, JointState, TorqueCommand};
-use horizon_plant_model::{Plant, PlantConfig, PlantLoop};
+use horizon_plant_model::{Plant, PlantConfig, PlantLoop, TrajectoryWriter};
 use horizon_rt::{first_deadline_on_grid, monotonic_ns, DeadlineLoop, Latency, US};
 use horizon_scenario::experiment;
 use horizon_service::{real, whole, Choice, CommonArgs, Pacing, Schedule};
@@ -79,15 +79,26 @@ fn main() {
         }
         start = ArmState::new(Joints::from_fn(|i, _| q.get(i).copied().unwrap_or(0.0)), Joints::zeros());
     }
-    let steps = (duration / dt).ceil() as usize + 16;
     let cfg = PlantConfig {
         dt,
         substeps: args.substeps.max(1),
-        record_capacity: steps.min(2_000_000),
+        // With --out the trajectory is streamed to disk (bounded memory,
+        // any length); without, nothing reads it: one row.
+        record_capacity: 1,
         record_every: 1,
         ..PlantConfig::default()
     };
-    let plant = Plant::new(arm, script, start, cfg);
+    let mut plant = Plant::new(arm, script, start, cfg);
+    let writer = c.out.as_ref().map(|dir| {
+        let made = std::fs::create_dir_all(dir).and_then(|_| TrajectoryWriter::spawn(&dir.join("trajectory.csv"), n));
+        match made {
+            Ok((producer, writer)) => {
+                plant.stream_to(producer);
+                writer
+            }
+            Err(e) => setup.fail(format!("{}: cannot write the trajectory: {e}", dir.display())),
+        }
+    });
 
     let ports = setup.connect();
     let (state_svc, state_pub) = ports.publisher::<JointState>();
@@ -113,6 +124,8 @@ fn main() {
         torque_wait: Latency::new("torque_wait"),
         torque_wait_timeouts: 0,
         torque_matched: 0,
+        writer,
+        trajectory_rows: 0,
         state_pub,
         torque_sub,
         _state_svc: state_svc,

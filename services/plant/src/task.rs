@@ -21,6 +21,10 @@ pub(crate) struct PlantTask {
     pub(crate) torque_wait: Latency,
     pub(crate) torque_wait_timeouts: u64,
     pub(crate) torque_matched: u64,
+    /// The trajectory's writer when it is streamed to `--out` (finished in `stop`).
+    pub(crate) writer: Option<horizon_plant_model::TrajectoryWriter>,
+    /// Rows the writer wrote (or, kept in memory, the rows recorded).
+    pub(crate) trajectory_rows: u64,
     // Ports before their services: dropped in this order.
     pub(crate) state_pub: msg::iceoryx2::port::publisher::Publisher<msg::Ipc, JointState, ()>,
     pub(crate) torque_sub: msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, TorqueCommand, ()>,
@@ -85,6 +89,15 @@ impl Task for PlantTask {
         }
     }
 
+    fn stop(&mut self) {
+        if let Some(w) = self.writer.take() {
+            match w.finish() {
+                Ok(rows) => self.trajectory_rows = rows,
+                Err(e) => eprintln!("horizon-plant: trajectory.csv: {e}"),
+            }
+        }
+    }
+
     fn summary(&self, end: &End<'_>) -> PlantSummary {
         let plant = &self.sim.plant;
         let st = plant.stats;
@@ -98,6 +111,8 @@ impl Task for PlantTask {
             states_published: self.sim.seq(),
             torque_received: self.sim.torque_received,
             commanded_steps: st.commanded_steps,
+            trajectory_rows: if plant.is_streaming() { self.trajectory_rows } else { plant.record().len() as u64 },
+            trajectory_dropped_rows: st.dropped_rows,
             zero_torque_steps: st.zero_torque_steps,
             brake_steps: st.brake_steps,
             locked_steps: st.locked_steps,
@@ -136,6 +151,10 @@ impl Task for PlantTask {
     }
 
     fn write_files(&self, dir: &std::path::Path) {
+        // A streamed trajectory is already in place (see `stop`).
+        if self.sim.plant.is_streaming() {
+            return;
+        }
         if let Err(e) = self.sim.plant.write_csv(&dir.join("trajectory.csv")) {
             eprintln!("horizon-plant: trajectory.csv: {e}");
         }

@@ -29,6 +29,13 @@ pub struct PlantSummary {
     pub torque_received: u64,
     /// Steps integrated with a fresh command.
     pub commanded_steps: u64,
+    /// Rows of the executed trajectory written (`trajectory.csv`).
+    #[serde(default)]
+    pub trajectory_rows: u64,
+    /// Rows not recorded (the writer's queue full, or the memory record
+    /// full): never silent, and 0 in a healthy run.
+    #[serde(default)]
+    pub trajectory_dropped_rows: u64,
     /// Steps integrated without a fresh command (the drive braking or locked).
     pub zero_torque_steps: u64,
     /// Of those, steps of the drive's motor braking.

@@ -678,6 +678,8 @@ pub fn run(args: &Args) -> u8 {
         "goal_in_time": time_to_goal.map(|t| t <= scenario.task.duration),
         "over_limit_commands": plant.map(|p| p.over_limit_commands),
         "rejected_commands": plant.map(|p| p.rejected_commands),
+        "trajectory_rows": plant.map(|p| p.trajectory_rows),
+        "trajectory_dropped_rows": plant.map(|p| p.trajectory_dropped_rows),
         "rejected_commands_by_reason": plant.map(|p| &p.rejected_commands_by_reason),
         "rejected_states": ctl.map(|c| &c.states_rejected),
         "latency_us": {
