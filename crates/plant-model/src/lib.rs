@@ -5,7 +5,8 @@
 //! torque command as a zero-order hold. The service (`services/plant`) calls
 //! [`Plant::step`] once per 1 kHz tick with the command if it is fresh, or
 //! `None` if the newest command is older than the timeout (5 ms in the
-//! service) or there is none yet.
+//! service), comes from a controller without a fresh state (marked
+//! `mode::NO_STATE`: it cannot be a control law's answer), or there is none yet.
 //!
 //! Without a fresh command the plant does what a drive with a command
 //! watchdog and a holding brake does, never replaying an old command: it

@@ -94,8 +94,9 @@ impl PlantLoop {
     }
 
     /// The torque to integrate with: the newest command if it is fresh
-    /// (published ≤ the timeout before `now_ns`) and for this arm, else none
-    /// (zero torque); with its seq (0: none).
+    /// (published ≤ the timeout before `now_ns`), for this arm and from a
+    /// controller that had a fresh state (not marked `mode::NO_STATE`), else
+    /// none (the drive brakes); with its seq (0: none).
     #[inline]
     pub fn held_torque(&self, now_ns: u64) -> (Option<Joints>, u64) {
         let n = self.n;
@@ -103,6 +104,9 @@ impl PlantLoop {
             .latest
             .as_ref()
             .filter(|t| now_ns.saturating_sub(t.header.publish_ns) <= self.timeout_ns && t.n as usize == n)
+            // A controller without a fresh state cannot control; its
+            // command says so, and the drive brakes as without one.
+            .filter(|t| t.mode & horizon_messages::mode::NO_STATE == 0)
         {
             Some(t) => (Some(Joints::from_fn(|i, _| if i < n { t.tau[i] } else { 0.0 })), t.header.seq),
             None => (None, 0),

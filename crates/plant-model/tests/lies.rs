@@ -126,3 +126,27 @@ fn a_refused_command_is_not_integrated_over_skipped_ticks() {
     // The drive started locked and, never released, is still locked.
     assert!(p.plant.brake_locked());
 }
+
+/// A controller without a fresh state marks its command `NO_STATE`: the
+/// drive does not apply it (it cannot be a control law's answer) and brakes
+/// as without a command; the next sound command is applied again.
+#[test]
+fn a_command_from_a_controller_without_state_makes_the_drive_brake() {
+    let mut p = plant_loop();
+    let now = EPOCH;
+    let st = p.next_state();
+    assert!(p.receive(&command(1, st.header.seq, now, [1.0, 0.5]), 1, now));
+    p.step(now);
+    assert_eq!(p.plant.stats.commanded_steps, 1);
+    let mut blind = command(2, 0, now + MS, [3.0, 1.0]);
+    blind.mode = horizon_messages::mode::NO_STATE;
+    p.next_state();
+    p.receive(&blind, 1, now + MS);
+    p.step(now + MS);
+    assert_eq!(p.plant.stats.commanded_steps, 1, "the blind command was not applied");
+    assert_eq!(p.plant.stats.zero_torque_steps, 1, "the drive braked (or held) instead");
+    let st = p.next_state();
+    assert!(p.receive(&command(3, st.header.seq, now + 2 * MS, [1.0, 0.5]), 1, now + 2 * MS));
+    p.step(now + 2 * MS);
+    assert_eq!(p.plant.stats.commanded_steps, 2);
+}
