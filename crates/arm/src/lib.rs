@@ -26,6 +26,7 @@
 
 pub mod clearance;
 pub mod dynamics;
+mod feasible;
 pub mod hermite;
 pub mod integrate;
 pub mod kinematics;

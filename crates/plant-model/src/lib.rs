@@ -10,8 +10,9 @@
 //!
 //! Without a fresh command the plant does what a drive with a command
 //! watchdog and a holding brake does, never replaying an old command: it
-//! brakes with its motors (q̈ = −[`PlantConfig::brake_rate`]·q̇ with gravity
-//! and Coriolis compensation, each torque saturated to its limit), and its
+//! brakes with its motors (gravity held and each joint damped at
+//! [`PlantConfig::brake_rate`]·Mᵢᵢ, each torque saturated to its limit:
+//! dissipative whatever saturates), and its
 //! holding brake locks the joints (q̇ = 0, q held) once every |q̇| is below
 //! [`PlantConfig::brake_rest_speed`], or at the latest
 //! [`PlantConfig::brake_max_s`] after braking began: an arm whose controller
@@ -66,7 +67,7 @@ pub struct PlantConfig {
     pub record_capacity: usize,
     /// Record every k-th step.
     pub record_every: usize,
-    /// Motor braking without a fresh command: q̈ = −rate·q̇ (1/s).
+    /// Motor braking without a fresh command: joint i damped at rate·Mᵢᵢ (1/s).
     pub brake_rate: f64,
     /// Joint speed below which the holding brake locks (rad/s).
     pub brake_rest_speed: f64,
@@ -316,13 +317,24 @@ impl Plant {
         self.locked
     }
 
-    /// The drive's own braking torque: q̈ = −rate·q̇ with the arm's bias
-    /// (Coriolis and gravity) compensated, saturated per joint.
+    /// The drive's own braking torque: gravity held and each joint damped,
+    /// τ_i = sat(g_i(q) − rate·M_ii(q)·q̇_i). Dissipative by construction:
+    /// while gravity alone is within the limits, each saturated τ_i − g_i
+    /// keeps the sign of −q̇_i, and the kinetic energy, whose rate is
+    /// q̇ᵀ(τ − g), never grows, whatever saturates. (A computed-torque brake, M·(−rate·q̇)
+    /// + C q̇ + g, projected onto the torque box, can put energy in when both
+    /// joints saturate: it once drove a fast arm's elbow from −1.6 to
+    /// −49 rad/s after a plant stall.)
     fn brake_torque(&self) -> Joints {
         let (q, qd) = (&self.state.q, &self.state.qd);
         let m = self.arm.mass_matrix(q);
-        let b = self.arm.bias(q, qd);
-        self.arm.saturate(&(m * (qd * -self.cfg.brake_rate) + b))
+        let g = self.arm.gravity_torque(q);
+        let n = self.arm.n();
+        let mut tau = Joints::zeros();
+        for i in 0..n {
+            tau[i] = g[i] - self.cfg.brake_rate * m[(i, i)] * qd[i];
+        }
+        self.arm.saturate(&tau)
     }
 
     /// Advances by `dt` (normally `config().dt`; a multiple of it after
@@ -520,5 +532,43 @@ mod tests {
         }
         assert_eq!(p.stats.rejected_commands, 3);
         assert_eq!(p.stats.commanded_steps, 0);
+    }
+
+    /// Braking a fast arm whose torques saturate must not whip it: the
+    /// arm's kinetic energy never grows while the drive brakes (its rate is
+    /// q̇ᵀ(τ − g)), from many seeded states and speeds, with and without
+    /// gravity, and it is at rest within the promised time.
+    #[test]
+    fn the_brake_never_puts_energy_into_the_arm() {
+        let mut seed: u64 = 0x5EED;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for s in [experiment::load("builtin:safe").unwrap(), vertical()] {
+            let arm = s.arm.clone();
+            let energy = |p: &Plant| arm.kinetic_energy(&p.state().q, &p.state().qd);
+            for case in 0..40 {
+                let q = Joints::from_fn(|i, _| if i < 2 { 3.0 * rnd() } else { 0.0 });
+                let qd = Joints::from_fn(|i, _| if i < 2 { 8.0 * rnd() } else { 0.0 });
+                let mut p =
+                    Plant::new(arm.clone(), ObstacleScript::default(), ArmState::new(q, qd), PlantConfig::default());
+                p.step(Some(&Joints::zeros()), 1e-3);
+                let mut e = energy(&p);
+                let mut rest = None;
+                for k in 0..1500 {
+                    p.step(None, 1e-3);
+                    let e1 = energy(&p);
+                    // RK4's own error is far below this tolerance.
+                    assert!(e1 <= e * (1.0 + 1e-6) + 1e-12, "case {case}: kinetic energy {e} → {e1} at step {k}");
+                    e = e1;
+                    if rest.is_none() && p.brake_locked() {
+                        rest = Some(k);
+                    }
+                }
+                let k = rest.expect("locked");
+                assert!(k as f64 * 1e-3 <= BRAKE_MAX_S + 2e-3, "case {case}: at rest after {k} ms");
+            }
+        }
     }
 }
