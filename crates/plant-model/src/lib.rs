@@ -318,13 +318,13 @@ impl Plant {
     }
 
     /// The drive's own braking torque: gravity held and each joint damped,
-    /// τ_i = sat(g_i(q) − rate·M_ii(q)·q̇_i). Dissipative by construction:
-    /// while gravity alone is within the limits, each saturated τ_i − g_i
-    /// keeps the sign of −q̇_i, and the kinetic energy, whose rate is
-    /// q̇ᵀ(τ − g), never grows, whatever saturates. (A computed-torque brake, M·(−rate·q̇)
-    /// + C q̇ + g, projected onto the torque box, can put energy in when both
-    /// joints saturate: it once drove a fast arm's elbow from −1.6 to
-    /// −49 rad/s after a plant stall.)
+    /// τᵢ = sat(gᵢ(q) − rate·Mᵢᵢ(q)·q̇ᵢ). Dissipative by construction: while
+    /// gravity alone is within the limits, each saturated τᵢ − gᵢ keeps the
+    /// sign of −q̇ᵢ, and the kinetic energy, whose rate is q̇ᵀ(τ − g), never
+    /// grows, whatever saturates. A computed-torque brake (M times the wanted
+    /// deceleration plus C q̇ plus g) clipped to the torque box can put energy
+    /// in when both joints saturate: it once drove a fast arm's elbow from
+    /// −1.6 to −49 rad/s after a plant stall.
     fn brake_torque(&self) -> Joints {
         let (q, qd) = (&self.state.q, &self.state.qd);
         let m = self.arm.mass_matrix(q);
