@@ -57,7 +57,7 @@ pub fn check_state(s: &JointState, n: usize, timeout_ns: u64, now_ns: u64) -> Re
         return Err(StateReject::NonFinite);
     }
     let published = s.header.publish_ns;
-    if published > now_ns.saturating_add(FUTURE_TOLERANCE_NS) {
+    if horizon_messages::from_the_future(published, now_ns) {
         return Err(StateReject::FutureStamp);
     }
     if now_ns.saturating_sub(published) > timeout_ns {

@@ -2,7 +2,7 @@
 //!
 //! A horizon is executed only if its joint count is the arm's, it does not
 //! lie about its time (its header's publish stamp is at most
-//! [`FUTURE_TOLERANCE_NS`] ahead of now, and its `t0_ns` at most the default
+//! [`FUTURE_TOLERANCE_NS`](crate::FUTURE_TOLERANCE_NS) ahead of now, and its `t0_ns` at most the default
 //! validity, i.e. a control horizon, ahead of now), it has 2 to
 //! `MAX_NODES` nodes with strictly increasing times, all its data is finite,
 //! its solver status is a success (a least-violating `SOLVED_ELASTIC` plan
@@ -22,7 +22,6 @@
 use horizon_arm::Joints;
 use horizon_messages::{status, Horizon, MAX_JOINTS, MAX_NODES};
 
-use crate::state::FUTURE_TOLERANCE_NS;
 use crate::{interpolate, Controller};
 
 /// Why a horizon was not executed.
@@ -41,7 +40,7 @@ pub enum Reject {
     Stale,
     /// Planned from a state too far from the measured one.
     FarState,
-    /// Its header's publish stamp is more than [`FUTURE_TOLERANCE_NS`] after
+    /// Its header's publish stamp is more than [`FUTURE_TOLERANCE_NS`](crate::FUTURE_TOLERANCE_NS) after
     /// now: a stamp that hides the message's age.
     FutureStamp,
     /// Its `t0_ns` is more than the default validity (a control horizon)
@@ -94,7 +93,7 @@ impl Controller {
         }
         // The stamps before the data: a horizon from the future is refused
         // whatever it holds (a future t0 would otherwise pass as not stale).
-        if h.header.publish_ns > now_ns.saturating_add(FUTURE_TOLERANCE_NS) {
+        if horizon_messages::from_the_future(h.header.publish_ns, now_ns) {
             return Err(Reject::FutureStamp);
         }
         if h.t0_ns > now_ns.saturating_add(self.cfg.default_validity_ns) {

@@ -24,3 +24,10 @@ pub fn sleep(d: Duration) {
 /// sample arrived, so an honest stamp is never ahead; 1 ms is a margin only.
 /// The controller, the plant and the planner all judge by it.
 pub const FUTURE_TOLERANCE_NS: u64 = 1_000_000;
+
+/// Whether a message published at `publish_ns` is stamped from the future
+/// at the receiver's `now_ns`, beyond [`FUTURE_TOLERANCE_NS`]: a lie.
+#[inline]
+pub fn from_the_future(publish_ns: u64, now_ns: u64) -> bool {
+    publish_ns > now_ns.saturating_add(FUTURE_TOLERANCE_NS)
+}

@@ -75,7 +75,7 @@ pub mod torque_command;
 pub use iceoryx2;
 
 pub use capacity::{MAX_GAINS, MAX_JOINTS, MAX_NODES, MAX_OBSTACLES};
-pub use clock::{monotonic_ns, sleep, FUTURE_TOLERANCE_NS};
+pub use clock::{from_the_future, monotonic_ns, sleep, FUTURE_TOLERANCE_NS};
 pub use header::Header;
 pub use horizon::{horizon_flags, status, Horizon};
 pub use joint_state::JointState;

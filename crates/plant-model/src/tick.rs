@@ -145,7 +145,7 @@ impl PlantLoop {
         self.torque_received += count as u64;
         if cmd.n as usize != self.n {
             self.rejected_wrong_joints += 1;
-        } else if cmd.header.publish_ns > now_ns.saturating_add(Self::FUTURE_TOLERANCE_NS) {
+        } else if horizon_messages::from_the_future(cmd.header.publish_ns, now_ns) {
             self.rejected_future_stamp += 1;
         } else if cmd.tau[..self.n].iter().any(|t| !t.is_finite()) {
             // Refused here, where every received command is seen (a NaN one

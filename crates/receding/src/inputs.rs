@@ -48,10 +48,6 @@ impl Lie {
     }
 }
 
-fn future(publish_ns: u64, now_ns: u64) -> bool {
-    publish_ns > now_ns.saturating_add(FUTURE_TOLERANCE_NS)
-}
-
 /// Checks a joint state for an arm of `n` joints, received at `now_ns`.
 pub fn check_state(s: &JointState, n: usize, now_ns: u64) -> Result<(), Lie> {
     if s.n as usize != n || n > MAX_JOINTS {
@@ -60,7 +56,7 @@ pub fn check_state(s: &JointState, n: usize, now_ns: u64) -> Result<(), Lie> {
     if !s.t.is_finite() || s.q[..n].iter().chain(&s.qd[..n]).any(|v| !v.is_finite()) {
         return Err(Lie::NonFinite);
     }
-    if future(s.header.publish_ns, now_ns) {
+    if horizon_messages::from_the_future(s.header.publish_ns, now_ns) {
         return Err(Lie::FutureStamp);
     }
     Ok(())
@@ -77,7 +73,7 @@ pub fn check_obstacles(o: &ObstacleSet, now_ns: u64) -> Result<(), Lie> {
     {
         return Err(Lie::NonFinite);
     }
-    if future(o.header.publish_ns, now_ns) {
+    if horizon_messages::from_the_future(o.header.publish_ns, now_ns) {
         return Err(Lie::FutureStamp);
     }
     Ok(())

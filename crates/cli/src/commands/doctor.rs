@@ -4,7 +4,6 @@
 //! and a 1 kHz bare `clock_nanosleep` loop measures the wake-up lateness
 //! floor, beside `cyclictest` when it is installed.
 
-use std::path::Path;
 use std::process::Command;
 
 use horizon_rt::{apply, floor_loop, RtConfig};
@@ -311,12 +310,8 @@ pub fn run(args: &Args) -> u8 {
     checks.push(clocksource());
     checks.push(shm());
     checks.push(leftovers());
-    let ct = if Path::new("/usr/bin/cyclictest").exists() || which("cyclictest") {
-        cyclictest(args.ticks)
-    } else {
-        Value::Null
-    };
-    jitter["cyclictest"] = ct;
+    // Null when it cannot be started (not installed).
+    jitter["cyclictest"] = cyclictest(args.ticks);
     let failed = checks.iter().any(|c| c.status == "fail");
     if args.json {
         let list: Vec<Value> = checks
@@ -358,8 +353,4 @@ pub fn run(args: &Args) -> u8 {
     } else {
         0
     }
-}
-
-fn which(program: &str) -> bool {
-    std::env::var_os("PATH").map(|p| std::env::split_paths(&p).any(|d| d.join(program).is_file())).unwrap_or(false)
 }
