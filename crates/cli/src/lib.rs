@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod commands;
+pub mod graph;
 pub mod limits;
 
 /// Exit statuses shared by all commands.

@@ -20,12 +20,11 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 use serde_json::{json, Value};
 
-pub use graph::check_graph_file;
-use graph::load_graph;
+pub use crate::graph::check_graph_file;
+use crate::graph::{load_graph, Launch, SERVICES};
 use plots::Row as TrajectoryRow;
 
 mod faults;
-mod graph;
 mod plots;
 use crate::exit;
 use crate::limits::{self, real};
@@ -125,9 +124,6 @@ fn parse_stall(spec: &str, duration: f64) -> Result<Fault, String> {
     }
     Ok(Fault { kind: FaultKind::Stall { ms }, target: service.to_string(), at })
 }
-
-/// The services, in start order (sources first, so no one waits on an empty topic long).
-const SERVICES: [&str; 4] = ["plant", "obstacles", "planner", "controller"];
 
 fn fail(code: u8, m: impl std::fmt::Display) -> u8 {
     eprintln!("horizon run: {m}");
@@ -491,22 +487,19 @@ pub fn run(args: &Args) -> u8 {
                 return fail(exit::FAILED, format!("{}: {e}", f.display()));
             }
         }
-        let mut spec = ServiceSpec::new(name, bins.join(format!("horizon-{name}")), stdout, stderr)
-            .args(["--experiment".into(), args.experiment.clone().into_os_string()])
-            .args(["--run-id", &run_id, "--epoch-ns", &epoch.to_string(), "--duration", &duration.to_string()])
-            .args(["--out".into(), out.join(name).into_os_string()]);
-        if let Some(core) = p.core {
-            spec = spec.args(["--core".to_string(), core.to_string()]);
-        }
-        if let Some(prio) = p.priority {
-            spec = spec.args(["--priority".to_string(), prio.to_string()]);
-        }
-        if p.lock_memory {
-            spec = spec.args(["--lock-memory"]);
-        }
+        let launch = Launch {
+            bins: &bins,
+            experiment: &args.experiment,
+            run_id: &run_id,
+            epoch_ns: epoch,
+            duration_s: duration,
+            out: Some(&out),
+        };
         // Checked by `load_graph` already.
         let policy = p.policy(name).unwrap_or_else(|_| horizon_supervisor::Policy::default_for(name));
-        specs.push(spec.args(&p.args).policy(policy));
+        specs.push(
+            ServiceSpec::new(name, launch.program(name), stdout, stderr).args(launch.args(&graph, name)).policy(policy),
+        );
     }
     let mut sup = match Supervisor::start(specs) {
         Ok(s) => s,

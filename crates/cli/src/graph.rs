@@ -1,7 +1,8 @@
 //! The graph file (`ops/graph.toml`, `--graph FILE`): where each service
 //! runs (core, SCHED_FIFO priority, locked memory, extra arguments) and how
 //! it is supervised (restart policy, backoff, budget, criticality), checked
-//! before anything starts.
+//! before anything starts; and [`Launch`], the command line of each service
+//! that follows from it (shared by every command that starts the set).
 
 use std::io::Read;
 use std::path::Path;
@@ -10,9 +11,10 @@ use horizon_supervisor::{Policy, PolicyKeys};
 use serde::Deserialize;
 
 /// One service's table.
+#[allow(missing_docs)]
 #[derive(Deserialize, Default, Debug, Clone)]
 #[serde(deny_unknown_fields)]
-pub(super) struct Placement {
+pub struct Placement {
     // Signed, so that a negative value gets our message, not serde's.
     pub core: Option<i64>,
     pub priority: Option<i64>,
@@ -60,9 +62,10 @@ impl Placement {
 }
 
 /// The whole file: one table per service.
+#[allow(missing_docs)]
 #[derive(Deserialize, Default, Debug)]
 #[serde(deny_unknown_fields)]
-pub(super) struct Graph {
+pub struct Graph {
     #[serde(default)]
     pub plant: Placement,
     #[serde(default)]
@@ -74,7 +77,7 @@ pub(super) struct Graph {
 }
 
 /// The default placement file, used when `--graph` is not given.
-pub(super) const DEFAULT_GRAPH: &str = "ops/graph.toml";
+pub const DEFAULT_GRAPH: &str = "ops/graph.toml";
 
 /// Largest graph file (bytes): a placement file is a few hundred bytes.
 const MAX_GRAPH_BYTES: u64 = 1 << 20;
@@ -85,7 +88,9 @@ pub fn check_graph_file(path: &Path) -> Result<(), String> {
     load_graph(Some(path)).map(|_| ())
 }
 
-pub(super) fn load_graph(given: Option<&Path>) -> Result<Graph, String> {
+/// Loads and checks a graph file (`given`, else [`DEFAULT_GRAPH`] when it
+/// exists, else no placement at all); the error names the file and the key.
+pub fn load_graph(given: Option<&Path>) -> Result<Graph, String> {
     let path = match given {
         Some(p) if !p.exists() => return Err(format!("--graph {}: no such file", p.display())),
         Some(p) => p,
@@ -96,9 +101,8 @@ pub(super) fn load_graph(given: Option<&Path>) -> Result<Graph, String> {
     };
     let text = read_small_file(path, MAX_GRAPH_BYTES).map_err(|e| format!("{}: {e}", path.display()))?;
     let graph: Graph = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    check_graph(&graph).map_err(|errors| {
-        errors.iter().map(|e| format!("{}: {e}", path.display())).collect::<Vec<_>>().join("\nhorizon run: ")
-    })?;
+    check_graph(&graph)
+        .map_err(|errors| errors.iter().map(|e| format!("{}: {e}", path.display())).collect::<Vec<_>>().join("\n"))?;
     Ok(graph)
 }
 
@@ -153,5 +157,64 @@ fn check_graph(g: &Graph) -> Result<(), Vec<String>> {
         Ok(())
     } else {
         Err(errors)
+    }
+}
+
+/// The services of a set, in start order (sources first, so no one waits on an empty topic long).
+pub const SERVICES: [&str; 4] = ["plant", "obstacles", "planner", "controller"];
+
+/// What every service of one set is started with.
+pub struct Launch<'a> {
+    /// Where the `horizon-NAME` binaries are.
+    pub bins: &'a Path,
+    /// The experiment file.
+    pub experiment: &'a Path,
+    /// The run id (set name) that namespaces the services.
+    pub run_id: &'a str,
+    /// Run time 0 (CLOCK_MONOTONIC ns).
+    pub epoch_ns: u64,
+    /// The run's length (s).
+    pub duration_s: f64,
+    /// Each service writes its outputs under `out/NAME` (none when `None`).
+    pub out: Option<&'a Path>,
+}
+
+impl Launch<'_> {
+    /// The command line of service `name` under `graph`, without the program.
+    pub fn args(&self, graph: &Graph, name: &str) -> Vec<std::ffi::OsString> {
+        let p = graph.placement(name);
+        let mut a: Vec<std::ffi::OsString> = vec!["--experiment".into(), self.experiment.as_os_str().to_owned()];
+        for s in [
+            "--run-id",
+            self.run_id,
+            "--epoch-ns",
+            &self.epoch_ns.to_string(),
+            "--duration",
+            &self.duration_s.to_string(),
+        ] {
+            a.push(s.into());
+        }
+        if let Some(out) = self.out {
+            a.push("--out".into());
+            a.push(out.join(name).into_os_string());
+        }
+        if let Some(core) = p.core {
+            a.push("--core".into());
+            a.push(core.to_string().into());
+        }
+        if let Some(prio) = p.priority {
+            a.push("--priority".into());
+            a.push(prio.to_string().into());
+        }
+        if p.lock_memory {
+            a.push("--lock-memory".into());
+        }
+        a.extend(p.args.iter().map(Into::into));
+        a
+    }
+
+    /// The program of service `name`.
+    pub fn program(&self, name: &str) -> std::path::PathBuf {
+        self.bins.join(format!("horizon-{name}"))
     }
 }
