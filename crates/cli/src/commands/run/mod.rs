@@ -104,6 +104,11 @@ pub struct Args {
     /// refuse). At most 64 faults.
     #[arg(long, value_name = "KIND:TARGET@T[:MS]", allow_hyphen_values = true)]
     pub fault: Vec<String>,
+    /// The set name: the services are named `horizon/NAME/...` (1-64 of
+    /// [A-Za-z0-9_.-]), so that other tools (`iox2`, `horizon goal`, a
+    /// script) can find them. Default: a fresh `run-PID-TIME` per run.
+    #[arg(long, value_name = "NAME")]
+    pub set: Option<String>,
 }
 
 /// One `--stall` spec of a run of `duration` seconds.
@@ -443,6 +448,9 @@ pub fn run(args: &Args) -> u8 {
         Ok(g) => g,
         Err(e) => return fail(exit::BAD_INPUT, e),
     };
+    if let Some(Err(e)) = args.set.as_deref().map(ServiceNames::new) {
+        return fail(exit::BAD_INPUT, format!("--set: {e}"));
+    }
     if let Err(problems) = horizon_scenario::precheck(&scenario) {
         for p in problems {
             eprintln!("horizon run: {}: {p}", args.experiment.display());
@@ -469,7 +477,7 @@ pub fn run(args: &Args) -> u8 {
     // iceoryx2 logs to the console; keep it to errors unless IOX2_LOG_LEVEL says otherwise.
     msg::iceoryx2::prelude::set_log_level_from_env_or(msg::iceoryx2::prelude::LogLevel::Error);
     msg::cleanup_dead_nodes();
-    let run_id = ServiceNames::unique_run_id("run");
+    let run_id = args.set.clone().unwrap_or_else(|| ServiceNames::unique_run_id("run"));
     let names = match ServiceNames::new(&run_id) {
         Ok(n) => n,
         Err(e) => return fail(exit::FAILED, e),
