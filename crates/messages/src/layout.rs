@@ -5,7 +5,7 @@
 
 use core::mem::{align_of, offset_of, size_of};
 
-use crate::{Header, Horizon, JointState, ObstacleSet, ObstacleState, TorqueCommand, MAX_GAINS, MAX_NODES};
+use crate::{Goal, GoalStatus, Header, Horizon, JointState, ObstacleSet, ObstacleState, TorqueCommand, MAX_GAINS, MAX_NODES};
 
 const _: () = {
     assert!(size_of::<Header>() == 24);
@@ -29,4 +29,19 @@ const _: () = {
     assert!(align_of::<JointState>() == 8);
     assert!(align_of::<Horizon>() == 8);
     assert!(align_of::<ObstacleSet>() == 8);
+    assert!(offset_of!(Goal, goal_id) == 24);
+    assert!(offset_of!(Goal, n) == 32);
+    assert!(offset_of!(Goal, flags) == 36);
+    assert!(offset_of!(Goal, deadline_ns) == 40);
+    assert!(offset_of!(Goal, q) == 48);
+    assert!(offset_of!(Goal, qd) == 48 + 64);
+    assert!(size_of::<Goal>() == 176);
+    assert!(align_of::<Goal>() == 8);
+    assert!(offset_of!(GoalStatus, goal_id) == 24);
+    assert!(offset_of!(GoalStatus, state) == 32);
+    assert!(offset_of!(GoalStatus, t) == 40);
+    assert!(offset_of!(GoalStatus, elapsed_s) == 48);
+    assert!(offset_of!(GoalStatus, distance) == 56);
+    assert!(size_of::<GoalStatus>() == 64);
+    assert!(align_of::<GoalStatus>() == 8);
 };

@@ -13,8 +13,10 @@
 //! | [`torque_command`] | [`TorqueCommand`] and its [`mode`] bits, controller → plant |
 //! | [`obstacle_set`] | [`ObstacleSet`] of [`ObstacleState`]s, obstacles → planner |
 //! | [`horizon`] | [`Horizon`], its [`status`] codes and [`horizon_flags`], planner → controller |
+//! | [`goal`] | [`Goal`] and its [`goal_flags`], `horizon run` / `horizon goal` → planner (`plan/goal`) |
+//! | [`goal_status`] | [`GoalStatus`] and its [`goal_state`] codes, planner → whoever sent the goal (`plan/goal_status`) |
 //! | [`services`] | the service names and the per-run namespace ([`ServiceNames`]) |
-//! | [`qos`] | the quality-of-service preset ([`Qos::LATEST_VALUE`]) |
+//! | [`qos`] | the quality-of-service presets ([`Qos::LATEST_VALUE`]; [`Qos::GOAL`], [`Qos::GOAL_STATUS`]) |
 //! | [`message`] | the [`Message`] trait: which type travels on which service |
 //! | [`port`] | opening nodes, services, publishers and subscribers ([`open_service`], [`drain_latest`], …) |
 //! | [`resources`] | finding and removing what a run left behind ([`leftover_nodes`], …) |
@@ -37,7 +39,7 @@
 //! copied on the way to the subscriber:
 //!
 //! * small messages (≤ ~1 KiB: [`JointState`], [`TorqueCommand`],
-//!   [`ObstacleSet`]) are built on the stack and moved in with [`publish`]
+//!   [`ObstacleSet`], [`Goal`], [`GoalStatus`]) are built on the stack and moved in with [`publish`]
 //!   (`loan_uninit` + `write_payload` + `send`): the move is a memcpy straight
 //!   into the shared-memory slot;
 //! * the [`Horizon`] (156 888 bytes, with its feedback gains) is never built on
@@ -60,6 +62,8 @@
 
 pub mod capacity;
 pub mod clock;
+pub mod goal;
+pub mod goal_status;
 pub mod header;
 pub mod horizon;
 pub mod joint_state;
@@ -76,6 +80,8 @@ pub use iceoryx2;
 
 pub use capacity::{MAX_GAINS, MAX_JOINTS, MAX_NODES, MAX_OBSTACLES};
 pub use clock::{from_the_future, monotonic_ns, sleep, FUTURE_TOLERANCE_NS};
+pub use goal::{goal_flags, Goal};
+pub use goal_status::{goal_state, GoalStatus};
 pub use header::Header;
 pub use horizon::{horizon_flags, status, Horizon};
 pub use joint_state::JointState;

@@ -5,7 +5,7 @@ use core::fmt::Debug;
 
 use iceoryx2::prelude::*;
 
-use crate::{services, Header, Horizon, JointState, ObstacleSet, TorqueCommand};
+use crate::{services, Goal, GoalStatus, Header, Horizon, JointState, ObstacleSet, TorqueCommand};
 
 /// A message type that travels on a horizon service.
 pub trait Message: Debug + ZeroCopySend + Copy + 'static {
@@ -34,6 +34,18 @@ impl Message for ObstacleSet {
 }
 impl Message for Horizon {
     const SERVICE: &'static str = services::PLAN_HORIZON;
+    fn header(&self) -> &Header {
+        &self.header
+    }
+}
+impl Message for Goal {
+    const SERVICE: &'static str = services::PLAN_GOAL;
+    fn header(&self) -> &Header {
+        &self.header
+    }
+}
+impl Message for GoalStatus {
+    const SERVICE: &'static str = services::PLAN_GOAL_STATUS;
     fn header(&self) -> &Header {
         &self.header
     }

@@ -1,5 +1,6 @@
 //! Quality of service of horizon's publish-subscribe services: one preset,
-//! [`Qos::LATEST_VALUE`], for every service of the loop.
+//! [`Qos::LATEST_VALUE`], for every service of the loop, and two for the
+//! goal services outside it ([`Qos::GOAL`], [`Qos::GOAL_STATUS`]).
 
 /// Quality of service of a publish-subscribe service.
 ///
@@ -37,6 +38,36 @@ impl Qos {
         max_publishers: 2,
         max_subscribers: 8,
         max_nodes: 12,
+        max_borrowed: 4,
+    };
+
+    /// `plan/goal`: the newest goal of each publisher is kept for a late
+    /// subscriber (history 1), so a planner that restarts picks its task up
+    /// again at once (the publisher must still be alive: `horizon run`
+    /// republishes every goal it sees on its own long-lived publisher). A
+    /// buffer of 4 keeps a goal sent right after another; the planner
+    /// orders goals by their publish stamps. Up to 8 senders at once
+    /// (`horizon run` and `horizon goal` clients).
+    pub const GOAL: Qos = Qos {
+        history: 1,
+        buffer: 4,
+        safe_overflow: true,
+        max_publishers: 8,
+        max_subscribers: 8,
+        max_nodes: 16,
+        max_borrowed: 4,
+    };
+    /// `plan/goal_status`: a history of 8 reports, so that a `horizon goal`
+    /// that subscribes just after sending (or a late reader) still gets the
+    /// outcome of its goal; a buffer of 16 so that no report is lost between
+    /// two polls.
+    pub const GOAL_STATUS: Qos = Qos {
+        history: 8,
+        buffer: 16,
+        safe_overflow: true,
+        max_publishers: 4,
+        max_subscribers: 8,
+        max_nodes: 16,
         max_borrowed: 4,
     };
 }

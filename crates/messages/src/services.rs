@@ -12,10 +12,14 @@ pub const ARM_TORQUE: &str = "arm/torque";
 pub const WORLD_OBSTACLES: &str = "world/obstacles";
 /// [`Horizon`](crate::Horizon), planner → controller.
 pub const PLAN_HORIZON: &str = "plan/horizon";
+/// [`Goal`](crate::Goal), `horizon run` / `horizon goal` → planner.
+pub const PLAN_GOAL: &str = "plan/goal";
+/// [`GoalStatus`](crate::GoalStatus), planner → the goals' senders.
+pub const PLAN_GOAL_STATUS: &str = "plan/goal_status";
 /// The root of every horizon service name.
 pub const ROOT: &str = "horizon";
 /// Every relative name above.
-pub const ALL: [&str; 4] = [ARM_STATE, ARM_TORQUE, WORLD_OBSTACLES, PLAN_HORIZON];
+pub const ALL: [&str; 6] = [ARM_STATE, ARM_TORQUE, WORLD_OBSTACLES, PLAN_HORIZON, PLAN_GOAL, PLAN_GOAL_STATUS];
 
 /// The service names of one run: `horizon/<run id>/<name>`. Processes of the
 /// same run must be given the same run id; different runs (and tests running
@@ -79,5 +83,13 @@ impl ServiceNames {
     /// The full name of the horizon service ([`PLAN_HORIZON`]).
     pub fn plan_horizon(&self) -> String {
         self.full(PLAN_HORIZON)
+    }
+    /// The full name of the goal service ([`PLAN_GOAL`]).
+    pub fn plan_goal(&self) -> String {
+        self.full(PLAN_GOAL)
+    }
+    /// The full name of the goal-status service ([`PLAN_GOAL_STATUS`]).
+    pub fn plan_goal_status(&self) -> String {
+        self.full(PLAN_GOAL_STATUS)
     }
 }

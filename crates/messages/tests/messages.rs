@@ -97,3 +97,22 @@ fn in_process_round_trip_and_cleanup() {
     assert!(leftover_services(&names).is_empty(), "service removed with its last node");
     assert!(leftover_nodes(&names).is_empty());
 }
+
+#[test]
+fn goal_type_names_services_and_states() {
+    unsafe {
+        assert_eq!(<Goal as ZeroCopySend>::type_name(), "horizon::Goal");
+        assert_eq!(<GoalStatus as ZeroCopySend>::type_name(), "horizon::GoalStatus");
+    }
+    let n = ServiceNames::new("t-1").unwrap();
+    assert_eq!(n.plan_goal(), "horizon/t-1/plan/goal");
+    assert_eq!(n.plan_goal_status(), "horizon/t-1/plan/goal_status");
+    assert!(services::ALL.contains(&services::PLAN_GOAL));
+    let zero = GoalStatus::default();
+    assert_eq!(goal_state::name(zero.state), "none");
+    assert!(!goal_state::is_final(goal_state::ACCEPTED));
+    assert!(goal_state::is_final(goal_state::REACHED) && goal_state::is_final(goal_state::FAILED));
+    assert!(goal_state::is_refusal(goal_state::REFUSED_INVALID));
+    assert!(!goal_state::is_refusal(goal_state::SUPERSEDED));
+    assert!(!Goal::default().has_qd());
+}
