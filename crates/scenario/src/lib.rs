@@ -15,6 +15,8 @@
 //! * [`precheck`](mod@precheck): impossible problems (start in collision, goal out of reach,
 //!   boundary conditions outside the limits, …) as [`PrecheckError`]s, before
 //!   any solve.
+//! * [`reach`]: when a goal counts as reached and held (`horizon run`'s
+//!   report and the planner's goal status share it).
 //!
 //! ```no_run
 //! let s = horizon_scenario::load("data/scenarios/s1.toml")?;
@@ -33,6 +35,7 @@ pub mod limits;
 pub mod load;
 pub mod motion;
 pub mod precheck;
+pub mod reach;
 mod raw;
 pub mod task;
 

@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 
 use horizon_messages::{self as msg, JointState, Qos, ServiceNames};
 use horizon_rt::{monotonic_ns, shutdown, LatencySummary};
+use horizon_scenario::reach;
 use horizon_service::summary::{ControllerSummary, ObstaclesSummary, PlannerSummary, PlantSummary};
 use horizon_supervisor::{Event, Fault, FaultKind, ServiceSpec, Supervisor};
 use serde::de::DeserializeOwned;
@@ -266,18 +267,15 @@ fn max_torque_ratio(traj: &[TrajectoryRow], arm: &horizon_arm::Arm) -> Option<f6
         .fold(None, |m: Option<f64>, r| Some(m.map_or(r, |m| m.max(r))))
 }
 
-/// First time the goal is reached (within 0.02 rad, at rest within 0.05
-/// rad/s) after which it is held (within 0.05 rad) to the end.
+/// First time the goal is reached (`horizon_scenario::reach`: within 0.02
+/// rad, at rest within 0.05 rad/s) after which it is held (within 0.05 rad)
+/// to the end.
 fn goal_time(traj: &[TrajectoryRow], goal: &[f64]) -> Option<f64> {
-    let err = |q: &[f64]| q.iter().zip(goal).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let rest = vec![0.0; goal.len()];
+    let mut reach = reach::Reach::default();
     let mut reached = None;
     for (t, q, qd, _) in traj {
-        let e = err(q);
-        match reached {
-            None if e < 0.02 && qd.iter().all(|v| v.abs() < 0.05) => reached = Some(*t),
-            Some(_) if e > 0.05 => reached = None,
-            _ => {}
-        }
+        reached = reach.update(*t, q, qd, goal, &rest);
     }
     reached
 }
@@ -528,7 +526,8 @@ pub fn run(args: &Args) -> u8 {
     let mut stop_reason = "duration";
     let mut protective_stop: Option<Value> = None;
     let mut supervision: Vec<Value> = Vec::new();
-    let mut held_since: Option<f64> = None;
+    let mut held = reach::Reach::default();
+    let rest = vec![0.0; n];
     let mut last_print = Instant::now();
     loop {
         std::thread::sleep(Duration::from_millis(20));
@@ -579,16 +578,12 @@ pub fn run(args: &Args) -> u8 {
         }
         if let Some((_, _, sub)) = &watch {
             if let (Some(s), _) = msg::drain_latest(sub) {
-                let e = (0..n).map(|i| (s.q[i] - goal[i]).abs()).fold(0.0, f64::max);
-                let rest = (0..n).all(|i| s.qd[i].abs() < 0.05);
-                if e < 0.02 && rest {
-                    let since = *held_since.get_or_insert(s.t);
+                let e = reach::distance(&s.q[..n], &goal);
+                if let Some(since) = held.update(s.t, &s.q[..n], &s.qd[..n], &goal, &rest) {
                     if !args.no_early_stop && s.t - since > 0.5 && s.t < duration - 0.05 {
                         stop_reason = "goal held";
                         break;
                     }
-                } else if e > 0.05 {
-                    held_since = None;
                 }
                 if last_print.elapsed() > Duration::from_millis(500) {
                     last_print = Instant::now();
@@ -596,7 +591,7 @@ pub fn run(args: &Args) -> u8 {
                         "horizon run: t = {:5.2} s  goal error {:.3} rad{}",
                         s.t,
                         e,
-                        if held_since.is_some() { "  (at goal)" } else { "" }
+                        if held.since.is_some() { "  (at goal)" } else { "" }
                     );
                 }
             }
