@@ -19,7 +19,9 @@
 //! Modules: `receding` (the planner, [`RecedingHorizon`], [`PlannerSettings`]),
 //! `plan` (what a replan produces, [`Plan`], [`PlanOutcome`], [`PlanStats`],
 //! and the [`Horizon`](horizon_messages::Horizon) it writes), `prediction`
-//! ([`ObstacleEstimate`]), `gains` ([`TvLqr`]).
+//! ([`ObstacleEstimate`]), `gains` ([`TvLqr`]), [`goals`] (goals from
+//! outside: the checks before one becomes the task, [`RecedingHorizon::set_goal`]'s
+//! caller-side book of which goal is pursued, reached, superseded or failed).
 //!
 //! This crate does no I/O: the planner service wraps it with iceoryx2 ports,
 //! and the tests drive it on simulated time.
@@ -27,6 +29,7 @@
 #![warn(missing_docs)]
 
 mod gains;
+pub mod goals;
 pub mod inputs;
 mod plan;
 mod prediction;

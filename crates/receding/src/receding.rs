@@ -301,6 +301,8 @@ pub struct RecedingHorizon {
     /// solve: its multipliers may be what failed, its trajectory is still a
     /// far better start than the straight line.
     last_good: Option<(Vec<f64>, f64)>,
+    /// How many times the goal has been set ([`RecedingHorizon::set_goal`]).
+    goal_epoch: u64,
     stats: PlanStats,
 }
 
@@ -311,7 +313,20 @@ impl RecedingHorizon {
         let goal = scenario.task.goal.q.ok_or_else(|| {
             PlannerError::Config(format!("{}: task.goal.q is needed to plan towards a goal", scenario.source.display()))
         })?;
-        let goal_qd = scenario.task.goal.qd.unwrap_or_else(Joints::zeros);
+        Self::towards(scenario, settings, goal, scenario.task.goal.qd.unwrap_or_else(Joints::zeros))
+    }
+
+    /// A planner for an experiment that may have no goal (goals come from
+    /// outside, `plan/goal`): towards the file's goal if it has one, else
+    /// holding the start pose at rest until [`RecedingHorizon::set_goal`].
+    pub fn holding(scenario: &Scenario, settings: PlannerSettings) -> Result<Self, PlannerError> {
+        match scenario.task.goal.q {
+            Some(_) => Self::new(scenario, settings),
+            None => Self::towards(scenario, settings, scenario.task.start.q, Joints::zeros()),
+        }
+    }
+
+    fn towards(scenario: &Scenario, settings: PlannerSettings, goal: Joints, goal_qd: Joints) -> Result<Self, PlannerError> {
         let estimates: Vec<ObstacleEstimate> =
             scenario.obstacles.iter().map(|o| ObstacleEstimate::fixed(o.position(0.0), o.radius)).collect();
         let goal_inertia = goal_inertia(&scenario.arm, &goal);
@@ -347,6 +362,7 @@ impl RecedingHorizon {
             last_guide: f64::NEG_INFINITY,
             previous: None,
             last_good: None,
+            goal_epoch: 0,
             stats: PlanStats::default(),
             settings,
         })
@@ -507,7 +523,7 @@ impl RecedingHorizon {
             t_start,
             duration,
         );
-        Some(GuideRequest { ocp, options, t0: t_start, duration })
+        Some(GuideRequest { goal_epoch: self.goal_epoch, ocp, options, t0: t_start, duration })
     }
 
     /// A guide solve handed out to the caller
@@ -519,12 +535,53 @@ impl RecedingHorizon {
         self.guide_queued.take()
     }
 
+    /// A new goal (q, q̇), to arrive at by absolute time `arrive_by`
+    /// (`None`: as the experiment's task paces it, its duration's arrival
+    /// share from `t_now`). The transcription and the solver are kept (the
+    /// goal is data, not structure); the whole-task guide led to the old goal
+    /// and is dropped (a guide solving elsewhere is dropped when it comes
+    /// back) and the next replan asks for one to the new goal. The warm
+    /// start stays sound: the last plan's trajectory is still where the arm
+    /// is going next, so the next solve starts from it (primal), but its
+    /// multipliers belong to the old cost and are not carried over.
+    pub fn set_goal(&mut self, goal: Joints, goal_qd: Joints, t_now: f64, arrive_by: Option<f64>) {
+        self.goal_epoch += 1;
+        self.goal = goal;
+        self.goal_qd = goal_qd;
+        self.goal_inertia = goal_inertia(&self.arm, &goal);
+        let pace = self.settings.deadline.max(self.settings.settle);
+        self.deadline = arrive_by.filter(|t| t.is_finite() && *t > t_now).unwrap_or(t_now + pace);
+        self.guide = None;
+        self.guide_tried = false;
+        if self.guide_queued.take().is_some() {
+            // Asked for but never handed out: nothing is solving it.
+            self.guide_pending = false;
+        }
+        self.guide_from = None;
+        self.guide_unchecked = false;
+        self.stalled_since = None;
+        if let Some((sol, t)) = self.previous.take() {
+            if self.last_good.is_none() {
+                self.last_good = Some((sol.x, t));
+            }
+        }
+    }
+
+    /// The goal the planner aims at (q, q̇) and the time it paces to arrive by.
+    pub fn goal(&self) -> (Joints, Joints, f64) {
+        (self.goal, self.goal_qd, self.deadline)
+    }
+
     /// Installs a solved guide (or its failure). A guide solved elsewhere is
     /// checked against the arm at the next replan (dropped when the arm is more than 0.3 rad from it, `GUIDE_ACCEPT`).
     pub fn set_guide(&mut self, g: GuideSolution) {
         self.guide_pending = false;
+        if g.0 != self.goal_epoch {
+            // It leads to a goal that is no longer the task.
+            return;
+        }
         self.stats.guides += 1;
-        match g.0 {
+        match g.1 {
             Some(g) => {
                 self.guide = Some(g);
                 self.guide_unchecked = !self.settings.guide_inline;
@@ -828,6 +885,9 @@ const REGUIDE_MIN: f64 = 0.8;
 
 /// A guide to solve ([`RecedingHorizon::take_guide_request`]).
 pub struct GuideRequest {
+    /// The goal it leads to ([`RecedingHorizon::set_goal`] counts them):
+    /// a guide to an older goal is dropped when it arrives.
+    goal_epoch: u64,
     ocp: Ocp,
     options: horizon_ocp::SolveOptions,
     t0: f64,
@@ -838,7 +898,7 @@ impl GuideRequest {
     /// The whole-task solve: a guide when it is solved and clear along its
     /// dense trajectory.
     pub fn solve(self) -> GuideSolution {
-        GuideSolution(match horizon_ocp::plan_ocp(&self.ocp, &self.options) {
+        GuideSolution(self.goal_epoch, match horizon_ocp::plan_ocp(&self.ocp, &self.options) {
             Ok(p)
                 if p.is_success()
                     && horizon_ocp::report::continuous_clearance(
@@ -856,7 +916,7 @@ impl GuideRequest {
 }
 
 /// The outcome of [`GuideRequest::solve`], for [`RecedingHorizon::set_guide`].
-pub struct GuideSolution(Option<Guide>);
+pub struct GuideSolution(u64, Option<Guide>);
 
 /// The whole-task plan of [`PlannerSettings::guide`].
 struct Guide {
