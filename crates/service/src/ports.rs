@@ -48,4 +48,23 @@ impl Ports {
         let port = msg::subscriber(&svc, msg::Qos::LATEST_VALUE).unwrap_or_else(|e| fail(self.service, e));
         (svc, port)
     }
+    /// Opens the service of `M` with `qos` (the goal services' presets,
+    /// [`msg::Qos::GOAL`], [`msg::Qos::GOAL_STATUS`]) and a publisher on it.
+    pub fn publisher_with<M: msg::Message>(
+        &self,
+        qos: msg::Qos,
+    ) -> (Factory<M>, msg::iceoryx2::port::publisher::Publisher<msg::Ipc, M, ()>) {
+        let svc = msg::open_service::<M>(&self.node, &self.names, qos).unwrap_or_else(|e| fail(self.service, e));
+        let port = msg::publisher(&svc).unwrap_or_else(|e| fail(self.service, e));
+        (svc, port)
+    }
+    /// Opens the service of `M` with `qos` and a subscriber on it.
+    pub fn subscriber_with<M: msg::Message>(
+        &self,
+        qos: msg::Qos,
+    ) -> (Factory<M>, msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, M, ()>) {
+        let svc = msg::open_service::<M>(&self.node, &self.names, qos).unwrap_or_else(|e| fail(self.service, e));
+        let port = msg::subscriber(&svc, qos).unwrap_or_else(|e| fail(self.service, e));
+        (svc, port)
+    }
 }

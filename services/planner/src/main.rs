@@ -14,6 +14,11 @@
 //! buffers and sent with `HAS_GAINS`; their wall time is `gains_us` in the
 //! summary (not part of `solve_us`). A plan whose gains fail is sent without.
 //!
+//! Goals from outside: goals on `plan/goal` are checked and, accepted,
+//! become the task (module `goal`); the outcome per goal id goes out on
+//! `plan/goal_status`. Until one arrives the planner aims at the file's
+//! goal, or holds the start pose when the file has none.
+//!
 //! Preemption: a watcher thread (its own iceoryx2 node) follows the obstacle
 //! topic every millisecond; when the newest set makes the solve in flight
 //! stale ([`horizon_receding::is_stale`]), it raises the solver's cancellation
@@ -31,6 +36,7 @@ use horizon_scenario::experiment;
 use horizon_scenario::TrackingLaw;
 use horizon_service::{real, CommonArgs, Pacing};
 
+mod goal;
 mod task;
 
 use task::{watcher, PlannerTask, Shared};
@@ -78,7 +84,10 @@ fn main() {
     // The whole-task guide is solved on a worker thread, never in a replan:
     // it takes 20 ms to a second, and the windows must keep coming.
     settings.guide_inline = false;
-    let planner = RecedingHorizon::new(scenario, settings).unwrap_or_else(|e| fail(e));
+    let margin = settings.clearance_margin;
+    // Without a goal in the file the planner holds the start pose until a
+    // goal arrives on plan/goal.
+    let planner = RecedingHorizon::holding(scenario, settings).unwrap_or_else(|e| fail(e));
     let (guide_tx, guide_rx) = std::sync::mpsc::channel::<GuideRequest>();
     let (solved_tx, solved_rx) = std::sync::mpsc::channel();
     std::thread::Builder::new()
@@ -115,8 +124,10 @@ fn main() {
     };
 
     let runtime = setup.runtime(c, duration);
+    let goals = goal::GoalPort::new(&ports, scenario, margin, runtime.epoch_ns);
     let task = PlannerTask {
         planner,
+        goals,
         n,
         epoch_ns: runtime.epoch_ns,
         period_ns: (args.period_ms * 1e6) as u64,

@@ -99,6 +99,8 @@ pub(crate) fn publish(
 /// its obstacle watcher and its ports.
 pub(crate) struct PlannerTask {
     pub(crate) planner: RecedingHorizon,
+    /// Goals from `plan/goal` and their statuses.
+    pub(crate) goals: crate::goal::GoalPort,
     pub(crate) n: usize,
     pub(crate) epoch_ns: u64,
     pub(crate) period_ns: u64,
@@ -153,6 +155,7 @@ impl Task for PlannerTask {
                 Err(lie) => self.rejected_states.add(lie),
             }
         }
+        self.goals.poll(&mut self.planner, self.state.as_ref(), now);
         let obstacles = *self.shared.newest.lock().unwrap();
         let new_obstacles = obstacles.map(|o| o.header.seq != self.last_obstacle_seq).unwrap_or(false);
         let (Some(st), Some(obs)) = (self.state, obstacles) else {
@@ -307,6 +310,7 @@ impl Task for PlannerTask {
                 state_to_planner: self.hop_state.summary(),
                 obstacles_to_planner: self.hop_obstacles.summary(),
             },
+            goals: self.goals.counts(),
             rt: end.rt.clone(),
         }
     }

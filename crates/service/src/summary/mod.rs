@@ -10,7 +10,7 @@ mod plant;
 
 pub use controller::{ControllerSummary, FloorConcurrent, HorizonCounts, ModeCounts};
 pub use obstacles::ObstaclesSummary;
-pub use planner::{NlpSize, PlannerHops, PlannerSummary, WindowObjective};
+pub use planner::{GoalCounts, NlpSize, PlannerHops, PlannerSummary, WindowObjective};
 pub use plant::PlantSummary;
 
 /// Deserialises a JSON number, or null (what JSON makes of a NaN or an

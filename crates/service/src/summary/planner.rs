@@ -34,6 +34,24 @@ pub struct WindowObjective {
     pub last: Option<f64>,
 }
 
+/// The goals the planner received (`plan/goal`) by outcome; a restarted
+/// planner counts from zero (the history replays the newest goal to it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GoalCounts {
+    /// New goals received (not counting copies of one seen already).
+    pub received: u64,
+    /// Accepted as the task.
+    pub accepted: u64,
+    /// Refused (invalid, in collision or unreachable).
+    pub refused: u64,
+    /// Reached.
+    pub reached: u64,
+    /// Superseded by a newer goal before being reached.
+    pub superseded: u64,
+    /// Deadline passed unreached.
+    pub failed: u64,
+}
+
 /// The hops into the planner (publish → receive, µs).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlannerHops {
@@ -120,6 +138,9 @@ pub struct PlannerSummary {
     pub gains_failed: u64,
     /// The hops into the planner.
     pub hops: PlannerHops,
+    /// Goals from `plan/goal`, by outcome.
+    #[serde(default)]
+    pub goals: GoalCounts,
     /// What the OS granted the planning thread.
     pub rt: RtReport,
 }
