@@ -21,6 +21,7 @@ horizon check data/scenarios/*.toml data/experiments/*.toml --json\n  \
 horizon solve data/scenarios/s1.toml --method hermite-simpson --nodes 24 --out out/s1\n  \
 horizon compare data/scenarios/s1.toml data/scenarios/s4.toml --out out/compare\n  \
 horizon run data/experiments/default.toml --out out/run\n  \
+horizon goal --set lab 0.8 0.4                # to `horizon run --set lab`\n  \
 horizon doctor\n\n\
 Exit status: 0 success (a solve that ends almost_solved included: see `horizon solve \
 --help`); 1 a well-formed problem is impossible or a task failed; 2 a file or the \
@@ -39,6 +40,7 @@ enum Command {
     Solve(commands::solve::Args),
     Compare(commands::compare::Args),
     Run(commands::run::Args),
+    Goal(commands::goal::Args),
     Doctor(commands::doctor::Args),
 }
 
@@ -49,6 +51,7 @@ fn main() -> ExitCode {
         Command::Solve(args) => commands::solve::run(&args),
         Command::Compare(args) => commands::compare::run(&args),
         Command::Run(args) => commands::run::run(&args),
+        Command::Goal(args) => commands::goal::run(&args),
         Command::Doctor(args) => commands::doctor::run(&args),
     };
     ExitCode::from(status)

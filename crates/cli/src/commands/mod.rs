@@ -2,5 +2,6 @@
 pub mod check;
 pub mod compare;
 pub mod doctor;
+pub mod goal;
 pub mod run;
 pub mod solve;

@@ -26,6 +26,7 @@ use crate::graph::{load_graph, Launch, SERVICES};
 use plots::Row as TrajectoryRow;
 
 mod faults;
+mod goals;
 mod plots;
 use crate::exit;
 use crate::limits::{self, real};
@@ -520,6 +521,18 @@ pub fn run(args: &Args) -> u8 {
             Ok((node, svc, sub))
         })
         .ok();
+    // The file's goal goes to the planner over plan/goal, like any other.
+    let goal_qd: Option<Vec<f64>> = scenario.task.goal.qd.map(|qd| qd.as_slice()[..n].to_vec());
+    let mut relay = match &watch {
+        Some((node, _, _)) => match goals::GoalRelay::start(node, &names, &goal, goal_qd.as_deref(), epoch) {
+            Ok(r) => Some(r),
+            Err(e) => {
+                eprintln!("horizon run: plan/goal: {e} (the planner keeps the file's goal)");
+                None
+            }
+        },
+        None => None,
+    };
     let end_ns = epoch + (duration * 1e9) as u64;
     let mut corrupter = faults::Corrupter::new(&names, n);
     let mut failed: Option<String> = None;
@@ -576,6 +589,11 @@ pub fn run(args: &Args) -> u8 {
             stop_reason = "services overran the run";
             break;
         }
+        if let Some(r) = relay.as_mut() {
+            for line in r.poll() {
+                eprintln!("horizon run: t = {t_run:5.2} s  {line}");
+            }
+        }
         if let Some((_, _, sub)) = &watch {
             if let (Some(s), _) = msg::drain_latest(sub) {
                 let e = reach::distance(&s.q[..n], &goal);
@@ -624,6 +642,8 @@ pub fn run(args: &Args) -> u8 {
             );
         }
     }
+    let goal_statuses: Vec<Value> = relay.as_ref().map(|r| r.statuses().to_vec()).unwrap_or_default();
+    drop(relay);
     drop(watch);
     drop(corrupter);
     faults::resume_all(&mut injections, &sup);
@@ -672,6 +692,17 @@ pub fn run(args: &Args) -> u8 {
         "time_to_goal": time_to_goal,
         "goal_deadline": scenario.task.duration,
         "goal_in_time": time_to_goal.map(|t| t <= scenario.task.duration),
+        // Goals on plan/goal: the planner's counts (its last process's) and
+        // every status it published, in order.
+        "goals": {
+            "received": planner.map(|p| p.goals.received),
+            "accepted": planner.map(|p| p.goals.accepted),
+            "refused": planner.map(|p| p.goals.refused),
+            "reached": planner.map(|p| p.goals.reached),
+            "superseded": planner.map(|p| p.goals.superseded),
+            "failed": planner.map(|p| p.goals.failed),
+            "statuses": goal_statuses,
+        },
         "over_limit_commands": plant.map(|p| p.over_limit_commands),
         "rejected_commands": plant.map(|p| p.rejected_commands),
         "trajectory_rows": plant.map(|p| p.trajectory_rows),

@@ -1,0 +1,107 @@
+//! `horizon run`'s side of the goal topic: it publishes the file's goal as
+//! goal id 1 on `plan/goal` (so the planner takes it from the topic like any
+//! other), republishes every newer goal it sees there on its own long-lived
+//! publisher (the goal topic keeps each publisher's newest goal for a late
+//! subscriber, and a `horizon goal` that has exited keeps nothing: a
+//! restarted planner must still find the newest goal), and collects the
+//! planner's [`GoalStatus`] reports for the run's report.
+
+use horizon_messages::iceoryx2::node::Node;
+use horizon_messages::iceoryx2::port::publisher::Publisher;
+use horizon_messages::iceoryx2::port::subscriber::Subscriber;
+use horizon_messages::iceoryx2::port::update_connections::UpdateConnections;
+use horizon_messages::iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use horizon_messages::{self as msg, goal_flags, goal_state, Goal, GoalStatus, Header, Ipc, IpcError, Qos, ServiceNames};
+use serde_json::{json, Value};
+
+/// The file's goal's id on `plan/goal`.
+pub const FILE_GOAL_ID: u64 = 1;
+
+/// The run's goal publisher (relay) and status subscriber.
+pub struct GoalRelay {
+    newest_ns: u64,
+    statuses: Vec<Value>,
+    epoch_ns: u64,
+    // The ports before their services.
+    goal_pub: Publisher<Ipc, Goal, ()>,
+    goal_sub: Subscriber<Ipc, Goal, ()>,
+    status_sub: Subscriber<Ipc, GoalStatus, ()>,
+    _goal_svc: PortFactory<Ipc, Goal, ()>,
+    _status_svc: PortFactory<Ipc, GoalStatus, ()>,
+}
+
+impl GoalRelay {
+    /// Opens the goal services of run `names` on `node` and publishes the
+    /// file's goal (`q`, and `qd` if the file gives one) as goal id 1.
+    pub fn start(
+        node: &Node<Ipc>,
+        names: &ServiceNames,
+        q: &[f64],
+        qd: Option<&[f64]>,
+        epoch_ns: u64,
+    ) -> Result<GoalRelay, IpcError> {
+        let goal_svc = msg::open_service::<Goal>(node, names, Qos::GOAL)?;
+        let status_svc = msg::open_service::<GoalStatus>(node, names, Qos::GOAL_STATUS)?;
+        let relay = GoalRelay {
+            newest_ns: 0,
+            statuses: Vec::new(),
+            epoch_ns,
+            goal_pub: msg::publisher(&goal_svc)?,
+            goal_sub: msg::subscriber(&goal_svc, Qos::GOAL)?,
+            status_sub: msg::subscriber(&status_svc, Qos::GOAL_STATUS)?,
+            _goal_svc: goal_svc,
+            _status_svc: status_svc,
+        };
+        let mut g = Goal { goal_id: FILE_GOAL_ID, n: q.len() as u32, ..Default::default() };
+        g.q[..q.len()].copy_from_slice(q);
+        if let Some(qd) = qd {
+            g.flags |= goal_flags::HAS_QD;
+            g.qd[..qd.len()].copy_from_slice(qd);
+        }
+        g.header = Header::source(1);
+        let mut relay = relay;
+        relay.newest_ns = g.header.publish_ns;
+        if !msg::publish(&relay.goal_pub, g) {
+            return Err(IpcError("publish the file's goal on plan/goal".into()));
+        }
+        Ok(relay)
+    }
+
+    /// Relays newer goals, collects statuses; returns lines for the log.
+    pub fn poll(&mut self) -> Vec<String> {
+        // Delivers the publisher's history (the newest goal) to a planner
+        // that has (re)started since.
+        let _ = self.goal_pub.update_connections();
+        let mut lines = Vec::new();
+        while let Ok(Some(sample)) = self.goal_sub.receive() {
+            let g = *sample;
+            drop(sample);
+            if g.header.publish_ns > self.newest_ns {
+                self.newest_ns = g.header.publish_ns;
+                // The copy keeps the sender's header: the planner orders
+                // goals by their publish stamps and ignores it as seen.
+                msg::publish(&self.goal_pub, g);
+                lines.push(format!("goal {} received (q = {:?})", g.goal_id, &g.q[..g.n.min(8) as usize]));
+            }
+        }
+        while let Ok(Some(sample)) = self.status_sub.receive() {
+            let s = *sample;
+            drop(sample);
+            let name = goal_state::name(s.state);
+            lines.push(format!("goal {} {name} (after {:.2} s, {:.3} rad to go)", s.goal_id, s.elapsed_s, s.distance));
+            self.statuses.push(json!({
+                "goal_id": s.goal_id,
+                "state": name,
+                "t_s": (s.header.publish_ns as f64 - self.epoch_ns as f64) * 1e-9,
+                "elapsed_s": s.elapsed_s,
+                "distance": if s.distance.is_finite() { json!(s.distance) } else { Value::Null },
+            }));
+        }
+        lines
+    }
+
+    /// The statuses seen, in order.
+    pub fn statuses(&self) -> &[Value] {
+        &self.statuses
+    }
+}
