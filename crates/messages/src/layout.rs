@@ -5,7 +5,9 @@
 
 use core::mem::{align_of, offset_of, size_of};
 
-use crate::{Goal, GoalStatus, Header, Horizon, JointState, ObstacleSet, ObstacleState, TorqueCommand, MAX_GAINS, MAX_NODES};
+use crate::{
+    Goal, GoalStatus, Header, Horizon, JointState, ObstacleSet, ObstacleState, TorqueCommand, MAX_GAINS, MAX_NODES,
+};
 
 const _: () = {
     assert!(size_of::<Header>() == 24);

@@ -222,8 +222,13 @@ impl Goals {
                 if superseded.is_some() {
                     self.counts.superseded += 1;
                 }
-                self.active =
-                    Some(Active { id: g.goal_id, target, deadline_ns: g.deadline_ns, publish_ns: g.header.publish_ns, done: false });
+                self.active = Some(Active {
+                    id: g.goal_id,
+                    target,
+                    deadline_ns: g.deadline_ns,
+                    publish_ns: g.header.publish_ns,
+                    done: false,
+                });
                 Decision::Accepted { target, superseded }
             }
         }
@@ -276,7 +281,10 @@ mod tests {
     fn check() -> GoalCheck {
         // The thesis arm (joints within ±3.1416 rad, ±10 rad/s); an obstacle
         // at rest on the x axis at 0.45 m, inside link 2 stretched out.
-        GoalCheck { arm: Arm::thesis_two_link(9.81), resting: vec![Obstacle { at: Point::new(0.45, 0.0), radius: 0.05 }] }
+        GoalCheck {
+            arm: Arm::thesis_two_link(9.81),
+            resting: vec![Obstacle { at: Point::new(0.45, 0.0), radius: 0.05 }],
+        }
     }
 
     fn goal(id: u64, publish_ns: u64, q: &[f64]) -> Goal {

@@ -326,7 +326,12 @@ impl RecedingHorizon {
         }
     }
 
-    fn towards(scenario: &Scenario, settings: PlannerSettings, goal: Joints, goal_qd: Joints) -> Result<Self, PlannerError> {
+    fn towards(
+        scenario: &Scenario,
+        settings: PlannerSettings,
+        goal: Joints,
+        goal_qd: Joints,
+    ) -> Result<Self, PlannerError> {
         let estimates: Vec<ObstacleEstimate> =
             scenario.obstacles.iter().map(|o| ObstacleEstimate::fixed(o.position(0.0), o.radius)).collect();
         let goal_inertia = goal_inertia(&scenario.arm, &goal);
@@ -898,20 +903,23 @@ impl GuideRequest {
     /// The whole-task solve: a guide when it is solved and clear along its
     /// dense trajectory.
     pub fn solve(self) -> GuideSolution {
-        GuideSolution(self.goal_epoch, match horizon_ocp::plan_ocp(&self.ocp, &self.options) {
-            Ok(p)
-                if p.is_success()
-                    && horizon_ocp::report::continuous_clearance(
-                        &p.transcription,
-                        &self.ocp,
-                        &p.x,
-                        CLEAR_CHECKS_PER_INTERVAL,
-                    ) >= GUIDE_MIN_CLEARANCE =>
-            {
-                Some(Guide { tr: p.transcription, x: p.x, t0: self.t0, duration: self.duration })
-            }
-            _ => None,
-        })
+        GuideSolution(
+            self.goal_epoch,
+            match horizon_ocp::plan_ocp(&self.ocp, &self.options) {
+                Ok(p)
+                    if p.is_success()
+                        && horizon_ocp::report::continuous_clearance(
+                            &p.transcription,
+                            &self.ocp,
+                            &p.x,
+                            CLEAR_CHECKS_PER_INTERVAL,
+                        ) >= GUIDE_MIN_CLEARANCE =>
+                {
+                    Some(Guide { tr: p.transcription, x: p.x, t0: self.t0, duration: self.duration })
+                }
+                _ => None,
+            },
+        )
     }
 }
 

@@ -35,8 +35,8 @@ pub mod limits;
 pub mod load;
 pub mod motion;
 pub mod precheck;
-pub mod reach;
 mod raw;
+pub mod reach;
 pub mod task;
 
 pub use error::LoadError;

@@ -115,7 +115,12 @@ fn send(args: &Args, names: &ServiceNames) -> Result<u8, (u8, String)> {
         if Instant::now() > until {
             return Err((
                 exit::FAILED,
-                format!("set {:?}: no arm state on {} within {:?}: is its plant running?", args.set, names.arm_state(), STATE_WAIT),
+                format!(
+                    "set {:?}: no arm state on {} within {:?}: is its plant running?",
+                    args.set,
+                    names.arm_state(),
+                    STATE_WAIT
+                ),
             ));
         }
         std::thread::sleep(Duration::from_millis(10));
@@ -189,8 +194,12 @@ fn send(args: &Args, names: &ServiceNames) -> Result<u8, (u8, String)> {
     };
     let reason = match outcome.map(|s| s.state) {
         Some(goal_state::REACHED) => None,
-        Some(goal_state::REFUSED_INVALID) => Some("refused: wrong joint count, non-finite or outside the joint limits (see the planner's log)".to_string()),
-        Some(goal_state::REFUSED_COLLISION) => Some("refused: the target is in collision with an obstacle where it comes to rest".into()),
+        Some(goal_state::REFUSED_INVALID) => Some(
+            "refused: wrong joint count, non-finite or outside the joint limits (see the planner's log)".to_string(),
+        ),
+        Some(goal_state::REFUSED_COLLISION) => {
+            Some("refused: the target is in collision with an obstacle where it comes to rest".into())
+        }
         Some(goal_state::REFUSED_UNREACHABLE) => Some("refused: the deadline cannot be met".into()),
         Some(goal_state::SUPERSEDED) => Some("superseded by a newer goal before it was reached".into()),
         Some(goal_state::FAILED) => Some("failed: its deadline passed before it was reached".into()),

@@ -11,7 +11,9 @@ use horizon_messages::iceoryx2::port::publisher::Publisher;
 use horizon_messages::iceoryx2::port::subscriber::Subscriber;
 use horizon_messages::iceoryx2::port::update_connections::UpdateConnections;
 use horizon_messages::iceoryx2::service::port_factory::publish_subscribe::PortFactory;
-use horizon_messages::{self as msg, goal_flags, goal_state, Goal, GoalStatus, Header, Ipc, IpcError, Qos, ServiceNames};
+use horizon_messages::{
+    self as msg, goal_flags, goal_state, Goal, GoalStatus, Header, Ipc, IpcError, Qos, ServiceNames,
+};
 use serde_json::{json, Value};
 
 /// The file's goal's id on `plan/goal`.
