@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 
 use common::{horizon, processes_with};
 use horizon_messages::{self as msg, JointState, Qos, ServiceNames};
+use horizon_scenario::reach::HOLD_TOLERANCE;
 use serde_json::Value;
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
@@ -20,6 +21,8 @@ static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 /// The run's length: enough for start-up and two motions of about 2.5 s
 /// each many times over.
 const RUN_S: &str = "45";
+/// When the restart test kills the planner (run time, s).
+const KILL_S: f64 = 22.0;
 
 /// A `horizon run` in the background, interrupted (SIGINT: it stops its set
 /// and cleans up) if the test fails before it ends.
@@ -42,20 +45,73 @@ fn goal(args: &[&str]) -> (Option<i32>, Option<Value>, String) {
     (out.status.code(), json, String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
-/// The arm's joint angles for about a second, read from the set's arm/state.
-fn watch_arm(names: &ServiceNames) -> Vec<[f64; 2]> {
+/// The arm's joint angles, read from the set's arm/state, for `wall` or
+/// (when given) until its run time passes `until_t`: (run time, q) pairs.
+fn watch_arm(names: &ServiceNames, wall: Duration, until_t: Option<f64>) -> Vec<(f64, [f64; 2])> {
     let node = msg::node("goals-test", names).unwrap();
     let svc = msg::open_service::<JointState>(&node, names, Qos::LATEST_VALUE).unwrap();
     let sub = msg::subscriber(&svc, Qos::LATEST_VALUE).unwrap();
     let mut seen = Vec::new();
-    let until = Instant::now() + Duration::from_secs(1);
+    let until = Instant::now() + wall;
     while Instant::now() < until {
         if let (Some(s), _) = msg::drain_latest(&sub) {
-            seen.push([s.q[0], s.q[1]]);
+            seen.push((s.t, [s.q[0], s.q[1]]));
+            if until_t.is_some_and(|t| s.t >= t) {
+                break;
+            }
         }
         std::thread::sleep(Duration::from_millis(5));
     }
     seen
+}
+
+/// `horizon run data/experiments/default.toml --set SET --no-early-stop
+/// --duration RUN_S --json EXTRA...` in the background; its stderr goes to a file.
+fn start_run(set: &str, extra: &[&str]) -> (Background, std::path::PathBuf) {
+    let log = std::env::temp_dir().join(format!("{set}.stderr.log"));
+    let run = horizon()
+        .args(["run", "data/experiments/default.toml", "--set", set, "--no-early-stop", "--duration", RUN_S, "--json"])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .unwrap();
+    (Background(Some(run)), log)
+}
+
+/// Sends `q` once the set runs (its arm/state exists): (exit code, JSON, stderr).
+fn send_when_running(set: &str, q: &[&str]) -> (Option<i32>, Value, String) {
+    let until = Instant::now() + Duration::from_secs(60);
+    loop {
+        let (code, json, err) = goal(&[&["--set", set, "--json", "--timeout", "30"], q].concat());
+        if !(code == Some(1) && err.contains("no set named")) || Instant::now() > until {
+            let json = json.unwrap_or_else(|| panic!("horizon goal printed no JSON (exit {code:?}): {err}"));
+            return (code, json, err);
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+/// Waits for the background run to end by itself; its report, checked to
+/// exit 0, with no collision and nothing left behind.
+fn finish(mut bg: Background, log: &std::path::Path, names: &ServiceNames) -> Value {
+    let out = bg.0.take().unwrap().wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = std::fs::read_to_string(log).unwrap_or_default();
+    let _ = std::fs::remove_file(log);
+    let line = stdout.lines().find(|l| !l.trim().is_empty()).unwrap_or_else(|| panic!("no report; stderr: {stderr}"));
+    let r: Value = serde_json::from_str(line).unwrap();
+    assert_eq!(out.status.code(), Some(0), "{r:#}\n{stderr}");
+    assert_eq!(r["collisions"], 0, "{r:#}");
+    assert_eq!(r["leftover_iceoryx2"], serde_json::json!([]), "{r:#}");
+    assert!(msg::leftover_services(names).is_empty());
+    assert!(msg::leftover_nodes(names).is_empty());
+    assert!(processes_with(names.run_id()).is_empty(), "processes left: {:?}", processes_with(names.run_id()));
+    r
+}
+
+fn off_goal(q: &[f64; 2], goal: [f64; 2]) -> f64 {
+    (q[0] - goal[0]).abs().max((q[1] - goal[1]).abs())
 }
 
 #[test]
@@ -71,26 +127,9 @@ fn goals_from_outside_are_reached_refused_and_counted() {
     assert_eq!(code, Some(1), "no set running: {err}");
     assert!(err.contains("no set named"), "a clear message: {err}");
 
-    let log = std::env::temp_dir().join(format!("{set}.stderr.log"));
-    let run = horizon()
-        .args(["run", "data/experiments/default.toml", "--set", &set, "--no-early-stop", "--duration", RUN_S, "--json"])
-        .stdout(Stdio::piped())
-        .stderr(std::fs::File::create(&log).unwrap())
-        .spawn()
-        .unwrap();
-    let mut bg = Background(Some(run));
-
-    // Wait until the set runs (its arm/state exists), then send a second
-    // goal (the file's is goal 1): it must be reached.
-    let until = Instant::now() + Duration::from_secs(60);
-    let (code, reached, err) = loop {
-        let (code, json, err) = goal(&["--set", &set, "--json", "--timeout", "30", "0.8", "0.4"]);
-        if !(code == Some(1) && err.contains("no set named")) || Instant::now() > until {
-            break (code, json, err);
-        }
-        std::thread::sleep(Duration::from_millis(200));
-    };
-    let reached = reached.unwrap_or_else(|| panic!("horizon goal printed no JSON (exit {code:?}): {err}"));
+    let (bg, log) = start_run(&set, &[]);
+    // A second goal (the file's is goal 1): it must be reached.
+    let (code, reached, err) = send_when_running(&set, &["0.8", "0.4"]);
     assert_eq!(reached["outcome"], "reached", "{reached:#}\n{err}");
     assert_eq!(code, Some(0), "{reached:#}\n{err}");
     let id2 = reached["goal_id"].as_u64().unwrap();
@@ -108,23 +147,14 @@ fn goals_from_outside_are_reached_refused_and_counted() {
     assert_eq!(refused["outcome"], "refused_invalid", "{refused:#}\n{err}");
     assert_eq!(code, Some(1), "{refused:#}");
     // … and the arm holds the goal it has, not moving toward the refused one.
-    let seen = watch_arm(&names);
+    let seen = watch_arm(&names, Duration::from_secs(1), None);
     assert!(seen.len() > 10, "arm states read: {}", seen.len());
-    for q in &seen {
-        let e = (q[0] - 0.8).abs().max((q[1] - 0.4).abs());
-        assert!(e <= horizon_scenario::reach::HOLD_TOLERANCE, "the arm left the held goal: q = {q:?}");
+    for (t, q) in &seen {
+        assert!(off_goal(q, [0.8, 0.4]) <= HOLD_TOLERANCE, "the arm left the held goal: q = {q:?} at t = {t}");
     }
 
     // The run ends on its own; its report counts the goals.
-    let run = bg.0.take().unwrap();
-    let out = run.wait_with_output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = std::fs::read_to_string(&log).unwrap_or_default();
-    let _ = std::fs::remove_file(&log);
-    let line = stdout.lines().find(|l| !l.trim().is_empty()).unwrap_or_else(|| panic!("no report; stderr: {stderr}"));
-    let r: Value = serde_json::from_str(line).unwrap();
-    assert_eq!(out.status.code(), Some(0), "{r:#}\n{stderr}");
-    assert_eq!(r["collisions"], 0, "{r:#}");
+    let r = finish(bg, &log, &names);
     assert_eq!(r["restarts"]["planner"], 0, "a restarted planner counts afresh: {r:#}");
     let g = &r["goals"];
     let count = |k: &str| g[k].as_u64().unwrap_or_else(|| panic!("goals.{k}: {g:#}"));
@@ -140,9 +170,45 @@ fn goals_from_outside_are_reached_refused_and_counted() {
     let has = |id: u64, state: &str| statuses.iter().any(|s| s["goal_id"] == id && s["state"] == state);
     assert!(has(1, "accepted"), "the file's goal went over plan/goal as goal 1: {g:#}");
     assert!(has(id2, "accepted") && has(id2, "reached"), "{g:#}");
-    // Nothing left behind.
-    assert_eq!(r["leftover_iceoryx2"], serde_json::json!([]), "{r:#}");
-    assert!(msg::leftover_services(&names).is_empty());
-    assert!(msg::leftover_nodes(&names).is_empty());
-    assert!(processes_with(&set).is_empty(), "processes left: {:?}", processes_with(&set));
+}
+
+#[test]
+fn a_restarted_planner_picks_the_newest_goal_up_again() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let set = ServiceNames::unique_run_id("goals-restart");
+    let names = ServiceNames::new(&set).unwrap();
+    // The planner is killed (and restarted by the supervisor) at run time
+    // KILL_S, long after the goal below is reached on an idle machine; if it
+    // is not reached by then, the restarted planner must still reach it.
+    let (bg, log) = start_run(&set, &["--fault", &format!("kill:planner@{KILL_S}")]);
+    let (code, reached, err) = send_when_running(&set, &["0.8", "0.4"]);
+    assert_eq!(reached["outcome"], "reached", "{reached:#}\n{err}");
+    assert_eq!(code, Some(0), "{reached:#}\n{err}");
+    let id2 = reached["goal_id"].as_u64().unwrap();
+    // Across the kill and the restart the arm stays at that goal: the
+    // restarted planner takes it from the topic's history, not the file's
+    // goal 1 (0.25 rad away).
+    let seen = watch_arm(&names, Duration::from_secs(60), Some(KILL_S + 6.0));
+    let after: Vec<_> = seen.iter().filter(|(t, _)| *t >= KILL_S).collect();
+    assert!(after.len() > 100, "arm states read after the kill: {}", after.len());
+    assert!(after.last().unwrap().0 >= KILL_S + 6.0, "the run went on past the restart");
+    for (t, q) in &after {
+        assert!(
+            off_goal(q, [0.8, 0.4]) <= HOLD_TOLERANCE,
+            "the arm left the goal after the restart: q = {q:?} at t = {t}"
+        );
+    }
+    let r = finish(bg, &log, &names);
+    assert_eq!(r["restarts"]["planner"], 1, "{r:#}");
+    let g = &r["goals"];
+    let statuses = g["statuses"].as_array().unwrap();
+    let accepted = statuses.iter().filter(|s| s["goal_id"] == id2 && s["state"] == "accepted").count();
+    assert_eq!(accepted, 2, "accepted by the planner and again by its restart: {g:#}");
+    // The restarted planner's own counts: that goal only.
+    assert_eq!(
+        (g["received"].as_u64(), g["accepted"].as_u64(), g["refused"].as_u64()),
+        (Some(1), Some(1), Some(0)),
+        "{g:#}"
+    );
+    assert_eq!(g["failed"], 0, "{g:#}");
 }

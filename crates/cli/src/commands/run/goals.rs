@@ -1,10 +1,11 @@
 //! `horizon run`'s side of the goal topic: it publishes the file's goal as
 //! goal id 1 on `plan/goal` (so the planner takes it from the topic like any
-//! other), republishes every newer goal it sees there on its own long-lived
+//! other), republishes each goal the planner accepts on its own long-lived
 //! publisher (the goal topic keeps each publisher's newest goal for a late
 //! subscriber, and a `horizon goal` that has exited keeps nothing: a
-//! restarted planner must still find the newest goal), and collects the
-//! planner's [`GoalStatus`] reports for the run's report.
+//! restarted planner must still find its task; a refused goal is not
+//! relayed, so the history holds the newest accepted goal), and collects
+//! the planner's [`GoalStatus`] reports for the run's report.
 
 use horizon_messages::iceoryx2::node::Node;
 use horizon_messages::iceoryx2::port::publisher::Publisher;
@@ -16,12 +17,18 @@ use horizon_messages::{
 };
 use serde_json::{json, Value};
 
+/// Most goals awaiting the planner's decision that the relay remembers.
+const PENDING: usize = 16;
+
 /// The file's goal's id on `plan/goal`.
 pub const FILE_GOAL_ID: u64 = 1;
 
 /// The run's goal publisher (relay) and status subscriber.
 pub struct GoalRelay {
     newest_ns: u64,
+    /// Goals seen from other senders, not yet decided by the planner (at
+    /// most [`PENDING`], oldest dropped).
+    pending: Vec<Goal>,
     statuses: Vec<Value>,
     epoch_ns: u64,
     // The ports before their services.
@@ -46,6 +53,7 @@ impl GoalRelay {
         let status_svc = msg::open_service::<GoalStatus>(node, names, Qos::GOAL_STATUS)?;
         let relay = GoalRelay {
             newest_ns: 0,
+            pending: Vec::new(),
             statuses: Vec::new(),
             epoch_ns,
             goal_pub: msg::publisher(&goal_svc)?,
@@ -80,17 +88,34 @@ impl GoalRelay {
             drop(sample);
             if g.header.publish_ns > self.newest_ns {
                 self.newest_ns = g.header.publish_ns;
-                // The copy keeps the sender's header: the planner orders
-                // goals by their publish stamps and ignores it as seen.
-                msg::publish(&self.goal_pub, g);
-                lines.push(format!("goal {} received (q = {:?})", g.goal_id, &g.q[..g.n.min(8) as usize]));
+                if self.pending.len() == PENDING {
+                    self.pending.remove(0);
+                }
+                self.pending.push(g);
+                lines.push(format!(
+                    "goal {} received (q = {:?})",
+                    g.goal_id,
+                    &g.q[..(g.n as usize).min(msg::MAX_JOINTS)]
+                ));
             }
         }
         while let Ok(Some(sample)) = self.status_sub.receive() {
             let s = *sample;
             drop(sample);
             let name = goal_state::name(s.state);
-            lines.push(format!("goal {} {name} (after {:.2} s, {:.3} rad to go)", s.goal_id, s.elapsed_s, s.distance));
+            if let Some(i) = self.pending.iter().position(|g| g.goal_id == s.goal_id) {
+                let g = self.pending.remove(i);
+                if s.state == goal_state::ACCEPTED {
+                    // The planner's task now: keep it in this publisher's
+                    // history. The copy keeps the sender's header, so the
+                    // planner orders it by its publish stamp and ignores it
+                    // as seen.
+                    msg::publish(&self.goal_pub, g);
+                }
+            }
+            let to_go =
+                if s.distance.is_finite() { format!("{:.3} rad to go", s.distance) } else { "no state yet".into() };
+            lines.push(format!("goal {} {name} (after {:.2} s, {to_go})", s.goal_id, s.elapsed_s));
             self.statuses.push(json!({
                 "goal_id": s.goal_id,
                 "state": name,
