@@ -31,8 +31,7 @@ The set's arm must have as many joints as Q has angles (learnt from its newest a
 Examples:\n  \
 horizon run data/experiments/default.toml --set lab --no-early-stop --duration 600 &\n  \
 horizon goal --set lab 0.8 0.4\n  \
-horizon goal --set lab --deadline 3 --json -- -0.5 0.9\n  \
-horizon goal --set lab --qd 0.1 0 0.8 0.4\n\n\
+horizon goal --set lab --deadline 3 --json -- -0.5 0.9\n\n\
 Exit status: 0 reached; 1 refused, superseded, failed, no outcome within --timeout, or no \
 such set running; 2 bad input (a flag's value, a non-finite angle, the wrong number of angles \
 for the set's arm)."

@@ -48,6 +48,7 @@ horizon run                                   # data/experiments/default.toml\n 
 horizon run data/experiments/exp2.toml --json\n  \
 horizon run data/experiments/default.toml --duration 4 --out out/run1\n  \
 horizon run data/experiments/orbit-walk.toml --fault kill:planner@0.5   # restarted, see `restarts`\n\n\
+Goals: the file's goal goes to the planner over the plan/goal topic as goal 1; with --set NAME, `horizon goal --set NAME Q...` gives the running set other goals (see `horizon goal --help`). The report counts them under `goals` (with every status the planner published); goal_reached and time_to_goal stay those of the file's goal.\n\n\
 Supervision (the graph file, per service): restart = \"on-failure\" | \"always\" | \"never\", \
 critical = true | false, restart_backoff_ms (20), restart_backoff_max_ms (2000), max_restarts (5) \
 within restart_window_s (60). Defaults: the planner and the obstacle source restart on failure; \
