@@ -12,7 +12,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use common::{horizon, processes_with};
-use horizon_messages::{self as msg, JointState, Qos, ServiceNames};
+use horizon_messages::{self as msg, goal_state, GoalStatus, JointState, Qos, ServiceNames};
 use horizon_scenario::reach::HOLD_TOLERANCE;
 use serde_json::Value;
 
@@ -79,17 +79,34 @@ fn start_run(set: &str, extra: &[&str]) -> (Background, std::path::PathBuf) {
     (Background(Some(run)), log)
 }
 
-/// Sends `q` once the set runs (its arm/state exists): (exit code, JSON, stderr).
-fn send_when_running(set: &str, q: &[&str]) -> (Option<i32>, Value, String) {
+/// Sends `q` once the set runs: once its planner has accepted the file's
+/// goal (goal 1), so that the goal sent is the newer of the two whatever
+/// order the planner would otherwise get them in at its start. (exit code,
+/// JSON, stderr).
+fn send_when_running(names: &ServiceNames, q: &[&str]) -> (Option<i32>, Value, String) {
     let until = Instant::now() + Duration::from_secs(60);
-    loop {
-        let (code, json, err) = goal(&[&["--set", set, "--json", "--timeout", "30"], q].concat());
-        if !(code == Some(1) && err.contains("no set named")) || Instant::now() > until {
-            let json = json.unwrap_or_else(|| panic!("horizon goal printed no JSON (exit {code:?}): {err}"));
-            return (code, json, err);
-        }
-        std::thread::sleep(Duration::from_millis(200));
+    // The run opens plan/goal_status at its start; never create it here.
+    while !msg::leftover_services(names).contains(&names.plan_goal_status()) {
+        assert!(Instant::now() < until, "the set did not start within 60 s");
+        std::thread::sleep(Duration::from_millis(100));
     }
+    {
+        let node = msg::node("goals-test", names).unwrap();
+        let svc = msg::open_service::<GoalStatus>(&node, names, Qos::GOAL_STATUS).unwrap();
+        let sub = msg::subscriber(&svc, Qos::GOAL_STATUS).unwrap();
+        'accepted: loop {
+            while let Ok(Some(s)) = sub.receive() {
+                if s.goal_id == 1 && s.state == goal_state::ACCEPTED {
+                    break 'accepted;
+                }
+            }
+            assert!(Instant::now() < until, "the planner did not accept the file's goal within 60 s");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+    let (code, json, err) = goal(&[&["--set", names.run_id(), "--json", "--timeout", "30"], q].concat());
+    let json = json.unwrap_or_else(|| panic!("horizon goal printed no JSON (exit {code:?}): {err}"));
+    (code, json, err)
 }
 
 /// Waits for the background run to end by itself; its report, checked to
@@ -129,7 +146,7 @@ fn goals_from_outside_are_reached_refused_and_counted() {
 
     let (bg, log) = start_run(&set, &[]);
     // A second goal (the file's is goal 1): it must be reached.
-    let (code, reached, err) = send_when_running(&set, &["0.8", "0.4"]);
+    let (code, reached, err) = send_when_running(&names, &["0.8", "0.4"]);
     assert_eq!(reached["outcome"], "reached", "{reached:#}\n{err}");
     assert_eq!(code, Some(0), "{reached:#}\n{err}");
     let id2 = reached["goal_id"].as_u64().unwrap();
@@ -181,7 +198,7 @@ fn a_restarted_planner_picks_the_newest_goal_up_again() {
     // KILL_S, long after the goal below is reached on an idle machine; if it
     // is not reached by then, the restarted planner must still reach it.
     let (bg, log) = start_run(&set, &["--fault", &format!("kill:planner@{KILL_S}")]);
-    let (code, reached, err) = send_when_running(&set, &["0.8", "0.4"]);
+    let (code, reached, err) = send_when_running(&names, &["0.8", "0.4"]);
     assert_eq!(reached["outcome"], "reached", "{reached:#}\n{err}");
     assert_eq!(code, Some(0), "{reached:#}\n{err}");
     let id2 = reached["goal_id"].as_u64().unwrap();

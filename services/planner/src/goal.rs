@@ -6,6 +6,7 @@
 
 use horizon_arm::{Joints, Obstacle};
 use horizon_messages::iceoryx2::port::update_connections::UpdateConnections;
+use horizon_messages::iceoryx2::service::port_factory::PortFactory;
 use horizon_messages::{self as msg, goal_state, Goal, GoalStatus, Header, JointState, Qos};
 use horizon_receding::goals::{Decision, GoalCheck, Goals};
 use horizon_receding::RecedingHorizon;
@@ -20,6 +21,9 @@ pub(crate) struct GoalPort {
     epoch_ns: u64,
     seq: u64,
     last_update_ns: u64,
+    /// Whether any goal message has arrived, and when this port was opened.
+    heard: bool,
+    opened_ns: u64,
     // The ports before their services: dropped in this order.
     sub: msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, Goal, ()>,
     publ: msg::iceoryx2::port::publisher::Publisher<msg::Ipc, GoalStatus, ()>,
@@ -47,6 +51,8 @@ impl GoalPort {
             epoch_ns,
             seq: 0,
             last_update_ns: 0,
+            heard: false,
+            opened_ns: monotonic_ns(),
             sub,
             publ,
             _sub_svc: sub_svc,
@@ -85,6 +91,7 @@ impl GoalPort {
         while let Ok(Some(sample)) = self.sub.receive() {
             let g = *sample;
             drop(sample);
+            self.heard = true;
             let q_now = state.map(|s| &s.q[..n]);
             let distance = |q: &[f64]| q_now.map_or(f64::NAN, |qn| reach::distance(qn, q));
             let before = self.book.active().copied();
@@ -126,6 +133,27 @@ impl GoalPort {
         }
     }
 
+    /// Whether the planner may plan: once the goal topic's history has
+    /// had its chance to arrive. A planner that (re)starts while a goal
+    /// publisher is alive (`horizon run`, which keeps the newest accepted
+    /// goal) waits for it — planning towards the file's goal meanwhile
+    /// would move the arm away from the goal it holds — at most
+    /// [`HISTORY_WAIT_NS`]; with no publisher it plans at once.
+    pub(crate) fn ready(&mut self, now_ns: u64) -> bool {
+        if !self.heard {
+            let waited = now_ns.saturating_sub(self.opened_ns) > HISTORY_WAIT_NS;
+            if waited || self._sub_svc.dynamic_config().number_of_publishers() == 0 {
+                if waited {
+                    eprintln!(
+                        "planner: no goal from the plan/goal history within 1 s: planning towards the file's goal"
+                    );
+                }
+                self.heard = true;
+            }
+        }
+        self.heard
+    }
+
     /// The counts for the summary.
     pub(crate) fn counts(&self) -> GoalCounts {
         let c = self.book.counts();
@@ -139,6 +167,11 @@ impl GoalPort {
         }
     }
 }
+
+/// The longest a (re)started planner waits for the goal topic's history
+/// when a goal publisher is alive (ns); its publisher delivers it within a
+/// few ms (`horizon run` connects new subscribers every 20 ms).
+const HISTORY_WAIT_NS: u64 = 1_000_000_000;
 
 /// A goal with a deadline is paced to arrive by this share of the time
 /// left (the planner's task pacing, `horizon_receding`'s arrival share).

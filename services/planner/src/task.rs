@@ -156,6 +156,10 @@ impl Task for PlannerTask {
             }
         }
         self.goals.poll(&mut self.planner, self.state.as_ref(), now);
+        if !self.goals.ready(now) {
+            std::thread::sleep(Duration::from_millis(1));
+            return;
+        }
         let obstacles = *self.shared.newest.lock().unwrap();
         let new_obstacles = obstacles.map(|o| o.header.seq != self.last_obstacle_seq).unwrap_or(false);
         let (Some(st), Some(obs)) = (self.state, obstacles) else {
