@@ -51,7 +51,7 @@ impl GoalRelay {
     ) -> Result<GoalRelay, IpcError> {
         let goal_svc = msg::open_service::<Goal>(node, names, Qos::GOAL)?;
         let status_svc = msg::open_service::<GoalStatus>(node, names, Qos::GOAL_STATUS)?;
-        let relay = GoalRelay {
+        let mut relay = GoalRelay {
             newest_ns: 0,
             pending: Vec::new(),
             statuses: Vec::new(),
@@ -69,7 +69,6 @@ impl GoalRelay {
             g.qd[..qd.len()].copy_from_slice(qd);
         }
         g.header = Header::source(1);
-        let mut relay = relay;
         relay.newest_ns = g.header.publish_ns;
         if !msg::publish(&relay.goal_pub, g) {
             return Err(IpcError("publish the file's goal on plan/goal".into()));
