@@ -828,6 +828,16 @@ fn print_table(r: &Value) {
         f(&r["time_to_goal"]),
         f(&r["goal_deadline"])
     );
+    let g = &r["goals"];
+    println!(
+        "goals (plan/goal) received {}, accepted {}, refused {}, reached {}, superseded {}, failed {}",
+        f(&g["received"]),
+        f(&g["accepted"]),
+        f(&g["refused"]),
+        f(&g["reached"]),
+        f(&g["superseded"]),
+        f(&g["failed"])
+    );
     println!(
         "effort            executed {} N²m²s, one-shot {} (ratio {}) over {} s{}",
         f(&r["executed_effort"]),
