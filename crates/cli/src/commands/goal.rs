@@ -32,7 +32,8 @@ Examples:\n  \
 horizon run data/experiments/default.toml --set lab --no-early-stop --duration 600 &\n  \
 horizon goal --set lab 0.8 0.4\n  \
 horizon goal --set lab --deadline 3 --json -- -0.5 0.9\n\n\
-Exit status: 0 reached; 1 refused, superseded, failed, no outcome within --timeout, or no \
+Exit status: 0 reached; 1 refused, superseded, failed, no outcome within --timeout, the set \
+stopped first (outcome set_stopped), or no \
 such set running; 2 bad input (a flag's value, a non-finite angle, the wrong number of angles \
 for the set's arm)."
 )]
@@ -125,6 +126,10 @@ fn send(args: &Args, names: &ServiceNames) -> Result<u8, (u8, String)> {
         std::thread::sleep(Duration::from_millis(10));
     };
     let n = state.n as usize;
+    // Only the set keeps arm/state from now on: its disappearance below
+    // means the set has stopped.
+    drop(state_sub);
+    drop(state_svc);
     if args.q.len() != n {
         return Err((
             exit::BAD_INPUT,
@@ -163,6 +168,8 @@ fn send(args: &Args, names: &ServiceNames) -> Result<u8, (u8, String)> {
     }
     let until = Instant::now() + Duration::from_secs_f64(args.timeout);
     let mut accepted: Option<f64> = None;
+    let mut next_check = Instant::now();
+    let mut stopped = false;
     let outcome = 'wait: loop {
         // Connects a planner that starts late (it then gets the goal from
         // this publisher's history).
@@ -184,11 +191,22 @@ fn send(args: &Args, names: &ServiceNames) -> Result<u8, (u8, String)> {
         if Instant::now() > until {
             break None;
         }
+        // A set that stops decides nothing more: leave at once, so that
+        // this node does not outlive it (`horizon run` checks that nothing
+        // of its set is left).
+        if Instant::now() >= next_check {
+            next_check = Instant::now() + Duration::from_millis(100);
+            if !msg::leftover_services(names).contains(&names.arm_state()) {
+                stopped = true;
+                break None;
+            }
+        }
         std::thread::sleep(Duration::from_millis(10));
     };
     let (state_name, code) = match &outcome {
         Some(s) if s.state == goal_state::REACHED => ("reached", exit::OK),
         Some(s) => (goal_state::name(s.state), exit::FAILED),
+        None if stopped => ("set_stopped", exit::FAILED),
         None => ("timeout", exit::FAILED),
     };
     let reason = match outcome.map(|s| s.state) {
@@ -203,6 +221,7 @@ fn send(args: &Args, names: &ServiceNames) -> Result<u8, (u8, String)> {
         Some(goal_state::SUPERSEDED) => Some("superseded by a newer goal before it was reached".into()),
         Some(goal_state::FAILED) => Some("failed: its deadline passed before it was reached".into()),
         Some(other) => Some(format!("unexpected state code {other}")),
+        None if stopped => Some(format!("set {:?} stopped before the goal's outcome", args.set)),
         None => Some(format!(
             "no outcome within --timeout {} s ({})",
             args.timeout,

@@ -660,6 +660,15 @@ pub fn run(args: &Args) -> u8 {
             failed = Some(format!("horizon-{name} printed no summary (see {}/{name}.stderr.log)", out.display()));
         }
     }
+    // A `horizon goal` still waiting on this set leaves once it sees the
+    // set gone (it checks every 100 ms); give it that time, so that its
+    // node and the goal services it holds are not taken for ours.
+    let clients_gone_by = Instant::now() + Duration::from_secs(2);
+    while Instant::now() < clients_gone_by
+        && msg::leftover_nodes(&names).iter().any(|(n, alive)| *alive && n.starts_with("goal@"))
+    {
+        std::thread::sleep(Duration::from_millis(20));
+    }
     // The run must leave nothing behind in shared memory.
     let leftover: Vec<String> = msg::leftover_services(&names)
         .into_iter()
