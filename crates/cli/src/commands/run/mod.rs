@@ -26,7 +26,7 @@ use crate::graph::{load_graph, Launch, SERVICES};
 use plots::Row as TrajectoryRow;
 
 mod faults;
-mod goals;
+pub mod goals;
 mod plots;
 use crate::exit;
 use crate::limits::{self, real};
