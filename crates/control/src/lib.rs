@@ -50,6 +50,6 @@ pub use config::{ControllerConfig, Law};
 pub use controller::{Controller, Output};
 pub use counters::Counters;
 pub use reference::{interpolate, RefPoint};
-pub use state::{check_state, StateReject, FUTURE_TOLERANCE_NS};
+pub use state::{check_state, lags, StateReject, FUTURE_TOLERANCE_NS};
 pub use tick::{ControlLoop, ControlStep};
 pub use validate::Reject;

@@ -2,11 +2,15 @@
 //! the tolerance on stamps from the future shared with the horizon's checks
 //! ([`validate`](crate::validate)).
 //!
-//! A state is used only if it is for this arm (its joint count), its q and
-//! q̇ are finite (the first n of them: the rest is padding), it was not
+//! A state is used only if it is for this arm (its joint count), its time,
+//! q and q̇ are finite (the first n of them: the rest is padding), it was not
 //! published in the future (beyond [`FUTURE_TOLERANCE_NS`]) and it is not
-//! older than the state timeout. Anything else is a message that lies, or an
-//! old one: [`ControlLoop`](crate::ControlLoop) treats it as no fresh state.
+//! older than the state timeout, neither by its publish stamp nor by the
+//! run time it was measured at ([`lags`]: a plant that wakes from a stall
+//! publishes, freshly, the state of the moment it froze; tracking the
+//! present plan from it drives the arm as hard as the limits allow).
+//! Anything else is a message that lies, or an old one:
+//! [`ControlLoop`](crate::ControlLoop) treats it as no fresh state.
 
 use horizon_messages::JointState;
 
@@ -53,7 +57,7 @@ pub fn check_state(s: &JointState, n: usize, timeout_ns: u64, now_ns: u64) -> Re
     if s.n as usize != n {
         return Err(StateReject::WrongJoints);
     }
-    if !s.q[..n].iter().chain(s.qd[..n].iter()).all(|x| x.is_finite()) {
+    if !s.t.is_finite() || !s.q[..n].iter().chain(s.qd[..n].iter()).all(|x| x.is_finite()) {
         return Err(StateReject::NonFinite);
     }
     let published = s.header.publish_ns;
@@ -64,4 +68,16 @@ pub fn check_state(s: &JointState, n: usize, timeout_ns: u64, now_ns: u64) -> Re
         return Err(StateReject::Stale);
     }
     Ok(())
+}
+
+/// Whether a state measured at run time `s.t` (seconds since `epoch_ns`)
+/// is more than `timeout_ns` behind `now_ns`, however fresh its publish
+/// stamp. Before the epoch nothing lags (the start-up state is run time 0).
+/// One multiplication and two comparisons.
+#[inline]
+pub fn lags(s: &JointState, epoch_ns: u64, timeout_ns: u64, now_ns: u64) -> bool {
+    let run_now_s = now_ns.saturating_sub(epoch_ns) as f64 * 1e-9;
+    // A NaN time lags too (it never compares as within the timeout).
+    let within = (run_now_s - s.t).partial_cmp(&(timeout_ns as f64 * 1e-9));
+    !matches!(within, Some(core::cmp::Ordering::Less | core::cmp::Ordering::Equal))
 }

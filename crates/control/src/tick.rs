@@ -11,7 +11,7 @@
 use horizon_arm::Joints;
 use horizon_messages::{Header, Horizon, JointState, TorqueCommand, MAX_JOINTS};
 
-use crate::state::{check_state, StateReject};
+use crate::state::{check_state, lags, StateReject};
 use crate::Controller;
 
 /// The controller's side of the loop: the control law and the counters
@@ -21,6 +21,7 @@ pub struct ControlLoop {
     pub ctl: Controller,
     n: usize,
     state_timeout_ns: u64,
+    epoch_ns: Option<u64>,
     seq: u64,
     /// Ticks on which a received horizon waited for a fresh state.
     pub horizons_without_state: u64,
@@ -57,12 +58,22 @@ impl ControlLoop {
             ctl,
             n,
             state_timeout_ns,
+            epoch_ns: None,
             seq: 0,
             horizons_without_state: 0,
             state_rejected: [0; StateReject::COUNT],
             last_verdict: None,
             last_sound_q: None,
         }
+    }
+
+    /// Judges states also by the run time they were measured at (seconds
+    /// since `epoch_ns`, [`lags`](crate::state::lags)): one measured more
+    /// than the state timeout ago is [`StateReject::Stale`] however freshly
+    /// it was published.
+    pub fn with_epoch(mut self, epoch_ns: u64) -> ControlLoop {
+        self.epoch_ns = Some(epoch_ns);
+        self
     }
 
     /// Received states not used for reason `r`.
@@ -90,7 +101,10 @@ impl ControlLoop {
         let n = self.n;
         let fresh = match state {
             Some(s) => {
-                let verdict = check_state(s, n, self.state_timeout_ns, now_ns);
+                let verdict = check_state(s, n, self.state_timeout_ns, now_ns).and_then(|()| match self.epoch_ns {
+                    Some(epoch) if lags(s, epoch, self.state_timeout_ns, now_ns) => Err(StateReject::Stale),
+                    _ => Ok(()),
+                });
                 let judged = (s.header.seq, s.header.publish_ns, verdict);
                 if self.last_verdict != Some(judged) {
                     if let Err(r) = verdict {

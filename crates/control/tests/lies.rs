@@ -385,3 +385,46 @@ fn a_closed_loop_among_lies_reaches_the_goal_within_limits() {
     assert!((s.q - to).amax() < 0.02, "reached {:?}", &s.q.as_slice()[..2]);
     assert!(s.qd.amax() < 0.05, "at rest: {:?}", &s.qd.as_slice()[..2]);
 }
+
+/// A plant that wakes from a stall publishes, freshly stamped, the state of
+/// the moment it froze (issue 15: a 190 ms plant stall). With the epoch
+/// known the loop judges that state by the run time it was measured at: it
+/// is stale, counted once, and the output is the no-state one (the drive
+/// brakes on it), not a saturated tracking torque toward where the plan is
+/// now; a state measured now is used again.
+#[test]
+fn a_state_measured_long_ago_but_published_now_is_stale() {
+    let epoch = 10 * S;
+    let mut ctl = ControlLoop::new(Controller::new(arm(), ControllerConfig::default()), TIMEOUT).with_epoch(epoch);
+    let (q0, q1) = (joints(&[0.0, 0.0]), joints(&[1.0, -0.5]));
+    let now = epoch + 2 * S;
+    let h = plan(1, now - 100 * MS, &q0, &q1);
+    let mut fresh = state(1, now - 100 * MS, &q0, &Joints::zeros());
+    fresh.t = 1.9;
+    let out = ctl.step(Some(&fresh), Some(&h), now - 100 * MS);
+    assert!(out.took_horizon);
+    assert_eq!(ctl.state_rejected_total(), 0);
+    // Measured at run time 1.81 s, published at 2.0 s: 190 ms behind.
+    let mut old = state(2, now, &q0, &Joints::zeros());
+    old.t = 1.81;
+    let out = ctl.step(Some(&old), None, now);
+    assert_eq!(ctl.state_rejected(StateReject::Stale), 1);
+    assert_ne!(out.cmd.mode & mode::NO_STATE, 0, "the blind output, which the drive does not apply");
+    assert_within_limits(&out.cmd, "no-state output");
+    ctl.step(Some(&old), None, now + MS);
+    assert_eq!(ctl.state_rejected(StateReject::Stale), 1, "counted once");
+    let mut current = state(3, now + 2 * MS, &q0, &Joints::zeros());
+    current.t = 2.002;
+    let out = ctl.step(Some(&current), None, now + 2 * MS);
+    assert_eq!(out.cmd.mode & mode::NO_STATE, 0);
+    assert_eq!(ctl.state_rejected_total(), 1);
+    // Without the epoch the loop cannot tell (the old rule: publish stamp only).
+    let mut blind = control_loop();
+    blind.step(Some(&old), None, now);
+    assert_eq!(blind.state_rejected_total(), 0);
+    // A NaN time is a lie, not a stale state.
+    let mut nan = state(4, now + 3 * MS, &q0, &Joints::zeros());
+    nan.t = f64::NAN;
+    ctl.step(Some(&nan), None, now + 3 * MS);
+    assert_eq!(ctl.state_rejected(StateReject::NonFinite), 1);
+}

@@ -161,13 +161,23 @@ impl PlantLoop {
 
     /// `poll`: integrates with the held torque up to the run time of the
     /// tick released at `deadline_ns` (the first tick, skipped ticks,
-    /// joining late); `now` is read only if there is a step to take.
+    /// joining late), each step with the held command only if that command
+    /// was fresh at the step's own time (published within the timeout of
+    /// it), else braking; `now` is read only if there is a step to take.
     pub fn catch_up(&mut self, deadline_ns: u64, now: impl FnOnce() -> u64) {
         let k = (deadline_ns - self.epoch_ns) / self.period_ns;
         if self.steps_done < k {
             let (tau, a) = self.held_torque(now());
+            let published = self.latest.as_ref().map(|t| t.header.publish_ns);
             while self.steps_done < k {
-                self.plant.step(tau.as_ref(), self.dt);
+                // Each step is judged at its own time: after a stall the
+                // held command (even a fresh one, computed from the state
+                // of the moment the plant froze) did not exist for most of
+                // the steps caught up, and a drive whose watchdog ran out
+                // brakes.
+                let at = self.epoch_ns + self.steps_done * self.period_ns;
+                let fresh_then = published.is_some_and(|p| at.abs_diff(p) <= self.timeout_ns);
+                self.plant.step(if fresh_then { tau.as_ref() } else { None }, self.dt);
                 self.steps_done += 1;
             }
             self.applied_seq = a;
@@ -184,13 +194,18 @@ impl PlantLoop {
     }
 
     /// `legacy`: integrates `ticks` steps (this tick and the ones skipped
-    /// before it) with the same held torque, so that simulated time stays
-    /// locked to the wall clock.
+    /// before it) with the same held torque where it was fresh at the
+    /// step's time (else braking), so that simulated time stays locked to
+    /// the wall clock.
     pub fn step_ticks(&mut self, now_ns: u64, ticks: u64) {
         let (tau, a) = self.held_torque(now_ns);
         self.applied_seq = a;
-        for _ in 0..ticks {
-            self.plant.step(tau.as_ref(), self.dt);
+        let published = self.latest.as_ref().map(|t| t.header.publish_ns);
+        for j in (0..ticks).rev() {
+            // As in `catch_up`: a step of a tick skipped long ago brakes.
+            let at = now_ns.saturating_sub(j * self.period_ns);
+            let fresh_then = published.is_some_and(|p| at.abs_diff(p) <= self.timeout_ns);
+            self.plant.step(if fresh_then { tau.as_ref() } else { None }, self.dt);
         }
     }
 }

@@ -150,3 +150,34 @@ fn a_command_from_a_controller_without_state_makes_the_drive_brake() {
     p.step(now + 2 * MS);
     assert_eq!(p.plant.stats.commanded_steps, 2);
 }
+
+/// After a stall of the plant (SIGSTOP, a vCPU frozen) the loop catches up
+/// the steps it missed. The command it holds is applied only to the steps
+/// at whose time it was fresh: a command published as the plant woke
+/// (computed from the state of the moment it froze) does not drive the
+/// 190 steps before it; the drive brakes over those.
+#[test]
+fn a_stall_is_caught_up_braking_not_on_a_command_from_after_it() {
+    let mut p = plant_loop();
+    // Moving, with a sound command, up to 1.65 s.
+    let mut now = EPOCH;
+    for k in 0..1650u64 {
+        now = EPOCH + k * MS;
+        let st = p.next_state();
+        p.receive(&command(k + 1, st.header.seq, now, [30.0, -6.0]), 1, now);
+        p.step(now);
+    }
+    let before = p.plant.stats.commanded_steps;
+    // Frozen for 190 ms; on waking, a saturated command arrives at once.
+    let woke = now + 190 * MS;
+    p.receive(&command(5000, 0, woke, [30.0, -6.0]), 1, woke);
+    p.catch_up(woke, || woke);
+    let caught_up = p.plant.stats.commanded_steps - before;
+    assert!(caught_up <= 6, "the command drove {caught_up} of the 190 steps caught up (≤ the 5 ms timeout)");
+    // The same for the legacy schedule's skipped ticks.
+    let mut p = plant_loop();
+    let now = EPOCH + 500 * MS;
+    p.receive(&command(1, 0, now, [30.0, -6.0]), 1, now);
+    p.step_ticks(now, 190);
+    assert!(p.plant.stats.commanded_steps <= 6, "legacy: {} of 190", p.plant.stats.commanded_steps);
+}

@@ -176,7 +176,7 @@ fn main() {
         run_relaxed_plans: !args.no_relaxed_plans,
         ..ControllerConfig::default()
     };
-    let ctl = ControlLoop::new(Controller::new(arm, cfg), (args.state_timeout_ms * 1e6) as u64);
+    let state_timeout_ns = (args.state_timeout_ms * 1e6) as u64;
     let duration = setup.duration(c);
     let period_ns = args.period_us.max(10) * US;
     let phase_us = args.phase_us.unwrap_or(if args.schedule == Schedule::Poll { 0 } else { 250 });
@@ -191,6 +191,7 @@ fn main() {
 
     let runtime = setup.runtime(c, duration);
     let epoch = runtime.epoch_ns;
+    let ctl = ControlLoop::new(Controller::new(arm, cfg), state_timeout_ns).with_epoch(epoch);
     let first = first_deadline_on_grid(epoch + phase_us * US, period_ns, monotonic_ns() + period_ns);
     let lp = DeadlineLoop::new(period_ns, c.spin_us * US, setup.policy, first);
     // From here on this thread's small allocations come from the static pool.

@@ -175,7 +175,13 @@ impl Task for PlannerTask {
             self.stale_world_skips += 1;
             return;
         }
-        if inputs::too_old(since(st.header.publish_ns), now, inputs::STATE_TIMEOUT_NS) {
+        // By its publish stamp and by the run time it was measured at: a
+        // plant waking from a stall publishes, freshly, the state of the
+        // moment it froze, and a horizon planned from it starts in the past.
+        let measured_ns = self.epoch_ns.saturating_add((st.t.max(0.0) * 1e9) as u64);
+        if inputs::too_old(since(st.header.publish_ns), now, inputs::STATE_TIMEOUT_NS)
+            || inputs::too_old(measured_ns, now, inputs::STATE_TIMEOUT_NS)
+        {
             self.stale_state_skips += 1;
             return;
         }
