@@ -10,9 +10,10 @@
 //!
 //! Without a fresh command the plant does what a drive with a command
 //! watchdog and a holding brake does, never replaying an old command: it
-//! brakes with its motors (gravity held and each joint damped at
-//! [`PlantConfig::brake_rate`]·Mᵢᵢ, each torque saturated to its limit:
-//! dissipative whatever saturates), and its
+//! brakes with its motors (a computed-torque brake q̈ = −rate·q̇ at
+//! [`PlantConfig::brake_rate`], within the limits in the kinetic-energy
+//! metric; where that would put energy in, gravity held and each joint
+//! damped at rate·Mᵢᵢ instead: dissipative whatever saturates), and its
 //! holding brake locks the joints (q̇ = 0, q held) once every |q̇| is below
 //! [`PlantConfig::brake_rest_speed`], or at the latest
 //! [`PlantConfig::brake_max_s`] after braking began: an arm whose controller
@@ -317,18 +318,28 @@ impl Plant {
         self.locked
     }
 
-    /// The drive's own braking torque: gravity held and each joint damped,
-    /// τᵢ = sat(gᵢ(q) − rate·Mᵢᵢ(q)·q̇ᵢ). Dissipative by construction: while
-    /// gravity alone is within the limits, each saturated τᵢ − gᵢ keeps the
-    /// sign of −q̇ᵢ, and the kinetic energy, whose rate is q̇ᵀ(τ − g), never
-    /// grows, whatever saturates. A computed-torque brake (M times the wanted
-    /// deceleration plus C q̇ plus g) clipped to the torque box can put energy
-    /// in when both joints saturate: it once drove a fast arm's elbow from
-    /// −1.6 to −49 rad/s after a plant stall.
+    /// The drive's own braking torque. First choice: the computed-torque
+    /// brake q̈ = −rate·q̇ (τ* = −rate·M q̇ + C q̇ + g), within the limits by
+    /// the nearest acceleration in the kinetic-energy metric
+    /// (`Arm::feasible_torque`, the controller's brake): every direction of
+    /// motion decays at `rate`. It is taken only if it takes kinetic energy
+    /// out (whose rate is q̇ᵀ(τ − g)); otherwise, and that is only when the
+    /// limits bind, the damping brake τᵢ = sat(gᵢ(q) − rate·Mᵢᵢ(q)·q̇ᵢ),
+    /// dissipative by construction: while gravity alone is within the
+    /// limits, each saturated τᵢ − gᵢ keeps the sign of −q̇ᵢ. The damping
+    /// brake alone is weak on a long chain: its slowest mode decays at
+    /// rate·λ_min(M⁻¹ diag M), and a 6-link arm in a vertical plane whose
+    /// controller went silent still crept at 0.2-0.3 rad/s for the whole
+    /// second before the holding brake locked, into a static obstacle.
     fn brake_torque(&self) -> Joints {
         let (q, qd) = (&self.state.q, &self.state.qd);
         let m = self.arm.mass_matrix(q);
         let g = self.arm.gravity_torque(q);
+        let b = self.arm.bias(q, qd);
+        let (computed, _) = self.arm.feasible_torque(&m, &b, &(qd * -self.cfg.brake_rate));
+        if qd.dot(&(computed - g)) <= 0.0 {
+            return computed;
+        }
         let n = self.arm.n();
         let mut tau = Joints::zeros();
         for i in 0..n {
@@ -569,6 +580,45 @@ mod tests {
                 let k = rest.expect("locked");
                 assert!(k as f64 * 1e-3 <= BRAKE_MAX_S + 2e-3, "case {case}: at rest after {k} ms");
             }
+        }
+    }
+
+    /// The brake stops every direction of motion at its rate, not only the
+    /// well-damped ones: a 6-link arm in a vertical plane, from seeded
+    /// states at up to 1.5 rad/s per joint, comes to rest (and the holding
+    /// brake locks because it is at rest, not because the time ran out)
+    /// within 0.6 s, moving less than 0.35 rad. The damping brake alone
+    /// crept at 0.2-0.3 rad/s for the whole second on this arm.
+    #[test]
+    fn a_long_chain_brakes_to_rest_in_every_direction() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/experiments/six-link-vertical.toml");
+        let s = experiment::load(path).unwrap();
+        let arm = s.arm.clone();
+        let n = arm.n();
+        let mut seed: u64 = 0x51C;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for case in 0..20 {
+            let q = Joints::from_fn(|i, _| if i < n { s.task.start.q[i] + 0.5 * rnd() } else { 0.0 });
+            let qd = Joints::from_fn(|i, _| if i < n { 1.5 * rnd() } else { 0.0 });
+            let mut p =
+                Plant::new(arm.clone(), ObstacleScript::default(), ArmState::new(q, qd), PlantConfig::default());
+            p.step(Some(&arm.gravity_torque(&q)), 1e-3);
+            let q_start = p.state().q;
+            let mut locked_at = None;
+            for k in 0..1200 {
+                p.step(None, 1e-3);
+                if p.brake_locked() {
+                    locked_at = Some(k);
+                    break;
+                }
+            }
+            let k = locked_at.expect("locked");
+            let moved = (0..n).map(|i| (p.state().q[i] - q_start[i]).abs()).fold(0.0, f64::max);
+            assert!(k <= 600, "case {case}: at rest after {k} ms");
+            assert!(moved < 0.35, "case {case}: moved {moved} rad while braking");
         }
     }
 }
