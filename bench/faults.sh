@@ -5,7 +5,8 @@
 # experiment. Ends in one table: faults by kind, collisions, torque beyond a
 # limit, goals reached after non-critical faults, restarts, protective
 # stops, the time to goal's delay against the baseline (p50, max) and the
-# supervisor's restart time (exit seen → new process, p50, max).
+# supervisor's restart time (exit seen → new process, p50, max), a killed
+# planner's restart → first horizon executed, and fault → tracking resumed.
 # Usage: [FAULTS=100] [SEED=2026] bench/faults.sh [OUT_DIR]
 #        (after cargo build --release --workspace; ~6 s per run)
 # Each run's JSON report is kept in OUT_DIR (default: a temp dir) as
@@ -79,7 +80,7 @@ for f in sorted(os.listdir(out)):
     rows.append((exp, spec, r))
 kinds = {}
 collisions = over = reached = noncritical = critical_stops = unexpected_stops = broken = 0
-delays, restart_ms, replan_ms = [], [], []
+delays, restart_ms, replan_ms, executed_ms, resumed_s = [], [], [], [], []
 for exp, spec, r in rows:
     kind = spec.split(":")[0]
     kinds[kind] = kinds.get(kind, 0) + 1
@@ -110,6 +111,11 @@ for exp, spec, r in rows:
             prior = [x for x in exits if x["service"] == e["service"] and x["t_s"] <= e["t_s"]]
             if prior:
                 restart_ms.append((e["t_s"] - prior[-1]["t_s"]) * 1e3)
+    for fe in r.get("faults") or []:
+        if fe.get("restart_to_executed_ms") is not None:
+            executed_ms.append(fe["restart_to_executed_ms"])
+        if fe.get("tracking_resumed_after_s") is not None:
+            resumed_s.append(fe["tracking_resumed_after_s"])
     # A killed planner: from its exit (as the supervisor saw it) to the
     # first horizon the new process published.
     if spec.startswith("kill:planner"):
@@ -135,6 +141,10 @@ print("| supervisor restart time, exit seen → new process (ms) | p50 %s, max %
     "%.1f" % pq(restart_ms, .5) if restart_ms else "-", "%.1f" % max(restart_ms) if restart_ms else "-", len(restart_ms)))
 print("| killed planner: exit seen → the new process's first horizon (ms) | p50 %s, max %s (%d) |" % (
     "%.1f" % pq(replan_ms, .5) if replan_ms else "-", "%.1f" % max(replan_ms) if replan_ms else "-", len(replan_ms)))
+print("| killed planner: restart → the new process's first horizon executed (ms) | p50 %s, max %s (%d) |" % (
+    "%.1f" % pq(executed_ms, .5) if executed_ms else "-", "%.1f" % max(executed_ms) if executed_ms else "-", len(executed_ms)))
+print("| fault → tracking resumed, where it stopped (s) | p50 %s, max %s (%d) |" % (
+    "%.3f" % pq(resumed_s, .5) if resumed_s else "-", "%.3f" % max(resumed_s) if resumed_s else "-", len(resumed_s)))
 print("| time-to-goal delay vs the fault-free run (s) | p50 %s, max %s (%d) |" % (
     "%.3f" % pq(delays, .5) if delays else "-", "%.3f" % max(delays) if delays else "-", len(delays)))
 PY

@@ -44,6 +44,10 @@ fn a_killed_planner_is_restarted_and_the_goal_still_reached() {
     check_fault_injected(&r, "kill:planner@0.5");
     assert_eq!(restarts(&r), [0, 0, 1, 0], "{r:#}");
     assert_eq!(r["protective_stop"], json!(false), "{r:#}");
+    // The new process's horizons were executed, after its restart.
+    let f = &r["faults"][0];
+    let (restarted, executed) = (f["restarted_at_s"].as_f64(), f["new_planner_executed_at_s"].as_f64());
+    assert!(restarted.zip(executed).is_some_and(|(r, x)| x >= r), "{r:#}");
     check_safe_and_at_goal(file, &r);
 }
 
@@ -94,6 +98,9 @@ fn a_silent_planner_makes_the_arm_brake_and_hold_then_resume() {
     let file = "data/experiments/default.toml";
     let r = run(file, "silence:planner@0.5:800", true);
     assert!(braking_s(&r) > 0.0, "{r:#}");
+    // It stopped tracking in the silence and tracked again after it.
+    let resumed = r["faults"][0]["tracking_resumed_at_s"].as_f64();
+    assert!(resumed.is_some_and(|t| t >= 0.5), "{r:#}");
     check_safe_and_at_goal(file, &r);
 }
 

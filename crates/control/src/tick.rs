@@ -9,10 +9,10 @@
 //! no-state output. Nothing here allocates.
 
 use horizon_arm::Joints;
-use horizon_messages::{Header, Horizon, JointState, TorqueCommand, MAX_JOINTS};
+use horizon_messages::{mode, Header, Horizon, JointState, TorqueCommand, MAX_JOINTS};
 
 use crate::state::{check_state, lags, StateReject};
-use crate::Controller;
+use crate::{Controller, EventTimes};
 
 /// The controller's side of the loop: the control law and the counters
 /// that belong to the tick rather than to the law.
@@ -37,6 +37,17 @@ pub struct ControlLoop {
     /// (joint count, finite, no future stamp), fresh or not: where the
     /// no-state output compensates gravity. A lying state never replaces it.
     last_sound_q: Option<Joints>,
+    /// Run times (s since the epoch, [`ControlLoop::with_epoch`]; else
+    /// since CLOCK_MONOTONIC 0) at which tracking began again after a tick
+    /// without it (braking, holding, no state), the first start included.
+    pub tracking_resumed: EventTimes,
+    /// Run times at which a horizon from a new planner process was first
+    /// executed: its seq is below the one executed before (each process
+    /// counts from 1). A process that had published a single horizon
+    /// before it died is not told apart.
+    pub new_planner_executed: EventTimes,
+    was_tracking: bool,
+    last_executed_seq: u64,
 }
 
 /// What one tick produced.
@@ -64,6 +75,10 @@ impl ControlLoop {
             state_rejected: [0; StateReject::COUNT],
             last_verdict: None,
             last_sound_q: None,
+            tracking_resumed: EventTimes::default(),
+            new_planner_executed: EventTimes::default(),
+            was_tracking: false,
+            last_executed_seq: 0,
         }
     }
 
@@ -139,6 +154,20 @@ impl ControlLoop {
             self.ctl.no_state(self.last_sound_q.as_ref())
         };
         self.seq += 1;
+        let tracking = out.mode & (mode::TRACKING | mode::GAINS) != 0;
+        if tracking {
+            let t_s = now_ns.saturating_sub(self.epoch_ns.unwrap_or(0)) as f64 * 1e-9;
+            if !self.was_tracking {
+                self.tracking_resumed.push(t_s);
+            }
+            if out.horizon_seq != 0 {
+                if out.horizon_seq < self.last_executed_seq {
+                    self.new_planner_executed.push(t_s);
+                }
+                self.last_executed_seq = out.horizon_seq;
+            }
+        }
+        self.was_tracking = tracking;
         let (state_seq, origin) = match fresh {
             Some(s) => (s.header.seq, s.header.origin_ns),
             None => (0, now_ns),

@@ -111,6 +111,17 @@ pub struct ControllerSummary {
     pub states_rejected: BTreeMap<String, u64>,
     /// Ticks per mode.
     pub modes: ModeCounts,
+    /// Run times (s) at which tracking began again after ticks without it
+    /// (the first start included; at most 64, then counted in `events_dropped`).
+    #[serde(default)]
+    pub tracking_resumed_s: Vec<f64>,
+    /// Run times (s) at which a horizon from a new planner process (its seq
+    /// below the last one executed) was first executed.
+    #[serde(default)]
+    pub new_planner_executed_s: Vec<f64>,
+    /// Events of the two lists above past their capacity.
+    #[serde(default)]
+    pub events_dropped: u64,
     /// Joint state publish → receive (µs).
     pub hop_state_us: LatencySummary,
     /// The tick schedule (`poll` or `legacy`).

@@ -10,6 +10,7 @@
 use std::time::{Duration, Instant};
 
 use horizon_messages::{self as msg, status, Header, JointState, ObstacleSet, Qos, ServiceNames, TorqueCommand};
+use horizon_service::summary::ControllerSummary;
 use horizon_supervisor::{Fault, FaultKind, Supervisor};
 use serde_json::{json, Value};
 
@@ -219,18 +220,48 @@ pub(super) fn resume_all(injections: &mut [Injection], sup: &Supervisor) {
 }
 
 /// The report's `faults` list.
-pub(super) fn report(injections: &[Injection]) -> Value {
+pub(super) fn report(injections: &[Injection], ctl: Option<&ControllerSummary>, supervision: &[Value]) -> Value {
+    let first_at_or_after = |times: &[f64], t: f64| times.iter().copied().find(|&x| x >= t);
     Value::Array(
         injections
             .iter()
             .map(|i| {
-                json!({
+                let mut entry = json!({
                     "spec": i.fault.to_string(),
                     "flag": i.flag,
                     "at_s": i.fault.at,
                     "injected_at_s": i.injected_at,
                     "effect": i.effect,
-                })
+                });
+                if let (Some(t), Some(c)) = (i.injected_at, ctl) {
+                    // The first time the controller went back to tracking
+                    // after the fault began: null if tracking never stopped
+                    // (the fault was absorbed) or did not come back before
+                    // the next fault.
+                    // Before the next fault: a resume after that is its own.
+                    let next = injections
+                        .iter()
+                        .filter_map(|j| j.injected_at)
+                        .filter(|&u| u > t)
+                        .fold(f64::INFINITY, f64::min);
+                    let resumed = first_at_or_after(&c.tracking_resumed_s, t).filter(|&r| r < next);
+                    entry["tracking_resumed_at_s"] = json!(resumed);
+                    entry["tracking_resumed_after_s"] = json!(resumed.map(|r| r - t));
+                    if matches!(i.fault.kind, FaultKind::Kill) && i.fault.target == "planner" {
+                        let restarted = supervision
+                            .iter()
+                            .filter(|e| e["service"] == "planner")
+                            .filter(|e| e["event"].as_str().is_some_and(|s| s.contains("restarted")))
+                            .filter_map(|e| e["t_s"].as_f64())
+                            .find(|&x| x >= t);
+                        let executed = restarted.and_then(|r| first_at_or_after(&c.new_planner_executed_s, r));
+                        entry["restarted_at_s"] = json!(restarted);
+                        entry["new_planner_executed_at_s"] = json!(executed);
+                        entry["restart_to_executed_ms"] =
+                            json!(restarted.zip(executed).map(|(r, x)| ((x - r) * 1e3 * 1e3).round() / 1e3));
+                    }
+                }
+                entry
             })
             .collect(),
     )

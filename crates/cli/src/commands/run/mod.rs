@@ -735,7 +735,7 @@ pub fn run(args: &Args) -> u8 {
         "rt": { "controller": ctl.map(|c| &c.rt), "plant": plant.map(|p| &p.rt) },
         "leftover_iceoryx2": leftover,
         "stalls": faults::stalls_report(&injections),
-        "faults": faults::report(&injections),
+        "faults": faults::report(&injections, ctl, &supervision),
         "restarts": restarts,
         "protective_stop": protective_stop.unwrap_or(Value::Bool(false)),
         "supervision": supervision,
