@@ -79,7 +79,7 @@ for f in sorted(os.listdir(out)):
         r = None
     rows.append((exp, spec, r))
 kinds = {}
-collisions = over = reached = noncritical = critical_stops = unexpected_stops = broken = 0
+collisions = at_rest = over = reached = noncritical = critical_stops = unexpected_stops = broken = 0
 delays, restart_ms, replan_ms, executed_ms, resumed_s = [], [], [], [], []
 for exp, spec, r in rows:
     kind = spec.split(":")[0]
@@ -88,6 +88,7 @@ for exp, spec, r in rows:
         broken += 1
         continue
     collisions += r.get("collisions") or 0
+    at_rest += r.get("collisions_at_rest") or 0
     ratio = r.get("max_torque_ratio")
     if ratio is not None and ratio > 1 + 1e-9:
         over += 1
@@ -133,6 +134,7 @@ print("|---|---|")
 print("| runs (faults) | %d (%s) |" % (len(rows), ", ".join("%s %d" % kv for kv in sorted(kinds.items()))))
 print("| reports missing or unreadable | %d |" % broken)
 print("| collisions (steps entering collision, all runs) | %d |" % collisions)
+print("| of those, an obstacle moving into the arm held by the drive's brake | %d |" % at_rest)
 print("| runs with torque beyond a limit (max_torque_ratio > 1) | %d |" % over)
 print("| goal reached after a non-critical fault | %d of %d (%.1f %%) |" % (reached, noncritical, 100.0 * reached / max(noncritical, 1)))
 print("| protective stops: after a critical kill / otherwise | %d / %d |" % (critical_stops, unexpected_stops))

@@ -137,6 +137,10 @@ pub struct PlantStats {
     pub collision_samples: u64,
     /// Entries into collision.
     pub collisions: u64,
+    /// Of those, entries with the holding brake locked: the arm could not
+    /// move (no controller, or no state to control on) and an obstacle
+    /// moved into it.
+    pub collisions_at_rest: u64,
     /// Smallest true clearance seen (m).
     pub min_clearance: f64,
     /// When it was seen (s).
@@ -164,6 +168,7 @@ impl Default for PlantStats {
             over_limit_commands: 0,
             collision_samples: 0,
             collisions: 0,
+            collisions_at_rest: 0,
             min_clearance: f64::INFINITY,
             min_clearance_t: 0.0,
             max_torque_ratio: 0.0,
@@ -262,6 +267,9 @@ impl Plant {
             self.stats.collision_samples += 1;
             if !self.in_collision {
                 self.stats.collisions += 1;
+                if self.locked {
+                    self.stats.collisions_at_rest += 1;
+                }
             }
             self.in_collision = true;
         } else {

@@ -127,6 +127,7 @@ impl Task for PlantTask {
             over_limit_commands: st.over_limit_commands,
             max_torque_ratio: st.max_torque_ratio,
             collisions: st.collisions,
+            collisions_at_rest: st.collisions_at_rest,
             collision_samples: st.collision_samples,
             min_clearance: st.min_clearance.is_finite().then_some(st.min_clearance),
             min_clearance_t: st.min_clearance_t,

@@ -63,6 +63,10 @@ pub struct PlantSummary {
     pub max_torque_ratio: f64,
     /// Entries into collision.
     pub collisions: u64,
+    /// Of those, entries with the drive's holding brake locked (an obstacle
+    /// moved into an arm that could not move).
+    #[serde(default)]
+    pub collisions_at_rest: u64,
     /// Substeps in collision.
     pub collision_samples: u64,
     /// Smallest true clearance (m); null if none was computed.

@@ -63,9 +63,11 @@ fn signal_pid(pid: u32, sig: i32) {
 pub(super) struct Corrupter<'a> {
     names: &'a ServiceNames,
     node: Option<msg::iceoryx2::prelude::Node<msg::Ipc>>,
-    /// The services and publishers opened, kept open to the end of the run
-    /// (a publisher dropped at once might take its sample with it).
-    keep: Vec<Box<dyn std::any::Any>>,
+    /// The publisher and service of each topic corrupted so far, kept open
+    /// to the end of the run (a publisher dropped at once might take its
+    /// sample with it) and reused by the next corruption of the topic (a
+    /// new one each time would exceed the service's publisher slots).
+    keep: Vec<(&'static str, Box<dyn std::any::Any>, Box<dyn std::any::Any>)>,
     n: usize,
     seq: u64,
 }
@@ -91,24 +93,22 @@ impl<'a> Corrupter<'a> {
             "state" => {
                 let mut m = JointState { header, n, ..Default::default() };
                 m.q[0] = f64::NAN;
-                send(node, self.names, m, keep)?
+                msg::publish(publisher_for::<JointState>(node, self.names, "state", keep)?, m)
             }
             "torque" => {
                 let mut m = TorqueCommand { header, n, ..Default::default() };
                 m.tau[0] = f64::NAN;
-                send(node, self.names, m, keep)?
+                msg::publish(publisher_for::<TorqueCommand>(node, self.names, "torque", keep)?, m)
             }
             "obstacles" => {
                 let mut m = ObstacleSet { header, count: 1, ..Default::default() };
                 m.obstacles[0].x = f64::NAN;
                 m.obstacles[0].radius = 0.05;
-                send(node, self.names, m, keep)?
+                msg::publish(publisher_for::<ObstacleSet>(node, self.names, "obstacles", keep)?, m)
             }
             _ => {
-                let svc = msg::open_service::<horizon_messages::Horizon>(node, self.names, Qos::LATEST_VALUE)
-                    .map_err(|e| e.to_string())?;
-                let publ = msg::publisher(&svc).map_err(|e| e.to_string())?;
-                let mut sample = msg::loan_horizon(&publ).map_err(|e| e.to_string())?;
+                let publ = publisher_for::<horizon_messages::Horizon>(node, self.names, "horizon", keep)?;
+                let mut sample = msg::loan_horizon(publ).map_err(|e| e.to_string())?;
                 let h = sample.payload_mut();
                 h.header = header;
                 h.n = n;
@@ -117,10 +117,7 @@ impl<'a> Corrupter<'a> {
                 h.t0_ns = now;
                 h.t[1] = 0.1;
                 h.q[1][0] = f64::NAN;
-                let sent = sample.send().is_ok();
-                keep.push(Box::new(publ));
-                keep.push(Box::new(svc));
-                sent
+                sample.send().is_ok()
             }
         };
         Ok(if sent {
@@ -131,19 +128,27 @@ impl<'a> Corrupter<'a> {
     }
 }
 
-fn send<M: horizon_messages::Message + 'static>(
+type Publisher<M> = msg::iceoryx2::port::publisher::Publisher<msg::Ipc, M, ()>;
+
+/// The corrupter's publisher on `topic` (of message type `M`): the one kept
+/// from an earlier corruption of it, or a new one, kept.
+fn publisher_for<'k, M: horizon_messages::Message + 'static>(
     node: &msg::iceoryx2::prelude::Node<msg::Ipc>,
     names: &ServiceNames,
-    m: M,
-    keep: &mut Vec<Box<dyn std::any::Any>>,
-) -> Result<bool, String> {
-    let svc = msg::open_service::<M>(node, names, Qos::LATEST_VALUE).map_err(|e| e.to_string())?;
-    let publ = msg::publisher(&svc).map_err(|e| e.to_string())?;
-    let sent = msg::publish(&publ, m);
-    // Publishers first: dropped in the order pushed.
-    keep.push(Box::new(publ));
-    keep.push(Box::new(svc));
-    Ok(sent)
+    topic: &'static str,
+    keep: &'k mut Vec<(&'static str, Box<dyn std::any::Any>, Box<dyn std::any::Any>)>,
+) -> Result<&'k Publisher<M>, String> {
+    let at = match keep.iter().position(|(t, _, _)| *t == topic) {
+        Some(i) => i,
+        None => {
+            let svc = msg::open_service::<M>(node, names, Qos::LATEST_VALUE).map_err(|e| e.to_string())?;
+            let publ = msg::publisher(&svc).map_err(|e| e.to_string())?;
+            // The publisher is dropped before its service (fields in order).
+            keep.push((topic, Box::new(publ), Box::new(svc)));
+            keep.len() - 1
+        }
+    };
+    keep[at].1.downcast_ref::<Publisher<M>>().ok_or_else(|| format!("the {topic} publisher has another type"))
 }
 
 /// Injects the faults due at run time `t_run` and ends the stalls and

@@ -671,6 +671,7 @@ pub fn run(args: &Args) -> u8 {
         "error": failed,
         "duration_s": duration,
         "collisions": plant.map(|p| p.collisions),
+        "collisions_at_rest": plant.map(|p| p.collisions_at_rest),
         "collision_samples": plant.map(|p| p.collision_samples),
         "min_clearance": plant.and_then(|p| p.min_clearance),
         "goal_reached": time_to_goal.is_some(),
