@@ -66,9 +66,9 @@ macro_rules! service_common_bound_tests {
     ($bin:expr, $run_id:literal) => {
         #[test]
         fn common_flags_are_bounded_and_negatives_reach_the_message() {
-            refused($bin, $run_id, &["--duration", "-1"], &["--duration", "(0, 86400]"]);
-            refused($bin, $run_id, &["--duration", "1e9"], &["--duration", "(0, 86400]"]);
-            refused($bin, $run_id, &["--duration", "-1e-5"], &["--duration", "(0, 86400]"]);
+            refused($bin, $run_id, &["--duration", "-1"], &["--duration", "[0, 86400]"]);
+            refused($bin, $run_id, &["--duration", "1e9"], &["--duration", "[0, 86400]"]);
+            refused($bin, $run_id, &["--duration", "-1e-5"], &["--duration", "[0, 86400]"]);
             refused($bin, $run_id, &["--priority", "0"], &["--priority", "from 1 to 99"]);
             refused($bin, $run_id, &["--priority", "200"], &["--priority", "from 1 to 99"]);
             refused($bin, $run_id, &["--core", "-1"], &["--core", "a CPU number"]);

@@ -5,7 +5,10 @@
 
 use core::mem::{align_of, offset_of, size_of};
 
-use crate::{Header, Horizon, JointState, ObstacleSet, ObstacleState, TorqueCommand, MAX_GAINS, MAX_NODES};
+use crate::{
+    Header, Horizon, JointState, ObstacleSet, ObstacleState, SeriesStatus, ServiceStatus, StatusCounters, StatusPercentiles,
+    TorqueCommand, MAX_GAINS, MAX_NODES, MAX_SERIES,
+};
 
 const _: () = {
     assert!(size_of::<Header>() == 24);
@@ -29,4 +32,18 @@ const _: () = {
     assert!(align_of::<JointState>() == 8);
     assert!(align_of::<Horizon>() == 8);
     assert!(align_of::<ObstacleSet>() == 8);
+    assert!(size_of::<StatusPercentiles>() == 40);
+    assert!(size_of::<SeriesStatus>() == 24 + 2 * 40);
+    assert!(size_of::<StatusCounters>() == 48);
+    assert!(MAX_SERIES == 8);
+    assert!(offset_of!(ServiceStatus, pid) == 24);
+    assert!(offset_of!(ServiceStatus, service) == 32);
+    assert!(offset_of!(ServiceStatus, start_ns) == 56);
+    assert!(offset_of!(ServiceStatus, window_start_ns) == 72);
+    assert!(offset_of!(ServiceStatus, counters) == 88);
+    assert!(offset_of!(ServiceStatus, n_series) == 136);
+    assert!(offset_of!(ServiceStatus, series) == 144);
+    assert!(size_of::<ServiceStatus>() == 144 + 8 * 104);
+    assert!(size_of::<ServiceStatus>() == 976);
+    assert!(align_of::<ServiceStatus>() == 8);
 };

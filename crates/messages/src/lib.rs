@@ -17,12 +17,14 @@
 //! | [`qos`] | the quality-of-service preset ([`Qos::LATEST_VALUE`]) |
 //! | [`message`] | the [`Message`] trait: which type travels on which service |
 //! | [`port`] | opening nodes, services, publishers and subscribers ([`open_service`], [`drain_latest`], …) |
+//! | [`service_status`] | [`ServiceStatus`], every service → `horizon status` (live telemetry, ~1 Hz) |
 //! | [`resources`] | finding and removing what a run left behind ([`leftover_nodes`], …) |
 //!
 //! ## Layout rules
 //!
 //! Every message is `#[repr(C)]`, fixed capacity (no pointers, no heap), made
-//! only of `u32`/`i32`/`u64`/`f64` fields and arrays of them, with explicit
+//! only of `u32`/`i32`/`u64`/`f64` fields and arrays of them (and, in
+//! [`ServiceStatus`], NUL-padded ASCII names as `u8` arrays), with explicit
 //! padding fields so that the layout has no implicit holes. An all-zero bit
 //! pattern is a valid value of every message, and it means "nothing": a zeroed
 //! [`Horizon`] has status [`status::UNSOLVED`] and zero nodes, and is rejected.
@@ -69,6 +71,7 @@ pub mod obstacle_set;
 pub mod port;
 pub mod qos;
 pub mod resources;
+pub mod service_status;
 pub mod services;
 pub mod torque_command;
 
@@ -81,8 +84,12 @@ pub use horizon::{horizon_flags, status, Horizon};
 pub use joint_state::JointState;
 pub use message::Message;
 pub use obstacle_set::{ObstacleSet, ObstacleState};
-pub use port::{drain_latest, loan_horizon, node, open_service, publish, publisher, subscriber, Ipc, IpcError};
+pub use port::{
+    drain_latest, loan_horizon, node, open_existing, open_named, open_service, publish, publisher, subscriber, Ipc,
+    IpcError,
+};
 pub use qos::Qos;
 pub use resources::{cleanup_dead_nodes, dead_nodes, leftover_nodes, leftover_services};
+pub use service_status::{ServiceStatus, SeriesStatus, StatusCounters, StatusPercentiles, MAX_SERIES};
 pub use services::{BadRunId, ServiceNames};
 pub use torque_command::{mode, TorqueCommand};

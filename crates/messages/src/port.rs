@@ -53,8 +53,17 @@ pub fn open_service<M: Message>(
     names: &ServiceNames,
     qos: Qos,
 ) -> Result<PubSubFactory<Ipc, M, ()>, IpcError> {
-    let full = names.full(M::SERVICE);
-    let name = ServiceName::new(&full).map_err(|e| err("service name", e))?;
+    open_named::<M>(node, &names.full(M::SERVICE), qos)
+}
+
+/// Opens (or creates) the publish-subscribe service `full` (a whole name,
+/// e.g. [`ServiceNames::status`]) of message type `M` with `qos`.
+pub fn open_named<M: Debug + ZeroCopySend + Copy + 'static>(
+    node: &Node<Ipc>,
+    full: &str,
+    qos: Qos,
+) -> Result<PubSubFactory<Ipc, M, ()>, IpcError> {
+    let name = ServiceName::new(full).map_err(|e| err("service name", e))?;
     node.service_builder(&name)
         .publish_subscribe::<M>()
         .history_size(qos.history)
@@ -68,13 +77,24 @@ pub fn open_service<M: Message>(
         .map_err(|e| err(&format!("open service {full}"), e))
 }
 
+/// Opens the existing service `full` of message type `M`, never creating it
+/// (a reader that must not leave a service behind, or revive one whose
+/// owner has gone). Whatever QoS it was created with is accepted.
+pub fn open_existing<M: Debug + ZeroCopySend + Copy + 'static>(
+    node: &Node<Ipc>,
+    full: &str,
+) -> Result<PubSubFactory<Ipc, M, ()>, IpcError> {
+    let name = ServiceName::new(full).map_err(|e| err("service name", e))?;
+    node.service_builder(&name).publish_subscribe::<M>().open().map_err(|e| err(&format!("open service {full}"), e))
+}
+
 /// A publisher on an opened service.
-pub fn publisher<M: Message>(service: &PubSubFactory<Ipc, M, ()>) -> Result<Publisher<Ipc, M, ()>, IpcError> {
+pub fn publisher<M: Debug + ZeroCopySend + Copy + 'static>(service: &PubSubFactory<Ipc, M, ()>) -> Result<Publisher<Ipc, M, ()>, IpcError> {
     service.publisher_builder().max_loaned_samples(2).create().map_err(|e| err("create publisher", e))
 }
 
 /// A subscriber on an opened service with the preset's buffer.
-pub fn subscriber<M: Message>(
+pub fn subscriber<M: Debug + ZeroCopySend + Copy + 'static>(
     service: &PubSubFactory<Ipc, M, ()>,
     qos: Qos,
 ) -> Result<Subscriber<Ipc, M, ()>, IpcError> {
@@ -83,7 +103,7 @@ pub fn subscriber<M: Message>(
 
 /// Publishes a small message by moving it into a loaned slot
 /// (`loan_uninit` + `write_payload`). Returns whether it was sent.
-pub fn publish<M: Message>(publisher: &Publisher<Ipc, M, ()>, msg: M) -> bool {
+pub fn publish<M: Debug + ZeroCopySend + Copy + 'static>(publisher: &Publisher<Ipc, M, ()>, msg: M) -> bool {
     match publisher.loan_uninit() {
         Ok(sample) => sample.write_payload(msg).send().is_ok(),
         Err(_) => false,
@@ -106,7 +126,7 @@ pub fn loan_horizon(publisher: &Publisher<Ipc, Horizon, ()>) -> Result<SampleMut
 /// newest"). Never blocks. With [`Qos::LATEST_VALUE`] at most one sample is
 /// queued, but the drain makes the result independent of the buffer size.
 /// Returns `(newest, number of samples received)`.
-pub fn drain_latest<M: Message>(subscriber: &Subscriber<Ipc, M, ()>) -> (Option<Sample<Ipc, M, ()>>, usize) {
+pub fn drain_latest<M: Debug + ZeroCopySend + Copy + 'static>(subscriber: &Subscriber<Ipc, M, ()>) -> (Option<Sample<Ipc, M, ()>>, usize) {
     let mut newest = None;
     let mut count = 0;
     while let Ok(Some(sample)) = subscriber.receive() {

@@ -12,6 +12,9 @@ pub const ARM_TORQUE: &str = "arm/torque";
 pub const WORLD_OBSTACLES: &str = "world/obstacles";
 /// [`Horizon`](crate::Horizon), planner → controller.
 pub const PLAN_HORIZON: &str = "plan/horizon";
+/// [`ServiceStatus`](crate::ServiceStatus), each service → `horizon status`:
+/// one topic per service, `status/<service>` ([`ServiceNames::status`]).
+pub const STATUS: &str = "status";
 /// The root of every horizon service name.
 pub const ROOT: &str = "horizon";
 /// Every relative name above.
@@ -75,6 +78,10 @@ impl ServiceNames {
     /// The full name of the obstacle service ([`WORLD_OBSTACLES`]).
     pub fn world_obstacles(&self) -> String {
         self.full(WORLD_OBSTACLES)
+    }
+    /// The full name of `service`'s status topic (`horizon/<set>/status/<service>`).
+    pub fn status(&self, service: &str) -> String {
+        self.full(&format!("{STATUS}/{service}"))
     }
     /// The full name of the horizon service ([`PLAN_HORIZON`]).
     pub fn plan_horizon(&self) -> String {

@@ -15,6 +15,11 @@ pub struct Latency {
     pub name: &'static str,
     /// The recorded values, in ns, 1 ns … [`Latency::HIGH_NS`], 3 significant digits.
     pub hist: Histogram<u64>,
+    /// The values recorded since the last [`Latency::swap_window`], when
+    /// windows are on ([`Latency::enable_window`]): the live status
+    /// (horizon-service's telemetry) hands each full window to a
+    /// non-real-time thread and records on into a fresh one.
+    window: Option<Histogram<u64>>,
 }
 
 /// The percentiles of a [`Latency`] in µs, as a service's summary writes them
@@ -46,12 +51,34 @@ impl Latency {
 
     /// An empty histogram tagged `name`; the only allocation it ever makes.
     pub fn new(name: &'static str) -> Latency {
-        Latency { name, hist: Histogram::new_with_bounds(1, Self::HIGH_NS, 3).expect("static bounds are valid") }
+        Latency { name, hist: Latency::histogram(), window: None }
+    }
+    /// An empty histogram of a [`Latency`]'s range and precision (allocates:
+    /// setup only).
+    pub fn histogram() -> Histogram<u64> {
+        Histogram::new_with_bounds(1, Self::HIGH_NS, 3).expect("static bounds are valid")
+    }
+    /// From now on every value is also recorded into a window histogram
+    /// (allocated here, at setup; recording then writes two counters).
+    pub fn enable_window(&mut self) {
+        if self.window.is_none() {
+            self.window = Some(Latency::histogram());
+        }
+    }
+    /// Hands out the window recorded so far and records on into `fresh`
+    /// (which should be empty, of [`Latency::histogram`]'s shape). A move
+    /// of two histograms: no allocation, no copy of their counts. `None`
+    /// (and `fresh` dropped) when windows are off.
+    pub fn swap_window(&mut self, fresh: Histogram<u64>) -> Option<Histogram<u64>> {
+        self.window.as_mut().map(|w| std::mem::replace(w, fresh))
     }
     /// Records one value (clamped into range; never allocates).
     #[inline]
     pub fn record(&mut self, ns: u64) {
         self.hist.saturating_record(ns);
+        if let Some(w) = &mut self.window {
+            w.saturating_record(ns);
+        }
     }
     /// Records `now − stamp` (0 if the stamp is in the future or missing).
     #[inline]

@@ -115,6 +115,26 @@ pub fn current_scheduler() -> (String, i32) {
     }
 }
 
+/// Makes the calling thread a best-effort helper of a real-time one: back
+/// to SCHED_OTHER (a thread inherits its creator's SCHED_FIFO priority and
+/// would else compete with the loop for its core) and allowed on every
+/// online CPU but `avoid` (the loop's own core), when another exists.
+/// Returns whether both were granted.
+pub fn best_effort_thread(avoid: Option<usize>) -> bool {
+    // SAFETY: plain syscalls on the calling thread; pointers are to valid locals.
+    unsafe {
+        let param: libc::sched_param = core::mem::zeroed();
+        let sched = libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) == 0;
+        let mut set: libc::cpu_set_t = core::mem::zeroed();
+        let cpus = online_cpus();
+        for c in (0..cpus).filter(|&c| Some(c) != avoid || cpus == 1) {
+            libc::CPU_SET(c, &mut set);
+        }
+        let affinity = libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set) == 0;
+        sched && affinity
+    }
+}
+
 #[inline(never)]
 fn touch_stack(bytes: usize) {
     const CHUNK: usize = 16 * 1024;

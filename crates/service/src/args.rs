@@ -85,10 +85,12 @@ impl Schedule {
     }
 }
 
-/// The longest run a service (and `horizon run --duration`) accepts: 24 h
-/// (s). A run records at most 2 M plant rows (33 min at 1 kHz) and keeps
-/// fixed-size histograms, so its memory does not grow with the length;
-/// past a day a run is a soak, not an experiment.
+/// The longest timed run a service (and `horizon run --duration`) accepts:
+/// 24 h (s); past a day a run is a deployment: `--duration 0` runs until
+/// SIGINT/SIGTERM. Nothing a service keeps grows with the run's length
+/// (fixed-size histograms and counters; the plant keeps one trajectory row
+/// in memory and streams the rest to `--out`, or not at all with
+/// `--no-trajectory`).
 pub const MAX_DURATION_S: f64 = 86_400.0;
 /// `--epoch-ns` may lie at most this far in the future (ns): `horizon
 /// run` sets it 2 s ahead; an epoch an hour away would only hang.
@@ -178,9 +180,11 @@ pub struct CommonArgs {
     /// Run id: the namespace of this run's services (`horizon/<id>/…`).
     #[arg(long, default_value = "default")]
     pub run_id: String,
-    /// Run length (s) after the epoch, in (0, 86400] (24 h); default: the
+    /// Run length (s) after the epoch, in [0, 86400] (24 h); 0: run until
+    /// SIGINT or SIGTERM (a long-running set: `horizon up`, systemd units;
+    /// memory stays bounded, see docs/realtime.md). Default: the
     /// experiment's `[run] duration`.
-    #[arg(long, value_name = "S", allow_hyphen_values = true, value_parser = real(0.0, true, MAX_DURATION_S, "a run length in seconds"))]
+    #[arg(long, value_name = "S", allow_hyphen_values = true, value_parser = real(0.0, false, MAX_DURATION_S, "a run length in seconds (0: until SIGINT/SIGTERM)"))]
     pub duration: Option<f64>,
     /// CLOCK_MONOTONIC ns of run time 0, shared by every service of a run,
     /// at most 60 s ahead; default: 200 ms after this process starts.
@@ -241,7 +245,8 @@ impl CommonArgs {
     pub fn policy(&self) -> OverrunPolicy {
         self.overrun
     }
-    /// The run length: `--duration`, else the experiment's, else `fallback`.
+    /// The run length: `--duration`, else the experiment's, else `fallback`
+    /// (0: until SIGINT/SIGTERM).
     pub fn run_duration(&self, experiment: Option<f64>, fallback: f64) -> f64 {
         self.duration.or(experiment).unwrap_or(fallback)
     }

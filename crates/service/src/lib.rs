@@ -7,7 +7,8 @@
 //! [`Task`] and hands it to the [`Runtime`], which drives it on a
 //! [`Schedule`] and writes the outputs every service writes, the same way.
 //! The summaries they print are typed ([`summary`]) and read back by
-//! `horizon run`.
+//! `horizon run`. Each also publishes its live status about once a second
+//! ([`telemetry`], read by `horizon status` with [`telemetry::read`]).
 #![warn(missing_docs)]
 
 pub mod args;
@@ -16,6 +17,7 @@ pub mod ports;
 pub mod runtime;
 pub mod setup;
 pub mod summary;
+pub mod telemetry;
 
 pub use args::{
     check_core, check_priority, choices, real, show_number, whole, Choice, CommonArgs, Schedule, MAX_CORE,
@@ -25,3 +27,4 @@ pub use output::{emit_summary, summary_line, write_histograms};
 pub use ports::{Factory, Ports};
 pub use runtime::{End, Exit, Pacing, Runtime, Step, Task};
 pub use setup::{begin, fail, setup, Setup};
+pub use telemetry::StatusWindow;

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::output;
 use crate::ports::Ports;
+use crate::telemetry::{Identity, Link, StatusWindow};
 
 /// How a run ended: the `exit` key of every summary.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -90,6 +91,12 @@ pub trait Task {
     /// Files beyond the summary and the histograms (e.g. the plant's
     /// trajectory), written under `--out` before them.
     fn write_files(&self, _dir: &Path) {}
+    /// The live status ([`crate::telemetry`]): register each latency
+    /// series with [`StatusWindow::series`] (the same ones, in the same
+    /// order, every call) and set the counters. Called once before the
+    /// first tick, then about once a second between ticks, on the loop
+    /// thread: it must not allocate, lock or do I/O.
+    fn status(&mut self, _w: &mut StatusWindow<'_>) {}
 }
 
 /// The run as the runtime sees it: its name, its clock and its outputs.
@@ -102,8 +109,13 @@ pub struct Runtime {
     pub out: Option<PathBuf>,
     /// CLOCK_MONOTONIC ns of run time 0.
     pub epoch_ns: u64,
-    /// CLOCK_MONOTONIC ns of the end of the run: no tick is released after it.
+    /// CLOCK_MONOTONIC ns of the end of the run: no tick is released after
+    /// it (`u64::MAX`: until SIGINT/SIGTERM).
     pub end_ns: u64,
+    /// CLOCK_MONOTONIC ns when the process started.
+    pub start_ns: u64,
+    /// Publish the live status (`horizon/<run>/status/<service>`).
+    pub telemetry: bool,
 }
 
 impl Runtime {
@@ -111,10 +123,12 @@ impl Runtime {
     /// writes its files, its histograms and its summary; `ports` (the node)
     /// and the task (its ports) are dropped before the summary line.
     pub fn run<T: Task>(&self, ports: Ports, mut task: T, mut pacing: Pacing, rt: RtReport) {
+        let mut link = if self.telemetry { self.telemetry(&mut task, &mut pacing) } else { Link::off() };
         let exit = match &mut pacing {
-            Pacing::Deadlines(lp) => drive_deadlines(lp, self.end_ns, &mut task),
-            Pacing::Free => drive_free(self.end_ns, &mut task),
+            Pacing::Deadlines(lp) => drive_deadlines(lp, self.end_ns, &mut task, &mut link),
+            Pacing::Free => drive_free(self.end_ns, &mut task, &mut link),
         };
+        link.stop();
         task.stop();
         let run_s = monotonic_ns().saturating_sub(self.epoch_ns) as f64 * 1e-9;
         let stats = match &pacing {
@@ -134,8 +148,28 @@ impl Runtime {
     }
 }
 
-/// The deadline loop: wait, stop on a signal or past the end, tick, finish.
-fn drive_deadlines<T: Task>(lp: &mut DeadlineLoop, end_ns: u64, task: &mut T) -> Exit {
+impl Runtime {
+    /// Setup of the live status: the loop's lateness (a deadline loop's)
+    /// and the task's series registered, the telemetry thread started.
+    fn telemetry<T: Task>(&self, task: &mut T, pacing: &mut Pacing) -> Link {
+        let loop_core = match horizon_rt::current_affinity().as_slice() {
+            [core] => Some(*core),
+            _ => None,
+        };
+        let Ok(names) = horizon_messages::ServiceNames::new(&self.run_id) else { return Link::off() };
+        let id = Identity { service: self.service, names, start_ns: self.start_ns, epoch_ns: self.epoch_ns, loop_core };
+        Link::register(id, monotonic_ns(), |w| {
+            if let Pacing::Deadlines(lp) = pacing {
+                w.series(&mut lp.stats.lateness);
+            }
+            task.status(w);
+        })
+    }
+}
+
+/// The deadline loop: wait, stop on a signal or past the end, tick, finish,
+/// and once a window hand the live status over.
+fn drive_deadlines<T: Task>(lp: &mut DeadlineLoop, end_ns: u64, task: &mut T, link: &mut Link) -> Exit {
     let mut skipped = 0;
     loop {
         let tick = lp.wait();
@@ -147,11 +181,19 @@ fn drive_deadlines<T: Task>(lp: &mut DeadlineLoop, end_ns: u64, task: &mut T) ->
         }
         task.tick(&Step { tick, skipped, ticks_done: lp.stats.ticks });
         skipped = lp.finish(&tick);
+        if link.due(tick.deadline_ns) {
+            let (ticks, misses) = (lp.stats.ticks, lp.stats.overruns);
+            link.hand_over(tick.deadline_ns, ticks, misses, |w| {
+                w.series(&mut lp.stats.lateness);
+                task.status(w);
+            });
+        }
     }
 }
 
-/// The free loop: stop on a signal or past the end, else tick.
-fn drive_free<T: Task>(end_ns: u64, task: &mut T) -> Exit {
+/// The free loop: stop on a signal or past the end, else tick; once a
+/// window hand the live status over.
+fn drive_free<T: Task>(end_ns: u64, task: &mut T, link: &mut Link) -> Exit {
     let mut index = 0;
     loop {
         if shutdown::requested() {
@@ -160,6 +202,9 @@ fn drive_free<T: Task>(end_ns: u64, task: &mut T) -> Exit {
         let now = monotonic_ns();
         if now > end_ns {
             return Exit::Duration;
+        }
+        if link.due(now) {
+            link.hand_over(now, index, 0, |w| task.status(w));
         }
         task.tick(&Step { tick: Tick { index, deadline_ns: now, woke_ns: now }, skipped: 0, ticks_done: index });
         index += 1;

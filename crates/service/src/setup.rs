@@ -70,15 +70,19 @@ impl<E> Setup<E> {
         Ports::new(self.service, &self.names)
     }
     /// The runtime of a run of `duration_s` seconds from the epoch
-    /// (`--epoch-ns`, else 200 ms after the start), writing to `--out`.
+    /// (`--epoch-ns`, else 200 ms after the start; 0 s: until SIGINT or
+    /// SIGTERM), writing to `--out`, publishing its live status.
     pub fn runtime(&self, common: &CommonArgs, duration_s: f64) -> Runtime {
         let epoch_ns = common.epoch(self.start_ns);
+        let end_ns = if duration_s == 0.0 { u64::MAX } else { epoch_ns + (duration_s * 1e9) as u64 };
         Runtime {
             service: self.service,
             run_id: common.run_id.clone(),
             out: common.out.clone(),
             epoch_ns,
-            end_ns: epoch_ns + (duration_s * 1e9) as u64,
+            end_ns,
+            start_ns: self.start_ns,
+            telemetry: true,
         }
     }
 }
