@@ -7,6 +7,7 @@
 
 pub mod commands;
 pub mod graph;
+pub mod instance;
 pub mod limits;
 
 /// Exit statuses shared by all commands.

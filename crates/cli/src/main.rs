@@ -21,6 +21,7 @@ horizon check data/scenarios/*.toml data/experiments/*.toml --json\n  \
 horizon solve data/scenarios/s1.toml --method hermite-simpson --nodes 24 --out out/s1\n  \
 horizon compare data/scenarios/s1.toml data/scenarios/s4.toml --out out/compare\n  \
 horizon run data/experiments/default.toml --out out/run\n  \
+horizon up --set lab            # until Ctrl-C; then `horizon status --set lab`\n  \
 horizon doctor\n\n\
 Exit status: 0 success (a solve that ends almost_solved included: see `horizon solve \
 --help`); 1 a well-formed problem is impossible or a task failed; 2 a file or the \
@@ -40,6 +41,8 @@ enum Command {
     Compare(commands::compare::Args),
     Run(commands::run::Args),
     Doctor(commands::doctor::Args),
+    Up(commands::up::Args),
+    Status(commands::status::Args),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +53,8 @@ fn main() -> ExitCode {
         Command::Compare(args) => commands::compare::run(&args),
         Command::Run(args) => commands::run::run(&args),
         Command::Doctor(args) => commands::doctor::run(&args),
+        Command::Up(args) => commands::up::run(&args),
+        Command::Status(args) => commands::status::run(&args),
     };
     ExitCode::from(status)
 }

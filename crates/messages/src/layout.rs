@@ -6,8 +6,8 @@
 use core::mem::{align_of, offset_of, size_of};
 
 use crate::{
-    Header, Horizon, JointState, ObstacleSet, ObstacleState, SeriesStatus, ServiceStatus, StatusCounters, StatusPercentiles,
-    TorqueCommand, MAX_GAINS, MAX_NODES, MAX_SERIES,
+    Header, Horizon, JointState, ObstacleSet, ObstacleState, SeriesStatus, ServiceStatus, StatusCounters,
+    StatusPercentiles, TorqueCommand, MAX_GAINS, MAX_NODES, MAX_SERIES,
 };
 
 const _: () = {

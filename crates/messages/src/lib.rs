@@ -90,6 +90,6 @@ pub use port::{
 };
 pub use qos::Qos;
 pub use resources::{cleanup_dead_nodes, dead_nodes, leftover_nodes, leftover_services};
-pub use service_status::{ServiceStatus, SeriesStatus, StatusCounters, StatusPercentiles, MAX_SERIES};
+pub use service_status::{SeriesStatus, ServiceStatus, StatusCounters, StatusPercentiles, MAX_SERIES};
 pub use services::{BadRunId, ServiceNames};
 pub use torque_command::{mode, TorqueCommand};

@@ -89,7 +89,9 @@ pub fn open_existing<M: Debug + ZeroCopySend + Copy + 'static>(
 }
 
 /// A publisher on an opened service.
-pub fn publisher<M: Debug + ZeroCopySend + Copy + 'static>(service: &PubSubFactory<Ipc, M, ()>) -> Result<Publisher<Ipc, M, ()>, IpcError> {
+pub fn publisher<M: Debug + ZeroCopySend + Copy + 'static>(
+    service: &PubSubFactory<Ipc, M, ()>,
+) -> Result<Publisher<Ipc, M, ()>, IpcError> {
     service.publisher_builder().max_loaned_samples(2).create().map_err(|e| err("create publisher", e))
 }
 
@@ -126,7 +128,9 @@ pub fn loan_horizon(publisher: &Publisher<Ipc, Horizon, ()>) -> Result<SampleMut
 /// newest"). Never blocks. With [`Qos::LATEST_VALUE`] at most one sample is
 /// queued, but the drain makes the result independent of the buffer size.
 /// Returns `(newest, number of samples received)`.
-pub fn drain_latest<M: Debug + ZeroCopySend + Copy + 'static>(subscriber: &Subscriber<Ipc, M, ()>) -> (Option<Sample<Ipc, M, ()>>, usize) {
+pub fn drain_latest<M: Debug + ZeroCopySend + Copy + 'static>(
+    subscriber: &Subscriber<Ipc, M, ()>,
+) -> (Option<Sample<Ipc, M, ()>>, usize) {
     let mut newest = None;
     let mut count = 0;
     while let Ok(Some(sample)) = subscriber.receive() {

@@ -40,6 +40,12 @@ pub struct PlantLoop {
     seq: u64,
     /// Torque commands received (every sample drained, not only the newest).
     pub torque_received: u64,
+    /// Torque commands never received: gaps in the commands' sequence
+    /// numbers (overwritten unread, or lost), beyond those a drain took
+    /// and superseded.
+    pub torque_lost: u64,
+    /// The sequence number of the newest command received (0: none yet).
+    last_torque_seq: u64,
     /// Commands refused on receipt: for another joint count.
     pub rejected_wrong_joints: u64,
     /// Commands refused on receipt: published more than
@@ -67,6 +73,8 @@ impl PlantLoop {
             steps_done: 0,
             seq: 0,
             torque_received: 0,
+            torque_lost: 0,
+            last_torque_seq: 0,
             rejected_wrong_joints: 0,
             rejected_future_stamp: 0,
             rejected_non_finite: 0,
@@ -143,6 +151,12 @@ impl PlantLoop {
     #[inline]
     pub fn receive(&mut self, cmd: &TorqueCommand, count: usize, now_ns: u64) -> bool {
         self.torque_received += count as u64;
+        // A restarted sender starts again from 1: only forward gaps count.
+        let seq = cmd.header.seq;
+        if self.last_torque_seq != 0 && seq > self.last_torque_seq {
+            self.torque_lost += (seq - self.last_torque_seq - 1).saturating_sub(count.saturating_sub(1) as u64);
+        }
+        self.last_torque_seq = seq;
         if cmd.n as usize != self.n {
             self.rejected_wrong_joints += 1;
         } else if horizon_messages::from_the_future(cmd.header.publish_ns, now_ns) {

@@ -53,8 +53,11 @@ pub mod silence;
 pub use clock::{first_deadline_on_grid, monotonic_ns, sleep_until, MS, US};
 pub use deadline::{DeadlineLoop, LoopStats, LoopSummary, OverrunPolicy, Tick};
 pub use floor::{floor_loop, FloorCompanion};
-pub use keep_awake::KeepAwake;
 pub use hdrhistogram;
+pub use keep_awake::KeepAwake;
 pub use latency::{write_hlog, Latency, LatencySummary};
-pub use os::{apply, best_effort_thread, current_affinity, current_scheduler, fifo_priorities, online_cpus, Grant, RtConfig, RtReport};
+pub use os::{
+    apply, best_effort_thread, current_affinity, current_scheduler, fifo_priorities, online_cpus, Grant, RtConfig,
+    RtReport,
+};
 pub use poll::spin_poll;

@@ -226,6 +226,7 @@ fn main() {
         keep_awake_grant: None,
         state: None,
         last_state_seq: 0,
+        states_lost: 0,
         send_failures: 0,
         state_wait_timeouts: 0,
         allocations: [0; 4],

@@ -6,7 +6,7 @@ use horizon_control::{check_state, ControlLoop, Law, Reject, StateReject};
 use horizon_messages::{self as msg, Horizon, JointState, TorqueCommand};
 use horizon_rt::{monotonic_ns, FloorCompanion, Grant, KeepAwake, Latency, LoopStats, OverrunPolicy, RtReport};
 use horizon_service::summary::{ControllerSummary, FloorConcurrent, HorizonCounts, ModeCounts};
-use horizon_service::{End, Factory, Schedule, Step, Task};
+use horizon_service::{End, Factory, Schedule, StatusWindow, Step, Task};
 
 use crate::{phase, PHASE_IPC, PHASE_LAW};
 
@@ -29,6 +29,9 @@ pub(crate) struct ControllerTask {
     pub(crate) keep_awake_grant: Option<Grant>,
     pub(crate) state: Option<JointState>,
     pub(crate) last_state_seq: u64,
+    /// Joint states never received: forward gaps in their sequence numbers
+    /// beyond those a drain took and superseded.
+    pub(crate) states_lost: u64,
     pub(crate) send_failures: u64,
     pub(crate) state_wait_timeouts: u64,
     /// Allocation totals read when the loop stopped: law, ipc, ipc pool, law pool.
@@ -49,6 +52,15 @@ pub(crate) struct ControllerTask {
     pub(crate) _state_svc: Factory<JointState>,
 }
 
+/// Messages never received between the newest taken before (`last`, 0:
+/// none) and `seq`, a drain of `count` having taken the newest of them.
+fn gap(last: u64, seq: u64, count: usize) -> u64 {
+    if last == 0 || seq <= last {
+        return 0;
+    }
+    (seq - last - 1).saturating_sub(count.saturating_sub(1) as u64)
+}
+
 impl ControllerTask {
     /// Takes the newest joint state: `poll` busy-polls (bounded) for the one
     /// the plant publishes at this deadline, `legacy` takes what is there.
@@ -65,10 +77,15 @@ impl ControllerTask {
                 // state came late.
                 let this_tick_ns = tick.deadline_ns.saturating_sub(self.period_ns / 2);
                 let n = self.ctl.ctl.arm().n();
-                let (sub, hop, state, last) =
-                    (&self.state_sub, &mut self.hop_state, &mut self.state, &mut self.last_state_seq);
+                let (sub, hop, state, last, lost) = (
+                    &self.state_sub,
+                    &mut self.hop_state,
+                    &mut self.state,
+                    &mut self.last_state_seq,
+                    &mut self.states_lost,
+                );
                 let (got, now) = horizon_rt::spin_poll(tick.woke_ns + self.state_wait_ns, || {
-                    let (s, _) = msg::drain_latest(sub);
+                    let (s, count) = msg::drain_latest(sub);
                     let s = s?;
                     let received_ns = monotonic_ns();
                     // The state published before the epoch (start-up, kept by
@@ -83,6 +100,7 @@ impl ControllerTask {
                     let sound = check_state(&s, n, u64::MAX, received_ns).is_ok();
                     let new = sound && s.header.seq > *last;
                     if new {
+                        *lost += gap(*last, s.header.seq, count);
                         *last = s.header.seq;
                     }
                     *state = Some(*s);
@@ -95,11 +113,14 @@ impl ControllerTask {
                 now
             }
             Schedule::Legacy => {
-                let (s, _) = msg::drain_latest(&self.state_sub);
+                let (s, count) = msg::drain_latest(&self.state_sub);
                 let now = monotonic_ns();
                 if let Some(s) = s {
                     if s.header.publish_ns >= epoch {
                         self.hop_state.record_since(s.header.publish_ns, now);
+                    }
+                    if s.header.seq > self.last_state_seq {
+                        self.states_lost += gap(self.last_state_seq, s.header.seq, count);
                     }
                     self.last_state_seq = s.header.seq;
                     self.state = Some(*s);
@@ -216,6 +237,17 @@ impl Task for ControllerTask {
             e2e_horizon_us: self.e2e_horizon.summary(),
             rt: end.rt.clone(),
         }
+    }
+
+    fn status(&mut self, w: &mut StatusWindow<'_>) {
+        w.series(&mut self.hop_state);
+        w.series(&mut self.hop_horizon);
+        w.series(&mut self.e2e_horizon);
+        let k = &self.ctl.ctl.counters;
+        w.counters.published = self.ctl.seq();
+        w.counters.received = self.hop_state.count() + k.offered;
+        w.counters.rejected = self.ctl.state_rejected_total() + k.rejected_total();
+        w.counters.lost = self.states_lost;
     }
 
     fn histograms<'a>(&'a self, stats: Option<&'a LoopStats>) -> Vec<&'a Latency> {

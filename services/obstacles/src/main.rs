@@ -12,7 +12,7 @@ use horizon_messages::{self as msg, Header, ObstacleSet};
 use horizon_rt::{first_deadline_on_grid, monotonic_ns, DeadlineLoop, Latency, LoopStats, US};
 use horizon_scenario::experiment;
 use horizon_service::summary::ObstaclesSummary;
-use horizon_service::{real, CommonArgs, End, Factory, Pacing, Step, Task};
+use horizon_service::{real, CommonArgs, End, Factory, Pacing, StatusWindow, Step, Task};
 use horizon_world::ObstacleScript;
 
 #[derive(Parser, Debug)]
@@ -68,6 +68,10 @@ impl Task for ObstaclesTask {
 
     fn histograms<'a>(&'a self, stats: Option<&'a LoopStats>) -> Vec<&'a Latency> {
         stats.map(|s| vec![&s.lateness, &s.compute]).unwrap_or_default()
+    }
+
+    fn status(&mut self, w: &mut StatusWindow<'_>) {
+        w.counters.published = self.seq - self.send_failures;
     }
 }
 

@@ -14,7 +14,7 @@ use horizon_receding::{
 };
 use horizon_rt::{monotonic_ns, shutdown, Latency, LoopStats};
 use horizon_service::summary::{NlpSize, PlannerHops, PlannerSummary, WindowObjective};
-use horizon_service::{End, Factory, Ports, Step, Task};
+use horizon_service::{End, Factory, Ports, StatusWindow, Step, Task};
 
 pub(crate) fn estimates(set: &ObstacleSet) -> Vec<ObstacleEstimate> {
     set.active()
@@ -309,6 +309,14 @@ impl Task for PlannerTask {
             },
             rt: end.rt.clone(),
         }
+    }
+
+    fn status(&mut self, w: &mut StatusWindow<'_>) {
+        w.series(&mut self.solve);
+        w.series(&mut self.hop_state);
+        w.counters.published = self.published;
+        w.counters.received = self.hop_state.count();
+        w.counters.rejected = self.rejected_states.total();
     }
 
     fn histograms<'a>(&'a self, _stats: Option<&'a LoopStats>) -> Vec<&'a Latency> {

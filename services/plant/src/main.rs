@@ -55,6 +55,11 @@ struct Args {
     /// newest fresh torque is used (`torque_wait_timeouts`). 0-100000.
     #[arg(long, default_value_t = 300, allow_hyphen_values = true, value_parser = whole::<u64>(0, 100_000, "a wait in µs"))]
     torque_wait_us: u64,
+    /// With --out, write no trajectory.csv (the summary and the histograms
+    /// still go there): a long-running set (`horizon up`) would otherwise
+    /// stream ~140 bytes a step to disk for as long as it runs.
+    #[arg(long)]
+    no_trajectory: bool,
 }
 
 fn main() {
@@ -89,7 +94,7 @@ fn main() {
         ..PlantConfig::default()
     };
     let mut plant = Plant::new(arm, script, start, cfg);
-    let writer = c.out.as_ref().map(|dir| {
+    let writer = c.out.as_ref().filter(|_| !args.no_trajectory).map(|dir| {
         let made = std::fs::create_dir_all(dir).and_then(|_| TrajectoryWriter::spawn(&dir.join("trajectory.csv"), n));
         match made {
             Ok((producer, writer)) => {

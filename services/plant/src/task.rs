@@ -6,7 +6,7 @@ use horizon_messages::{self as msg, JointState, TorqueCommand};
 use horizon_plant_model::PlantLoop;
 use horizon_rt::{monotonic_ns, Latency, LoopStats};
 use horizon_service::summary::PlantSummary;
-use horizon_service::{End, Factory, Schedule, Step, Task};
+use horizon_service::{End, Factory, Schedule, StatusWindow, Step, Task};
 
 /// The plant's task: the simulated arm's loop and its two ports.
 pub(crate) struct PlantTask {
@@ -148,6 +148,15 @@ impl Task for PlantTask {
         let mut h: Vec<&Latency> = stats.map(|s| vec![&s.lateness, &s.compute]).unwrap_or_default();
         h.extend([&self.hop_torque, &self.e2e, &self.torque_wait]);
         h
+    }
+
+    fn status(&mut self, w: &mut StatusWindow<'_>) {
+        w.series(&mut self.hop_torque);
+        w.series(&mut self.e2e);
+        w.counters.published = self.sim.seq();
+        w.counters.received = self.sim.torque_received;
+        w.counters.rejected = self.sim.plant.stats.rejected_commands;
+        w.counters.lost = self.sim.torque_lost;
     }
 
     fn write_files(&self, dir: &std::path::Path) {

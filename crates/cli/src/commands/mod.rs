@@ -4,3 +4,5 @@ pub mod compare;
 pub mod doctor;
 pub mod run;
 pub mod solve;
+pub mod status;
+pub mod up;

@@ -84,11 +84,7 @@ impl Link {
     /// then the task's) and starts the telemetry thread of `id`, the first
     /// window beginning at `now_ns`. Allocates every histogram the
     /// telemetry will ever use. On failure the service runs without.
-    pub(crate) fn register(
-        id: Identity,
-        now_ns: u64,
-        f: impl FnOnce(&mut StatusWindow<'_>),
-    ) -> Link {
+    pub(crate) fn register(id: Identity, now_ns: u64, f: impl FnOnce(&mut StatusWindow<'_>)) -> Link {
         let mut link = Link::off();
         let mut w = StatusWindow {
             link: &mut link,
@@ -136,13 +132,7 @@ impl Link {
     /// counters), with `ticks` and `deadline_misses`. Wait-free and
     /// allocation-free; when the telemetry thread has not handed enough
     /// empty histograms back, nothing is swapped and the window goes on.
-    pub fn hand_over(
-        &mut self,
-        now_ns: u64,
-        ticks: u64,
-        deadline_misses: u64,
-        f: impl FnOnce(&mut StatusWindow<'_>),
-    ) {
+    pub fn hand_over(&mut self, now_ns: u64, ticks: u64, deadline_misses: u64, f: impl FnOnce(&mut StatusWindow<'_>)) {
         let n = self.names.len();
         let ready = matches!((&self.windows, &self.spares), (Some(w), Some(s)) if w.slots() >= 1 && s.slots() >= n);
         if !ready {

@@ -25,12 +25,9 @@ pub mod read;
 mod thread;
 
 pub use link::{Link, StatusWindow};
-pub(crate) use thread::Identity;
 pub use procfs::{proc_stats, ProcStats};
 pub use read::{read, SetStatus, StatusEntry};
-
-
+pub(crate) use thread::Identity;
 
 /// How long a window is (ns): about a second.
 pub const WINDOW_NS: u64 = 1_000_000_000;
-

@@ -68,11 +68,7 @@ pub fn read(set: &str, services: &[&'static str], timeout: Duration) -> Result<S
     let entries = services
         .iter()
         .zip(newest)
-        .map(|(service, status)| StatusEntry {
-            service,
-            process: status.and_then(|s| proc_stats(s.pid)),
-            status,
-        })
+        .map(|(service, status)| StatusEntry { service, process: status.and_then(|s| proc_stats(s.pid)), status })
         .collect();
     Ok(SetStatus { set: set.to_string(), read_ns: msg::monotonic_ns(), services: entries })
 }

@@ -135,9 +135,11 @@ fn fail(code: u8, m: impl std::fmt::Display) -> u8 {
     code
 }
 
-fn bin_dir(args: &Args) -> Result<PathBuf, String> {
-    let dir = match &args.bin_dir {
-        Some(d) => d.clone(),
+/// Where the service binaries are: `given` (`--bin-dir`), else next to this
+/// program; each must be there.
+pub(crate) fn bin_dir(given: Option<&Path>) -> Result<PathBuf, String> {
+    let dir = match given {
+        Some(d) => d.to_path_buf(),
         None => std::env::current_exe()
             .map_err(|e| format!("cannot locate this program: {e}"))?
             .parent()
@@ -457,7 +459,7 @@ pub fn run(args: &Args) -> u8 {
         }
         return exit::FAILED;
     }
-    let bins = match bin_dir(args) {
+    let bins = match bin_dir(args.bin_dir.as_deref()) {
         Ok(d) => d,
         Err(e) => return fail(exit::FAILED, e),
     };
