@@ -107,6 +107,7 @@ impl StatusEntry {
         json!({
             "pid": s.pid,
             "incarnation": s.incarnation,
+            "epoch_ns": s.epoch_ns,
             "seq": s.header.seq,
             "run_s": secs(s.window_end_ns, s.start_ns),
             "set_run_s": secs(s.window_end_ns, s.epoch_ns),
