@@ -31,3 +31,6 @@ pub(crate) use thread::Identity;
 
 /// How long a window is (ns): about a second.
 pub const WINDOW_NS: u64 = 1_000_000_000;
+
+#[cfg(test)]
+mod tests;

@@ -35,30 +35,38 @@ pub struct SetStatus {
 
 /// Reads the newest status of each of `services` of set `set`, waiting at
 /// most `timeout` for each to publish (one does about once a second; a
-/// reader that connects late gets the newest at its next publish). Never
-/// creates a service. Err only for a bad set name or no iceoryx2 node.
+/// reader that connects late gets the newest at its next publish, and a
+/// service still starting is looked for again until the timeout, so a
+/// missing one costs the whole timeout). Never creates a service. Err only
+/// for a bad set name or no iceoryx2 node.
 pub fn read(set: &str, services: &[&'static str], timeout: Duration) -> Result<SetStatus, String> {
     let names = ServiceNames::new(set).map_err(|e| e.to_string())?;
     let node = msg::node(&format!("status-reader-{}", std::process::id()), &names).map_err(|e| e.to_string())?;
-    let mut ports = Vec::new();
-    for s in services {
-        let port = msg::open_existing::<ServiceStatus>(&node, &names.status(s))
+    let open = |s: &str| {
+        msg::open_existing::<ServiceStatus>(&node, &names.status(s))
             .and_then(|svc| msg::subscriber(&svc, msg::Qos::LATEST_VALUE).map(|sub| (svc, sub)))
-            .ok();
-        ports.push(port);
-    }
+            .ok()
+    };
+    let mut ports: Vec<_> = services.iter().map(|s| open(s)).collect();
     let mut newest: Vec<Option<ServiceStatus>> = vec![None; services.len()];
     let until = Instant::now() + timeout;
+    let mut round = 0u64;
     loop {
-        for (i, port) in ports.iter().enumerate() {
-            if let Some((_, sub)) = port {
-                if let (Some(s), _) = msg::drain_latest(sub) {
-                    newest[i] = Some(*s);
+        for (i, port) in ports.iter_mut().enumerate() {
+            match port {
+                Some((_, sub)) => {
+                    if let (Some(s), _) = msg::drain_latest(sub) {
+                        newest[i] = Some(*s);
+                    }
                 }
+                // A service still starting has no status topic yet: try
+                // again now and then until the timeout.
+                None if round % 5 == 4 => *port = open(services[i]),
+                None => {}
             }
         }
-        let waiting = ports.iter().zip(&newest).any(|(p, s)| p.is_some() && s.is_none());
-        if !waiting || Instant::now() >= until {
+        round += 1;
+        if newest.iter().all(Option::is_some) || Instant::now() >= until {
             break;
         }
         std::thread::sleep(Duration::from_millis(20));
