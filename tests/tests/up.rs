@@ -196,3 +196,20 @@ fn after_kill_9_of_up_and_its_services_the_next_up_cleans_up_and_runs() {
     assert_nothing_left(&set);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_lost_controller_is_a_protective_stop_of_the_set_with_exit_1_and_nothing_left() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let set = unique_set("upps");
+    let dir = std::env::temp_dir().join(format!("horizon-test-{set}"));
+    let mut child = up(&set, &dir);
+    let v = wait_status(&set, &dir, "the first status of every service", |_| true);
+    signal(pid_of(&v, "controller"), "-KILL");
+    let code = wait_exit(&mut child);
+    let log = std::fs::read_to_string(dir.join("up.stderr")).unwrap_or_default();
+    assert_eq!(code.code(), Some(1), "{log}");
+    assert!(log.contains("protective stop: horizon-controller lost"), "{log}");
+    assert_nothing_left(&set);
+    assert_eq!(status(&set).0, Some(1), "the set is down");
+    let _ = std::fs::remove_dir_all(&dir);
+}

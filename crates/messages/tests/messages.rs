@@ -13,7 +13,19 @@ fn stable_type_names() {
         assert_eq!(<TorqueCommand as ZeroCopySend>::type_name(), "horizon::TorqueCommand");
         assert_eq!(<ObstacleSet as ZeroCopySend>::type_name(), "horizon::ObstacleSet");
         assert_eq!(<Horizon as ZeroCopySend>::type_name(), "horizon::Horizon");
+        assert_eq!(<ServiceStatus as ZeroCopySend>::type_name(), "horizon::ServiceStatus");
+        assert_eq!(<SeriesStatus as ZeroCopySend>::type_name(), "horizon::SeriesStatus");
     }
+}
+
+#[test]
+fn status_names_round_trip_and_the_status_topic_is_per_service() {
+    use horizon_messages::service_status::{name_bytes, name_str};
+    assert_eq!(name_str(&name_bytes("controller")), "controller");
+    assert_eq!(name_str(&name_bytes("a-name-longer-than-24-bytes-is-cut")).len(), 24);
+    let names = ServiceNames::new("lab").unwrap();
+    assert_eq!(names.status("plant"), "horizon/lab/status/plant");
+    assert_eq!(ServiceStatus::default().series().len(), 0, "all-zero is a status with no series");
 }
 
 #[test]

@@ -102,7 +102,7 @@ fn clean_stale(names: &ServiceNames) -> Result<(), String> {
     if !alive.is_empty() {
         return Err(format!(
             "set {:?} has live processes without a `horizon up` (nodes {alive:?}): stop them first \
-             (e.g. `pkill -f 'run-id {}'`)",
+             (`pgrep -af 'run-id {}'` lists them)",
             names.run_id(),
             names.run_id()
         ));
