@@ -293,9 +293,13 @@ pub fn run(args: &Args) -> u8 {
         }
     }
     sup.stop_all(Duration::from_secs(5));
+    // A `horizon status` reading at this moment holds its node and the
+    // status services for up to its timeout (3 s): give it that long.
     let mut left = leftovers(&names);
-    if !left.is_empty() {
+    let until = Instant::now() + Duration::from_secs(4);
+    while !left.is_empty() && Instant::now() < until {
         msg::cleanup_dead_nodes();
+        std::thread::sleep(Duration::from_millis(100));
         left = leftovers(&names);
     }
     let restarts: Vec<String> = sup.restarts().into_iter().map(|(s, n)| format!("{s} {n}")).collect();
