@@ -108,20 +108,24 @@ fn a_silent_planner_makes_the_arm_brake_and_hold_then_resume() {
 fn corrupt_messages_are_refused_and_counted_by_every_receiver() {
     let file = "data/experiments/default.toml";
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
-    let faults = ["corrupt:state@0.4", "corrupt:obstacles@0.6", "corrupt:torque@0.8", "corrupt:horizon@1"];
+    // The state twice: a second corruption of a topic reuses the first's publisher.
+    let faults =
+        ["corrupt:state@0.4", "corrupt:obstacles@0.6", "corrupt:torque@0.8", "corrupt:horizon@1", "corrupt:state@1.2"];
     let args: Vec<&str> = faults.iter().flat_map(|f| ["--fault", f]).collect();
     let r = run_with(file, &args, true);
     for (i, f) in faults.iter().enumerate() {
         assert_eq!(r["faults"][i]["spec"], *f, "{r:#}");
         assert!(r["faults"][i]["effect"].as_str().unwrap().starts_with("published"), "{f}: {r:#}");
     }
-    // Each lie reached its receivers and was refused there.
-    assert!(r["planner"]["rejected_states"]["non_finite"].as_u64().unwrap() >= 1, "{r:#}");
-    assert!(r["planner"]["rejected_obstacle_sets"]["non_finite"].as_u64().unwrap() >= 1, "{r:#}");
-    assert!(r["rejected_states"]["non_finite"].as_u64().unwrap() >= 1, "the controller used a NaN state? {r:#}");
-    let plant_refused = r["rejected_commands_by_reason"]["non_finite"].as_u64().unwrap();
-    assert!(plant_refused >= 1, "the plant never saw the NaN torque? {r:#}");
-    assert!(r["rejected_by_reason"]["non_finite"].as_u64().unwrap() >= 1, "{r:#}");
+    // Each lie reached each of its receivers, which judge every message
+    // they drain (not only the newest), and was refused and counted there,
+    // once.
+    let count = |v: &serde_json::Value| v.as_u64().unwrap_or_else(|| panic!("not a count: {r:#}"));
+    assert_eq!(count(&r["planner"]["rejected_states"]["non_finite"]), 2, "{r:#}");
+    assert_eq!(count(&r["planner"]["rejected_obstacle_sets"]["non_finite"]), 1, "{r:#}");
+    assert_eq!(count(&r["rejected_states"]["non_finite"]), 2, "the controller used a NaN state? {r:#}");
+    assert_eq!(count(&r["rejected_commands_by_reason"]["non_finite"]), 1, "the plant never saw the NaN torque? {r:#}");
+    assert_eq!(count(&r["rejected_by_reason"]["non_finite"]), 1, "{r:#}");
     // Nothing was acted on: the motion stayed finite, within the limits and clear.
     assert!(r["max_torque_ratio"].as_f64().unwrap() <= 1.0 + 1e-9, "{r:#}");
     check_safe_and_at_goal(file, &r);

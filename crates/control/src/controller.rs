@@ -95,6 +95,22 @@ impl Controller {
         }
     }
 
+    /// Screens a received horizon before it is kept for offering: a lie
+    /// ([`Controller::integrity`] fails) is counted as offered and rejected
+    /// by its reason, and `false` says drop it. Every received horizon goes
+    /// through here, so a lie is counted even when a sound one follows it
+    /// in the same drain and is the one offered.
+    pub fn screen(&mut self, h: &Horizon, now_ns: u64) -> bool {
+        match self.integrity(h, now_ns) {
+            Ok(()) => true,
+            Err(r) => {
+                self.counters.offered += 1;
+                self.counters.rejected[r as usize] += 1;
+                false
+            }
+        }
+    }
+
     /// Drops the active plan (e.g. on operator request).
     pub fn drop_plan(&mut self) {
         self.has_active = false;

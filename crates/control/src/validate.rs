@@ -85,8 +85,39 @@ impl Controller {
         valid.min(h.end_ns())
     }
 
-    /// Checks a horizon against the measured state (q, q̇) at `now_ns`.
+    /// Checks a horizon against the measured state (q, q̇) at `now_ns`:
+    /// [`Controller::integrity`], then its status, its age and the state it
+    /// was planned from.
     pub fn validate(&self, h: &Horizon, q: &Joints, qd: &Joints, now_ns: u64) -> Result<(), Reject> {
+        self.integrity(h, now_ns)?;
+        let n = self.arm.n();
+        let executable = if self.cfg.run_relaxed_plans {
+            status::is_executable(h.status, h.flags)
+        } else {
+            status::is_success(h.status)
+        };
+        if !executable {
+            return Err(Reject::Status);
+        }
+        if now_ns >= self.expiry_ns(h) {
+            return Err(Reject::Stale);
+        }
+        let s = (now_ns as f64 - h.t0_ns as f64) * 1e-9;
+        let mut cursor = 0;
+        let r = interpolate(h, n, s, &mut cursor);
+        for i in 0..n {
+            if (r.q[i] - q[i]).abs() > self.cfg.max_q_error || (r.qd[i] - qd[i]).abs() > self.cfg.max_qd_error {
+                return Err(Reject::FarState);
+            }
+        }
+        Ok(())
+    }
+
+    /// The checks of a horizon that need no state, the ones a lie fails:
+    /// its joint count, its stamps (published or starting in the future),
+    /// its node count and times, and finite values. O(nodes · n)
+    /// comparisons; the service screens every received horizon with it.
+    pub fn integrity(&self, h: &Horizon, now_ns: u64) -> Result<(), Reject> {
         let n = self.arm.n();
         if h.n as usize != n {
             return Err(Reject::WrongJoints);
@@ -120,25 +151,6 @@ impl Controller {
         }
         if h.t[..m].windows(2).any(|w| w[1].partial_cmp(&w[0]) != Some(core::cmp::Ordering::Greater)) {
             return Err(Reject::BadNodes);
-        }
-        let executable = if self.cfg.run_relaxed_plans {
-            status::is_executable(h.status, h.flags)
-        } else {
-            status::is_success(h.status)
-        };
-        if !executable {
-            return Err(Reject::Status);
-        }
-        if now_ns >= self.expiry_ns(h) {
-            return Err(Reject::Stale);
-        }
-        let s = (now_ns as f64 - h.t0_ns as f64) * 1e-9;
-        let mut cursor = 0;
-        let r = interpolate(h, n, s, &mut cursor);
-        for i in 0..n {
-            if (r.q[i] - q[i]).abs() > self.cfg.max_q_error || (r.qd[i] - qd[i]).abs() > self.cfg.max_qd_error {
-                return Err(Reject::FarState);
-            }
         }
         Ok(())
     }

@@ -85,8 +85,8 @@ pub use joint_state::JointState;
 pub use message::Message;
 pub use obstacle_set::{ObstacleSet, ObstacleState};
 pub use port::{
-    drain_latest, loan_horizon, node, open_existing, open_named, open_service, publish, publisher, subscriber, Ipc,
-    IpcError,
+    drain_each, drain_latest, drain_latest_kept, loan_horizon, node, open_existing, open_named, open_service, publish,
+    publisher, subscriber, Ipc, IpcError,
 };
 pub use qos::Qos;
 pub use resources::{cleanup_dead_nodes, dead_nodes, leftover_nodes, leftover_services};

@@ -124,6 +124,39 @@ pub fn loan_horizon(publisher: &Publisher<Ipc, Horizon, ()>) -> Result<SampleMut
     }
 }
 
+/// Receives everything queued and calls `each` on every sample, in the
+/// order received; returns how many. Never blocks, allocates nothing. For
+/// a receiver that judges every message: with one queue per publisher, a
+/// lie from a second publisher may be received before the newest sound
+/// sample of the first, and [`drain_latest`] would drop it unseen.
+pub fn drain_each<M: Message>(subscriber: &Subscriber<Ipc, M, ()>, mut each: impl FnMut(&M)) -> usize {
+    let mut count = 0;
+    while let Ok(Some(sample)) = subscriber.receive() {
+        count += 1;
+        each(&sample);
+    }
+    count
+}
+
+/// Receives everything queued and keeps the newest sample that `keep`
+/// accepts; `keep` sees every sample, in the order received (so that a
+/// receiver counts each lie, see [`drain_each`]). Returns `(newest kept,
+/// number of samples received)`. Never blocks, allocates nothing.
+pub fn drain_latest_kept<M: Message>(
+    subscriber: &Subscriber<Ipc, M, ()>,
+    mut keep: impl FnMut(&M) -> bool,
+) -> (Option<Sample<Ipc, M, ()>>, usize) {
+    let mut newest = None;
+    let mut count = 0;
+    while let Ok(Some(sample)) = subscriber.receive() {
+        count += 1;
+        if keep(&sample) {
+            newest = Some(sample);
+        }
+    }
+    (newest, count)
+}
+
 /// Receives everything queued and keeps only the newest sample ("drain to
 /// newest"). Never blocks. With [`Qos::LATEST_VALUE`] at most one sample is
 /// queued, but the drain makes the result independent of the buffer size.

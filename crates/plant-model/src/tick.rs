@@ -143,20 +143,15 @@ impl PlantLoop {
         m
     }
 
-    /// Takes a command (the newest of `count` drained) received at
-    /// `now_ns`; whether it answers the state last built. A command for
+    /// Takes a command received at `now_ns` (the service passes every one
+    /// it drains, `count` = 1; `count` > 1 says the command is the newest of
+    /// that many); whether it answers the state last built. A command for
     /// another joint count or stamped in the future is refused and counted:
     /// it is not held, nor is the command held before it (the plant brakes
     /// until a sound command comes), and it answers nothing.
     #[inline]
     pub fn receive(&mut self, cmd: &TorqueCommand, count: usize, now_ns: u64) -> bool {
         self.torque_received += count as u64;
-        // A restarted sender starts again from 1: only forward gaps count.
-        let seq = cmd.header.seq;
-        if self.last_torque_seq != 0 && seq > self.last_torque_seq {
-            self.torque_lost += (seq - self.last_torque_seq - 1).saturating_sub(count.saturating_sub(1) as u64);
-        }
-        self.last_torque_seq = seq;
         if cmd.n as usize != self.n {
             self.rejected_wrong_joints += 1;
         } else if horizon_messages::from_the_future(cmd.header.publish_ns, now_ns) {
@@ -166,6 +161,14 @@ impl PlantLoop {
             // replaced before its step would never reach `Plant::step`).
             self.rejected_non_finite += 1;
         } else {
+            // Only sound commands are the controller's sequence (a lie's seq
+            // is anyone's). A restarted sender starts again from 1: only
+            // forward gaps count.
+            let seq = cmd.header.seq;
+            if self.last_torque_seq != 0 && seq > self.last_torque_seq {
+                self.torque_lost += (seq - self.last_torque_seq - 1).saturating_sub(count.saturating_sub(1) as u64);
+            }
+            self.last_torque_seq = seq;
             self.latest = Some(*cmd);
             return cmd.state_seq == self.seq;
         }

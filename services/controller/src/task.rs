@@ -77,34 +77,44 @@ impl ControllerTask {
                 // state came late.
                 let this_tick_ns = tick.deadline_ns.saturating_sub(self.period_ns / 2);
                 let n = self.ctl.ctl.arm().n();
-                let (sub, hop, state, last, lost) = (
+                let (sub, hop, state, last, lost, lies) = (
                     &self.state_sub,
                     &mut self.hop_state,
                     &mut self.state,
                     &mut self.last_state_seq,
                     &mut self.states_lost,
+                    &mut self.ctl.state_rejected,
                 );
                 let (got, now) = horizon_rt::spin_poll(tick.woke_ns + self.state_wait_ns, || {
-                    let (s, count) = msg::drain_latest(sub);
-                    let s = s?;
-                    let received_ns = monotonic_ns();
-                    // The state published before the epoch (start-up, kept by
-                    // the service's history) is not a hop of the running loop.
-                    if s.header.publish_ns >= epoch {
-                        hop.record_since(s.header.publish_ns, received_ns);
-                    }
-                    // A state that lies (its age aside: the tick judges that)
-                    // neither ends the wait nor moves `last`, so the plant's
-                    // own state of this tick can still replace it, and a lying
-                    // seq cannot make every later state look old.
-                    let sound = check_state(&s, n, u64::MAX, received_ns).is_ok();
-                    let new = sound && s.header.seq > *last;
-                    if new {
-                        *lost += gap(*last, s.header.seq, count);
-                        *last = s.header.seq;
-                    }
-                    *state = Some(*s);
-                    (new && s.header.publish_ns >= this_tick_ns).then_some(s.header.seq)
+                    let mut ended = None;
+                    msg::drain_each(sub, |s| {
+                        let received_ns = monotonic_ns();
+                        // The state published before the epoch (start-up, kept by
+                        // the service's history) is not a hop of the running loop.
+                        if s.header.publish_ns >= epoch {
+                            hop.record_since(s.header.publish_ns, received_ns);
+                        }
+                        // Every state is judged, and a lie (its age aside: the
+                        // tick judges that) is counted here and dropped: it
+                        // neither ends the wait nor moves `last`, so the
+                        // plant's own state of this tick still comes, and a
+                        // lying seq cannot make every later state look old.
+                        match check_state(s, n, u64::MAX, received_ns) {
+                            Err(r) => lies[r as usize] += 1,
+                            Ok(()) => {
+                                let new = s.header.seq > *last;
+                                if new {
+                                    *lost += gap(*last, s.header.seq, 1);
+                                    *last = s.header.seq;
+                                    if s.header.publish_ns >= this_tick_ns {
+                                        ended = Some(s.header.seq);
+                                    }
+                                }
+                                *state = Some(*s);
+                            }
+                        }
+                    });
+                    ended
                 });
                 self.state_wait.record(now.saturating_sub(tick.woke_ns));
                 if got.is_none() {
@@ -113,18 +123,30 @@ impl ControllerTask {
                 now
             }
             Schedule::Legacy => {
-                let (s, count) = msg::drain_latest(&self.state_sub);
                 let now = monotonic_ns();
-                if let Some(s) = s {
+                let n = self.ctl.ctl.arm().n();
+                let (hop, state, last, lost, lies) = (
+                    &mut self.hop_state,
+                    &mut self.state,
+                    &mut self.last_state_seq,
+                    &mut self.states_lost,
+                    &mut self.ctl.state_rejected,
+                );
+                msg::drain_each(&self.state_sub, |s| {
                     if s.header.publish_ns >= epoch {
-                        self.hop_state.record_since(s.header.publish_ns, now);
+                        hop.record_since(s.header.publish_ns, now);
                     }
-                    if s.header.seq > self.last_state_seq {
-                        self.states_lost += gap(self.last_state_seq, s.header.seq, count);
+                    match check_state(s, n, u64::MAX, now) {
+                        Err(r) => lies[r as usize] += 1,
+                        Ok(()) => {
+                            if s.header.seq > *last {
+                                *lost += gap(*last, s.header.seq, 1);
+                                *last = s.header.seq;
+                            }
+                            *state = Some(*s);
+                        }
                     }
-                    self.last_state_seq = s.header.seq;
-                    self.state = Some(*s);
-                }
+                });
                 now
             }
         }
@@ -140,7 +162,10 @@ impl Task for ControllerTask {
             phase(PHASE_IPC);
         }
         let now = self.receive_state(step);
-        let (h, _) = msg::drain_latest(&self.horizon_sub);
+        // Every horizon is screened for lies (counted, dropped); the newest
+        // sound one waits to be offered.
+        let ctl = &mut self.ctl.ctl;
+        let (h, _) = msg::drain_latest_kept(&self.horizon_sub, |h| ctl.screen(h, monotonic_ns()));
         // The clock after the last receive: every message taken was then
         // stamped before it, so the future-stamp checks can only catch lies
         // (a horizon published after the state's wait ended would else look

@@ -49,17 +49,22 @@ pub(crate) fn watcher(shared: Arc<Shared>, names: ServiceNames, prediction: f64,
     let ports = Ports::new("planner-watch", &names);
     let (_svc, sub) = ports.subscriber::<ObstacleSet>();
     while !shared.stop.load(Ordering::Relaxed) && !shutdown::requested() {
-        let (s, _) = msg::drain_latest(&sub);
-        if let Some(s) = s {
+        // Every set is judged (a lie is counted even when a sound set
+        // follows it in the same drain); the newest sound one is used.
+        let (s, _) = msg::drain_latest_kept(&sub, |o| {
             let now = monotonic_ns();
-            shared.hop_ns.lock().unwrap().record_since(s.header.publish_ns, now);
-            let set = *s;
+            shared.hop_ns.lock().unwrap().record_since(o.header.publish_ns, now);
             shared.received.fetch_add(1, Ordering::Relaxed);
-            if let Err(lie) = inputs::check_obstacles(&set, now) {
-                shared.rejected.lock().unwrap().add(lie);
-                std::thread::sleep(Duration::from_millis(1));
-                continue;
+            match inputs::check_obstacles(o, now) {
+                Ok(()) => true,
+                Err(lie) => {
+                    shared.rejected.lock().unwrap().add(lie);
+                    false
+                }
             }
+        });
+        if let Some(s) = s {
+            let set = *s;
             if let Some((t_planned, planned)) = shared.in_flight.lock().unwrap().as_ref() {
                 if is_stale(planned, &estimates(&set), set.t - t_planned, prediction, preempt_m) {
                     shared.cancel.store(true, Ordering::Relaxed);
@@ -145,13 +150,20 @@ impl Task for PlannerTask {
     fn tick(&mut self, step: &Step) {
         let now = step.tick.woke_ns;
         let n = self.n;
-        let (s, _) = msg::drain_latest(&self.state_sub);
-        if let Some(s) = s {
-            self.hop_state.record_since(s.header.publish_ns, now);
-            match inputs::check_state(&s, n, now) {
-                Ok(()) => self.state = Some(*s),
-                Err(lie) => self.rejected_states.add(lie),
+        // Every state is judged; the newest sound one is planned from.
+        let (hop, rejected) = (&mut self.hop_state, &mut self.rejected_states);
+        let (s, _) = msg::drain_latest_kept(&self.state_sub, |s| {
+            hop.record_since(s.header.publish_ns, now);
+            match inputs::check_state(s, n, now) {
+                Ok(()) => true,
+                Err(lie) => {
+                    rejected.add(lie);
+                    false
+                }
             }
+        });
+        if let Some(s) = s {
+            self.state = Some(*s);
         }
         let obstacles = *self.shared.newest.lock().unwrap();
         let new_obstacles = obstacles.map(|o| o.header.seq != self.last_obstacle_seq).unwrap_or(false);

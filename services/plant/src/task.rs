@@ -52,12 +52,17 @@ impl Task for PlantTask {
                 let (sim, sub) = (&mut self.sim, &self.torque_sub);
                 let (hop, e2e) = (&mut self.hop_torque, &mut self.e2e);
                 let (hit, now) = horizon_rt::spin_poll(published_ns + self.torque_wait_ns, || {
-                    let (sample, count) = msg::drain_latest(sub);
-                    let s = sample?;
-                    let now = monotonic_ns();
-                    hop.record_since(s.header.publish_ns, now);
-                    e2e.record_since(s.header.origin_ns, now);
-                    sim.receive(&s, count, now).then_some(())
+                    // Every command is judged (a lie is counted even if a
+                    // sound one follows it in the same drain).
+                    let mut answered = false;
+                    let mut now = 0;
+                    let count = msg::drain_each(sub, |s| {
+                        now = monotonic_ns();
+                        hop.record_since(s.header.publish_ns, now);
+                        e2e.record_since(s.header.origin_ns, now);
+                        answered |= sim.receive(s, 1, now);
+                    });
+                    (count > 0 && answered).then_some(())
                 });
                 self.torque_wait.record(now.saturating_sub(published_ns));
                 if hit.is_some() {
@@ -70,13 +75,13 @@ impl Task for PlantTask {
                 self.sim.step(now);
             }
             Schedule::Legacy => {
-                let (sample, count) = msg::drain_latest(&self.torque_sub);
                 let now = monotonic_ns();
-                if let Some(s) = sample {
-                    self.hop_torque.record_since(s.header.publish_ns, now);
-                    self.e2e.record_since(s.header.origin_ns, now);
-                    self.sim.receive(&s, count, now);
-                }
+                let (sim, hop, e2e) = (&mut self.sim, &mut self.hop_torque, &mut self.e2e);
+                msg::drain_each(&self.torque_sub, |s| {
+                    hop.record_since(s.header.publish_ns, now);
+                    e2e.record_since(s.header.origin_ns, now);
+                    sim.receive(s, 1, now);
+                });
                 // Skipped ticks are integrated too (same held torque, same
                 // step), so simulated time stays locked to the wall clock.
                 let pending = step.skipped + std::mem::take(&mut self.late_ticks);
