@@ -33,10 +33,12 @@
 //!   runs it on its own thread beside the real loop for the whole run.
 //! * [`shutdown`]: a SIGINT/SIGTERM flag (no `SA_RESTART`, so a sleeping loop
 //!   wakes up and sees it).
+//! * [`watchdog`]: systemd readiness and watchdog kicks (`sd-notify`) from a
+//!   non-real-time thread, only while the loop's [`Heartbeat`] advances.
 //!
 //! One concept per module: [`clock`], [`deadline`], [`floor`], [`poll`],
 //! [`latency`], [`os`] (the OS settings and their report), [`keep_awake`]
-//! and [`shutdown`]; everything public is re-exported here. The services'
+//! [`shutdown`] and [`watchdog`]; everything public is re-exported here. The services'
 //! command line, ports and summaries are in `horizon-service`.
 #![warn(missing_docs)]
 
@@ -49,6 +51,7 @@ pub mod os;
 pub mod poll;
 pub mod shutdown;
 pub mod silence;
+pub mod watchdog;
 
 pub use clock::{first_deadline_on_grid, monotonic_ns, sleep_until, MS, US};
 pub use deadline::{DeadlineLoop, LoopStats, LoopSummary, OverrunPolicy, Tick};
@@ -57,3 +60,4 @@ pub use keep_awake::KeepAwake;
 pub use latency::{write_hlog, Latency, LatencySummary};
 pub use os::{apply, current_affinity, current_scheduler, fifo_priorities, online_cpus, Grant, RtConfig, RtReport};
 pub use poll::spin_poll;
+pub use watchdog::{Heartbeat, Notifier};
