@@ -179,21 +179,41 @@ pub struct Launch<'a> {
     pub out: Option<&'a Path>,
 }
 
+/// How the services of a set learn run time 0.
+pub enum Epoch<'a> {
+    /// `--epoch-ns NS`: the set is started together (`horizon run`).
+    Ns(u64),
+    /// `--epoch-file PATH`: each service reads it when it starts (the
+    /// systemd units, started and restarted one by one).
+    File(&'a Path),
+}
+
 impl Launch<'_> {
-    /// The command line of service `name` under `graph`, without the program.
+    /// The command line of service `name` under `graph`, without the
+    /// program, with `--epoch-ns` [`Launch::epoch_ns`].
     pub fn args(&self, graph: &Graph, name: &str) -> Vec<std::ffi::OsString> {
+        self.args_with_epoch(graph, name, Epoch::Ns(self.epoch_ns))
+    }
+
+    /// The command line of service `name` under `graph` with the epoch
+    /// given as `epoch` (`epoch_ns` is then not used).
+    pub fn args_with_epoch(&self, graph: &Graph, name: &str, epoch: Epoch<'_>) -> Vec<std::ffi::OsString> {
         let p = graph.placement(name);
         let mut a: Vec<std::ffi::OsString> = vec!["--experiment".into(), self.experiment.as_os_str().to_owned()];
-        for s in [
-            "--run-id",
-            self.run_id,
-            "--epoch-ns",
-            &self.epoch_ns.to_string(),
-            "--duration",
-            &self.duration_s.to_string(),
-        ] {
-            a.push(s.into());
+        a.push("--run-id".into());
+        a.push(self.run_id.into());
+        match epoch {
+            Epoch::Ns(ns) => {
+                a.push("--epoch-ns".into());
+                a.push(ns.to_string().into());
+            }
+            Epoch::File(f) => {
+                a.push("--epoch-file".into());
+                a.push(f.as_os_str().to_owned());
+            }
         }
+        a.push("--duration".into());
+        a.push(self.duration_s.to_string().into());
         if let Some(out) = self.out {
             a.push("--out".into());
             a.push(out.join(name).into_os_string());

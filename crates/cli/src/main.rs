@@ -21,7 +21,8 @@ horizon check data/scenarios/*.toml data/experiments/*.toml --json\n  \
 horizon solve data/scenarios/s1.toml --method hermite-simpson --nodes 24 --out out/s1\n  \
 horizon compare data/scenarios/s1.toml data/scenarios/s4.toml --out out/compare\n  \
 horizon run data/experiments/default.toml --out out/run\n  \
-horizon doctor\n\n\
+horizon doctor\n  \
+horizon deploy systemd --out out/units\n\n\
 Exit status: 0 success (a solve that ends almost_solved included: see `horizon solve \
 --help`); 1 a well-formed problem is impossible or a task failed; 2 a file or the \
 command line is invalid (every count, duration and rate has a bound, given in each \
@@ -40,6 +41,7 @@ enum Command {
     Compare(commands::compare::Args),
     Run(commands::run::Args),
     Doctor(commands::doctor::Args),
+    Deploy(commands::deploy::Args),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +52,7 @@ fn main() -> ExitCode {
         Command::Compare(args) => commands::compare::run(&args),
         Command::Run(args) => commands::run::run(&args),
         Command::Doctor(args) => commands::doctor::run(&args),
+        Command::Deploy(args) => commands::deploy::run(&args),
     };
     ExitCode::from(status)
 }

@@ -186,6 +186,13 @@ pub struct CommonArgs {
     /// at most 60 s ahead; default: 200 ms after this process starts.
     #[arg(long, value_name = "NS", allow_hyphen_values = true, value_parser = whole::<u64>(0, u64::MAX, "a CLOCK_MONOTONIC time in ns"))]
     pub epoch_ns: Option<u64>,
+    /// Read run time 0 from this file at start instead (one decimal
+    /// CLOCK_MONOTONIC ns and a newline, at most 60 s ahead; an epoch in
+    /// the past is a restart joining its set): what the systemd units of
+    /// `horizon deploy systemd` pass, so that services started or restarted
+    /// one by one share the epoch that the set's epoch unit wrote.
+    #[arg(long, value_name = "PATH", conflicts_with = "epoch_ns")]
+    pub epoch_file: Option<std::path::PathBuf>,
     /// Pin the loop thread to this CPU (0 to the number of online CPUs − 1).
     #[arg(long, value_name = "CPU", allow_hyphen_values = true, value_parser = whole::<usize>(0, MAX_CORE, "a CPU number"))]
     pub core: Option<usize>,
@@ -212,14 +219,19 @@ impl CommonArgs {
     pub fn rt_config(&self) -> RtConfig {
         RtConfig { core: self.core, priority: self.priority, lock_memory: self.lock_memory, prefault_stack: 256 * 1024 }
     }
-    /// Run time 0: `--epoch-ns`, else 200 ms after `start_ns`.
-    pub fn epoch(&self, start_ns: u64) -> u64 {
-        self.epoch_ns.unwrap_or(start_ns + 200 * MS)
+    /// Run time 0: `--epoch-ns`, else `--epoch-file`'s, else 200 ms after
+    /// `start_ns`; an unreadable epoch file is an error naming it.
+    pub fn epoch(&self, start_ns: u64) -> Result<u64, String> {
+        match (self.epoch_ns, &self.epoch_file) {
+            (Some(e), _) => Ok(e),
+            (None, Some(f)) => crate::epoch_file::read_epoch_file(f),
+            (None, None) => Ok(start_ns + 200 * MS),
+        }
     }
     /// The checks that need the machine or the clock: `--core` is an
     /// online CPU, `--priority` a SCHED_FIFO priority of this kernel,
-    /// `--epoch-ns` at most 60 s ahead of `start_ns`. (The ranges that
-    /// need neither are checked by the parser.)
+    /// `--epoch-ns` (or the time in `--epoch-file`) at most 60 s ahead of
+    /// `start_ns`. (The ranges that need neither are checked by the parser.)
     pub fn check(&self, start_ns: u64) -> Result<(), String> {
         if let Some(core) = self.core {
             check_core(core).map_err(|e| format!("--core: {e}"))?;
@@ -227,13 +239,16 @@ impl CommonArgs {
         if let Some(p) = self.priority {
             check_priority(p).map_err(|e| format!("--priority: {e}"))?;
         }
-        if let Some(e) = self.epoch_ns {
-            if e > start_ns.saturating_add(MAX_EPOCH_AHEAD_NS) {
-                return Err(format!(
-                    "--epoch-ns: expected a CLOCK_MONOTONIC time at most {} s ahead (now {start_ns}), got {e}",
-                    MAX_EPOCH_AHEAD_NS / (1_000 * MS)
-                ));
-            }
+        let e = self.epoch(start_ns)?;
+        if e > start_ns.saturating_add(MAX_EPOCH_AHEAD_NS) {
+            let flag = match &self.epoch_file {
+                Some(f) if self.epoch_ns.is_none() => format!("--epoch-file {}", f.display()),
+                _ => "--epoch-ns".to_string(),
+            };
+            return Err(format!(
+                "{flag}: expected a CLOCK_MONOTONIC time at most {} s ahead (now {start_ns}), got {e}",
+                MAX_EPOCH_AHEAD_NS / (1_000 * MS)
+            ));
         }
         Ok(())
     }

@@ -11,6 +11,7 @@
 #![warn(missing_docs)]
 
 pub mod args;
+pub mod epoch_file;
 pub mod output;
 pub mod ports;
 pub mod runtime;
@@ -21,6 +22,7 @@ pub use args::{
     check_core, check_priority, choices, real, show_number, whole, Choice, CommonArgs, Schedule, MAX_CORE,
     MAX_DURATION_S, MAX_EPOCH_AHEAD_NS, MAX_SPIN_US,
 };
+pub use epoch_file::{read_epoch_file, write_epoch_file, MAX_EPOCH_FILE_BYTES};
 pub use output::{emit_summary, summary_line, write_histograms};
 pub use ports::{Factory, Ports};
 pub use runtime::{End, Exit, Pacing, Runtime, Step, Task};

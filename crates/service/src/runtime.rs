@@ -5,10 +5,15 @@
 //! way: the task's files and histograms under `--out`, its ports closed
 //! before the summary line, so that a collector waiting for the line finds
 //! the run's services already gone.
+//!
+//! Under systemd (`NOTIFY_SOCKET` set) the runtime also tells the service
+//! manager that the loop runs (`READY=1` after its first tick) and kicks
+//! its watchdog while the loop advances (horizon_rt's [`Notifier`], a
+//! thread that is not real-time; the loop only bumps a [`Heartbeat`]).
 
 use std::path::{Path, PathBuf};
 
-use horizon_rt::{monotonic_ns, shutdown, DeadlineLoop, Latency, LoopStats, RtReport, Tick};
+use horizon_rt::{monotonic_ns, shutdown, DeadlineLoop, Heartbeat, Latency, LoopStats, Notifier, RtReport, Tick};
 use serde::{Deserialize, Serialize};
 
 use crate::output;
@@ -111,10 +116,15 @@ impl Runtime {
     /// writes its files, its histograms and its summary; `ports` (the node)
     /// and the task (its ports) are dropped before the summary line.
     pub fn run<T: Task>(&self, ports: Ports, mut task: T, mut pacing: Pacing, rt: RtReport) {
+        // Spawned before the loop (nothing of it runs in the tick); does
+        // nothing without NOTIFY_SOCKET.
+        let notifier = Notifier::from_env(Heartbeat::new());
+        let hb = notifier.heartbeat().clone();
         let exit = match &mut pacing {
-            Pacing::Deadlines(lp) => drive_deadlines(lp, self.end_ns, &mut task),
-            Pacing::Free => drive_free(self.end_ns, &mut task),
+            Pacing::Deadlines(lp) => drive_deadlines(lp, self.end_ns, &mut task, &hb),
+            Pacing::Free => drive_free(self.end_ns, &mut task, &hb),
         };
+        notifier.stop();
         task.stop();
         let run_s = monotonic_ns().saturating_sub(self.epoch_ns) as f64 * 1e-9;
         let stats = match &pacing {
@@ -135,7 +145,7 @@ impl Runtime {
 }
 
 /// The deadline loop: wait, stop on a signal or past the end, tick, finish.
-fn drive_deadlines<T: Task>(lp: &mut DeadlineLoop, end_ns: u64, task: &mut T) -> Exit {
+fn drive_deadlines<T: Task>(lp: &mut DeadlineLoop, end_ns: u64, task: &mut T, hb: &Heartbeat) -> Exit {
     let mut skipped = 0;
     loop {
         let tick = lp.wait();
@@ -147,11 +157,12 @@ fn drive_deadlines<T: Task>(lp: &mut DeadlineLoop, end_ns: u64, task: &mut T) ->
         }
         task.tick(&Step { tick, skipped, ticks_done: lp.stats.ticks });
         skipped = lp.finish(&tick);
+        hb.beat();
     }
 }
 
 /// The free loop: stop on a signal or past the end, else tick.
-fn drive_free<T: Task>(end_ns: u64, task: &mut T) -> Exit {
+fn drive_free<T: Task>(end_ns: u64, task: &mut T, hb: &Heartbeat) -> Exit {
     let mut index = 0;
     loop {
         if shutdown::requested() {
@@ -163,5 +174,6 @@ fn drive_free<T: Task>(end_ns: u64, task: &mut T) -> Exit {
         }
         task.tick(&Step { tick: Tick { index, deadline_ns: now, woke_ns: now }, skipped: 0, ticks_done: index });
         index += 1;
+        hb.beat();
     }
 }

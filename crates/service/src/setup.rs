@@ -41,10 +41,14 @@ pub struct Setup<E> {
     pub policy: OverrunPolicy,
     /// The loaded `--experiment`.
     pub experiment: E,
+    /// Run time 0 (CLOCK_MONOTONIC ns): `--epoch-ns`, `--epoch-file` (read
+    /// once, here) or 200 ms after the start.
+    pub epoch_ns: u64,
 }
 
 /// [`Setup`] for `service` (e.g. `"plant"`): checks `--core`,
-/// `--priority` and `--epoch-ns` ([`CommonArgs::check`]) and `--run-id`,
+/// `--priority` and `--epoch-ns` / `--epoch-file` ([`CommonArgs::check`],
+/// the file read once) and `--run-id`,
 /// and loads `--experiment` with `load` (the services pass
 /// `horizon_scenario::experiment::load`, which knows the built-ins).
 pub fn setup<E, X: std::fmt::Display>(
@@ -54,10 +58,12 @@ pub fn setup<E, X: std::fmt::Display>(
     load: impl FnOnce(&str) -> Result<E, X>,
 ) -> Setup<E> {
     common.check(start_ns).unwrap_or_else(|e| fail(service, e));
+    // Checked just above: the file was readable a moment ago.
+    let epoch_ns = common.epoch(start_ns).unwrap_or_else(|e| fail(service, e));
     let policy = common.policy();
     let names = msg::ServiceNames::new(&common.run_id).unwrap_or_else(|e| fail(service, e));
     let experiment = load(&common.experiment).unwrap_or_else(|e| fail(service, e));
-    Setup { service, start_ns, names, policy, experiment }
+    Setup { service, start_ns, names, policy, experiment, epoch_ns }
 }
 
 impl<E> Setup<E> {
@@ -70,9 +76,9 @@ impl<E> Setup<E> {
         Ports::new(self.service, &self.names)
     }
     /// The runtime of a run of `duration_s` seconds from the epoch
-    /// (`--epoch-ns`, else 200 ms after the start), writing to `--out`.
+    /// ([`Setup::epoch_ns`]), writing to `--out`.
     pub fn runtime(&self, common: &CommonArgs, duration_s: f64) -> Runtime {
-        let epoch_ns = common.epoch(self.start_ns);
+        let epoch_ns = self.epoch_ns;
         Runtime {
             service: self.service,
             run_id: common.run_id.clone(),

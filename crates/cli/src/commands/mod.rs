@@ -1,6 +1,7 @@
 //! One module per `horizon` subcommand.
 pub mod check;
 pub mod compare;
+pub mod deploy;
 pub mod doctor;
 pub mod run;
 pub mod solve;
