@@ -81,7 +81,8 @@ fn words(u: &Unit, section: &str, key: &str) -> Vec<String> {
 /// no complaint about our units (it exits 0 on an unknown key, so its
 /// warnings count as failures here).
 fn verify(dir: &Path, set: &str) {
-    let Some(analyze) = ["/usr/bin/systemd-analyze", "/bin/systemd-analyze"].into_iter().find(|p| Path::new(p).is_file())
+    let Some(analyze) =
+        ["/usr/bin/systemd-analyze", "/bin/systemd-analyze"].into_iter().find(|p| Path::new(p).is_file())
     else {
         eprintln!("SKIP: systemd-analyze is not installed: the units were NOT verified by systemd (only their keys were checked)");
         return;
@@ -117,7 +118,9 @@ fn units_from_the_shipped_graph_carry_their_keys_and_verify() {
     ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.contains("systemctl daemon-reload") && stdout.contains(&format!("systemctl start horizon-{set}.target")));
+    assert!(
+        stdout.contains("systemctl daemon-reload") && stdout.contains(&format!("systemctl start horizon-{set}.target"))
+    );
 
     // Exactly the set's units, no temporary file left behind.
     let mut names: Vec<String> =
@@ -158,7 +161,10 @@ fn units_from_the_shipped_graph_carry_their_keys_and_verify() {
     // Start order: epoch, plant, obstacles, planner, controller.
     assert_eq!(words(&unit("plant"), "Unit", "After"), [format!("horizon-{set}-epoch.service")]);
     for (s, prev) in [("obstacles", "plant"), ("planner", "obstacles"), ("controller", "planner")] {
-        assert!(words(&unit(s), "Unit", "After").contains(&format!("horizon-{set}-{prev}.service")), "{s} after {prev}");
+        assert!(
+            words(&unit(s), "Unit", "After").contains(&format!("horizon-{set}-{prev}.service")),
+            "{s} after {prev}"
+        );
     }
 
     let ctl = unit("controller");
@@ -209,7 +215,8 @@ fn units_from_the_shipped_graph_carry_their_keys_and_verify() {
     verify(&out_dir, set);
 
     // Generating again over the same folder replaces the units.
-    let again = deploy(&["systemd", "--set", set, "--bin-dir", bins.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    let again =
+        deploy(&["systemd", "--set", set, "--bin-dir", bins.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
     assert_eq!(again.status.code(), Some(0), "{}", String::from_utf8_lossy(&again.stderr));
     assert_eq!(std::fs::read_dir(&out_dir).unwrap().count(), 6);
     let _ = std::fs::remove_dir_all(&dir);
@@ -290,7 +297,10 @@ fn bad_input_is_refused_with_exit_2_naming_it() {
     // No service binaries.
     check(&["systemd", "--bin-dir", dir.to_str().unwrap(), "--out", u], &["horizon-plant", "--bin-dir"]);
     // A missing experiment, a bad watchdog.
-    check(&["systemd", "--experiment", "data/experiments/nope.toml", "--bin-dir", b, "--out", u], &["--experiment", "nope.toml"]);
+    check(
+        &["systemd", "--experiment", "data/experiments/nope.toml", "--bin-dir", b, "--out", u],
+        &["--experiment", "nope.toml"],
+    );
     check(&["systemd", "--watchdog-ms", "5", "--bin-dir", b, "--out", u], &["--watchdog-ms", "100"]);
     assert!(!units.exists(), "nothing is written on bad input");
     let _ = std::fs::remove_dir_all(&dir);

@@ -95,6 +95,9 @@ const READY_LOOK: Duration = Duration::from_millis(10);
 /// Look period after `READY=1` without a watchdog: only `STOPPING=1` is left to send.
 const IDLE_LOOK: Duration = Duration::from_millis(500);
 
+/// How long [`Notifier::stop`] waits for the thread's last message.
+const STOP_PATIENCE: Duration = Duration::from_secs(1);
+
 /// The notifier thread (none when `NOTIFY_SOCKET` is unset).
 pub struct Notifier {
     heartbeat: Heartbeat,
@@ -150,7 +153,18 @@ impl Notifier {
         if let Some(r) = self.running.take() {
             r.stop.store(true, Ordering::Release);
             r.thread.thread().unpark();
-            let _ = r.thread.join();
+            // A datagram send blocks while the manager's queue is full (it
+            // is not reading): wait for the thread a bounded time, then
+            // leave it to the process's exit rather than hang the service.
+            let until = std::time::Instant::now() + STOP_PATIENCE;
+            while !r.thread.is_finished() && std::time::Instant::now() < until {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            if r.thread.is_finished() {
+                let _ = r.thread.join();
+            } else {
+                eprintln!("sd-notify: the service manager is not reading its socket; STOPPING=1 not sent");
+            }
         }
     }
 }

@@ -257,7 +257,10 @@ fn systemd(a: &SystemdArgs) -> u8 {
 fn check(a: &SystemdArgs) -> Result<Plan, String> {
     ServiceNames::new(&a.set).map_err(|e| format!("--set {:?}: {e}", a.set))?;
     if a.out.exists() && !a.out.is_dir() {
-        return Err(format!("--out {}: exists and is not a directory (expected a directory for the units)", a.out.display()));
+        return Err(format!(
+            "--out {}: exists and is not a directory (expected a directory for the units)",
+            a.out.display()
+        ));
     }
     let graph = load_graph(a.graph.as_deref())?;
     let graph_name = match &a.graph {
@@ -266,10 +269,15 @@ fn check(a: &SystemdArgs) -> Result<Plan, String> {
         None => "none (no pinning, no priorities)".to_string(),
     };
     if !a.experiment.is_file() {
-        return Err(format!("--experiment {}: no such file (expected an experiment TOML file)", a.experiment.display()));
+        return Err(format!(
+            "--experiment {}: no such file (expected an experiment TOML file)",
+            a.experiment.display()
+        ));
     }
-    let experiment = std::fs::canonicalize(&a.experiment).map_err(|e| format!("--experiment {}: {e}", a.experiment.display()))?;
-    let spec = experiment.to_str().ok_or_else(|| format!("--experiment {}: expected a UTF-8 path", experiment.display()))?;
+    let experiment =
+        std::fs::canonicalize(&a.experiment).map_err(|e| format!("--experiment {}: {e}", a.experiment.display()))?;
+    let spec =
+        experiment.to_str().ok_or_else(|| format!("--experiment {}: expected a UTF-8 path", experiment.display()))?;
     horizon_scenario::experiment::load(spec).map_err(|e| format!("--experiment: {e}"))?;
     let bins = match &a.bin_dir {
         Some(d) => std::fs::canonicalize(d).map_err(|e| format!("--bin-dir {}: {e}", d.display()))?,
@@ -286,13 +294,19 @@ fn check(a: &SystemdArgs) -> Result<Plan, String> {
             ));
         }
     }
-    Ok(Plan { set: a.set.clone(), graph, graph_name, bins, horizon: this_program()?, experiment, watchdog_ms: a.watchdog_ms })
+    Ok(Plan {
+        set: a.set.clone(),
+        graph,
+        graph_name,
+        bins,
+        horizon: this_program()?,
+        experiment,
+        watchdog_ms: a.watchdog_ms,
+    })
 }
 
 fn this_program() -> Result<PathBuf, String> {
-    std::env::current_exe()
-        .and_then(std::fs::canonicalize)
-        .map_err(|e| format!("cannot locate this program: {e}"))
+    std::env::current_exe().and_then(std::fs::canonicalize).map_err(|e| format!("cannot locate this program: {e}"))
 }
 
 /// One argument of an `Exec*=` line: as is when it is plain, else in double
@@ -449,8 +463,8 @@ fn write_all(dir: &Path, units: &[(String, String)]) -> Result<(), String> {
         }
     };
     for (name, text) in units {
-        let written = std::fs::File::create(tmp(name))
-            .and_then(|mut f| f.write_all(text.as_bytes()).and_then(|_| f.sync_all()));
+        let written =
+            std::fs::File::create(tmp(name)).and_then(|mut f| f.write_all(text.as_bytes()).and_then(|_| f.sync_all()));
         if let Err(e) = written {
             cleanup();
             return Err(format!("{}: cannot write: {e}", dir.join(name).display()));
