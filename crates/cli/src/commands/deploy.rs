@@ -85,12 +85,14 @@ pub struct Args {
     pub target: Target,
 }
 
-/// The deployment targets.
+/// The deployment targets: `systemd` (the units) and `epoch` (what the
+/// epoch unit runs).
+// No doc comments on the variants: clap would take them over the `about`
+// and `long_about` of their argument structs.
+#[allow(missing_docs)]
 #[derive(clap::Subcommand, Debug)]
 pub enum Target {
-    /// systemd units for the set.
     Systemd(SystemdArgs),
-    /// The epoch file the units' epoch unit writes.
     Epoch(EpochArgs),
 }
 
