@@ -67,7 +67,7 @@ pub(super) struct Corrupter<'a> {
     /// to the end of the run (a publisher dropped at once might take its
     /// sample with it) and reused by the next corruption of the topic (a
     /// new one each time would exceed the service's publisher slots).
-    keep: Vec<(&'static str, Box<dyn std::any::Any>, Box<dyn std::any::Any>)>,
+    keep: Vec<Kept>,
     n: usize,
     seq: u64,
 }
@@ -129,6 +129,8 @@ impl<'a> Corrupter<'a> {
 }
 
 type Publisher<M> = msg::iceoryx2::port::publisher::Publisher<msg::Ipc, M, ()>;
+/// A topic's corrupting publisher and its service (dropped in that order).
+type Kept = (&'static str, Box<dyn std::any::Any>, Box<dyn std::any::Any>);
 
 /// The corrupter's publisher on `topic` (of message type `M`): the one kept
 /// from an earlier corruption of it, or a new one, kept.
@@ -136,7 +138,7 @@ fn publisher_for<'k, M: horizon_messages::Message + 'static>(
     node: &msg::iceoryx2::prelude::Node<msg::Ipc>,
     names: &ServiceNames,
     topic: &'static str,
-    keep: &'k mut Vec<(&'static str, Box<dyn std::any::Any>, Box<dyn std::any::Any>)>,
+    keep: &'k mut Vec<Kept>,
 ) -> Result<&'k Publisher<M>, String> {
     let at = match keep.iter().position(|(t, _, _)| *t == topic) {
         Some(i) => i,
