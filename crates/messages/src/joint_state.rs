@@ -17,7 +17,10 @@ pub struct JointState {
     pub n: u32,
     /// Explicit padding (always 0), so the layout has no implicit hole.
     pub _pad: u32,
-    /// Run time (s since the run's epoch) of this state.
+    /// Run time (s since the run's epoch) at which this state was measured.
+    /// Receivers judge a state's age by it as well as by its publish stamp
+    /// (a state measured more than their timeout ago is stale however
+    /// freshly it was published), so a plant must set it.
     pub t: f64,
     /// Sequence number of the torque command applied over the step that led
     /// here (0: none / zero torque because the command was stale).

@@ -282,7 +282,9 @@ fn controller_process_rejects_bad_horizons_and_brakes() {
         let t0 = Instant::now();
         while t0.elapsed() < Duration::from_secs(60) && !tracked {
             state_seq += 1;
-            let mut st = JointState { header: Header::source(state_seq), n: 2, ..Default::default() };
+            // Measured now, in run time (a state measured long ago is stale).
+            let t = msg::monotonic_ns().saturating_sub(epoch) as f64 * 1e-9;
+            let mut st = JointState { header: Header::source(state_seq), n: 2, t, ..Default::default() };
             st.q[..2].copy_from_slice(&q.as_slice()[..2]);
             msg::publish(&spub, st);
             if let (Some(cmd), _) = msg::drain_latest(&tsub) {
