@@ -22,7 +22,9 @@ horizon solve data/scenarios/s1.toml --method hermite-simpson --nodes 24 --out o
 horizon compare data/scenarios/s1.toml data/scenarios/s4.toml --out out/compare\n  \
 horizon run data/experiments/default.toml --out out/run\n  \
 horizon goal --set lab 0.8 0.4                # to `horizon run --set lab`\n  \
-horizon doctor\n\n\
+horizon up --set lab            # until Ctrl-C; then `horizon status --set lab`\n  \
+horizon doctor\n  \
+horizon deploy systemd --out out/units\n\n\
 Exit status: 0 success (a solve that ends almost_solved included: see `horizon solve \
 --help`); 1 a well-formed problem is impossible or a task failed; 2 a file or the \
 command line is invalid (every count, duration and rate has a bound, given in each \
@@ -42,6 +44,9 @@ enum Command {
     Run(commands::run::Args),
     Goal(commands::goal::Args),
     Doctor(commands::doctor::Args),
+    Up(commands::up::Args),
+    Status(commands::status::Args),
+    Deploy(commands::deploy::Args),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +58,9 @@ fn main() -> ExitCode {
         Command::Run(args) => commands::run::run(&args),
         Command::Goal(args) => commands::goal::run(&args),
         Command::Doctor(args) => commands::doctor::run(&args),
+        Command::Up(args) => commands::up::run(&args),
+        Command::Status(args) => commands::status::run(&args),
+        Command::Deploy(args) => commands::deploy::run(&args),
     };
     ExitCode::from(status)
 }

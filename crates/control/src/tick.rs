@@ -9,10 +9,10 @@
 //! no-state output. Nothing here allocates.
 
 use horizon_arm::Joints;
-use horizon_messages::{Header, Horizon, JointState, TorqueCommand, MAX_JOINTS};
+use horizon_messages::{mode, Header, Horizon, JointState, TorqueCommand, MAX_JOINTS};
 
-use crate::state::{check_state, StateReject};
-use crate::Controller;
+use crate::state::{check_state, lags, StateReject};
+use crate::{Controller, EventTimes};
 
 /// The controller's side of the loop: the control law and the counters
 /// that belong to the tick rather than to the law.
@@ -21,6 +21,7 @@ pub struct ControlLoop {
     pub ctl: Controller,
     n: usize,
     state_timeout_ns: u64,
+    epoch_ns: Option<u64>,
     seq: u64,
     /// Ticks on which a received horizon waited for a fresh state.
     pub horizons_without_state: u64,
@@ -36,6 +37,17 @@ pub struct ControlLoop {
     /// (joint count, finite, no future stamp), fresh or not: where the
     /// no-state output compensates gravity. A lying state never replaces it.
     last_sound_q: Option<Joints>,
+    /// Run times (s since the epoch, [`ControlLoop::with_epoch`]; else
+    /// since CLOCK_MONOTONIC 0) at which tracking began again after a tick
+    /// without it (braking, holding, no state), the first start included.
+    pub tracking_resumed: EventTimes,
+    /// Run times at which a horizon from a new planner process was first
+    /// executed: its seq is below the one executed before (each process
+    /// counts from 1). A process that had published a single horizon
+    /// before it died is not told apart.
+    pub new_planner_executed: EventTimes,
+    was_tracking: bool,
+    last_executed_seq: u64,
 }
 
 /// What one tick produced.
@@ -57,12 +69,26 @@ impl ControlLoop {
             ctl,
             n,
             state_timeout_ns,
+            epoch_ns: None,
             seq: 0,
             horizons_without_state: 0,
             state_rejected: [0; StateReject::COUNT],
             last_verdict: None,
             last_sound_q: None,
+            tracking_resumed: EventTimes::default(),
+            new_planner_executed: EventTimes::default(),
+            was_tracking: false,
+            last_executed_seq: 0,
         }
+    }
+
+    /// Judges states also by the run time they were measured at (seconds
+    /// since `epoch_ns`, [`lags`](crate::state::lags)): one measured more
+    /// than the state timeout ago is [`StateReject::Stale`] however freshly
+    /// it was published.
+    pub fn with_epoch(mut self, epoch_ns: u64) -> ControlLoop {
+        self.epoch_ns = Some(epoch_ns);
+        self
     }
 
     /// Received states not used for reason `r`.
@@ -90,7 +116,10 @@ impl ControlLoop {
         let n = self.n;
         let fresh = match state {
             Some(s) => {
-                let verdict = check_state(s, n, self.state_timeout_ns, now_ns);
+                let verdict = check_state(s, n, self.state_timeout_ns, now_ns).and_then(|()| match self.epoch_ns {
+                    Some(epoch) if lags(s, epoch, self.state_timeout_ns, now_ns) => Err(StateReject::Stale),
+                    _ => Ok(()),
+                });
                 let judged = (s.header.seq, s.header.publish_ns, verdict);
                 if self.last_verdict != Some(judged) {
                     if let Err(r) = verdict {
@@ -125,6 +154,20 @@ impl ControlLoop {
             self.ctl.no_state(self.last_sound_q.as_ref())
         };
         self.seq += 1;
+        let tracking = out.mode & (mode::TRACKING | mode::GAINS) != 0;
+        if tracking {
+            let t_s = now_ns.saturating_sub(self.epoch_ns.unwrap_or(0)) as f64 * 1e-9;
+            if !self.was_tracking {
+                self.tracking_resumed.push(t_s);
+            }
+            if out.horizon_seq != 0 {
+                if out.horizon_seq < self.last_executed_seq {
+                    self.new_planner_executed.push(t_s);
+                }
+                self.last_executed_seq = out.horizon_seq;
+            }
+        }
+        self.was_tracking = tracking;
         let (state_seq, origin) = match fresh {
             Some(s) => (s.header.seq, s.header.origin_ns),
             None => (0, now_ns),

@@ -6,7 +6,8 @@
 use core::mem::{align_of, offset_of, size_of};
 
 use crate::{
-    Goal, GoalStatus, Header, Horizon, JointState, ObstacleSet, ObstacleState, TorqueCommand, MAX_GAINS, MAX_NODES,
+    Goal, GoalStatus, Header, Horizon, JointState, ObstacleSet, ObstacleState, SeriesStatus, ServiceStatus,
+    StatusCounters, StatusPercentiles, TorqueCommand, MAX_GAINS, MAX_NODES, MAX_SERIES,
 };
 
 const _: () = {
@@ -46,4 +47,18 @@ const _: () = {
     assert!(offset_of!(GoalStatus, distance) == 56);
     assert!(size_of::<GoalStatus>() == 64);
     assert!(align_of::<GoalStatus>() == 8);
+    assert!(size_of::<StatusPercentiles>() == 40);
+    assert!(size_of::<SeriesStatus>() == 24 + 2 * 40);
+    assert!(size_of::<StatusCounters>() == 48);
+    assert!(MAX_SERIES == 8);
+    assert!(offset_of!(ServiceStatus, pid) == 24);
+    assert!(offset_of!(ServiceStatus, service) == 32);
+    assert!(offset_of!(ServiceStatus, start_ns) == 56);
+    assert!(offset_of!(ServiceStatus, window_start_ns) == 72);
+    assert!(offset_of!(ServiceStatus, counters) == 88);
+    assert!(offset_of!(ServiceStatus, n_series) == 136);
+    assert!(offset_of!(ServiceStatus, series) == 144);
+    assert!(size_of::<ServiceStatus>() == 144 + 8 * 104);
+    assert!(size_of::<ServiceStatus>() == 976);
+    assert!(align_of::<ServiceStatus>() == 8);
 };

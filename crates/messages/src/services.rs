@@ -16,6 +16,9 @@ pub const PLAN_HORIZON: &str = "plan/horizon";
 pub const PLAN_GOAL: &str = "plan/goal";
 /// [`GoalStatus`](crate::GoalStatus), planner → the goals' senders.
 pub const PLAN_GOAL_STATUS: &str = "plan/goal_status";
+/// [`ServiceStatus`](crate::ServiceStatus), each service → `horizon status`:
+/// one topic per service, `status/<service>` ([`ServiceNames::status`]).
+pub const STATUS: &str = "status";
 /// The root of every horizon service name.
 pub const ROOT: &str = "horizon";
 /// Every relative name above.
@@ -79,6 +82,10 @@ impl ServiceNames {
     /// The full name of the obstacle service ([`WORLD_OBSTACLES`]).
     pub fn world_obstacles(&self) -> String {
         self.full(WORLD_OBSTACLES)
+    }
+    /// The full name of `service`'s status topic (`horizon/<set>/status/<service>`).
+    pub fn status(&self, service: &str) -> String {
+        self.full(&format!("{STATUS}/{service}"))
     }
     /// The full name of the horizon service ([`PLAN_HORIZON`]).
     pub fn plan_horizon(&self) -> String {

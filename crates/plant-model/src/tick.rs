@@ -40,6 +40,12 @@ pub struct PlantLoop {
     seq: u64,
     /// Torque commands received (every sample drained, not only the newest).
     pub torque_received: u64,
+    /// Torque commands never received: gaps in the commands' sequence
+    /// numbers (overwritten unread, or lost), beyond those a drain took
+    /// and superseded.
+    pub torque_lost: u64,
+    /// The sequence number of the newest command received (0: none yet).
+    last_torque_seq: u64,
     /// Commands refused on receipt: for another joint count.
     pub rejected_wrong_joints: u64,
     /// Commands refused on receipt: published more than
@@ -67,6 +73,8 @@ impl PlantLoop {
             steps_done: 0,
             seq: 0,
             torque_received: 0,
+            torque_lost: 0,
+            last_torque_seq: 0,
             rejected_wrong_joints: 0,
             rejected_future_stamp: 0,
             rejected_non_finite: 0,
@@ -135,8 +143,9 @@ impl PlantLoop {
         m
     }
 
-    /// Takes a command (the newest of `count` drained) received at
-    /// `now_ns`; whether it answers the state last built. A command for
+    /// Takes a command received at `now_ns` (the service passes every one
+    /// it drains, `count` = 1; `count` > 1 says the command is the newest of
+    /// that many); whether it answers the state last built. A command for
     /// another joint count or stamped in the future is refused and counted:
     /// it is not held, nor is the command held before it (the plant brakes
     /// until a sound command comes), and it answers nothing.
@@ -152,6 +161,14 @@ impl PlantLoop {
             // replaced before its step would never reach `Plant::step`).
             self.rejected_non_finite += 1;
         } else {
+            // Only sound commands are the controller's sequence (a lie's seq
+            // is anyone's). A restarted sender starts again from 1: only
+            // forward gaps count.
+            let seq = cmd.header.seq;
+            if self.last_torque_seq != 0 && seq > self.last_torque_seq {
+                self.torque_lost += (seq - self.last_torque_seq - 1).saturating_sub(count.saturating_sub(1) as u64);
+            }
+            self.last_torque_seq = seq;
             self.latest = Some(*cmd);
             return cmd.state_seq == self.seq;
         }
@@ -161,13 +178,23 @@ impl PlantLoop {
 
     /// `poll`: integrates with the held torque up to the run time of the
     /// tick released at `deadline_ns` (the first tick, skipped ticks,
-    /// joining late); `now` is read only if there is a step to take.
+    /// joining late), each step with the held command only if that command
+    /// was fresh at the step's own time (published within the timeout of
+    /// it), else braking; `now` is read only if there is a step to take.
     pub fn catch_up(&mut self, deadline_ns: u64, now: impl FnOnce() -> u64) {
         let k = (deadline_ns - self.epoch_ns) / self.period_ns;
         if self.steps_done < k {
             let (tau, a) = self.held_torque(now());
+            let published = self.latest.as_ref().map(|t| t.header.publish_ns);
             while self.steps_done < k {
-                self.plant.step(tau.as_ref(), self.dt);
+                // Each step is judged at its own time: after a stall the
+                // held command (even a fresh one, computed from the state
+                // of the moment the plant froze) did not exist for most of
+                // the steps caught up, and a drive whose watchdog ran out
+                // brakes.
+                let at = self.epoch_ns + self.steps_done * self.period_ns;
+                let fresh_then = published.is_some_and(|p| at.abs_diff(p) <= self.timeout_ns);
+                self.plant.step(if fresh_then { tau.as_ref() } else { None }, self.dt);
                 self.steps_done += 1;
             }
             self.applied_seq = a;
@@ -184,13 +211,18 @@ impl PlantLoop {
     }
 
     /// `legacy`: integrates `ticks` steps (this tick and the ones skipped
-    /// before it) with the same held torque, so that simulated time stays
-    /// locked to the wall clock.
+    /// before it) with the same held torque where it was fresh at the
+    /// step's time (else braking), so that simulated time stays locked to
+    /// the wall clock.
     pub fn step_ticks(&mut self, now_ns: u64, ticks: u64) {
         let (tau, a) = self.held_torque(now_ns);
         self.applied_seq = a;
-        for _ in 0..ticks {
-            self.plant.step(tau.as_ref(), self.dt);
+        let published = self.latest.as_ref().map(|t| t.header.publish_ns);
+        for j in (0..ticks).rev() {
+            // As in `catch_up`: a step of a tick skipped long ago brakes.
+            let at = now_ns.saturating_sub(j * self.period_ns);
+            let fresh_then = published.is_some_and(|p| at.abs_diff(p) <= self.timeout_ns);
+            self.plant.step(if fresh_then { tau.as_ref() } else { None }, self.dt);
         }
     }
 }

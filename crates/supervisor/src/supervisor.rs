@@ -81,6 +81,11 @@ fn spawn(spec: &ServiceSpec, incarnation: u32) -> Result<Child, String> {
     Command::new(&spec.program)
         .args(&spec.args)
         .env(INCARNATION_ENV, incarnation.to_string())
+        // A supervisor that is itself a systemd notify unit: its children's
+        // readiness and watchdog kicks are not its own.
+        .env_remove("NOTIFY_SOCKET")
+        .env_remove("WATCHDOG_USEC")
+        .env_remove("WATCHDOG_PID")
         .stdin(Stdio::null())
         .stdout(Stdio::from(out))
         .stderr(Stdio::from(err))

@@ -6,7 +6,7 @@ use horizon_control::{check_state, ControlLoop, Law, Reject, StateReject};
 use horizon_messages::{self as msg, Horizon, JointState, TorqueCommand};
 use horizon_rt::{monotonic_ns, FloorCompanion, Grant, KeepAwake, Latency, LoopStats, OverrunPolicy, RtReport};
 use horizon_service::summary::{ControllerSummary, FloorConcurrent, HorizonCounts, ModeCounts};
-use horizon_service::{End, Factory, Schedule, Step, Task};
+use horizon_service::{End, Factory, Schedule, StatusWindow, Step, Task};
 
 use crate::{phase, PHASE_IPC, PHASE_LAW};
 
@@ -29,6 +29,9 @@ pub(crate) struct ControllerTask {
     pub(crate) keep_awake_grant: Option<Grant>,
     pub(crate) state: Option<JointState>,
     pub(crate) last_state_seq: u64,
+    /// Joint states never received: forward gaps in their sequence numbers
+    /// beyond those a drain took and superseded.
+    pub(crate) states_lost: u64,
     pub(crate) send_failures: u64,
     pub(crate) state_wait_timeouts: u64,
     /// Allocation totals read when the loop stopped: law, ipc, ipc pool, law pool.
@@ -49,6 +52,15 @@ pub(crate) struct ControllerTask {
     pub(crate) _state_svc: Factory<JointState>,
 }
 
+/// Messages never received between the newest taken before (`last`, 0:
+/// none) and `seq`, a drain of `count` having taken the newest of them.
+fn gap(last: u64, seq: u64, count: usize) -> u64 {
+    if last == 0 || seq <= last {
+        return 0;
+    }
+    (seq - last - 1).saturating_sub(count.saturating_sub(1) as u64)
+}
+
 impl ControllerTask {
     /// Takes the newest joint state: `poll` busy-polls (bounded) for the one
     /// the plant publishes at this deadline, `legacy` takes what is there.
@@ -65,28 +77,44 @@ impl ControllerTask {
                 // state came late.
                 let this_tick_ns = tick.deadline_ns.saturating_sub(self.period_ns / 2);
                 let n = self.ctl.ctl.arm().n();
-                let (sub, hop, state, last) =
-                    (&self.state_sub, &mut self.hop_state, &mut self.state, &mut self.last_state_seq);
+                let (sub, hop, state, last, lost, lies) = (
+                    &self.state_sub,
+                    &mut self.hop_state,
+                    &mut self.state,
+                    &mut self.last_state_seq,
+                    &mut self.states_lost,
+                    &mut self.ctl.state_rejected,
+                );
                 let (got, now) = horizon_rt::spin_poll(tick.woke_ns + self.state_wait_ns, || {
-                    let (s, _) = msg::drain_latest(sub);
-                    let s = s?;
-                    let received_ns = monotonic_ns();
-                    // The state published before the epoch (start-up, kept by
-                    // the service's history) is not a hop of the running loop.
-                    if s.header.publish_ns >= epoch {
-                        hop.record_since(s.header.publish_ns, received_ns);
-                    }
-                    // A state that lies (its age aside: the tick judges that)
-                    // neither ends the wait nor moves `last`, so the plant's
-                    // own state of this tick can still replace it, and a lying
-                    // seq cannot make every later state look old.
-                    let sound = check_state(&s, n, u64::MAX, received_ns).is_ok();
-                    let new = sound && s.header.seq > *last;
-                    if new {
-                        *last = s.header.seq;
-                    }
-                    *state = Some(*s);
-                    (new && s.header.publish_ns >= this_tick_ns).then_some(s.header.seq)
+                    let mut ended = None;
+                    msg::drain_each(sub, |s| {
+                        let received_ns = monotonic_ns();
+                        // The state published before the epoch (start-up, kept by
+                        // the service's history) is not a hop of the running loop.
+                        if s.header.publish_ns >= epoch {
+                            hop.record_since(s.header.publish_ns, received_ns);
+                        }
+                        // Every state is judged, and a lie (its age aside: the
+                        // tick judges that) is counted here and dropped: it
+                        // neither ends the wait nor moves `last`, so the
+                        // plant's own state of this tick still comes, and a
+                        // lying seq cannot make every later state look old.
+                        match check_state(s, n, u64::MAX, received_ns) {
+                            Err(r) => lies[r as usize] += 1,
+                            Ok(()) => {
+                                let new = s.header.seq > *last;
+                                if new {
+                                    *lost += gap(*last, s.header.seq, 1);
+                                    *last = s.header.seq;
+                                    if s.header.publish_ns >= this_tick_ns {
+                                        ended = Some(s.header.seq);
+                                    }
+                                }
+                                *state = Some(*s);
+                            }
+                        }
+                    });
+                    ended
                 });
                 self.state_wait.record(now.saturating_sub(tick.woke_ns));
                 if got.is_none() {
@@ -95,15 +123,30 @@ impl ControllerTask {
                 now
             }
             Schedule::Legacy => {
-                let (s, _) = msg::drain_latest(&self.state_sub);
                 let now = monotonic_ns();
-                if let Some(s) = s {
+                let n = self.ctl.ctl.arm().n();
+                let (hop, state, last, lost, lies) = (
+                    &mut self.hop_state,
+                    &mut self.state,
+                    &mut self.last_state_seq,
+                    &mut self.states_lost,
+                    &mut self.ctl.state_rejected,
+                );
+                msg::drain_each(&self.state_sub, |s| {
                     if s.header.publish_ns >= epoch {
-                        self.hop_state.record_since(s.header.publish_ns, now);
+                        hop.record_since(s.header.publish_ns, now);
                     }
-                    self.last_state_seq = s.header.seq;
-                    self.state = Some(*s);
-                }
+                    match check_state(s, n, u64::MAX, now) {
+                        Err(r) => lies[r as usize] += 1,
+                        Ok(()) => {
+                            if s.header.seq > *last {
+                                *lost += gap(*last, s.header.seq, 1);
+                                *last = s.header.seq;
+                            }
+                            *state = Some(*s);
+                        }
+                    }
+                });
                 now
             }
         }
@@ -119,7 +162,10 @@ impl Task for ControllerTask {
             phase(PHASE_IPC);
         }
         let now = self.receive_state(step);
-        let (h, _) = msg::drain_latest(&self.horizon_sub);
+        // Every horizon is screened for lies (counted, dropped); the newest
+        // sound one waits to be offered.
+        let ctl = &mut self.ctl.ctl;
+        let (h, _) = msg::drain_latest_kept(&self.horizon_sub, |h| ctl.screen(h, monotonic_ns()));
         // The clock after the last receive: every message taken was then
         // stamped before it, so the future-stamp checks can only catch lies
         // (a horizon published after the state's wait ended would else look
@@ -207,6 +253,9 @@ impl Task for ControllerTask {
                 no_state: k.no_state_ticks,
                 saturated: k.saturated_ticks,
             },
+            tracking_resumed_s: self.ctl.tracking_resumed.as_slice().to_vec(),
+            new_planner_executed_s: self.ctl.new_planner_executed.as_slice().to_vec(),
+            events_dropped: self.ctl.tracking_resumed.dropped + self.ctl.new_planner_executed.dropped,
             hop_state_us: self.hop_state.summary(),
             schedule: self.schedule.name().into(),
             phase_us: self.phase_us,
@@ -216,6 +265,17 @@ impl Task for ControllerTask {
             e2e_horizon_us: self.e2e_horizon.summary(),
             rt: end.rt.clone(),
         }
+    }
+
+    fn status(&mut self, w: &mut StatusWindow<'_>) {
+        w.series(&mut self.hop_state);
+        w.series(&mut self.hop_horizon);
+        w.series(&mut self.e2e_horizon);
+        let k = &self.ctl.ctl.counters;
+        w.counters.published = self.ctl.seq();
+        w.counters.received = self.hop_state.count() + k.offered;
+        w.counters.rejected = self.ctl.state_rejected_total() + k.rejected_total();
+        w.counters.lost = self.states_lost;
     }
 
     fn histograms<'a>(&'a self, stats: Option<&'a LoopStats>) -> Vec<&'a Latency> {

@@ -6,7 +6,7 @@ use horizon_messages::{self as msg, JointState, TorqueCommand};
 use horizon_plant_model::PlantLoop;
 use horizon_rt::{monotonic_ns, Latency, LoopStats};
 use horizon_service::summary::PlantSummary;
-use horizon_service::{End, Factory, Schedule, Step, Task};
+use horizon_service::{End, Factory, Schedule, StatusWindow, Step, Task};
 
 /// The plant's task: the simulated arm's loop and its two ports.
 pub(crate) struct PlantTask {
@@ -52,12 +52,17 @@ impl Task for PlantTask {
                 let (sim, sub) = (&mut self.sim, &self.torque_sub);
                 let (hop, e2e) = (&mut self.hop_torque, &mut self.e2e);
                 let (hit, now) = horizon_rt::spin_poll(published_ns + self.torque_wait_ns, || {
-                    let (sample, count) = msg::drain_latest(sub);
-                    let s = sample?;
-                    let now = monotonic_ns();
-                    hop.record_since(s.header.publish_ns, now);
-                    e2e.record_since(s.header.origin_ns, now);
-                    sim.receive(&s, count, now).then_some(())
+                    // Every command is judged (a lie is counted even if a
+                    // sound one follows it in the same drain).
+                    let mut answered = false;
+                    let mut now = 0;
+                    let count = msg::drain_each(sub, |s| {
+                        now = monotonic_ns();
+                        hop.record_since(s.header.publish_ns, now);
+                        e2e.record_since(s.header.origin_ns, now);
+                        answered |= sim.receive(s, 1, now);
+                    });
+                    (count > 0 && answered).then_some(())
                 });
                 self.torque_wait.record(now.saturating_sub(published_ns));
                 if hit.is_some() {
@@ -70,13 +75,13 @@ impl Task for PlantTask {
                 self.sim.step(now);
             }
             Schedule::Legacy => {
-                let (sample, count) = msg::drain_latest(&self.torque_sub);
                 let now = monotonic_ns();
-                if let Some(s) = sample {
-                    self.hop_torque.record_since(s.header.publish_ns, now);
-                    self.e2e.record_since(s.header.origin_ns, now);
-                    self.sim.receive(&s, count, now);
-                }
+                let (sim, hop, e2e) = (&mut self.sim, &mut self.hop_torque, &mut self.e2e);
+                msg::drain_each(&self.torque_sub, |s| {
+                    hop.record_since(s.header.publish_ns, now);
+                    e2e.record_since(s.header.origin_ns, now);
+                    sim.receive(s, 1, now);
+                });
                 // Skipped ticks are integrated too (same held torque, same
                 // step), so simulated time stays locked to the wall clock.
                 let pending = step.skipped + std::mem::take(&mut self.late_ticks);
@@ -127,6 +132,7 @@ impl Task for PlantTask {
             over_limit_commands: st.over_limit_commands,
             max_torque_ratio: st.max_torque_ratio,
             collisions: st.collisions,
+            collisions_at_rest: st.collisions_at_rest,
             collision_samples: st.collision_samples,
             min_clearance: st.min_clearance.is_finite().then_some(st.min_clearance),
             min_clearance_t: st.min_clearance_t,
@@ -148,6 +154,15 @@ impl Task for PlantTask {
         let mut h: Vec<&Latency> = stats.map(|s| vec![&s.lateness, &s.compute]).unwrap_or_default();
         h.extend([&self.hop_torque, &self.e2e, &self.torque_wait]);
         h
+    }
+
+    fn status(&mut self, w: &mut StatusWindow<'_>) {
+        w.series(&mut self.hop_torque);
+        w.series(&mut self.e2e);
+        w.counters.published = self.sim.seq();
+        w.counters.received = self.sim.torque_received;
+        w.counters.rejected = self.sim.plant.stats.rejected_commands;
+        w.counters.lost = self.sim.torque_lost;
     }
 
     fn write_files(&self, dir: &std::path::Path) {

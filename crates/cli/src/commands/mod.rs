@@ -1,7 +1,10 @@
 //! One module per `horizon` subcommand.
 pub mod check;
 pub mod compare;
+pub mod deploy;
 pub mod doctor;
 pub mod goal;
 pub mod run;
 pub mod solve;
+pub mod status;
+pub mod up;

@@ -138,9 +138,11 @@ fn fail(code: u8, m: impl std::fmt::Display) -> u8 {
     code
 }
 
-fn bin_dir(args: &Args) -> Result<PathBuf, String> {
-    let dir = match &args.bin_dir {
-        Some(d) => d.clone(),
+/// Where the service binaries are: `given` (`--bin-dir`), else next to this
+/// program; each must be there.
+pub(crate) fn bin_dir(given: Option<&Path>) -> Result<PathBuf, String> {
+    let dir = match given {
+        Some(d) => d.to_path_buf(),
         None => std::env::current_exe()
             .map_err(|e| format!("cannot locate this program: {e}"))?
             .parent()
@@ -457,7 +459,7 @@ pub fn run(args: &Args) -> u8 {
         }
         return exit::FAILED;
     }
-    let bins = match bin_dir(args) {
+    let bins = match bin_dir(args.bin_dir.as_deref()) {
         Ok(d) => d,
         Err(e) => return fail(exit::FAILED, e),
     };
@@ -696,6 +698,7 @@ pub fn run(args: &Args) -> u8 {
         "error": failed,
         "duration_s": duration,
         "collisions": plant.map(|p| p.collisions),
+        "collisions_at_rest": plant.map(|p| p.collisions_at_rest),
         "collision_samples": plant.map(|p| p.collision_samples),
         "min_clearance": plant.and_then(|p| p.min_clearance),
         "goal_reached": time_to_goal.is_some(),
@@ -771,7 +774,7 @@ pub fn run(args: &Args) -> u8 {
         "rt": { "controller": ctl.map(|c| &c.rt), "plant": plant.map(|p| &p.rt) },
         "leftover_iceoryx2": leftover,
         "stalls": faults::stalls_report(&injections),
-        "faults": faults::report(&injections),
+        "faults": faults::report(&injections, ctl, &supervision),
         "restarts": restarts,
         "protective_stop": protective_stop.unwrap_or(Value::Bool(false)),
         "supervision": supervision,
