@@ -247,6 +247,17 @@ pub fn run(args: &Args) -> u8 {
         out.display()
     ));
 
+    // Goals: the file's goal as goal 1 on plan/goal, the goals the planner
+    // accepts (`horizon goal --set NAME`) kept for a restarted planner.
+    let n = scenario.arm.n();
+    let file_goal: Option<Vec<f64>> = scenario.task.goal.q.map(|q| q.as_slice()[..n].to_vec());
+    let file_goal_qd: Option<Vec<f64>> = scenario.task.goal.qd.map(|qd| qd.as_slice()[..n].to_vec());
+    let goal_node = msg::node("up", &names).ok();
+    let mut relay = goal_node.as_ref().and_then(|node| {
+        super::run::goals::GoalRelay::start(node, &names, file_goal.as_deref(), file_goal_qd.as_deref(), epoch)
+            .map_err(|e| say(format!("plan/goal: {e} (the planner keeps the file's goal)")))
+            .ok()
+    });
     let every = Duration::from_secs_f64(args.status_every);
     let mut next_status = Instant::now() + every.min(Duration::from_secs(3));
     let mut failure: Option<String> = None;
@@ -277,6 +288,11 @@ pub fn run(args: &Args) -> u8 {
         if failure.is_some() || sup.all_down() {
             break;
         }
+        if let Some(r) = relay.as_mut() {
+            for line in r.poll() {
+                say(format!("t = {t:.1} s  {line}"));
+            }
+        }
         if Instant::now() >= next_status {
             next_status = Instant::now() + every;
             if let Some(line) = status_line(&args.set) {
@@ -292,6 +308,8 @@ pub fn run(args: &Args) -> u8 {
             std::thread::sleep(Duration::from_millis(20));
         }
     }
+    drop(relay);
+    drop(goal_node);
     sup.stop_all(Duration::from_secs(5));
     // A `horizon status` reading at this moment holds its node and the
     // status services for up to its timeout (3 s): give it that long.

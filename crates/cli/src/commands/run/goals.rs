@@ -41,11 +41,12 @@ pub struct GoalRelay {
 
 impl GoalRelay {
     /// Opens the goal services of run `names` on `node` and publishes the
-    /// file's goal (`q`, and `qd` if the file gives one) as goal id 1.
+    /// file's goal (`q`, and `qd` if the file gives one) as goal id 1 (none
+    /// without `q`: the planner then holds the start pose until a goal comes).
     pub fn start(
         node: &Node<Ipc>,
         names: &ServiceNames,
-        q: &[f64],
+        q: Option<&[f64]>,
         qd: Option<&[f64]>,
         epoch_ns: u64,
     ) -> Result<GoalRelay, IpcError> {
@@ -62,6 +63,7 @@ impl GoalRelay {
             _goal_svc: goal_svc,
             _status_svc: status_svc,
         };
+        let Some(q) = q else { return Ok(relay) };
         let mut g = Goal { goal_id: FILE_GOAL_ID, n: q.len() as u32, ..Default::default() };
         g.q[..q.len()].copy_from_slice(q);
         if let Some(qd) = qd {

@@ -527,7 +527,7 @@ pub fn run(args: &Args) -> u8 {
     // The file's goal goes to the planner over plan/goal, like any other.
     let goal_qd: Option<Vec<f64>> = scenario.task.goal.qd.map(|qd| qd.as_slice()[..n].to_vec());
     let mut relay = match &watch {
-        Some((node, _, _)) => match goals::GoalRelay::start(node, &names, &goal, goal_qd.as_deref(), epoch) {
+        Some((node, _, _)) => match goals::GoalRelay::start(node, &names, Some(&goal), goal_qd.as_deref(), epoch) {
             Ok(r) => Some(r),
             Err(e) => {
                 eprintln!("horizon run: plan/goal: {e} (the planner keeps the file's goal)");
