@@ -98,7 +98,10 @@ fn leftovers(names: &ServiceNames) -> Vec<String> {
 /// a `horizon up` killed alone, or a `horizon run --set` of the same name).
 fn clean_stale(names: &ServiceNames) -> Result<(), String> {
     let nodes = msg::leftover_nodes(names);
-    let alive: Vec<&str> = nodes.iter().filter(|(_, a)| *a).map(|(n, _)| n.as_str()).collect();
+    // Readers that come and go (`horizon status`, `horizon goal`) are not
+    // processes of the set: they leave on their own.
+    let client = |n: &str| n.starts_with("status-reader-") || n.starts_with("goal@");
+    let alive: Vec<&str> = nodes.iter().filter(|(n, a)| *a && !client(n)).map(|(n, _)| n.as_str()).collect();
     if !alive.is_empty() {
         return Err(format!(
             "set {:?} has live processes without a `horizon up` (nodes {alive:?}): stop them first \
@@ -112,7 +115,13 @@ fn clean_stale(names: &ServiceNames) -> Result<(), String> {
         return Ok(());
     }
     let removed = msg::cleanup_dead_nodes();
-    let after = leftovers(names);
+    // What must be gone is what the dead left; a reader still alive may hold
+    // a service of the set open a little longer.
+    let after: Vec<String> = msg::leftover_nodes(names)
+        .into_iter()
+        .filter(|(n, alive)| !alive || !client(n))
+        .map(|(n, alive)| format!("{n} ({})", if alive { "alive" } else { "dead" }))
+        .collect();
     say(format!(
         "stale resources of an earlier instance: {before:?}; removed {removed} dead nodes' resources{}",
         if after.is_empty() { String::new() } else { format!("; still there: {after:?}") }
