@@ -93,11 +93,25 @@ fn leftovers(names: &ServiceNames) -> Vec<String> {
         .collect()
 }
 
+/// How long a node of the set that looks alive at start is given to die
+/// (a process killed a moment before).
+const STALE_GRACE: Duration = Duration::from_secs(5);
+
 /// The stale resources of a crashed earlier instance, removed: refuses
 /// (Err) when a process of the set is still alive (an orphaned service of
 /// a `horizon up` killed alone, or a `horizon run --set` of the same name).
 fn clean_stale(names: &ServiceNames) -> Result<(), String> {
-    let nodes = msg::leftover_nodes(names);
+    // A process killed a moment ago may still hold its node's monitoring
+    // lock while its threads are torn down (its main thread already shows
+    // as a zombie), so a node that looks alive gets a few seconds to die.
+    let until = std::time::Instant::now() + STALE_GRACE;
+    let nodes = loop {
+        let nodes = msg::leftover_nodes(names);
+        if !nodes.iter().any(|(_, a)| *a) || std::time::Instant::now() >= until {
+            break nodes;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
     let alive: Vec<&str> = nodes.iter().filter(|(_, a)| *a).map(|(n, _)| n.as_str()).collect();
     if !alive.is_empty() {
         return Err(format!(
