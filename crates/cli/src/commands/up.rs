@@ -93,14 +93,28 @@ fn leftovers(names: &ServiceNames) -> Vec<String> {
         .collect()
 }
 
+/// How long a node of the set that looks alive at start is given to die
+/// (a process killed a moment before).
+const STALE_GRACE: Duration = Duration::from_secs(5);
+
 /// The stale resources of a crashed earlier instance, removed: refuses
 /// (Err) when a process of the set is still alive (an orphaned service of
 /// a `horizon up` killed alone, or a `horizon run --set` of the same name).
 fn clean_stale(names: &ServiceNames) -> Result<(), String> {
-    let nodes = msg::leftover_nodes(names);
     // Readers that come and go (`horizon status`, `horizon goal`) are not
     // processes of the set: they leave on their own.
     let client = |n: &str| n.starts_with("status-reader-") || n.starts_with("goal@");
+    // A process killed a moment ago may still hold its node's monitoring
+    // lock while its threads are torn down (its main thread already shows
+    // as a zombie), so a node that looks alive gets a few seconds to die.
+    let until = std::time::Instant::now() + STALE_GRACE;
+    let nodes = loop {
+        let nodes = msg::leftover_nodes(names);
+        if !nodes.iter().any(|(n, a)| *a && !client(n)) || std::time::Instant::now() >= until {
+            break nodes;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
     let alive: Vec<&str> = nodes.iter().filter(|(n, a)| *a && !client(n)).map(|(n, _)| n.as_str()).collect();
     if !alive.is_empty() {
         return Err(format!(
