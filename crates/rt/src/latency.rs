@@ -136,3 +136,47 @@ pub fn write_hlog(path: &Path, duration_s: f64, hists: &[&Latency]) -> std::io::
     drop(w);
     file.flush()
 }
+
+/// Reads a histogram log written by [`write_hlog`]: each tagged histogram
+/// (values in ns), in the file's order. A line that does not decode is an
+/// error naming the file and the tag.
+pub fn read_hlog(path: &Path) -> Result<Vec<(String, hdrhistogram::Histogram<u64>)>, String> {
+    use base64::Engine;
+    use hdrhistogram::serialization::interval_log::{IntervalLogIterator, LogEntry};
+    use hdrhistogram::serialization::Deserializer;
+    let text = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut out = Vec::new();
+    let mut de = Deserializer::new();
+    for entry in IntervalLogIterator::new(&text) {
+        let LogEntry::Interval(h) = entry.map_err(|e| format!("{}: {e:?}", path.display()))? else { continue };
+        let tag = h.tag().map(|t| t.as_str().to_string()).unwrap_or_default();
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(h.encoded_histogram())
+            .map_err(|e| format!("{}: histogram {tag:?}: {e}", path.display()))?;
+        let hist: hdrhistogram::Histogram<u64> = de
+            .deserialize(&mut std::io::Cursor::new(&bytes))
+            .map_err(|e| format!("{}: histogram {tag:?}: {e:?}", path.display()))?;
+        out.push((tag, hist));
+    }
+    Ok(out)
+}
+
+/// The whole distribution of `hist` (ns) as (percentile in [0, 100), µs)
+/// points, ascending, for a percentile plot: HdrHistogram's own quantile
+/// iteration (`ticks` points per halving of the distance to 100 %), the
+/// last point the maximum. Empty for an empty histogram.
+pub fn percentile_curve(hist: &hdrhistogram::Histogram<u64>, ticks: u32) -> Vec<(f64, f64)> {
+    if hist.is_empty() {
+        return Vec::new();
+    }
+    let mut pts: Vec<(f64, f64)> = hist
+        .iter_quantiles(ticks)
+        .map(|v| (100.0 * v.quantile_iterated_to(), hist.highest_equivalent(v.value_iterated_to()) as f64 * 1e-3))
+        .filter(|(p, _)| *p < 100.0)
+        .collect();
+    pts.dedup_by(|a, b| a.0 == b.0);
+    // The maximum at the last percentile the plot shows (1 − 1/count).
+    let p_max = (100.0 * (1.0 - 1.0 / hist.len() as f64)).max(pts.last().map(|p| p.0).unwrap_or(0.0));
+    pts.push((p_max, hist.max() as f64 * 1e-3));
+    pts
+}

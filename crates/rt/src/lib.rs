@@ -58,7 +58,7 @@ pub use deadline::{DeadlineLoop, LoopStats, LoopSummary, OverrunPolicy, Tick};
 pub use floor::{floor_loop, FloorCompanion};
 pub use hdrhistogram;
 pub use keep_awake::KeepAwake;
-pub use latency::{write_hlog, Latency, LatencySummary};
+pub use latency::{percentile_curve, read_hlog, write_hlog, Latency, LatencySummary};
 pub use os::{
     apply, best_effort_thread, current_affinity, current_scheduler, fifo_priorities, online_cpus, Grant, RtConfig,
     RtReport,

@@ -35,27 +35,70 @@ pub fn write(out: &Path, s: &Scenario, traj: &[Row], report: &Value) -> Result<(
         workspace_plot(&out.join("workspace.svg"), &s.name, &s.arm, &m, &obstacles, None, &instants)
             .map_err(|e| e.to_string())?;
     }
-    let series: Vec<LatencySeries> = [
-        ("state→controller", &report["latency_us"]["state_to_controller"]),
-        ("torque→plant", &report["latency_us"]["torque_to_plant"]),
-        ("horizon→controller", &report["latency_us"]["horizon_to_controller"]),
-        ("state→planner", &report["latency_us"]["state_to_planner"]),
-        ("controller lateness", &report["controller"]["lateness_us"]),
-        ("floor before the run (sleep + spin)", &report["controller"]["floor_lateness_us"]),
-        ("floor beside the loop (sleep + spin)", &report["controller"]["floor_concurrent_lateness_us"]),
-        ("bare clock_nanosleep beside the loop", &report["controller"]["floor_concurrent_sleep_lateness_us"]),
-    ]
-    .into_iter()
-    .filter_map(|(label, v)| {
-        let pts: Vec<(f64, f64)> = [(50.0, "p50"), (99.0, "p99"), (99.9, "p999")]
-            .iter()
-            .filter_map(|(p, k)| v[*k].as_f64().map(|x| (*p, x)))
-            .collect();
-        (!pts.is_empty()).then(|| LatencySeries { label: label.to_string(), points: pts })
-    })
-    .collect();
+    let series = latency_series(out, report);
     if !series.is_empty() {
-        latency_plot(&out.join("latency.svg"), "latency percentiles (µs)", &series).map_err(|e| e.to_string())?;
+        latency_plot(&out.join("latency.svg"), "latency distributions (µs)", &series).map_err(|e| e.to_string())?;
     }
     Ok(())
+}
+
+/// Each hop's, the controller's lateness's and the floors' whole
+/// distribution, from the HdrHistogram logs the services wrote under
+/// `out/SERVICE/SERVICE.hlog`; where a log is missing or unreadable, the
+/// report's three percentiles of it (said on stderr).
+fn latency_series(out: &Path, report: &Value) -> Vec<LatencySeries> {
+    let logs: Vec<(&str, Vec<(String, horizon_rt::hdrhistogram::Histogram<u64>)>)> = ["controller", "plant", "planner"]
+        .into_iter()
+        .map(|svc| {
+            let path = out.join(svc).join(format!("{svc}.hlog"));
+            let hists = horizon_rt::read_hlog(&path).unwrap_or_else(|e| {
+                eprintln!("horizon run: latency plot: {e} (its three percentiles instead)");
+                Vec::new()
+            });
+            (svc, hists)
+        })
+        .collect();
+    let curve = |svc: &str, tag: &str| {
+        logs.iter()
+            .filter(|(s, _)| *s == svc)
+            .flat_map(|(_, h)| h.iter())
+            .find(|(t, _)| t == tag)
+            .map(|(_, h)| horizon_rt::percentile_curve(h, 8))
+    };
+    [
+        ("state→controller", "controller", "hop_state", &report["latency_us"]["state_to_controller"]),
+        ("torque→plant", "plant", "hop_torque", &report["latency_us"]["torque_to_plant"]),
+        ("horizon→controller", "controller", "hop_horizon", &report["latency_us"]["horizon_to_controller"]),
+        ("state→planner", "planner", "hop_state", &report["latency_us"]["state_to_planner"]),
+        ("controller lateness", "controller", "lateness", &report["controller"]["lateness_us"]),
+        (
+            "floor before the run (sleep + spin)",
+            "controller",
+            "floor_lateness",
+            &report["controller"]["floor_lateness_us"],
+        ),
+        (
+            "floor beside the loop (sleep + spin)",
+            "controller",
+            "floor_concurrent_lateness",
+            &report["controller"]["floor_concurrent_lateness_us"],
+        ),
+        (
+            "bare clock_nanosleep beside the loop",
+            "controller",
+            "floor_concurrent_sleep_lateness",
+            &report["controller"]["floor_concurrent_sleep_lateness_us"],
+        ),
+    ]
+    .into_iter()
+    .filter_map(|(label, svc, tag, v)| {
+        let pts = curve(svc, tag).unwrap_or_else(|| {
+            [(50.0, "p50"), (99.0, "p99"), (99.9, "p999")]
+                .iter()
+                .filter_map(|(p, k)| v[*k].as_f64().map(|x| (*p, x)))
+                .collect()
+        });
+        (!pts.is_empty()).then(|| LatencySeries { label: label.to_string(), points: pts })
+    })
+    .collect()
 }
