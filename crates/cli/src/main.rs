@@ -23,7 +23,8 @@ horizon compare data/scenarios/s1.toml data/scenarios/s4.toml --out out/compare\
 horizon run data/experiments/default.toml --out out/run\n  \
 horizon up --set lab            # until Ctrl-C; then `horizon status --set lab`\n  \
 horizon doctor\n  \
-horizon deploy systemd --out out/units\n\n\
+horizon deploy systemd --out out/units\n  \
+horizon messages --json       # the wire layouts, for other languages\n\n\
 Exit status: 0 success (a solve that ends almost_solved included: see `horizon solve \
 --help`); 1 a well-formed problem is impossible or a task failed; 2 a file or the \
 command line is invalid (every count, duration and rate has a bound, given in each \
@@ -45,6 +46,7 @@ enum Command {
     Up(commands::up::Args),
     Status(commands::status::Args),
     Deploy(commands::deploy::Args),
+    Messages(commands::messages::Args),
 }
 
 fn main() -> ExitCode {
@@ -58,6 +60,7 @@ fn main() -> ExitCode {
         Command::Up(args) => commands::up::run(&args),
         Command::Status(args) => commands::status::run(&args),
         Command::Deploy(args) => commands::deploy::run(&args),
+        Command::Messages(args) => commands::messages::run(&args),
     };
     ExitCode::from(status)
 }

@@ -18,6 +18,7 @@
 //! | [`message`] | the [`Message`] trait: which type travels on which service |
 //! | [`port`] | opening nodes, services, publishers and subscribers ([`open_service`], [`drain_latest`], …) |
 //! | [`service_status`] | [`ServiceStatus`], every service → `horizon status` (live telemetry, ~1 Hz) |
+//! | [`catalog`] | every message type's type name, size, alignment, field offsets and service, for other languages ([`catalog::catalog`]) |
 //! | [`resources`] | finding and removing what a run left behind ([`leftover_nodes`], …) |
 //!
 //! ## Layout rules
@@ -61,6 +62,7 @@
 #![warn(missing_docs)]
 
 pub mod capacity;
+pub mod catalog;
 pub mod clock;
 pub mod header;
 pub mod horizon;

@@ -11,29 +11,42 @@ use crate::{services, Header, Horizon, JointState, ObstacleSet, TorqueCommand};
 pub trait Message: Debug + ZeroCopySend + Copy + 'static {
     /// The relative service name it travels on.
     const SERVICE: &'static str;
+    /// The deepest subscriber queue the service admits (iceoryx2's
+    /// `subscriber_max_buffer_size`). horizon's own subscribers ask for
+    /// [`Qos::buffer`](crate::Qos::buffer) (1: the newest value only); an
+    /// observer outside the loop (the Python client, a recorder) asks for
+    /// this many, so that it sees every sample although it is scheduled
+    /// far less predictably than the 1 kHz publisher. Costs shared memory
+    /// per publisher (≈ max subscribers × this × the message size), so the
+    /// 157 kB [`Horizon`] admits no queue.
+    const OBSERVER_BUFFER: usize;
     /// The message's header (sequence number and stamps).
     fn header(&self) -> &Header;
 }
 impl Message for JointState {
     const SERVICE: &'static str = services::ARM_STATE;
+    const OBSERVER_BUFFER: usize = 256;
     fn header(&self) -> &Header {
         &self.header
     }
 }
 impl Message for TorqueCommand {
     const SERVICE: &'static str = services::ARM_TORQUE;
+    const OBSERVER_BUFFER: usize = 256;
     fn header(&self) -> &Header {
         &self.header
     }
 }
 impl Message for ObstacleSet {
     const SERVICE: &'static str = services::WORLD_OBSTACLES;
+    const OBSERVER_BUFFER: usize = 64;
     fn header(&self) -> &Header {
         &self.header
     }
 }
 impl Message for Horizon {
     const SERVICE: &'static str = services::PLAN_HORIZON;
+    const OBSERVER_BUFFER: usize = 1;
     fn header(&self) -> &Header {
         &self.header
     }

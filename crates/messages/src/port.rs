@@ -53,7 +53,7 @@ pub fn open_service<M: Message>(
     names: &ServiceNames,
     qos: Qos,
 ) -> Result<PubSubFactory<Ipc, M, ()>, IpcError> {
-    open_named::<M>(node, &names.full(M::SERVICE), qos)
+    open_named::<M>(node, &names.full(M::SERVICE), qos.observed(M::OBSERVER_BUFFER))
 }
 
 /// Opens (or creates) the publish-subscribe service `full` (a whole name,
@@ -67,7 +67,7 @@ pub fn open_named<M: Debug + ZeroCopySend + Copy + 'static>(
     node.service_builder(&name)
         .publish_subscribe::<M>()
         .history_size(qos.history)
-        .subscriber_max_buffer_size(qos.buffer)
+        .subscriber_max_buffer_size(qos.max_buffer.max(qos.buffer))
         .enable_safe_overflow(qos.safe_overflow)
         .max_publishers(qos.max_publishers)
         .max_subscribers(qos.max_subscribers)

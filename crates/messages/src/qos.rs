@@ -13,8 +13,13 @@
 pub struct Qos {
     /// Samples kept for a subscriber that connects late.
     pub history: usize,
-    /// Samples a subscriber's queue holds.
+    /// Samples a subscriber's queue holds (what horizon's own subscribers ask for).
     pub buffer: usize,
+    /// The deepest queue a subscriber may ask for (the service's
+    /// `subscriber_max_buffer_size`; at least `buffer`). Per message type:
+    /// [`open_service`](crate::open_service) sets it from
+    /// [`Message::OBSERVER_BUFFER`](crate::Message::OBSERVER_BUFFER).
+    pub max_buffer: usize,
     /// Overwrite the oldest unread sample when a queue is full, instead of
     /// blocking or failing the publisher.
     pub safe_overflow: bool,
@@ -33,10 +38,16 @@ impl Qos {
     pub const LATEST_VALUE: Qos = Qos {
         history: 1,
         buffer: 1,
+        max_buffer: 1,
         safe_overflow: true,
         max_publishers: 2,
         max_subscribers: 8,
         max_nodes: 12,
         max_borrowed: 4,
     };
+
+    /// This preset admitting subscriber queues of up to `max_buffer` samples.
+    pub const fn observed(self, max_buffer: usize) -> Qos {
+        Qos { max_buffer, ..self }
+    }
 }

@@ -3,6 +3,7 @@ pub mod check;
 pub mod compare;
 pub mod deploy;
 pub mod doctor;
+pub mod messages;
 pub mod run;
 pub mod solve;
 pub mod status;
