@@ -277,7 +277,7 @@ class Set:
         prefix = full_name(self.name, "")
         out = []
         for details in iox2.Service.list(iox2.config.global_config(), iox2.ServiceType.Ipc):
-            name = str(details.name)
+            name = details.name().to_string()
             if name.startswith(prefix):
                 out.append(name)
         return sorted(out)

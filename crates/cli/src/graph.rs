@@ -22,6 +22,12 @@ pub struct Placement {
     pub lock_memory: bool,
     #[serde(default)]
     pub args: Vec<String>,
+    /// `[obstacles]` only: the set's world is an outside publisher on
+    /// world/obstacles (a perception stack, a Python script): the scripted
+    /// obstacle source is not started and the plant judges collisions
+    /// against the sets observed on the topic (`horizon-plant --external-obstacles`).
+    #[serde(default)]
+    pub external: bool,
     // Supervision (horizon_supervisor::PolicyKeys; serde cannot flatten
     // into a table that refuses unknown keys, so they are listed here).
     restart: Option<String>,
@@ -33,6 +39,15 @@ pub struct Placement {
 }
 
 impl Graph {
+    /// Whether the world comes from outside (`[obstacles] external = true`).
+    pub fn external_obstacles(&self) -> bool {
+        self.obstacles.external
+    }
+    /// The services this graph starts, in start order: [`SERVICES`] without
+    /// the obstacle source when the world comes from outside.
+    pub fn services(&self) -> Vec<&'static str> {
+        SERVICES.iter().copied().filter(|s| *s != "obstacles" || !self.external_obstacles()).collect()
+    }
     /// The table of `service`.
     pub fn placement(&self, service: &str) -> &Placement {
         match service {
@@ -134,6 +149,11 @@ fn check_graph(g: &Graph) -> Result<(), Vec<String>> {
     for (name, p) in
         [("plant", &g.plant), ("obstacles", &g.obstacles), ("planner", &g.planner), ("controller", &g.controller)]
     {
+        if p.external && name != "obstacles" {
+            errors.push(format!(
+                "[{name}] external = true: only [obstacles] takes `external` (the world comes from outside)"
+            ));
+        }
         if let Some(core) = p.core {
             if !(0..cpus as i64).contains(&core) {
                 errors.push(format!(
@@ -228,6 +248,9 @@ impl Launch<'_> {
         }
         if p.lock_memory {
             a.push("--lock-memory".into());
+        }
+        if name == "plant" && graph.external_obstacles() {
+            a.push("--external-obstacles".into());
         }
         a.extend(p.args.iter().map(Into::into));
         a

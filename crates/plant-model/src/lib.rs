@@ -30,7 +30,9 @@
 //!
 //! After every substep the plant computes the *true* clearance of the
 //! executed motion against the *true* obstacles — the experiment's
-//! [`ObstacleScript`] evaluated at the same run time — and counts collision
+//! [`ObstacleScript`] evaluated at the same run time, or with an external
+//! world the newest set observed on `world/obstacles` ([`world`],
+//! [`Plant::observe_world`]) — and counts collision
 //! samples (clearance < 0), collision events (entries into collision) and the
 //! minimum clearance. The executed trajectory is recorded into a buffer
 //! preallocated for the whole run and written as CSV at exit.
@@ -44,15 +46,17 @@
 
 pub mod recording;
 mod tick;
+pub mod world;
 
 pub use recording::TrajectoryWriter;
 pub use tick::PlantLoop;
+pub use world::{Observed, TrueWorld};
 
 use std::io::Write;
 use std::path::Path;
 
 use horizon_arm::{Arm, ArmState, Integrator, Joints, Obstacle};
-use horizon_messages::MAX_OBSTACLES;
+use horizon_messages::{ObstacleSet, MAX_OBSTACLES};
 use horizon_world::ObstacleScript;
 
 /// Plant settings.
@@ -182,7 +186,7 @@ impl Default for PlantStats {
 /// The simulated arm among scripted obstacles.
 pub struct Plant {
     arm: Arm,
-    script: ObstacleScript,
+    world: TrueWorld,
     cfg: PlantConfig,
     rk4: Integrator,
     state: ArmState,
@@ -209,7 +213,7 @@ impl Plant {
             rk4: Integrator::new(1),
             record: Vec::with_capacity(cfg.record_capacity),
             arm,
-            script,
+            world: TrueWorld::Script(script),
             cfg,
             state: start,
             t: 0.0,
@@ -250,13 +254,32 @@ impl Plant {
     pub fn record(&self) -> &[Row] {
         &self.record
     }
+    /// Judges collisions against the obstacles observed on `world/obstacles`
+    /// ([`Plant::observe`]) from now on, instead of the script: the set's
+    /// world is an outside publisher. No obstacles until the first set.
+    pub fn observe_world(&mut self) {
+        self.world = TrueWorld::Observed(Observed::default());
+    }
+    /// Takes an observed obstacle set (with [`Plant::observe_world`]; the
+    /// newest sound one is the truth); returns whether it was taken (false:
+    /// a lie, or a scripted world). No allocation.
+    pub fn observe(&mut self, set: &ObstacleSet) -> bool {
+        match &mut self.world {
+            TrueWorld::Observed(w) => w.take(set),
+            TrueWorld::Script(_) => false,
+        }
+    }
+    /// Where the true obstacles come from.
+    pub fn world(&self) -> &TrueWorld {
+        &self.world
+    }
     /// Clearance after the last substep.
     pub fn clearance(&self) -> f64 {
         self.last_clearance
     }
 
     fn check_clearance(&mut self) {
-        let m = self.script.obstacles_at(self.t, &mut self.obstacles);
+        let m = self.world.obstacles_at(self.t, &mut self.obstacles);
         let h = self.arm.clearance(&self.state.q, &self.obstacles[..m]).value;
         self.last_clearance = h;
         if h < self.stats.min_clearance {

@@ -7,13 +7,15 @@
 //! integrates one step (one more per skipped tick, so that simulated
 //! time stays locked to the wall clock: run time t is published at about
 //! epoch + t), publishes the [`JointState`] and
-//! tracks the true clearance against the experiment's obstacles. At the end
+//! tracks the true clearance against the experiment's obstacles (with
+//! `--external-obstacles`, against the newest set on world/obstacles: the
+//! world is an outside publisher). At the end
 //! of the run or on SIGINT/SIGTERM it prints one JSON line of counters and,
 //! with `--out`, writes `trajectory.csv`, `plant.hlog` and `plant.json`.
 
 use clap::Parser;
 use horizon_arm::{ArmState, Joints};
-use horizon_messages::{self as msg, JointState, TorqueCommand};
+use horizon_messages::{self as msg, JointState, ObstacleSet, TorqueCommand};
 use horizon_plant_model::{Plant, PlantConfig, PlantLoop, TrajectoryWriter};
 use horizon_rt::{first_deadline_on_grid, monotonic_ns, DeadlineLoop, Latency, US};
 use horizon_scenario::experiment;
@@ -60,6 +62,11 @@ struct Args {
     /// stream ~140 bytes a step to disk for as long as it runs.
     #[arg(long)]
     no_trajectory: bool,
+    /// The set's world is an outside publisher on world/obstacles (graph
+    /// `[obstacles] external = true`: no scripted obstacle source): judge
+    /// collisions against the newest set observed there, not the script.
+    #[arg(long)]
+    external_obstacles: bool,
 }
 
 fn main() {
@@ -94,6 +101,9 @@ fn main() {
         ..PlantConfig::default()
     };
     let mut plant = Plant::new(arm, script, start, cfg);
+    if args.external_obstacles {
+        plant.observe_world();
+    }
     let writer = c.out.as_ref().filter(|_| !args.no_trajectory).map(|dir| {
         let made = std::fs::create_dir_all(dir).and_then(|_| TrajectoryWriter::spawn(&dir.join("trajectory.csv"), n));
         match made {
@@ -108,6 +118,7 @@ fn main() {
     let ports = setup.connect();
     let (state_svc, state_pub) = ports.publisher::<JointState>();
     let (torque_svc, torque_sub) = ports.subscriber::<TorqueCommand>();
+    let world = args.external_obstacles.then(|| ports.subscriber::<ObstacleSet>());
 
     let report = horizon_rt::apply(&c.rt_config());
     let runtime = setup.runtime(c, duration);
@@ -133,6 +144,7 @@ fn main() {
         trajectory_rows: 0,
         state_pub,
         torque_sub,
+        world,
         _state_svc: state_svc,
         _torque_svc: torque_svc,
     };

@@ -2,10 +2,10 @@
 //! (the ports here, the simulation in [`PlantLoop`]), its summary and its
 //! files.
 
-use horizon_messages::{self as msg, JointState, TorqueCommand};
-use horizon_plant_model::PlantLoop;
+use horizon_messages::{self as msg, JointState, ObstacleSet, TorqueCommand};
+use horizon_plant_model::{PlantLoop, TrueWorld};
 use horizon_rt::{monotonic_ns, Latency, LoopStats};
-use horizon_service::summary::PlantSummary;
+use horizon_service::summary::{ObservedWorld, PlantSummary};
 use horizon_service::{End, Factory, Schedule, StatusWindow, Step, Task};
 
 /// The plant's task: the simulated arm's loop and its two ports.
@@ -28,6 +28,8 @@ pub(crate) struct PlantTask {
     // Ports before their services: dropped in this order.
     pub(crate) state_pub: msg::iceoryx2::port::publisher::Publisher<msg::Ipc, JointState, ()>,
     pub(crate) torque_sub: msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, TorqueCommand, ()>,
+    /// With an external world: the obstacle sets the true clearance is judged against.
+    pub(crate) world: Option<(Factory<ObstacleSet>, msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, ObstacleSet, ()>)>,
     pub(crate) _state_svc: Factory<JointState>,
     pub(crate) _torque_svc: Factory<TorqueCommand>,
 }
@@ -37,6 +39,14 @@ impl Task for PlantTask {
 
     fn tick(&mut self, step: &Step) {
         let tick = &step.tick;
+        if let Some((_, sub)) = &self.world {
+            // Every set is judged (a lie is counted, never taken); the
+            // newest sound one is the world. No allocation.
+            let plant = &mut self.sim.plant;
+            msg::drain_each(sub, |set| {
+                plant.observe(set);
+            });
+        }
         match self.schedule {
             Schedule::Poll => {
                 // 1. Catch up to run time k·period (first tick, skipped ticks,
@@ -146,6 +156,10 @@ impl Task for PlantTask {
             torque_matched: self.torque_matched,
             torque_wait_us: self.torque_wait.summary(),
             e2e_state_to_torque_us: self.e2e.summary(),
+            observed_world: match plant.world() {
+                TrueWorld::Observed(w) => Some(ObservedWorld { taken: w.taken, refused: w.refused }),
+                TrueWorld::Script(_) => None,
+            },
             rt: end.rt.clone(),
         }
     }

@@ -421,8 +421,9 @@ fn epoch_unit(plan: &Plan) -> Result<String, String> {
 }
 
 fn target_unit(plan: &Plan) -> String {
-    let units: Vec<String> = SERVICES.iter().map(|s| plan.unit(s)).collect();
-    let critical: Vec<String> = SERVICES
+    let services = plan.graph.services();
+    let units: Vec<String> = services.iter().map(|s| plan.unit(s)).collect();
+    let critical: Vec<String> = services
         .iter()
         .filter(|s| plan.graph.placement(s).policy(s).map(|p| p.critical).unwrap_or(false))
         .map(|s| plan.unit(s))
@@ -445,7 +446,8 @@ fn target_unit(plan: &Plan) -> String {
 fn render(plan: &Plan) -> Result<Vec<(String, String)>, String> {
     let mut units = vec![(plan.target(), target_unit(plan)), (plan.unit("epoch"), epoch_unit(plan)?)];
     let mut after = plan.unit("epoch");
-    for name in SERVICES {
+    // With `[obstacles] external = true` the world is an outside publisher: no obstacle unit.
+    for name in plan.graph.services() {
         let chain = if after == plan.unit("epoch") { after.clone() } else { format!("{} {after}", plan.unit("epoch")) };
         units.push((plan.unit(name), service_unit(plan, name, &chain)?));
         after = plan.unit(name);

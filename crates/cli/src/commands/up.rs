@@ -217,7 +217,7 @@ pub fn run(args: &Args) -> u8 {
         out: Some(&out),
     };
     let mut specs = Vec::with_capacity(SERVICES.len());
-    for name in SERVICES {
+    for name in graph.services() {
         let (stdout, stderr) = (out.join(format!("{name}.stdout.log")), out.join(format!("{name}.stderr.log")));
         for f in [&stdout, &stderr] {
             if let Err(e) = std::fs::File::create(f) {

@@ -11,7 +11,7 @@ mod plant;
 pub use controller::{ControllerSummary, FloorConcurrent, HorizonCounts, ModeCounts};
 pub use obstacles::ObstaclesSummary;
 pub use planner::{NlpSize, PlannerHops, PlannerSummary, WindowObjective};
-pub use plant::PlantSummary;
+pub use plant::{ObservedWorld, PlantSummary};
 
 /// Deserialises a JSON number, or null (what JSON makes of a NaN or an
 /// infinity), as an `f64` (null: NaN).

@@ -94,6 +94,20 @@ pub struct PlantSummary {
     pub torque_wait_us: LatencySummary,
     /// The state's origin → the torque computed from it received (µs).
     pub e2e_state_to_torque_us: LatencySummary,
+    /// With an external world (`--external-obstacles`): the obstacle sets
+    /// observed on world/obstacles and taken as the truth, and those refused
+    /// as lies; `None` with the scripted world.
+    #[serde(default)]
+    pub observed_world: Option<ObservedWorld>,
     /// What the OS granted the loop thread.
     pub rt: RtReport,
+}
+
+/// The plant's count of an external world's obstacle sets.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ObservedWorld {
+    /// Sets taken as the truth.
+    pub taken: u64,
+    /// Sets refused (a count past the capacity, a NaN or an infinity, a negative radius).
+    pub refused: u64,
 }

@@ -450,6 +450,21 @@ pub fn run(args: &Args) -> u8 {
         Ok(g) => g,
         Err(e) => return fail(exit::BAD_INPUT, e),
     };
+    if graph.external_obstacles() {
+        // The obstacle source is not started: nothing to kill or stall.
+        if let Some(inj) = injections
+            .iter()
+            .find(|i| i.fault.target == "obstacles" && i.fault.kind != FaultKind::Corrupt)
+        {
+            return fail(
+                exit::BAD_INPUT,
+                format!(
+                    "{} {}: the graph's [obstacles] external = true starts no obstacle source to target (expected a target among plant, planner, controller)",
+                    inj.flag, inj.fault
+                ),
+            );
+        }
+    }
     if let Some(Err(e)) = args.set.as_deref().map(ServiceNames::new) {
         return fail(exit::BAD_INPUT, format!("--set: {e}"));
     }
@@ -488,7 +503,7 @@ pub fn run(args: &Args) -> u8 {
     // happens before run time 0.
     let epoch = monotonic_ns() + 2_000_000_000;
     let mut specs = Vec::with_capacity(SERVICES.len());
-    for name in SERVICES {
+    for name in graph.services() {
         let p = graph.placement(name);
         let (stdout, stderr) = (out.join(format!("{name}.stdout.log")), out.join(format!("{name}.stderr.log")));
         // Each run starts its logs afresh; the supervisor appends per start.
@@ -640,7 +655,7 @@ pub fn run(args: &Args) -> u8 {
 
     // Collect each service's one-line JSON summary (its last process's).
     let mut summaries = Summaries::default();
-    for name in SERVICES {
+    for name in graph.services() {
         let text = std::fs::read_to_string(out.join(format!("{name}.stdout.log"))).unwrap_or_default();
         if !summaries.read(name, &text) && failed.is_none() && stop_reason != "interrupted" {
             failed = Some(format!("horizon-{name} printed no summary (see {}/{name}.stderr.log)", out.display()));
@@ -672,6 +687,8 @@ pub fn run(args: &Args) -> u8 {
         "stop": stop_reason,
         "error": failed,
         "duration_s": duration,
+        "obstacles_external": graph.external_obstacles(),
+        "observed_world": plant.and_then(|p| p.observed_world),
         "collisions": plant.map(|p| p.collisions),
         "collisions_at_rest": plant.map(|p| p.collisions_at_rest),
         "collision_samples": plant.map(|p| p.collision_samples),
