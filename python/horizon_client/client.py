@@ -147,7 +147,9 @@ class Subscription:
         return self.samples()
 
     def close(self):
-        """Releases the subscriber."""
+        """Releases the subscriber and its service."""
+        if self._port is not None:
+            self._port.delete()
         self._port = None
         self._service = None
 
@@ -188,6 +190,13 @@ class ObstaclePublisher:
         sample.send()
         return self.seq
 
+    def close(self):
+        """Releases the publisher and its service."""
+        if self._port is not None:
+            self._port.delete()
+        self._port = None
+        self._service = None
+
 
 class Set:
     """A connection to the running set ``name`` (one iceoryx2 node, named
@@ -206,6 +215,7 @@ class Set:
         except Exception as e:  # iceoryx2 raises its own exception types
             raise HorizonClientError(f"set {name!r}: cannot create an iceoryx2 node: {e!r}") from e
         self._epoch_ns: Optional[int] = None
+        self._opened: list = []
 
     def service(self, name: str, create: bool = True):
         """Opens (``create``: or creates) topic ``name``'s service with the
@@ -239,7 +249,9 @@ class Set:
             port = service.subscriber_builder().buffer_size(max(1, t.observer_buffer)).create()
         except Exception as e:
             raise HorizonClientError(f"cannot subscribe to {full_name(self.name, name)}: {e!r}") from e
-        return Subscription(port, t, service)
+        sub = Subscription(port, t, service)
+        self._opened.append(sub)
+        return sub
 
     def obstacle_publisher(self) -> ObstaclePublisher:
         """A publisher of obstacle sets on ``world/obstacles``."""
@@ -248,19 +260,29 @@ class Set:
             port = service.publisher_builder().max_loaned_samples(2).create()
         except Exception as e:
             raise HorizonClientError(f"cannot publish on {full_name(self.name, 'world/obstacles')}: {e!r}") from e
-        return ObstaclePublisher(port, service, self)
+        pub = ObstaclePublisher(port, service, self)
+        self._opened.append(pub)
+        return pub
 
-    def epoch_ns(self, timeout: float = 5.0) -> int:
+    def epoch_ns(self, timeout: float = 10.0) -> int:
         """The run's epoch (CLOCK_MONOTONIC ns of run time 0), from the
-        plant's state: publish stamp minus run time. Waits up to ``timeout`` s."""
+        plant's state: publish stamp minus run time, from the first state of
+        a tick (run time > 0; the plant's state before its first tick says
+        t = 0 and is published during its set-up, before the epoch). Waits
+        up to ``timeout`` s (``horizon run`` starts the clock 2 s after it
+        starts the services)."""
         if self._epoch_ns is None:
             sub = self.subscribe("arm/state")
-            for r in sub.samples(timeout=timeout):
-                self._epoch_ns = int(r.msg.header.publish_ns - round(r.msg.t * 1e9))
-                break
+            deadline = time.monotonic() + timeout
+            while self._epoch_ns is None and time.monotonic() < deadline:
+                r = sub.receive()
+                if r is None:
+                    time.sleep(0.001)
+                elif r.msg.t > 0:
+                    self._epoch_ns = int(r.msg.header.publish_ns - round(r.msg.t * 1e9))
             sub.close()
             if self._epoch_ns is None:
-                raise HorizonClientError(f"set {self.name!r}: no state on arm/state within {timeout} s")
+                raise HorizonClientError(f"set {self.name!r}: no state of a running plant on arm/state within {timeout} s")
         return self._epoch_ns
 
     def run_time(self, now_ns: Optional[int] = None) -> float:
@@ -271,6 +293,22 @@ class Set:
         """Not done: the goal topics (``plan/goal``, ``plan/goal_status``)
         are not on horizon's main branch yet."""
         raise NotImplementedError("goals from Python: the goal topic has not landed in horizon yet")
+
+    def close(self):
+        """Releases the node (and with it every service this object opened,
+        with every subscription and publisher made from it): a run checks
+        that nothing of its set is left in shared memory when it ends, so an
+        observer of a ``horizon run`` closes before the run's end."""
+        for p in self._opened:
+            p.close()
+        self._opened = []
+        self.node = None
+
+    def __enter__(self) -> "Set":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     def topics(self):
         """The services of this set that exist now: (full name, type name)."""
