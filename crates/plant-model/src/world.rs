@@ -52,9 +52,9 @@ impl Observed {
         let count = set.count as usize;
         let sound = count <= MAX_OBSTACLES
             && set.t.is_finite()
-            && set.obstacles[..count.min(MAX_OBSTACLES)].iter().all(|o| {
-                [o.x, o.y, o.vx, o.vy, o.radius].iter().all(|v| v.is_finite()) && o.radius >= 0.0
-            });
+            && set.obstacles[..count.min(MAX_OBSTACLES)]
+                .iter()
+                .all(|o| [o.x, o.y, o.vx, o.vy, o.radius].iter().all(|v| v.is_finite()) && o.radius >= 0.0);
         if !sound {
             self.refused += 1;
             return false;

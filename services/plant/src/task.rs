@@ -29,7 +29,8 @@ pub(crate) struct PlantTask {
     pub(crate) state_pub: msg::iceoryx2::port::publisher::Publisher<msg::Ipc, JointState, ()>,
     pub(crate) torque_sub: msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, TorqueCommand, ()>,
     /// With an external world: the obstacle sets the true clearance is judged against.
-    pub(crate) world: Option<(Factory<ObstacleSet>, msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, ObstacleSet, ()>)>,
+    pub(crate) world:
+        Option<(Factory<ObstacleSet>, msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, ObstacleSet, ()>)>,
     pub(crate) _state_svc: Factory<JointState>,
     pub(crate) _torque_svc: Factory<TorqueCommand>,
 }

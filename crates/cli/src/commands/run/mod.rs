@@ -452,9 +452,8 @@ pub fn run(args: &Args) -> u8 {
     };
     if graph.external_obstacles() {
         // The obstacle source is not started: nothing to kill or stall.
-        if let Some(inj) = injections
-            .iter()
-            .find(|i| i.fault.target == "obstacles" && i.fault.kind != FaultKind::Corrupt)
+        if let Some(inj) =
+            injections.iter().find(|i| i.fault.target == "obstacles" && i.fault.kind != FaultKind::Corrupt)
         {
             return fail(
                 exit::BAD_INPUT,
