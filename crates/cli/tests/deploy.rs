@@ -327,3 +327,32 @@ fn the_epoch_unit_command_writes_a_monotonic_time() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/dir/epoch"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_external_world_has_no_obstacle_unit() {
+    let dir = scratch("external");
+    let bins = stub_bins(&dir);
+    let graph = dir.join("graph.toml");
+    std::fs::write(&graph, "[obstacles]\nexternal = true\n").unwrap();
+    let out_dir = dir.join("units");
+    let out = deploy(&[
+        "systemd",
+        "--graph",
+        graph.to_str().unwrap(),
+        "--set",
+        "ext",
+        "--bin-dir",
+        bins.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!out_dir.join("horizon-ext-obstacles.service").exists(), "no obstacle source with an external world");
+    let plant = std::fs::read_to_string(out_dir.join("horizon-ext-plant.service")).unwrap();
+    assert!(plant.contains("--external-obstacles"), "{plant}");
+    let target = parse_unit(&out_dir.join("horizon-ext.target"));
+    assert!(!words(&target, "Unit", "Wants").iter().any(|u| u.contains("obstacles")), "{target:?}");
+    verify(&out_dir, "ext");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+

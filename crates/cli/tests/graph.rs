@@ -48,3 +48,30 @@ fn shipped_graph_files_parse() {
         assert!(stderr.contains("service binary /nonexistent/horizon-"), "{g}: {stderr}");
     }
 }
+
+#[test]
+fn external_world_is_an_obstacles_key_and_starts_no_obstacle_source_to_fault() {
+    let dir = std::env::temp_dir().join(format!("horizon-cli-graph-ext-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Only [obstacles] takes `external`.
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[plant]\nexternal = true\n").unwrap();
+    let out = run_with_graph(bad.to_str().unwrap());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("[plant] external = true: only [obstacles] takes `external`"), "{stderr}");
+    // An external world parses; a stall of the obstacle source it does not start is refused.
+    let ext = dir.join("external.toml");
+    std::fs::write(&ext, "[obstacles]\nexternal = true\n").unwrap();
+    let out = run_with_graph(ext.to_str().unwrap());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("service binary /nonexistent/horizon-"));
+    let out = Command::new(env!("CARGO_BIN_EXE_horizon"))
+        .args(["run", "--graph", ext.to_str().unwrap(), "--bin-dir", "/nonexistent", "--stall", "obstacles@1:10"])
+        .current_dir(repo_root())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("--stall") && stderr.contains("starts no obstacle source"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -258,7 +258,7 @@ impl Plant {
     /// ([`Plant::observe`]) from now on, instead of the script: the set's
     /// world is an outside publisher. No obstacles until the first set.
     pub fn observe_world(&mut self) {
-        self.world = TrueWorld::Observed(Observed::default());
+        self.world = TrueWorld::Observed(Box::default());
     }
     /// Takes an observed obstacle set (with [`Plant::observe_world`]; the
     /// newest sound one is the truth); returns whether it was taken (false:

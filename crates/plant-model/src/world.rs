@@ -27,8 +27,9 @@ pub const MAX_EXTRAPOLATION_S: f64 = 0.25;
 pub enum TrueWorld {
     /// The experiment's script (the built-in obstacle source publishes the same).
     Script(ObstacleScript),
-    /// The newest sound set observed on `world/obstacles`.
-    Observed(Observed),
+    /// The newest sound set observed on `world/obstacles` (boxed at set-up:
+    /// 680 bytes beside the script's 24; taking a set writes into it).
+    Observed(Box<Observed>),
 }
 
 /// The newest sound observed obstacle set (no allocation).
@@ -97,7 +98,7 @@ mod tests {
     fn observed_obstacles_move_on_with_their_velocity_for_a_bounded_time() {
         let mut w = Observed::default();
         assert!(w.take(&set(1.0, ObstacleState { x: 0.5, y: 0.0, vx: 1.0, vy: 0.0, radius: 0.1 })));
-        let world = TrueWorld::Observed(w);
+        let world = TrueWorld::Observed(Box::new(w));
         let mut out = [Obstacle::point(0.0, 0.0); MAX_OBSTACLES];
         assert_eq!(world.obstacles_at(1.1, &mut out), 1);
         assert!((out[0].at.x - 0.6).abs() < 1e-12);
@@ -118,6 +119,6 @@ mod tests {
         many.count = 99;
         assert!(!w.take(&many));
         assert_eq!((w.taken, w.refused, w.t), (1, 3, 1.0));
-        assert_eq!(TrueWorld::Observed(Observed::default()).obstacles_at(0.0, &mut [Obstacle::point(0.0, 0.0); 16]), 0);
+        assert_eq!(TrueWorld::Observed(Box::default()).obstacles_at(0.0, &mut [Obstacle::point(0.0, 0.0); 16]), 0);
     }
 }
