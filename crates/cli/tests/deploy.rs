@@ -355,4 +355,3 @@ fn an_external_world_has_no_obstacle_unit() {
     verify(&out_dir, "ext");
     let _ = std::fs::remove_dir_all(&dir);
 }
-
