@@ -9,11 +9,22 @@ See python/README.md and docs/observability.md.
 """
 
 from . import messages
-from .client import HorizonClientError, ObstaclePublisher, Received, Set, Subscription, monotonic_ns
+from .client import (
+    GoalHandle,
+    GoalOutcome,
+    HorizonClientError,
+    ObstaclePublisher,
+    Received,
+    Set,
+    Subscription,
+    monotonic_ns,
+)
 from .topics import ICEORYX2_VERSION, LATEST_VALUE, TOPICS, Qos, Topic, full_name, topic
 
 __all__ = [
     "messages",
+    "GoalHandle",
+    "GoalOutcome",
     "HorizonClientError",
     "ObstaclePublisher",
     "Received",

@@ -15,7 +15,7 @@ import iceoryx2 as iox2
 import numpy as np
 
 from . import messages as m
-from .topics import LATEST_VALUE, Topic, full_name, topic as find_topic
+from .topics import Topic, full_name, topic as find_topic
 
 
 def monotonic_ns() -> int:
@@ -198,6 +198,64 @@ class ObstaclePublisher:
         self._service = None
 
 
+class GoalOutcome:
+    """What became of a goal: ``state`` (``reached``, ``refused_invalid``,
+    ``refused_collision``, ``refused_unreachable``, ``superseded``,
+    ``failed``; ``timeout`` when no outcome came in time), whether it was
+    accepted, seconds from its publication to the report, and the largest
+    joint distance to it then (rad)."""
+
+    def __init__(self, goal_id: int, state: str, accepted: bool, elapsed_s=None, distance=None):
+        self.goal_id = goal_id
+        self.state = state
+        self.accepted = accepted
+        self.elapsed_s = elapsed_s
+        self.distance = distance
+
+    @property
+    def reached(self) -> bool:
+        """Whether the arm reached the goal."""
+        return self.state == "reached"
+
+    def __repr__(self) -> str:
+        return (
+            f"GoalOutcome(goal_id={self.goal_id}, state={self.state!r}, accepted={self.accepted}, "
+            f"elapsed_s={self.elapsed_s}, distance={self.distance})"
+        )
+
+
+class GoalHandle:
+    """A goal sent; :meth:`wait` for its outcome."""
+
+    def __init__(self, client: "Set", goal_id: int, status: Subscription):
+        self._client = client
+        self.goal_id = goal_id
+        self._status = status
+        self.accepted = False
+
+    def wait(self, timeout: float = 30.0) -> GoalOutcome:
+        """Waits up to ``timeout`` s for the planner's outcome (the goal
+        publisher is kept, so a planner that starts late gets the goal from
+        its history)."""
+        until = time.monotonic() + timeout
+        while time.monotonic() < until:
+            r = self._status.receive()
+            if r is None:
+                time.sleep(0.01)
+                continue
+            s = r.msg
+            if s.goal_id != self.goal_id:
+                continue
+            state = m.GOAL_STATES.get(int(s.state), "none")
+            if state == "accepted":
+                self.accepted = True
+            elif state != "none":
+                accepted = self.accepted or state == "reached"
+                distance = s.distance if s.distance == s.distance else None  # NaN: no state
+                return GoalOutcome(self.goal_id, state, accepted, s.elapsed_s, distance)
+        return GoalOutcome(self.goal_id, "timeout", self.accepted)
+
+
 class Set:
     """A connection to the running set ``name`` (one iceoryx2 node, named
     ``python-<pid>@<name>``)."""
@@ -216,13 +274,14 @@ class Set:
             raise HorizonClientError(f"set {name!r}: cannot create an iceoryx2 node: {e!r}") from e
         self._epoch_ns: Optional[int] = None
         self._opened: list = []
+        self._goal_pub = None
 
     def service(self, name: str, create: bool = True):
         """Opens (``create``: or creates) topic ``name``'s service with the
         Rust side's settings."""
         t = find_topic(name)
         full = full_name(self.name, name)
-        q = LATEST_VALUE
+        q = t.qos
         builder = (
             self.node.service_builder(iox2.ServiceName.new(full))
             .publish_subscribe(t.type)
@@ -289,10 +348,54 @@ class Set:
         """Run time (s since the epoch) at ``now_ns`` (now, when None)."""
         return ((monotonic_ns() if now_ns is None else now_ns) - self.epoch_ns()) / 1e9
 
-    def send_goal(self, *args, **kwargs):
-        """Not done: the goal topics (``plan/goal``, ``plan/goal_status``)
-        are not on horizon's main branch yet."""
-        raise NotImplementedError("goals from Python: the goal topic has not landed in horizon yet")
+    def send_goal(
+        self,
+        q: Sequence[float],
+        qd: Optional[Sequence[float]] = None,
+        deadline_s: Optional[float] = None,
+    ) -> "GoalHandle":
+        """Sends a goal to the set's planner on ``plan/goal``: reach joint
+        angles ``q`` (rad; one per joint of the set's arm), at rest or with
+        velocities ``qd``, within ``deadline_s`` seconds from now (None: no
+        deadline). The planner checks it (joint count, limits, collision at
+        rest, reachability by the deadline) and reports on
+        ``plan/goal_status``; :meth:`GoalHandle.wait` waits for the outcome.
+        As ``horizon goal`` does."""
+        q = [float(v) for v in q]
+        if not 1 <= len(q) <= m.MAX_JOINTS:
+            raise ValueError(f"q: {len(q)} angles, expected 1 to {m.MAX_JOINTS}")
+        if qd is not None and len(qd) != len(q):
+            raise ValueError(f"qd: {len(qd)} velocities for {len(q)} angles")
+        if deadline_s is not None and not deadline_s > 0:
+            raise ValueError(f"deadline_s {deadline_s}: expected a time > 0 s")
+        # The status subscriber first, so that no outcome can be missed.
+        status = self.subscribe("plan/goal_status")
+        if self._goal_pub is None:
+            service = self.service("plan/goal")
+            try:
+                self._goal_pub = (service.publisher_builder().max_loaned_samples(2).create(), service)
+            except Exception as e:
+                raise HorizonClientError(f"cannot publish on {full_name(self.name, 'plan/goal')}: {e!r}") from e
+        g = m.Goal()
+        now = monotonic_ns()
+        g.header.seq = 1
+        g.header.publish_ns = now
+        g.header.origin_ns = now
+        # Goal ids: the send time, unique on the machine and > 1 (goal 1 is
+        # `horizon run`'s file goal), as `horizon goal` makes them.
+        g.goal_id = max(now, 2)
+        g.n = len(q)
+        for i, v in enumerate(q):
+            g.q[i] = v
+        if qd is not None:
+            g.flags |= m.GOAL_HAS_QD
+            for i, v in enumerate(qd):
+                g.qd[i] = float(v)
+        if deadline_s is not None:
+            g.deadline_ns = now + int(deadline_s * 1e9)
+        sample = self._goal_pub[0].loan_uninit()
+        sample.write_payload(g).send()
+        return GoalHandle(self, g.goal_id, status)
 
     def close(self):
         """Releases the node (and with it every service this object opened,
@@ -302,6 +405,9 @@ class Set:
         for p in self._opened:
             p.close()
         self._opened = []
+        if self._goal_pub is not None:
+            self._goal_pub[0].delete()
+            self._goal_pub = None
         self.node = None
 
     def __enter__(self) -> "Set":

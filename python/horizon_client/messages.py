@@ -125,6 +125,54 @@ class Horizon(_Message):
     ]
 
 
+class Goal(_Message):
+    """A goal for the planner (``plan/goal``): reach ``q`` (with ``qd`` when
+    ``flags & GOAL_HAS_QD``, at rest otherwise) by ``deadline_ns`` (0: none)."""
+
+    _type_name = "horizon::Goal"
+    _fields_ = [
+        ("header", Header),
+        ("goal_id", _u64),
+        ("n", _u32),
+        ("flags", _u32),
+        ("deadline_ns", _u64),
+        ("q", _f64 * MAX_JOINTS),
+        ("qd", _f64 * MAX_JOINTS),
+    ]
+
+
+#: Goal.flags: ``qd`` is given.
+GOAL_HAS_QD = 1
+
+
+class GoalStatus(_Message):
+    """The planner's report on one goal (``plan/goal_status``)."""
+
+    _type_name = "horizon::GoalStatus"
+    _fields_ = [
+        ("header", Header),
+        ("goal_id", _u64),
+        ("state", _u32),
+        ("_pad", _u32),
+        ("t", _f64),
+        ("elapsed_s", _f64),
+        ("distance", _f64),
+    ]
+
+
+#: GoalStatus.state codes (horizon_messages::goal_state), by code.
+GOAL_STATES = {
+    0: "none",
+    1: "accepted",
+    2: "reached",
+    3: "refused_unreachable",
+    4: "refused_collision",
+    5: "refused_invalid",
+    6: "superseded",
+    7: "failed",
+}
+
+
 class StatusPercentiles(_Message):
     """Count and p50/p99/p99.9/max (ns) of one latency series."""
 
@@ -183,6 +231,8 @@ TYPES = {
         ObstacleState,
         ObstacleSet,
         Horizon,
+        Goal,
+        GoalStatus,
         StatusPercentiles,
         SeriesStatus,
         StatusCounters,

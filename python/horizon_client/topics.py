@@ -29,8 +29,12 @@ class Qos:
     max_borrowed: int = 4
 
 
-#: The one preset of every topic.
+#: The loop's preset (newest value only): the four loop topics and the status topics.
 LATEST_VALUE = Qos()
+#: ``plan/goal`` (horizon_messages::Qos::GOAL).
+GOAL = Qos(history=1, buffer=4, max_publishers=8, max_subscribers=8, max_nodes=16)
+#: ``plan/goal_status`` (horizon_messages::Qos::GOAL_STATUS).
+GOAL_STATUS = Qos(history=8, buffer=16, max_publishers=4, max_subscribers=8, max_nodes=16)
 
 
 @dataclass(frozen=True)
@@ -43,6 +47,7 @@ class Topic:
     name: str
     type: type
     observer_buffer: int
+    qos: Qos = LATEST_VALUE
 
 
 #: The loop's topics, by relative name.
@@ -53,6 +58,8 @@ TOPICS = {
         Topic("arm/torque", m.TorqueCommand, 256),
         Topic("world/obstacles", m.ObstacleSet, 64),
         Topic("plan/horizon", m.Horizon, 1),
+        Topic("plan/goal", m.Goal, 4, GOAL),
+        Topic("plan/goal_status", m.GoalStatus, 16, GOAL_STATUS),
     )
 }
 

@@ -46,25 +46,29 @@ def test_every_type_has_a_mirror_with_the_same_layout(horizon):
             assert element_and_shape(ftype) == (f["type"], f["shape"]), where
 
 
+def qos_of(q):
+    return {
+        "history": q.history,
+        "buffer": q.buffer,
+        "safe_overflow": q.safe_overflow,
+        "max_publishers": q.max_publishers,
+        "max_subscribers": q.max_subscribers,
+        "max_nodes": q.max_nodes,
+        "max_borrowed": q.max_borrowed,
+    }
+
+
 def test_topics_and_qos_are_the_rust_sides(horizon):
     c = catalog(horizon)
     by_service = {t["service"]: t for t in c["types"] if t["service"]}
     assert set(by_service) == set(TOPICS) | {STATUS_TOPIC.name}
-    for name, topic in TOPICS.items():
-        assert topic.type.type_name() == by_service[name]["type_name"], name
-        assert topic.observer_buffer == by_service[name]["observer_buffer"], name
-    q = c["qos"]
-    assert (q["history"], q["buffer"], q["safe_overflow"]) == (
-        LATEST_VALUE.history,
-        LATEST_VALUE.buffer,
-        LATEST_VALUE.safe_overflow,
-    )
-    assert (q["max_publishers"], q["max_subscribers"], q["max_nodes"], q["max_borrowed"]) == (
-        LATEST_VALUE.max_publishers,
-        LATEST_VALUE.max_subscribers,
-        LATEST_VALUE.max_nodes,
-        LATEST_VALUE.max_borrowed,
-    )
+    for name, topic in list(TOPICS.items()) + [(STATUS_TOPIC.name, STATUS_TOPIC)]:
+        rust = by_service[name]
+        assert topic.type.type_name() == rust["type_name"], name
+        assert topic.observer_buffer == rust["observer_buffer"] == rust["qos"]["max_buffer"], name
+        theirs = {k: v for k, v in rust["qos"].items() if k != "max_buffer"}
+        assert qos_of(topic.qos) == theirs, name
+    assert qos_of(LATEST_VALUE) == {k: v for k, v in c["qos"].items() if k != "max_buffer"}
 
 
 def test_the_installed_iceoryx2_is_the_rust_sides(horizon):

@@ -15,7 +15,10 @@ use core::mem::{align_of, offset_of, size_of};
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::service_status::{SeriesStatus, StatusCounters, StatusPercentiles};
-use crate::{services, Header, Horizon, JointState, Message, ObstacleSet, ObstacleState, ServiceStatus, TorqueCommand};
+use crate::{
+    Goal, GoalStatus, Header, Horizon, JointState, Message, ObstacleSet, ObstacleState, Qos, ServiceStatus,
+    TorqueCommand,
+};
 
 /// The iceoryx2 version of the Rust side: other languages' bindings must use
 /// exactly this one (iceoryx2 refuses to open services across versions).
@@ -57,6 +60,9 @@ pub struct TypeLayout {
     /// The deepest subscriber queue its service admits
     /// ([`Message::OBSERVER_BUFFER`]), `None` for a nested type.
     pub observer_buffer: Option<usize>,
+    /// The settings its service is opened with (its `max_buffer` is the
+    /// service's `subscriber_max_buffer_size`), `None` for a nested type.
+    pub qos: Option<Qos>,
     /// Every field, in declaration (= offset) order.
     pub fields: Vec<FieldLayout>,
 }
@@ -130,7 +136,7 @@ macro_rules! fields {
 
 fn layout<T: ZeroCopySend>(
     name: &'static str,
-    service: Option<(&'static str, usize)>,
+    service: Option<(&'static str, Qos)>,
     fields: Vec<FieldLayout>,
 ) -> TypeLayout {
     TypeLayout {
@@ -139,13 +145,15 @@ fn layout<T: ZeroCopySend>(
         size: size_of::<T>(),
         align: align_of::<T>(),
         service: service.map(|s| s.0),
-        observer_buffer: service.map(|s| s.1),
+        observer_buffer: service.map(|s| s.1.max_buffer.max(s.1.buffer)),
+        qos: service.map(|s| s.1),
         fields,
     }
 }
 
-fn message<M: Message>(name: &'static str, fields: Vec<FieldLayout>) -> TypeLayout {
-    layout::<M>(name, Some((M::SERVICE, M::OBSERVER_BUFFER)), fields)
+/// A message type opened with `qos` as [`open_service`](crate::open_service) opens it.
+fn message<M: Message>(name: &'static str, qos: Qos, fields: Vec<FieldLayout>) -> TypeLayout {
+    layout::<M>(name, Some((M::SERVICE, qos.observed(M::OBSERVER_BUFFER))), fields)
 }
 
 /// Every message type, nested types first (the order a binding declares them in).
@@ -157,6 +165,7 @@ pub fn catalog() -> Vec<TypeLayout> {
         layout::<Header>("Header", None, fields!(Header { seq: u64, publish_ns: u64, origin_ns: u64 })),
         message::<JointState>(
             "JointState",
+            Qos::LATEST_VALUE,
             fields!(JointState {
                 header: Header,
                 n: u32,
@@ -170,6 +179,7 @@ pub fn catalog() -> Vec<TypeLayout> {
         ),
         message::<TorqueCommand>(
             "TorqueCommand",
+            Qos::LATEST_VALUE,
             fields!(TorqueCommand {
                 header: Header,
                 n: u32,
@@ -187,6 +197,7 @@ pub fn catalog() -> Vec<TypeLayout> {
         ),
         message::<ObstacleSet>(
             "ObstacleSet",
+            Qos::LATEST_VALUE,
             fields!(ObstacleSet {
                 header: Header,
                 count: u32,
@@ -197,6 +208,7 @@ pub fn catalog() -> Vec<TypeLayout> {
         ),
         message::<Horizon>(
             "Horizon",
+            Qos::LATEST_VALUE,
             fields!(Horizon {
                 header: Header,
                 n: u32,
@@ -217,6 +229,32 @@ pub fn catalog() -> Vec<TypeLayout> {
                 qd: [[f64; J]; MAX_NODES],
                 tau: [[f64; J]; MAX_NODES],
                 gains: [[f64; MAX_GAINS]; MAX_NODES],
+            }),
+        ),
+        message::<Goal>(
+            "Goal",
+            Qos::GOAL,
+            fields!(Goal {
+                header: Header,
+                goal_id: u64,
+                n: u32,
+                flags: u32,
+                deadline_ns: u64,
+                q: [f64; J],
+                qd: [f64; J],
+            }),
+        ),
+        message::<GoalStatus>(
+            "GoalStatus",
+            Qos::GOAL_STATUS,
+            fields!(GoalStatus {
+                header: Header,
+                goal_id: u64,
+                state: u32,
+                _pad: u32,
+                t: f64,
+                elapsed_s: f64,
+                distance: f64,
             }),
         ),
         layout::<StatusPercentiles>(
@@ -243,7 +281,7 @@ pub fn catalog() -> Vec<TypeLayout> {
         ),
         layout::<ServiceStatus>(
             "ServiceStatus",
-            Some(("status/<service>", 1)),
+            Some(("status/<service>", Qos::LATEST_VALUE)),
             fields!(ServiceStatus {
                 header: Header,
                 pid: u32,
@@ -277,12 +315,6 @@ pub fn gaps(t: &TypeLayout) -> Vec<String> {
         errors.push(format!("{}: fields end at {end}, the type has {} bytes", t.name, t.size));
     }
     errors
-}
-
-/// The relative names of the loop's topics, for listing (the status topics
-/// are per service: [`services::STATUS`]`/<service>`).
-pub fn topics() -> [&'static str; 4] {
-    services::ALL
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@ use core::fmt::Debug;
 
 use iceoryx2::prelude::*;
 
-use crate::{services, Header, Horizon, JointState, ObstacleSet, TorqueCommand};
+use crate::{services, Goal, GoalStatus, Header, Horizon, JointState, ObstacleSet, TorqueCommand};
 
 /// A message type that travels on a horizon service.
 pub trait Message: Debug + ZeroCopySend + Copy + 'static {
@@ -47,6 +47,22 @@ impl Message for ObstacleSet {
 impl Message for Horizon {
     const SERVICE: &'static str = services::PLAN_HORIZON;
     const OBSERVER_BUFFER: usize = 1;
+    fn header(&self) -> &Header {
+        &self.header
+    }
+}
+impl Message for Goal {
+    const SERVICE: &'static str = services::PLAN_GOAL;
+    /// [`Qos::GOAL`](crate::Qos::GOAL)'s buffer: the planner's own queue.
+    const OBSERVER_BUFFER: usize = 4;
+    fn header(&self) -> &Header {
+        &self.header
+    }
+}
+impl Message for GoalStatus {
+    const SERVICE: &'static str = services::PLAN_GOAL_STATUS;
+    /// [`Qos::GOAL_STATUS`](crate::Qos::GOAL_STATUS)'s buffer: every reader's queue.
+    const OBSERVER_BUFFER: usize = 16;
     fn header(&self) -> &Header {
         &self.header
     }

@@ -37,6 +37,7 @@ fn qos_json(q: Qos) -> Value {
     json!({
         "history": q.history,
         "buffer": q.buffer,
+        "max_buffer": q.max_buffer.max(q.buffer),
         "safe_overflow": q.safe_overflow,
         "max_publishers": q.max_publishers,
         "max_subscribers": q.max_subscribers,
@@ -53,6 +54,7 @@ fn type_json(t: &TypeLayout) -> Value {
         "align": t.align,
         "service": t.service,
         "observer_buffer": t.observer_buffer,
+        "qos": t.qos.map(qos_json),
         "fields": t.fields.iter().map(|f| json!({
             "name": f.name,
             "offset": f.offset,
@@ -73,6 +75,7 @@ pub fn to_json() -> Value {
         "topics": types.iter().filter_map(|t| t.service.map(|s| json!({"topic": s, "type_name": t.type_name})))
             .collect::<Vec<_>>(),
         "qos": qos_json(Qos::LATEST_VALUE),
+        "qos_note": "qos: the loop's preset; each type's own qos is what its service is opened with",
         "types": types.iter().map(type_json).collect::<Vec<_>>(),
     })
 }
@@ -87,17 +90,22 @@ pub fn run(args: &Args) -> u8 {
         println!("{}", to_json());
         return 0;
     }
-    let q = Qos::LATEST_VALUE;
-    println!("iceoryx2 {ICEORYX2_VERSION}; services horizon/<set>/<topic>, each opened with:");
-    println!(
-        "  history {}, subscriber buffer {} (up to the topic's observer buffer), safe overflow {}, \
-max publishers {}, max subscribers {}, max nodes {}, max borrowed samples {}",
-        q.history, q.buffer, q.safe_overflow, q.max_publishers, q.max_subscribers, q.max_nodes, q.max_borrowed
-    );
+    println!("iceoryx2 {ICEORYX2_VERSION}; services horizon/<set>/<topic>");
     for t in catalog::catalog() {
         println!();
-        let on = match (t.service, t.observer_buffer) {
-            (Some(s), Some(b)) => format!(" on {s} (observer buffer {b})"),
+        let on = match (t.service, t.qos) {
+            (Some(s), Some(q)) => format!(
+                " on {s}\n  qos: history {}, buffer {} (observers up to {}), safe overflow {}, max publishers {}, \
+max subscribers {}, max nodes {}, max borrowed samples {}",
+                q.history,
+                q.buffer,
+                q.max_buffer.max(q.buffer),
+                q.safe_overflow,
+                q.max_publishers,
+                q.max_subscribers,
+                q.max_nodes,
+                q.max_borrowed
+            ),
             _ => String::new(),
         };
         println!("{} ({}): {} bytes, align {}{on}", t.type_name, t.name, t.size, t.align);

@@ -93,12 +93,30 @@ fn leftovers(names: &ServiceNames) -> Vec<String> {
         .collect()
 }
 
+/// How long a node of the set that looks alive at start is given to die
+/// (a process killed a moment before).
+const STALE_GRACE: Duration = Duration::from_secs(5);
+
 /// The stale resources of a crashed earlier instance, removed: refuses
 /// (Err) when a process of the set is still alive (an orphaned service of
 /// a `horizon up` killed alone, or a `horizon run --set` of the same name).
 fn clean_stale(names: &ServiceNames) -> Result<(), String> {
-    let nodes = msg::leftover_nodes(names);
-    let alive: Vec<&str> = nodes.iter().filter(|(_, a)| *a).map(|(n, _)| n.as_str()).collect();
+    // Readers that come and go (`horizon status`, `horizon goal`, the Python
+    // client's `python-PID@SET` nodes) are not
+    // processes of the set: they leave on their own.
+    let client = |n: &str| n.starts_with("status-reader-") || n.starts_with("goal@") || n.starts_with("python-");
+    // A process killed a moment ago may still hold its node's monitoring
+    // lock while its threads are torn down (its main thread already shows
+    // as a zombie), so a node that looks alive gets a few seconds to die.
+    let until = std::time::Instant::now() + STALE_GRACE;
+    let nodes = loop {
+        let nodes = msg::leftover_nodes(names);
+        if !nodes.iter().any(|(n, a)| *a && !client(n)) || std::time::Instant::now() >= until {
+            break nodes;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let alive: Vec<&str> = nodes.iter().filter(|(n, a)| *a && !client(n)).map(|(n, _)| n.as_str()).collect();
     if !alive.is_empty() {
         return Err(format!(
             "set {:?} has live processes without a `horizon up` (nodes {alive:?}): stop them first \
@@ -112,7 +130,13 @@ fn clean_stale(names: &ServiceNames) -> Result<(), String> {
         return Ok(());
     }
     let removed = msg::cleanup_dead_nodes();
-    let after = leftovers(names);
+    // What must be gone is what the dead left; a reader still alive may hold
+    // a service of the set open a little longer.
+    let after: Vec<String> = msg::leftover_nodes(names)
+        .into_iter()
+        .filter(|(n, alive)| !alive || !client(n))
+        .map(|(n, alive)| format!("{n} ({})", if alive { "alive" } else { "dead" }))
+        .collect();
     say(format!(
         "stale resources of an earlier instance: {before:?}; removed {removed} dead nodes' resources{}",
         if after.is_empty() { String::new() } else { format!("; still there: {after:?}") }
@@ -247,6 +271,17 @@ pub fn run(args: &Args) -> u8 {
         out.display()
     ));
 
+    // Goals: the file's goal as goal 1 on plan/goal, the goals the planner
+    // accepts (`horizon goal --set NAME`) kept for a restarted planner.
+    let n = scenario.arm.n();
+    let file_goal: Option<Vec<f64>> = scenario.task.goal.q.map(|q| q.as_slice()[..n].to_vec());
+    let file_goal_qd: Option<Vec<f64>> = scenario.task.goal.qd.map(|qd| qd.as_slice()[..n].to_vec());
+    let goal_node = msg::node("up", &names).ok();
+    let mut relay = goal_node.as_ref().and_then(|node| {
+        super::run::goals::GoalRelay::start(node, &names, file_goal.as_deref(), file_goal_qd.as_deref(), epoch)
+            .map_err(|e| say(format!("plan/goal: {e} (the planner keeps the file's goal)")))
+            .ok()
+    });
     let every = Duration::from_secs_f64(args.status_every);
     let mut next_status = Instant::now() + every.min(Duration::from_secs(3));
     let mut failure: Option<String> = None;
@@ -277,6 +312,11 @@ pub fn run(args: &Args) -> u8 {
         if failure.is_some() || sup.all_down() {
             break;
         }
+        if let Some(r) = relay.as_mut() {
+            for line in r.poll() {
+                say(format!("t = {t:.1} s  {line}"));
+            }
+        }
         if Instant::now() >= next_status {
             next_status = Instant::now() + every;
             if let Some(line) = status_line(&args.set) {
@@ -292,6 +332,8 @@ pub fn run(args: &Args) -> u8 {
             std::thread::sleep(Duration::from_millis(20));
         }
     }
+    drop(relay);
+    drop(goal_node);
     sup.stop_all(Duration::from_secs(5));
     // A `horizon status` reading at this moment holds its node and the
     // status services for up to its timeout (3 s): give it that long.

@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 
 use horizon_messages::{self as msg, JointState, Qos, ServiceNames};
 use horizon_rt::{monotonic_ns, shutdown, LatencySummary};
+use horizon_scenario::reach;
 use horizon_service::summary::{ControllerSummary, ObstaclesSummary, PlannerSummary, PlantSummary};
 use horizon_supervisor::{Event, Fault, FaultKind, ServiceSpec, Supervisor};
 use serde::de::DeserializeOwned;
@@ -25,6 +26,7 @@ use crate::graph::{load_graph, Launch, SERVICES};
 use plots::Row as TrajectoryRow;
 
 mod faults;
+pub mod goals;
 mod plots;
 use crate::exit;
 use crate::limits::{self, real};
@@ -46,6 +48,7 @@ horizon run                                   # data/experiments/default.toml\n 
 horizon run data/experiments/exp2.toml --json\n  \
 horizon run data/experiments/default.toml --duration 4 --out out/run1\n  \
 horizon run data/experiments/orbit-walk.toml --fault kill:planner@0.5   # restarted, see `restarts`\n\n\
+Goals: the file's goal goes to the planner over the plan/goal topic as goal 1; with --set NAME, `horizon goal --set NAME Q...` gives the running set other goals (see `horizon goal --help`). The report counts them under `goals` (with every status the planner published); goal_reached and time_to_goal stay those of the file's goal.\n\n\
 Supervision (the graph file, per service): restart = \"on-failure\" | \"always\" | \"never\", \
 critical = true | false, restart_backoff_ms (20), restart_backoff_max_ms (2000), max_restarts (5) \
 within restart_window_s (60). Defaults: the planner and the obstacle source restart on failure; \
@@ -268,18 +271,15 @@ fn max_torque_ratio(traj: &[TrajectoryRow], arm: &horizon_arm::Arm) -> Option<f6
         .fold(None, |m: Option<f64>, r| Some(m.map_or(r, |m| m.max(r))))
 }
 
-/// First time the goal is reached (within 0.02 rad, at rest within 0.05
-/// rad/s) after which it is held (within 0.05 rad) to the end.
+/// First time the goal is reached (`horizon_scenario::reach`: within 0.02
+/// rad, at rest within 0.05 rad/s) after which it is held (within 0.05 rad)
+/// to the end.
 fn goal_time(traj: &[TrajectoryRow], goal: &[f64]) -> Option<f64> {
-    let err = |q: &[f64]| q.iter().zip(goal).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let rest = vec![0.0; goal.len()];
+    let mut reach = reach::Reach::default();
     let mut reached = None;
     for (t, q, qd, _) in traj {
-        let e = err(q);
-        match reached {
-            None if e < 0.02 && qd.iter().all(|v| v.abs() < 0.05) => reached = Some(*t),
-            Some(_) if e > 0.05 => reached = None,
-            _ => {}
-        }
+        reached = reach.update(*t, q, qd, goal, &rest);
     }
     reached
 }
@@ -538,13 +538,26 @@ pub fn run(args: &Args) -> u8 {
             Ok((node, svc, sub))
         })
         .ok();
+    // The file's goal goes to the planner over plan/goal, like any other.
+    let goal_qd: Option<Vec<f64>> = scenario.task.goal.qd.map(|qd| qd.as_slice()[..n].to_vec());
+    let mut relay = match &watch {
+        Some((node, _, _)) => match goals::GoalRelay::start(node, &names, Some(&goal), goal_qd.as_deref(), epoch) {
+            Ok(r) => Some(r),
+            Err(e) => {
+                eprintln!("horizon run: plan/goal: {e} (the planner keeps the file's goal)");
+                None
+            }
+        },
+        None => None,
+    };
     let end_ns = epoch + (duration * 1e9) as u64;
     let mut corrupter = faults::Corrupter::new(&names, n);
     let mut failed: Option<String> = None;
     let mut stop_reason = "duration";
     let mut protective_stop: Option<Value> = None;
     let mut supervision: Vec<Value> = Vec::new();
-    let mut held_since: Option<f64> = None;
+    let mut held = reach::Reach::default();
+    let rest = vec![0.0; n];
     let mut last_print = Instant::now();
     loop {
         std::thread::sleep(Duration::from_millis(20));
@@ -593,18 +606,19 @@ pub fn run(args: &Args) -> u8 {
             stop_reason = "services overran the run";
             break;
         }
+        if let Some(r) = relay.as_mut() {
+            for line in r.poll() {
+                eprintln!("horizon run: t = {t_run:5.2} s  {line}");
+            }
+        }
         if let Some((_, _, sub)) = &watch {
             if let (Some(s), _) = msg::drain_latest(sub) {
-                let e = (0..n).map(|i| (s.q[i] - goal[i]).abs()).fold(0.0, f64::max);
-                let rest = (0..n).all(|i| s.qd[i].abs() < 0.05);
-                if e < 0.02 && rest {
-                    let since = *held_since.get_or_insert(s.t);
+                let e = reach::distance(&s.q[..n], &goal);
+                if let Some(since) = held.update(s.t, &s.q[..n], &s.qd[..n], &goal, &rest) {
                     if !args.no_early_stop && s.t - since > 0.5 && s.t < duration - 0.05 {
                         stop_reason = "goal held";
                         break;
                     }
-                } else if e > 0.05 {
-                    held_since = None;
                 }
                 if last_print.elapsed() > Duration::from_millis(500) {
                     last_print = Instant::now();
@@ -612,7 +626,7 @@ pub fn run(args: &Args) -> u8 {
                         "horizon run: t = {:5.2} s  goal error {:.3} rad{}",
                         s.t,
                         e,
-                        if held_since.is_some() { "  (at goal)" } else { "" }
+                        if held.since.is_some() { "  (at goal)" } else { "" }
                     );
                 }
             }
@@ -645,6 +659,8 @@ pub fn run(args: &Args) -> u8 {
             );
         }
     }
+    let goal_statuses: Vec<Value> = relay.as_ref().map(|r| r.statuses().to_vec()).unwrap_or_default();
+    drop(relay);
     drop(watch);
     drop(corrupter);
     faults::resume_all(&mut injections, &sup);
@@ -659,6 +675,15 @@ pub fn run(args: &Args) -> u8 {
         if !summaries.read(name, &text) && failed.is_none() && stop_reason != "interrupted" {
             failed = Some(format!("horizon-{name} printed no summary (see {}/{name}.stderr.log)", out.display()));
         }
+    }
+    // A `horizon goal` still waiting on this set leaves once it sees the
+    // set gone (it checks every 100 ms); give it that time, so that its
+    // node and the goal services it holds are not taken for ours.
+    let clients_gone_by = Instant::now() + Duration::from_secs(2);
+    while Instant::now() < clients_gone_by
+        && msg::leftover_nodes(&names).iter().any(|(n, alive)| *alive && n.starts_with("goal@"))
+    {
+        std::thread::sleep(Duration::from_millis(20));
     }
     // The run must leave nothing behind in shared memory.
     let leftover: Vec<String> = msg::leftover_services(&names)
@@ -686,8 +711,6 @@ pub fn run(args: &Args) -> u8 {
         "stop": stop_reason,
         "error": failed,
         "duration_s": duration,
-        "obstacles_external": graph.external_obstacles(),
-        "observed_world": plant.and_then(|p| p.observed_world),
         "collisions": plant.map(|p| p.collisions),
         "collisions_at_rest": plant.map(|p| p.collisions_at_rest),
         "collision_samples": plant.map(|p| p.collision_samples),
@@ -696,6 +719,17 @@ pub fn run(args: &Args) -> u8 {
         "time_to_goal": time_to_goal,
         "goal_deadline": scenario.task.duration,
         "goal_in_time": time_to_goal.map(|t| t <= scenario.task.duration),
+        // Goals on plan/goal: the planner's counts (its last process's) and
+        // every status it published, in order.
+        "goals": {
+            "received": planner.map(|p| p.goals.received),
+            "accepted": planner.map(|p| p.goals.accepted),
+            "refused": planner.map(|p| p.goals.refused),
+            "reached": planner.map(|p| p.goals.reached),
+            "superseded": planner.map(|p| p.goals.superseded),
+            "failed": planner.map(|p| p.goals.failed),
+            "statuses": goal_statuses,
+        },
         "over_limit_commands": plant.map(|p| p.over_limit_commands),
         "rejected_commands": plant.map(|p| p.rejected_commands),
         "trajectory_rows": plant.map(|p| p.trajectory_rows),
@@ -765,6 +799,10 @@ pub fn run(args: &Args) -> u8 {
         // The planner's objective over its windows, as the planner gives it (when it does).
         "window_objective": planner.map(|p| &p.window_objective),
     });
+    // The world: scripted, or from outside (`[obstacles] external = true`) and what the plant took of it.
+    // (Outside the json! above: its macro recursion limit.)
+    report["obstacles_external"] = json!(graph.external_obstacles());
+    report["observed_world"] = json!(plant.and_then(|p| p.observed_world));
     if let (Value::Object(r), Value::Object(e)) = (&mut report, effort) {
         r.extend(e);
     }
@@ -819,6 +857,16 @@ fn print_table(r: &Value) {
         r["goal_reached"],
         f(&r["time_to_goal"]),
         f(&r["goal_deadline"])
+    );
+    let g = &r["goals"];
+    println!(
+        "goals (plan/goal) received {}, accepted {}, refused {}, reached {}, superseded {}, failed {}",
+        f(&g["received"]),
+        f(&g["accepted"]),
+        f(&g["refused"]),
+        f(&g["reached"]),
+        f(&g["superseded"]),
+        f(&g["failed"])
     );
     println!(
         "effort            executed {} N²m²s, one-shot {} (ratio {}) over {} s{}",
