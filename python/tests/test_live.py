@@ -15,7 +15,7 @@ import subprocess
 import sys
 import time
 
-from horizon_client import Set
+from horizon_client import HorizonClientError, Set
 
 from conftest import ROOT
 
@@ -114,3 +114,40 @@ def test_an_obstacle_published_from_python_is_avoided(horizon, tmp_path):
     assert report["collisions"] == 0, report
     assert report["goal_reached"] is True, report
     assert 0.0 <= report["min_clearance"] < 1.0, report
+
+
+def test_a_goal_sent_from_python_is_reached(horizon):
+    """A second goal sent from Python once the planner has accepted the
+    file's (goal 1), so that ours is the newer: accepted, then reached; the
+    run's report counts both and has no collision."""
+    name = set_name("goal")
+    proc = start_run(horizon, name, "--duration", "12")
+    with Set(name) as s:
+        # The run opens plan/goal_status at its start; never create it here.
+        deadline = time.monotonic() + 60
+        status = None
+        while status is None:
+            try:
+                status = s.subscribe("plan/goal_status", create=False)
+            except HorizonClientError:
+                assert time.monotonic() < deadline, "the set did not start within 60 s"
+                time.sleep(0.1)
+        accepted_1 = False
+        while not accepted_1:
+            r = status.receive()
+            if r is None:
+                assert time.monotonic() < deadline, "the planner did not accept the file's goal within 60 s"
+                time.sleep(0.02)
+                continue
+            accepted_1 = r.msg.goal_id == 1 and r.msg.state == 1
+            del r
+        goal = s.send_goal([0.8, 0.4])
+        # Close before the run ends at 12 s (it checks that nothing of its set is left).
+        outcome = goal.wait(timeout=max(0.0, 11.0 - s.run_time()))
+    report = finish(proc)
+    print(f"goal: {outcome}; report goals {report['goals']['received']} received, {report['goals']['reached']} reached")
+    assert outcome.reached and outcome.accepted, outcome
+    assert outcome.elapsed_s > 0, outcome
+    assert report["collisions"] == 0, report
+    statuses = report["goals"]["statuses"]
+    assert any(st["goal_id"] == goal.goal_id and st["state"] == "reached" for st in statuses), report["goals"]
