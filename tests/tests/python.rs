@@ -1,7 +1,8 @@
 //! The Python client (`python/`, package `horizon_client`) against the real
 //! binaries: its ctypes mirrors against `horizon messages --json`, and, with
 //! live sets of real processes, every state seen at 1 kHz with consecutive
-//! sequence numbers and an obstacle published from Python avoided (see
+//! sequence numbers, an obstacle published from Python avoided and a goal
+//! sent from Python reached (see
 //! python/tests/test_live.py for how each is judged without timing).
 //!
 //! The package and its pinned dependencies (PyPI iceoryx2==0.10.0, numpy,
@@ -70,7 +71,7 @@ fn prepare() -> Result<PathBuf, String> {
 }
 
 #[test]
-fn python_client_layouts_state_stream_and_external_world() {
+fn python_client_layouts_state_stream_external_world_and_goals() {
     let python = match prepare() {
         Ok(p) => p,
         Err(why) => return skip(&why),
@@ -90,8 +91,11 @@ fn python_client_layouts_state_stream_and_external_world() {
         "test_every_type_has_a_mirror",
         "test_state_is_seen_whole_at_1khz",
         "test_an_obstacle_published_from_python_is_avoided",
+        "test_a_goal_sent_from_python_is_reached",
     ] {
         assert!(stdout.contains(name) && !stdout.contains("SKIPPED"), "{name} did not run:\n{stdout}");
     }
-    assert!(common::processes_with("py-state-").is_empty() && common::processes_with("py-world-").is_empty());
+    for tag in ["py-state-", "py-world-", "py-goal-"] {
+        assert!(common::processes_with(tag).is_empty(), "processes left: {:?}", common::processes_with(tag));
+    }
 }
