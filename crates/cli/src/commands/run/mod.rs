@@ -54,6 +54,10 @@ critical = true | false, restart_backoff_ms (20), restart_backoff_max_ms (2000),
 within restart_window_s (60). Defaults: the planner and the obstacle source restart on failure; \
 the controller and the plant are critical, and their loss is a protective stop of the set \
 (reported as protective_stop, exit 1). A service given up on ends the run as failed.\n\n\
+An external world: with `[obstacles] external = true` in the graph file no obstacle source is \
+started; whatever publishes on horizon/NAME/world/obstacles (run with --set NAME; e.g. \
+python/examples/obstacle_into_path.py) is the world, for the planner and for the plant's \
+collision count (the report's obstacles_external and observed_world).\n\n\
 Everything is checked before any process starts, and refused with exit 2 naming the \
 file or flag, the key and the bound: the experiment (it needs task.goal.q), --duration \
 in (0, 86400] s, each --fault (kill:SERVICE@T, stall:SERVICE@T:MS, silence:SERVICE@T:MS, \
