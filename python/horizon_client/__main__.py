@@ -25,12 +25,15 @@ def _parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--set", default="default", metavar="NAME", help="the set name (default: default)")
+    # --set also after the subcommand (`topics --set lab`).
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--set", default=argparse.SUPPRESS, metavar="NAME", help="the set name (default: default)")
     sub = p.add_subparsers(dest="command", required=True)
-    sub.add_parser("topics", help="list the set's services that exist now")
-    e = sub.add_parser("echo", help="print a topic's samples")
+    sub.add_parser("topics", parents=[common], help="list the set's services that exist now")
+    e = sub.add_parser("echo", parents=[common], help="print a topic's samples")
     e.add_argument("topic")
     e.add_argument("--count", type=int, default=0, metavar="N", help="stop after N samples (0: until Ctrl-C)")
-    h = sub.add_parser("hz", help="a topic's rate, sequence gaps and publish-to-receive age")
+    h = sub.add_parser("hz", parents=[common], help="a topic's rate, sequence gaps and publish-to-receive age")
     h.add_argument("topic")
     h.add_argument("--seconds", type=float, default=0.0, metavar="S", help="stop after S s (0: until Ctrl-C)")
     return p
