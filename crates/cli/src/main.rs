@@ -24,7 +24,8 @@ horizon run data/experiments/default.toml --out out/run\n  \
 horizon goal --set lab 0.8 0.4                # to `horizon run --set lab`\n  \
 horizon up --set lab            # until Ctrl-C; then `horizon status --set lab`\n  \
 horizon doctor\n  \
-horizon deploy systemd --out out/units\n\n\
+horizon deploy systemd --out out/units\n  \
+horizon messages --json       # the wire layouts, for other languages\n\n\
 Exit status: 0 success (a solve that ends almost_solved included: see `horizon solve \
 --help`); 1 a well-formed problem is impossible or a task failed; 2 a file or the \
 command line is invalid (every count, duration and rate has a bound, given in each \
@@ -47,6 +48,7 @@ enum Command {
     Up(commands::up::Args),
     Status(commands::status::Args),
     Deploy(commands::deploy::Args),
+    Messages(commands::messages::Args),
 }
 
 fn main() -> ExitCode {
@@ -61,6 +63,7 @@ fn main() -> ExitCode {
         Command::Up(args) => commands::up::run(&args),
         Command::Status(args) => commands::status::run(&args),
         Command::Deploy(args) => commands::deploy::run(&args),
+        Command::Messages(args) => commands::messages::run(&args),
     };
     ExitCode::from(status)
 }

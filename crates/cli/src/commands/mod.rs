@@ -4,6 +4,7 @@ pub mod compare;
 pub mod deploy;
 pub mod doctor;
 pub mod goal;
+pub mod messages;
 pub mod run;
 pub mod solve;
 pub mod status;

@@ -54,6 +54,10 @@ critical = true | false, restart_backoff_ms (20), restart_backoff_max_ms (2000),
 within restart_window_s (60). Defaults: the planner and the obstacle source restart on failure; \
 the controller and the plant are critical, and their loss is a protective stop of the set \
 (reported as protective_stop, exit 1). A service given up on ends the run as failed.\n\n\
+An external world: with `[obstacles] external = true` in the graph file no obstacle source is \
+started; whatever publishes on horizon/NAME/world/obstacles (run with --set NAME; e.g. \
+python/examples/obstacle_into_path.py) is the world, for the planner and for the plant's \
+collision count (the report's obstacles_external and observed_world).\n\n\
 Everything is checked before any process starts, and refused with exit 2 naming the \
 file or flag, the key and the bound: the experiment (it needs task.goal.q), --duration \
 in (0, 86400] s, each --fault (kill:SERVICE@T, stall:SERVICE@T:MS, silence:SERVICE@T:MS, \
@@ -450,6 +454,20 @@ pub fn run(args: &Args) -> u8 {
         Ok(g) => g,
         Err(e) => return fail(exit::BAD_INPUT, e),
     };
+    if graph.external_obstacles() {
+        // The obstacle source is not started: nothing to kill or stall.
+        if let Some(inj) =
+            injections.iter().find(|i| i.fault.target == "obstacles" && i.fault.kind != FaultKind::Corrupt)
+        {
+            return fail(
+                exit::BAD_INPUT,
+                format!(
+                    "{} {}: the graph's [obstacles] external = true starts no obstacle source to target (expected a target among plant, planner, controller)",
+                    inj.flag, inj.fault
+                ),
+            );
+        }
+    }
     if let Some(Err(e)) = args.set.as_deref().map(ServiceNames::new) {
         return fail(exit::BAD_INPUT, format!("--set: {e}"));
     }
@@ -488,7 +506,7 @@ pub fn run(args: &Args) -> u8 {
     // happens before run time 0.
     let epoch = monotonic_ns() + 2_000_000_000;
     let mut specs = Vec::with_capacity(SERVICES.len());
-    for name in SERVICES {
+    for name in graph.services() {
         let p = graph.placement(name);
         let (stdout, stderr) = (out.join(format!("{name}.stdout.log")), out.join(format!("{name}.stderr.log")));
         // Each run starts its logs afresh; the supervisor appends per start.
@@ -656,7 +674,7 @@ pub fn run(args: &Args) -> u8 {
 
     // Collect each service's one-line JSON summary (its last process's).
     let mut summaries = Summaries::default();
-    for name in SERVICES {
+    for name in graph.services() {
         let text = std::fs::read_to_string(out.join(format!("{name}.stdout.log"))).unwrap_or_default();
         if !summaries.read(name, &text) && failed.is_none() && stop_reason != "interrupted" {
             failed = Some(format!("horizon-{name} printed no summary (see {}/{name}.stderr.log)", out.display()));
@@ -785,6 +803,10 @@ pub fn run(args: &Args) -> u8 {
         // The planner's objective over its windows, as the planner gives it (when it does).
         "window_objective": planner.map(|p| &p.window_objective),
     });
+    // The world: scripted, or from outside (`[obstacles] external = true`) and what the plant took of it.
+    // (Outside the json! above: its macro recursion limit.)
+    report["obstacles_external"] = json!(graph.external_obstacles());
+    report["observed_world"] = json!(plant.and_then(|p| p.observed_world));
     if let (Value::Object(r), Value::Object(e)) = (&mut report, effort) {
         r.extend(e);
     }
