@@ -42,12 +42,15 @@ pub fn write(out: &Path, s: &Scenario, traj: &[Row], report: &Value) -> Result<(
     Ok(())
 }
 
+/// A histogram of a service's log, with its tag.
+type Tagged = (String, horizon_rt::hdrhistogram::Histogram<u64>);
+
 /// Each hop's, the controller's lateness's and the floors' whole
 /// distribution, from the HdrHistogram logs the services wrote under
 /// `out/SERVICE/SERVICE.hlog`; where a log is missing or unreadable, the
 /// report's three percentiles of it (said on stderr).
 fn latency_series(out: &Path, report: &Value) -> Vec<LatencySeries> {
-    let logs: Vec<(&str, Vec<(String, horizon_rt::hdrhistogram::Histogram<u64>)>)> = ["controller", "plant", "planner"]
+    let logs: Vec<(&str, Vec<Tagged>)> = ["controller", "plant", "planner"]
         .into_iter()
         .map(|svc| {
             let path = out.join(svc).join(format!("{svc}.hlog"));
