@@ -125,8 +125,11 @@ fn ellipse_outline(c: Point, a: f64, b: f64, phi: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// The workspace: tip path, optional reference, obstacles, and the arm with
-/// its link ellipses drawn at `instants` (indices into the motion).
+/// The workspace: tip path, optional reference, each obstacle's path over
+/// the motion (dotted), obstacles and the arm with its link ellipses drawn
+/// at `instants` (indices into the motion), and at `closest` (the instant
+/// of closest approach, when given) the arm and the obstacles in red.
+#[allow(clippy::too_many_arguments)]
 pub fn workspace_plot(
     path: &Path,
     title: &str,
@@ -135,6 +138,7 @@ pub fn workspace_plot(
     obstacles: ObstacleTrack,
     reference: Option<&[Point]>,
     instants: &[usize],
+    closest: Option<usize>,
 ) -> Result<(), PlotError> {
     check(m)?;
     let reach = arm.reach() * 1.1;
@@ -185,6 +189,47 @@ pub fn workspace_plot(
                         .draw_series(LineSeries::new(ellipse_outline(o.at, r, r, 0.0), PALETTE[3].mix(shade)))
                         .map_err(|e| draw_err(path, e))?;
                 }
+            }
+        }
+        // Each obstacle's path: the script's obstacles keep their order.
+        let mut paths: Vec<Vec<(f64, f64)>> = Vec::new();
+        for &t in m.t {
+            for (k, o) in obstacles(t).iter().enumerate() {
+                if paths.len() <= k {
+                    paths.resize(k + 1, Vec::new());
+                }
+                paths[k].push((o.at.x, o.at.y));
+            }
+        }
+        for (k, p) in paths.iter().enumerate() {
+            let series = chart
+                .draw_series(DashedLineSeries::new(p.iter().copied(), 2, 3, PALETTE[3].mix(0.6).stroke_width(1)))
+                .map_err(|e| draw_err(path, e))?;
+            if k == 0 {
+                series.label("obstacle paths").legend(swatch(PALETTE[3].mix(0.6)));
+            }
+        }
+        if let Some(q) = closest.and_then(|i| m.q.get(i).map(|q| (i, q))) {
+            let (i, q) = q;
+            let pts = arm.joint_points(q);
+            let chain: Vec<(f64, f64)> = pts[..=arm.n()].iter().map(|p| (p.x, p.y)).collect();
+            chart
+                .draw_series(LineSeries::new(chain, RED.stroke_width(3)))
+                .map_err(|e| draw_err(path, e))?
+                .label(format!("closest approach, t = {:.2} s", m.t[i]))
+                .legend(swatch(RED));
+            for l in 0..arm.n() {
+                let (c, phi) = arm.ellipse_pose(q, l);
+                let e = arm.link(l).ellipse;
+                chart
+                    .draw_series(LineSeries::new(ellipse_outline(c, e.a, e.b, phi), RED.stroke_width(1)))
+                    .map_err(|e| draw_err(path, e))?;
+            }
+            for o in obstacles(m.t[i]) {
+                let r = o.radius.max(0.006);
+                chart
+                    .draw_series(LineSeries::new(ellipse_outline(o.at, r, r, 0.0), RED.stroke_width(2)))
+                    .map_err(|e| draw_err(path, e))?;
             }
         }
         legend(path, &mut chart)?;

@@ -35,8 +35,17 @@ fn motion_plots_are_complete_svg_files() {
     let reference: Vec<Point> = t.iter().map(|&t| Point::new(0.425, 0.18 - 0.18 * t)).collect();
     joint_plot(&dir.join("joints.svg"), "joints", &arm, &m).unwrap();
     torque_plot(&dir.join("torques.svg"), "torques", &arm, &m).unwrap();
-    workspace_plot(&dir.join("workspace.svg"), "workspace", &arm, &m, &obstacles, Some(&reference), &[0, 10, 20])
-        .unwrap();
+    workspace_plot(
+        &dir.join("workspace.svg"),
+        "workspace",
+        &arm,
+        &m,
+        &obstacles,
+        Some(&reference),
+        &[0, 10, 20],
+        Some(15),
+    )
+    .unwrap();
     for f in ["joints.svg", "torques.svg", "workspace.svg"] {
         let s = std::fs::read_to_string(dir.join(f)).unwrap();
         assert!(s.starts_with("<svg") && s.trim_end().ends_with("</svg>"), "{f} is not a complete SVG");

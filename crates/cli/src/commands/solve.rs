@@ -579,6 +579,7 @@ fn plots(dir: &Path, s: &Scenario, r: &Report) -> Result<(), horizon_plot::PlotE
         &track,
         reference.as_deref(),
         &instants(t.len(), 6),
+        None,
     )
 }
 

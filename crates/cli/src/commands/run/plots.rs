@@ -32,7 +32,14 @@ pub fn write(out: &Path, s: &Scenario, traj: &[Row], report: &Value) -> Result<(
         let obstacles = |t: f64| s.obstacles_at(t);
         joint_plot(&out.join("joints.svg"), "executed joint motion", &s.arm, &m).map_err(|e| e.to_string())?;
         torque_plot(&out.join("torques.svg"), "applied torques", &s.arm, &m).map_err(|e| e.to_string())?;
-        workspace_plot(&out.join("workspace.svg"), &s.name, &s.arm, &m, &obstacles, None, &instants)
+        // The closest approach of the thinned motion (the plant's own
+        // figure, min_clearance, is over every substep).
+        let closest = (0..t.len())
+            .map(|i| (i, s.arm.clearance(&q[i], &s.obstacles_at(t[i])).value))
+            .filter(|(_, c)| c.is_finite())
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i);
+        workspace_plot(&out.join("workspace.svg"), &s.name, &s.arm, &m, &obstacles, None, &instants, closest)
             .map_err(|e| e.to_string())?;
     }
     let series = latency_series(out, report);
