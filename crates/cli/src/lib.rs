@@ -9,6 +9,7 @@ pub mod commands;
 pub mod graph;
 pub mod instance;
 pub mod limits;
+pub mod record;
 
 /// Exit statuses shared by all commands.
 pub mod exit {

@@ -25,7 +25,8 @@ horizon goal --set lab 0.8 0.4                # to `horizon run --set lab`\n  \
 horizon up --set lab            # until Ctrl-C; then `horizon status --set lab`\n  \
 horizon doctor\n  \
 horizon deploy systemd --out out/units\n  \
-horizon messages --json       # the wire layouts, for other languages\n\n\
+horizon messages --json       # the wire layouts, for other languages\n  \
+horizon run --record run.mcap && horizon report run.mcap --out out/rec   # MCAP, for Foxglove\n\n\
 Exit status: 0 success (a solve that ends almost_solved included: see `horizon solve \
 --help`); 1 a well-formed problem is impossible or a task failed; 2 a file or the \
 command line is invalid (every count, duration and rate has a bound, given in each \
@@ -49,6 +50,9 @@ enum Command {
     Status(commands::status::Args),
     Deploy(commands::deploy::Args),
     Messages(commands::messages::Args),
+    Record(commands::record::Args),
+    Report(commands::report::Args),
+    Replay(commands::replay::Args),
 }
 
 fn main() -> ExitCode {
@@ -64,6 +68,9 @@ fn main() -> ExitCode {
         Command::Status(args) => commands::status::run(&args),
         Command::Deploy(args) => commands::deploy::run(&args),
         Command::Messages(args) => commands::messages::run(&args),
+        Command::Record(args) => commands::record::run(&args),
+        Command::Report(args) => commands::report::run(&args),
+        Command::Replay(args) => commands::replay::run(&args),
     };
     ExitCode::from(status)
 }

@@ -116,6 +116,12 @@ pub struct Args {
     /// script) can find them. Default: a fresh `run-PID-TIME` per run.
     #[arg(long, value_name = "NAME")]
     pub set: Option<String>,
+    /// Record every topic of the run to this MCAP file (as `horizon record`
+    /// does, from a thread of this process: an observer, never on the
+    /// loop's path), with the experiment and the run's report inside; the
+    /// report gains `recorded` (per topic) and `recording_dropped`.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
 }
 
 /// One `--stall` spec of a run of `duration` seconds.
@@ -477,6 +483,15 @@ pub fn run(args: &Args) -> u8 {
         }
         return exit::FAILED;
     }
+    if let Some(r) = &args.record {
+        let dir = r.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        if !dir.is_dir() || r.is_dir() {
+            return fail(
+                exit::BAD_INPUT,
+                format!("--record {}: expected a file in an existing directory", r.display()),
+            );
+        }
+    }
     let bins = match bin_dir(args.bin_dir.as_deref()) {
         Ok(d) => d,
         Err(e) => return fail(exit::FAILED, e),
@@ -529,6 +544,19 @@ pub fn run(args: &Args) -> u8 {
             ServiceSpec::new(name, launch.program(name), stdout, stderr).args(launch.args(&graph, name)).policy(policy),
         );
     }
+    // The recorder subscribes before any service starts, so that it sees
+    // the first state and the first horizon.
+    let mut recorder = match &args.record {
+        Some(path) => {
+            let started = super::record::start_metadata(&run_id, Some(&args.experiment))
+                .and_then(|meta| crate::record::Recorder::start(&names, &graph.services(), path, meta));
+            match started {
+                Ok(r) => Some(r),
+                Err(e) => return fail(exit::FAILED, format!("--record: {e}")),
+            }
+        }
+        None => None,
+    };
     let mut sup = match Supervisor::start(specs) {
         Ok(s) => s,
         Err(e) => return fail(exit::FAILED, format!("cannot start horizon-{}: {}", e.service, e.error)),
@@ -669,6 +697,9 @@ pub fn run(args: &Args) -> u8 {
     drop(corrupter);
     faults::resume_all(&mut injections, &sup);
     sup.stop_all(Duration::from_secs(5));
+    // Every service has stopped: the recorder has seen all it will, and its
+    // iceoryx2 ports must be gone before the check for leftovers below.
+    let record_counts = recorder.as_mut().map(|r| r.stop_receiving());
     let restarts: serde_json::Map<String, Value> =
         sup.restarts().into_iter().map(|(s, n)| (s.to_string(), json!(n))).collect();
 
@@ -809,6 +840,37 @@ pub fn run(args: &Args) -> u8 {
     report["observed_world"] = json!(plant.and_then(|p| p.observed_world));
     if let (Value::Object(r), Value::Object(e)) = (&mut report, effort) {
         r.extend(e);
+    }
+    report["states_published"] = json!(plant.map(|p| p.states_published));
+    if let (Some(rec), Some(counts)) = (recorder.take(), record_counts) {
+        // What reached the writer, per topic (received less dropped).
+        let recorded: serde_json::Map<String, Value> =
+            counts.iter().map(|c| (c.topic.clone(), json!(c.received - c.dropped))).collect();
+        report["recorded"] = Value::Object(recorded);
+        report["recording_dropped"] = json!(counts.iter().map(|c| c.dropped).sum::<u64>());
+        report["recording_missed"] = json!(counts.iter().map(|c| c.missed).sum::<u64>());
+        let meta = vec![
+            super::record::counts_metadata(&counts),
+            crate::record::metadata("report", &[("json", report.to_string())]),
+        ];
+        match rec.finish(meta) {
+            Ok(s) => {
+                report["recording"] = json!(s.path.display().to_string());
+                eprintln!(
+                    "horizon run: recorded {} messages to {} ({} dropped, {} missed)",
+                    s.written(),
+                    s.path.display(),
+                    s.dropped(),
+                    s.missed()
+                );
+            }
+            Err(e) => {
+                report["recording"] = Value::Null;
+                if failed.is_none() {
+                    failed = Some(format!("--record: {e}"));
+                }
+            }
+        }
     }
 
     if !scratch {
