@@ -124,6 +124,31 @@ fn a_recorded_run_has_every_topic_its_counts_and_its_report_and_remakes_its_plot
         );
     }
     let _ = std::fs::remove_dir_all(&out);
+
+    // `horizon replay`: a fresh planner on the recorded states and
+    // obstacles. Solve timing differs from the recorded run's, so judge
+    // what does not flake: horizons planned from the very states the
+    // recorded planner used, most of them alike; nothing left behind.
+    let set = format!("replay-test-{}", std::process::id());
+    let o = horizon().args(["replay", file.to_str().unwrap(), "--set", &set, "--json"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}; stderr: {stderr}"));
+    assert_eq!(o.status.code(), Some(if v["pass"] == true { 0 } else { 1 }), "{v:#}\nstderr: {stderr}");
+    let rows = v["rows"].as_array().unwrap();
+    let exact: Vec<&serde_json::Value> = rows.iter().filter(|r| r["state_seq"] == r["recorded_state_seq"]).collect();
+    let alike = exact.iter().filter(|r| r["within"] == true).count();
+    eprintln!(
+        "replay: {} new horizons, {} matched, {} from the same state ({alike} within {} rad), pass {}",
+        v["new_horizons"],
+        v["matched"],
+        exact.len(),
+        v["tolerance"],
+        v["pass"]
+    );
+    assert!(!exact.is_empty() && alike * 2 > exact.len(), "{v:#}");
+    let names = horizon_messages::ServiceNames::new(&set).unwrap();
+    assert!(horizon_messages::leftover_services(&names).is_empty(), "replay left services behind");
+    assert!(common::processes_with(&set).is_empty(), "replay left processes behind");
     let _ = std::fs::remove_file(&file);
 }
 

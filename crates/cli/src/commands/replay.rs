@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use horizon_messages::{
-    self as msg, monotonic_ns, Header, Horizon, JointState, ObstacleSet, ObstacleState, Qos, ServiceNames,
+    self as msg, monotonic_ns, Goal, Header, Horizon, JointState, ObstacleSet, ObstacleState, Qos, ServiceNames,
 };
 use horizon_rt::shutdown;
 use horizon_supervisor::{ServiceSpec, Supervisor};
@@ -40,8 +40,8 @@ Examples:\n  \
 horizon run data/experiments/default.toml --record base.mcap\n  \
 horizon replay base.mcap                      # table; exit 0 within the tolerance\n  \
 horizon replay base.mcap --tolerance 0.02 --json\n\n\
-Exit status: 0 every matched horizon within --tolerance and of the same status class (and at least \
-one matched); 1 otherwise, or the planner failed; 2 the file is not a whole recording, holds no \
+Exit status: 0 at least --agreement (95 %) of the matched horizons within --tolerance and of the \
+same status class (and at least one matched); 1 otherwise, or the planner failed; 2 the file is not a whole recording, holds no \
 experiment or no states, or a bad command line."
 )]
 pub struct Args {
@@ -55,6 +55,14 @@ pub struct Args {
     #[arg(long, value_name = "RAD", default_value = "0.05", allow_hyphen_values = true,
           value_parser = real(0.0, true, 10.0, "an angle in rad"))]
     pub tolerance: f64,
+    /// The share of matched horizons, in (0, 1], that must be within
+    /// --tolerance and of the same status class. Below 1 because a
+    /// warm-started planner's solves depend on when they started: now and
+    /// then one lands in another local optimum (around an obstacle on
+    /// the other side) although nothing changed.
+    #[arg(long, value_name = "FRACTION", default_value = "0.95", allow_hyphen_values = true,
+          value_parser = real(0.0, true, 1.0, "a fraction"))]
+    pub agreement: f64,
     /// How many states apart (state_seq) a new and a recorded horizon may
     /// have been planned from and still be compared, 0 to 1000.
     #[arg(long, value_name = "STATES", default_value = "20",
@@ -112,6 +120,34 @@ fn obstacles_of(v: &Value) -> ObstacleSet {
     }
     o.header.seq = u(&v["header"], "seq");
     o
+}
+
+/// A recorded goal, to publish again; its deadline is moved by `shift_ns`
+/// (the new epoch less the recorded one).
+fn goal_of(v: &Value, shift_ns: i128) -> Goal {
+    let mut g =
+        Goal { goal_id: u(v, "goal_id"), n: u(v, "n") as u32, flags: u(v, "flags") as u32, ..Default::default() };
+    let d = u(v, "deadline_ns");
+    g.deadline_ns = if d == 0 { 0 } else { (d as i128 + shift_ns).max(1) as u64 };
+    fill(&mut g.q, &v["q"]);
+    fill(&mut g.qd, &v["qd"]);
+    g.header.seq = u(&v["header"], "seq");
+    g
+}
+
+/// The recorded set's epoch (CLOCK_MONOTONIC ns of run time 0): from a
+/// service's status, else from the first state (published at its run time).
+fn recorded_epoch(rec: &Recording) -> Option<u64> {
+    let from_status = rec
+        .messages
+        .iter()
+        .filter(|(t, _)| t.starts_with("status/"))
+        .flat_map(|(_, m)| m.iter())
+        .map(|m| u(&m.value, "epoch_ns"))
+        .find(|&e| e > 0);
+    from_status.or_else(|| {
+        rec.topic("arm/state").first().map(|m| (m.log_time as i128 - (f(&m.value, "t") * 1e9) as i128).max(0) as u64)
+    })
 }
 
 /// A new horizon, kept as what the comparison needs.
@@ -198,9 +234,19 @@ pub fn run(args: &Args) -> u8 {
     enum Out {
         State(JointState),
         World(ObstacleSet),
+        Goal(Goal),
     }
     let mut plan: Vec<(f64, Out)> = states.iter().map(|m| (f(&m.value, "t"), Out::State(state_of(&m.value)))).collect();
     plan.extend(rec.topic("world/obstacles").iter().map(|m| (f(&m.value, "t"), Out::World(obstacles_of(&m.value)))));
+    // The goals the recorded planner was given (the run's goal 1 among
+    // them): without them the new planner would aim at the file's goal
+    // with another deadline and plan differently from the first state on.
+    let old_epoch = recorded_epoch(&rec);
+    let goals: Vec<(f64, Value)> = rec
+        .topic("plan/goal")
+        .iter()
+        .filter_map(|m| old_epoch.map(|e| ((m.log_time as f64 - e as f64) * 1e-9, m.value.clone())))
+        .collect();
     plan.sort_by(|a, b| a.0.total_cmp(&b.0));
     let t_end = plan.last().map_or(0.0, |p| p.0);
     let t_start = plan.first().map_or(0.0, |p| p.0).min(0.0);
@@ -221,9 +267,11 @@ pub fn run(args: &Args) -> u8 {
         let world_pub = msg::publisher(&world_svc)?;
         let horizon_svc = msg::open_service::<Horizon>(&node, &names, lv)?;
         let horizon_sub = msg::subscriber(&horizon_svc, lv)?;
-        Ok((node, state_svc, state_pub, world_svc, world_pub, horizon_svc, horizon_sub))
+        let goal_svc = msg::open_service::<Goal>(&node, &names, Qos::GOAL)?;
+        let goal_pub = msg::publisher(&goal_svc)?;
+        Ok((node, state_svc, state_pub, world_svc, world_pub, horizon_svc, horizon_sub, goal_svc, goal_pub))
     });
-    let (node, state_svc, state_pub, world_svc, world_pub, horizon_svc, horizon_sub) = match ports {
+    let (node, state_svc, state_pub, world_svc, world_pub, horizon_svc, horizon_sub, goal_svc, goal_pub) = match ports {
         Ok(p) => p,
         Err(e) => return fail(exit::FAILED, e),
     };
@@ -231,7 +279,11 @@ pub fn run(args: &Args) -> u8 {
     let _ = std::fs::create_dir_all(&out);
     // Run time 0 of the new set, after the planner's start-up; the first
     // published item is at its own t (a state before 0 is published early).
+    let t_start = goals.iter().map(|g| g.0).fold(t_start, f64::min);
     let epoch = monotonic_ns() + 2_000_000_000 + (-t_start * 1e9) as u64;
+    let shift = old_epoch.map_or(0, |e| epoch as i128 - e as i128);
+    plan.extend(goals.iter().map(|(t, v)| (*t, Out::Goal(goal_of(v, shift)))));
+    plan.sort_by(|a, b| a.0.total_cmp(&b.0));
     let duration = t_end + 1.0;
     let launch = Launch {
         bins: &bins,
@@ -268,7 +320,8 @@ pub fn run(args: &Args) -> u8 {
     let mut new: Vec<Planned> = Vec::new();
     let mut next = 0;
     let mut failed = None;
-    let stop_at = epoch + (duration * 1e9) as u64;
+    // A little past the last state: later horizons are all planned from it.
+    let stop_at = epoch + ((t_end + 0.3) * 1e9) as u64;
     let mut poll = Instant::now();
     while monotonic_ns() < stop_at && !shutdown::requested() {
         let now = monotonic_ns();
@@ -281,6 +334,10 @@ pub fn run(args: &Args) -> u8 {
                 Out::World(o) => {
                     o.header = Header { seq: o.header.seq, ..Header::source(0) };
                     msg::publish(&world_pub, *o);
+                }
+                Out::Goal(g) => {
+                    g.header = Header { seq: g.header.seq, ..Header::source(0) };
+                    msg::publish(&goal_pub, *g);
                 }
             }
             next += 1;
@@ -303,7 +360,7 @@ pub fn run(args: &Args) -> u8 {
         std::thread::sleep(Duration::from_micros(500));
     }
     sup.stop_all(Duration::from_secs(5));
-    drop((horizon_sub, horizon_svc, state_pub, state_svc, world_pub, world_svc, node));
+    drop((horizon_sub, horizon_svc, state_pub, state_svc, world_pub, world_svc, goal_pub, goal_svc, node));
     msg::cleanup_dead_nodes();
     let _ = std::fs::remove_dir_all(&out);
     if shutdown::requested() {
@@ -315,9 +372,11 @@ pub fn run(args: &Args) -> u8 {
     compare(args, &rec, &new)
 }
 
-fn compare(args: &Args, rec: &Recording, new: &[Planned]) -> u8 {
-    let recorded: Vec<Planned> =
-        rec.topic("plan/horizon").iter().map(|m: &Recorded| planned_of_recorded(&m.value)).collect();
+/// Matches every new horizon with the recorded one planned from the same
+/// (else the nearest, within `window`) state and compares them: the rows
+/// and whether the replay passes (at least one matched, and at least
+/// `agreement` of the matched within `tolerance` and of the same class).
+fn matches(recorded: &[Planned], new: &[Planned], window: u64, tolerance: f64, agreement: f64) -> (Vec<Value>, bool) {
     let by_seq: BTreeMap<u64, &Planned> = recorded.iter().map(|p| (p.state_seq, p)).collect();
     let mut rows = Vec::new();
     for p in new {
@@ -327,22 +386,31 @@ fn compare(args: &Args, rec: &Recording, new: &[Planned]) -> u8 {
             .into_iter()
             .flatten()
             .min_by_key(|(s, _)| s.abs_diff(p.state_seq))
-            .filter(|(s, _)| s.abs_diff(p.state_seq) <= args.match_window);
+            .filter(|(s, _)| s.abs_diff(p.state_seq) <= window);
         if let Some((&s, r)) = best {
             let dq = max_dq(p, r);
             rows.push(json!({
                 "state_seq": p.state_seq, "recorded_state_seq": s, "max_dq": dq,
                 "status": p.status, "recorded_status": r.status, "same_class": p.executable == r.executable,
-                "within": dq <= args.tolerance && p.executable == r.executable,
+                "within": dq <= tolerance && p.executable == r.executable,
             }));
         }
     }
+    let within = rows.iter().filter(|r| r["within"] == true).count();
+    let pass = !rows.is_empty() && within as f64 >= agreement * rows.len() as f64;
+    (rows, pass)
+}
+
+fn compare(args: &Args, rec: &Recording, new: &[Planned]) -> u8 {
+    let recorded: Vec<Planned> =
+        rec.topic("plan/horizon").iter().map(|m: &Recorded| planned_of_recorded(&m.value)).collect();
+    let (rows, pass) = matches(&recorded, new, args.match_window, args.tolerance, args.agreement);
     let matched = rows.len();
     let exact = rows.iter().filter(|r| r["state_seq"] == r["recorded_state_seq"]).count();
     let worst = rows.iter().map(|r| r["max_dq"].as_f64().unwrap_or(0.0)).fold(0.0, f64::max);
     let outside = rows.iter().filter(|r| r["within"] != true).count();
     let class_differs = rows.iter().filter(|r| r["same_class"] != true).count();
-    let pass = matched > 0 && outside == 0;
+    let within_share = if matched > 0 { Some((matched - outside) as f64 / matched as f64) } else { None };
     let v = json!({
         "recording": args.file.display().to_string(),
         "recorded_horizons": recorded.len(),
@@ -352,6 +420,8 @@ fn compare(args: &Args, rec: &Recording, new: &[Planned]) -> u8 {
         "max_dq": if matched > 0 { json!(worst) } else { Value::Null },
         "tolerance": args.tolerance,
         "outside_tolerance": outside,
+        "within_share": within_share,
+        "agreement": args.agreement,
         "status_class_differs": class_differs,
         "pass": pass,
         "rows": rows,
@@ -361,7 +431,8 @@ fn compare(args: &Args, rec: &Recording, new: &[Planned]) -> u8 {
     } else {
         println!("replay of {}: {} new horizons, {} recorded", args.file.display(), new.len(), recorded.len());
         println!("  {:>10} {:>10} {:>10} {:>8} {:>8}", "state_seq", "recorded", "max |Δq|", "status", "recorded");
-        for r in &rows {
+        // Only the rows outside (--json has every row).
+        for r in rows.iter().filter(|r| r["within"] != true).take(50) {
             println!(
                 "  {:>10} {:>10} {:>10.5} {:>8} {:>8}{}",
                 r["state_seq"],
@@ -373,8 +444,9 @@ fn compare(args: &Args, rec: &Recording, new: &[Planned]) -> u8 {
             );
         }
         println!(
-            "matched {matched} ({exact} from the same state), max |Δq| {worst:.5} rad (tolerance {}), {outside} outside, status class differs on {class_differs}: {}",
+            "matched {matched} ({exact} from the same state), max |Δq| {worst:.5} rad (tolerance {}), {outside} outside (at most {:.0} % may be), status class differs on {class_differs}: {}",
             args.tolerance,
+            (1.0 - args.agreement) * 100.0,
             if pass { "PASS" } else { "FAIL" }
         );
     }
@@ -388,5 +460,34 @@ fn compare(args: &Args, rec: &Recording, new: &[Planned]) -> u8 {
             );
         }
         exit::FAILED
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(state_seq: u64, q: f64, status: i32) -> Planned {
+        Planned { state_seq, executable: msg::status::is_success(status), status, q: vec![vec![q, q]; 4] }
+    }
+
+    #[test]
+    fn horizons_match_by_state_and_fail_beyond_the_tolerance() {
+        let recorded = [plan(10, 0.0, 1), plan(20, 1.0, 1), plan(30, 2.0, 1)];
+        // The same plans, one from a state 2 later: all within.
+        let same = [plan(10, 0.0, 1), plan(22, 1.0, 1), plan(30, 2.0, 1)];
+        let (rows, pass) = matches(&recorded, &same, 5, 0.05, 1.0);
+        assert!(pass && rows.len() == 3);
+        assert_eq!(rows[1]["recorded_state_seq"], 20);
+        // A changed planner: 0.1 rad off everywhere.
+        let moved = [plan(10, 0.1, 1), plan(20, 1.1, 1), plan(30, 2.1, 1)];
+        assert!(!matches(&recorded, &moved, 5, 0.05, 0.95).1);
+        // Another status class fails although the nodes agree.
+        let failed = [plan(10, 0.0, 4), plan(20, 1.0, 1), plan(30, 2.0, 1)];
+        assert!(!matches(&recorded, &failed, 5, 0.05, 1.0).1);
+        assert!(matches(&recorded, &failed, 5, 0.05, 0.6).1);
+        // Nothing within the window: no match, no pass.
+        let (rows, pass) = matches(&recorded, &[plan(100, 0.0, 1)], 5, 0.05, 0.5);
+        assert!(rows.is_empty() && !pass);
     }
 }
