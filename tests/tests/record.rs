@@ -7,6 +7,9 @@ mod common;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
+use std::process::Stdio;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use common::{horizon, run_with};
 
@@ -23,12 +26,16 @@ const TOPICS: [&str; 10] = [
     "status/controller",
 ];
 
+/// One set of real processes at a time: every run pins its controller to the same core.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
 fn scratch(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("horizon-test-record-{}-{name}", std::process::id()))
 }
 
 #[test]
 fn a_recorded_run_has_every_topic_its_counts_and_its_report_and_remakes_its_plots() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let file = scratch("run.mcap");
     let _ = std::fs::remove_file(&file);
     let r = run_with("data/experiments/default.toml", &["--record", file.to_str().unwrap()], true);
@@ -49,6 +56,17 @@ fn a_recorded_run_has_every_topic_its_counts_and_its_report_and_remakes_its_plot
         assert_eq!(s.encoding, "jsonschema", "{}", c.topic);
         let schema: serde_json::Value = serde_json::from_slice(&s.data).unwrap();
         assert!(schema["properties"]["header"].is_object(), "{}: {schema}", c.topic);
+        let want = match c.topic.as_str() {
+            "arm/state" => "horizon.JointState",
+            "arm/torque" => "horizon.TorqueCommand",
+            "world/obstacles" => "horizon.ObstacleSet",
+            "plan/horizon" => "horizon.Horizon",
+            "plan/goal" => "horizon.Goal",
+            "plan/goal_status" => "horizon.GoalStatus",
+            _ => "horizon.ServiceStatus",
+        };
+        assert_eq!(s.name, want, "{}", c.topic);
+        assert_eq!(schema["title"], want, "{}", c.topic);
         channels.insert(c.topic.clone(), 0u64);
     }
     for t in TOPICS {
@@ -204,4 +222,56 @@ fn report_refuses_a_file_that_is_not_a_whole_recording_with_exit_2() {
     for f in [good, truncated, not_mcap] {
         let _ = std::fs::remove_file(f);
     }
+}
+
+#[test]
+fn horizon_record_records_a_running_set_and_leaves_with_it() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let set = format!("record-test-{}", std::process::id());
+    let file = scratch("set.mcap");
+    let _ = std::fs::remove_file(&file);
+    let run = horizon()
+        .args(["run", "data/experiments/default.toml", "--set", &set, "--json", "--no-early-stop", "--duration", "4"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for the set's state topic (the plant creates it when it starts).
+    let names = horizon_messages::ServiceNames::new(&set).unwrap();
+    let until = Instant::now() + Duration::from_secs(30);
+    while !horizon_messages::leftover_services(&names).contains(&names.arm_state()) {
+        assert!(Instant::now() < until, "the set never came up");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // Longer than the run: the recorder must leave when the set stops, so
+    // that `horizon run` finds nothing of its set left behind.
+    let o = horizon()
+        .args(["record", "--set", &set, "--out", file.to_str().unwrap(), "--duration", "60", "--json"])
+        .args(["--experiment", "data/experiments/default.toml"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "stderr: {stderr}");
+    assert!(stderr.contains("stopped"), "stderr: {stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let run = run.wait_with_output().unwrap();
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(run.status.code(), Some(0), "run: {report:#}\n{}", String::from_utf8_lossy(&run.stderr));
+    assert_eq!(report["leftover_iceoryx2"], serde_json::json!([]));
+    // What it says it wrote is in the file, and it saw the run's states.
+    let buf = std::fs::read(&file).unwrap();
+    let mut counts = BTreeMap::<String, u64>::new();
+    for m in mcap::MessageStream::new(&buf).unwrap() {
+        *counts.entry(m.unwrap().channel.topic.clone()).or_default() += 1;
+    }
+    for (t, c) in v["topics"].as_object().unwrap() {
+        assert_eq!(c["written"], counts.get(t).copied().unwrap_or(0), "{t}: {v:#}");
+        assert_eq!(c["written"].as_u64(), Some(c["received"].as_u64().unwrap() - c["dropped"].as_u64().unwrap()));
+    }
+    let published = report["states_published"].as_u64().unwrap();
+    assert!(counts["arm/state"] >= 1 && counts["arm/state"] <= published, "{counts:?}, {published} published");
+    eprintln!("horizon record: {} of {published} states", counts["arm/state"]);
+    let o = horizon().args(["report", file.to_str().unwrap(), "--json"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let _ = std::fs::remove_file(&file);
 }

@@ -96,6 +96,18 @@ pub fn counts_metadata(counts: &[crate::record::recorder::TopicCount]) -> mcap::
     )
 }
 
+/// Whether a service of the set (or the `horizon run`/`up` that started it)
+/// is still alive: any live node of the set but observers' (a recorder,
+/// `horizon goal`, a Python client).
+fn set_alive(names: &ServiceNames) -> bool {
+    msg::leftover_nodes(names).iter().any(|(n, alive)| {
+        *alive
+            && (SERVICES.iter().any(|s| n.starts_with(&format!("{s}@")))
+                || n.starts_with("run@")
+                || n.starts_with("up@"))
+    })
+}
+
 /// Runs the command; returns the exit status.
 pub fn run(args: &Args) -> u8 {
     let names = match ServiceNames::new(&args.set) {
@@ -134,8 +146,23 @@ pub fn run(args: &Args) -> u8 {
     );
     let start = Instant::now();
     let end = args.duration.map(|d| start + Duration::from_secs_f64(d));
+    let mut next_check = start;
+    let mut set_stopped = false;
     while !shutdown::requested() && end.is_none_or(|e| Instant::now() < e) {
+        // A set that stops publishes nothing more: leave at once, so that
+        // this node does not outlive it (`horizon run` checks that nothing
+        // of its set is left, and waits for a recorder as for `horizon goal`).
+        if Instant::now() >= next_check {
+            next_check = Instant::now() + Duration::from_millis(100);
+            if !set_alive(&names) {
+                set_stopped = true;
+                break;
+            }
+        }
         std::thread::sleep(Duration::from_millis(20));
+    }
+    if set_stopped {
+        eprintln!("horizon record: set {} stopped", args.set);
     }
     let counts = rec.stop_receiving();
     let summary = match rec.finish(vec![counts_metadata(&counts)]) {

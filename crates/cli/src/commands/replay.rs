@@ -233,11 +233,13 @@ pub fn run(args: &Args) -> u8 {
     // What to publish, in run-time order: (t, state or obstacle set).
     enum Out {
         State(JointState),
-        World(ObstacleSet),
+        World(Box<ObstacleSet>),
         Goal(Goal),
     }
     let mut plan: Vec<(f64, Out)> = states.iter().map(|m| (f(&m.value, "t"), Out::State(state_of(&m.value)))).collect();
-    plan.extend(rec.topic("world/obstacles").iter().map(|m| (f(&m.value, "t"), Out::World(obstacles_of(&m.value)))));
+    plan.extend(
+        rec.topic("world/obstacles").iter().map(|m| (f(&m.value, "t"), Out::World(Box::new(obstacles_of(&m.value))))),
+    );
     // The goals the recorded planner was given (the run's goal 1 among
     // them): without them the new planner would aim at the file's goal
     // with another deadline and plan differently from the first state on.
@@ -333,7 +335,7 @@ pub fn run(args: &Args) -> u8 {
                 }
                 Out::World(o) => {
                     o.header = Header { seq: o.header.seq, ..Header::source(0) };
-                    msg::publish(&world_pub, *o);
+                    msg::publish(&world_pub, **o);
                 }
                 Out::Goal(g) => {
                     g.header = Header { seq: g.header.seq, ..Header::source(0) };

@@ -24,7 +24,12 @@ pub const SCHEMA_NAMES: [(&str, &str); 7] = [
 
 /// The schema name of `topic` (`status/<service>` topics share one).
 pub fn schema_name(topic: &str) -> &'static str {
-    SCHEMA_NAMES.iter().find(|(t, _)| topic.starts_with(t)).map_or("horizon.Unknown", |(_, s)| s)
+    // Exact names ("plan/goal" is a prefix of "plan/goal_status"); only the
+    // status topics are matched by their prefix.
+    SCHEMA_NAMES
+        .iter()
+        .find(|(t, _)| if t.ends_with('/') { topic.starts_with(t) } else { topic == *t })
+        .map_or("horizon.Unknown", |(_, s)| s)
 }
 
 fn header_json(h: &Header) -> Value {
@@ -268,5 +273,8 @@ mod tests {
             assert_eq!(props.len(), v.as_object().unwrap().len(), "{topic}");
         }
         assert_eq!(horizon(&h, 0)["q"].as_array().unwrap().len(), 3);
+        assert_eq!(schema_name("plan/goal_status"), "horizon.GoalStatus");
+        assert_eq!(schema_name("plan/goal"), "horizon.Goal");
+        assert_eq!(schema_name("status/planner"), "horizon.ServiceStatus");
     }
 }

@@ -711,12 +711,15 @@ pub fn run(args: &Args) -> u8 {
             failed = Some(format!("horizon-{name} printed no summary (see {}/{name}.stderr.log)", out.display()));
         }
     }
-    // A `horizon goal` still waiting on this set leaves once it sees the
-    // set gone (it checks every 100 ms); give it that time, so that its
-    // node and the goal services it holds are not taken for ours.
+    // A `horizon goal` still waiting on this set, or a `horizon record`
+    // recording it, leaves once it sees the set gone (each checks every
+    // 100 ms); give it that time, so that its node and the services it
+    // holds are not taken for ours.
     let clients_gone_by = Instant::now() + Duration::from_secs(2);
     while Instant::now() < clients_gone_by
-        && msg::leftover_nodes(&names).iter().any(|(n, alive)| *alive && n.starts_with("goal@"))
+        && msg::leftover_nodes(&names)
+            .iter()
+            .any(|(n, alive)| *alive && (n.starts_with("goal@") || n.starts_with("record@")))
     {
         std::thread::sleep(Duration::from_millis(20));
     }
