@@ -214,6 +214,12 @@ fn report_refuses_a_file_that_is_not_a_whole_recording_with_exit_2() {
             file.display()
         );
     }
+    // `horizon run --record` into a directory that does not exist is bad
+    // input, refused before anything starts.
+    let o = horizon().args(["run", "--record", "/nonexistent-dir/run.mcap"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {stderr}");
+    assert!(stderr.contains("--record /nonexistent-dir/run.mcap"), "stderr: {stderr}");
     // Recording a set that is not running says so (exit 1) and writes nothing.
     let out = scratch("none.mcap");
     let o = horizon().args(["record", "--set", "no-such-set-here", "--out", out.to_str().unwrap()]).output().unwrap();

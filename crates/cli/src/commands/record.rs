@@ -25,7 +25,8 @@ header.publish_ns and receive_ns).\n\n\
 The recorder is an observer: its own process, with the deep subscriber queues the services admit \
 for observers, so it never slows the loop; what it cannot keep is counted (dropped: its write \
 queue was full; missed: gaps in the sequence numbers) and printed, never lost silently. The file \
-is written as FILE.partial and renamed to FILE when the recording is complete.\n\n\
+is written as FILE.partial and renamed to FILE when the recording is complete. The recorder leaves \
+as soon as the set stops (and `horizon run` waits for it, so nothing of the set is left behind).\n\n\
 Examples:\n  \
 horizon up --set lab &\n  \
 horizon record --set lab --out lab.mcap --duration 10\n  \
@@ -114,6 +115,13 @@ pub fn run(args: &Args) -> u8 {
         Ok(n) => n,
         Err(e) => return fail(exit::BAD_INPUT, format!("--set: {e}")),
     };
+    let dir = args.out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !dir.is_dir() || args.out.is_dir() {
+        return fail(
+            exit::BAD_INPUT,
+            format!("--out {}: expected a file in an existing directory", args.out.display()),
+        );
+    }
     if let Some(p) = &args.experiment {
         if !p.is_file() {
             return fail(exit::BAD_INPUT, format!("--experiment {}: no such file", p.display()));

@@ -212,17 +212,15 @@ impl Recorder {
             partial,
             out: out.to_path_buf(),
         };
-        match ready_rx.recv() {
-            Ok(Ok(())) => Ok(rec),
-            Ok(Err(e)) => {
-                rec.abandon();
-                Err(e)
-            }
-            Err(_) => {
-                rec.abandon();
-                Err("the recorder's receive thread ended before it subscribed".into())
-            }
-        }
+        let e = match ready_rx.recv() {
+            Ok(Ok(())) => return Ok(rec),
+            Ok(Err(e)) => e,
+            Err(_) => "the recorder's receive thread ended before it subscribed".into(),
+        };
+        // Nothing was recorded: leave no file behind, not even a partial one.
+        rec.abandon();
+        let _ = std::fs::remove_file(&rec.partial);
+        Err(e)
     }
 
     /// Stops receiving (after one last drain of every queue) and returns the
