@@ -261,6 +261,9 @@ pub fn run(args: &Args) -> u8 {
         Ok(n) => n,
         Err(e) => return fail(exit::FAILED, e),
     };
+    if !msg::leftover_services(&names).is_empty() {
+        return fail(exit::FAILED, format!("--set {run_id}: a set of that name is running; replay into a fresh one"));
+    }
     let ports = msg::node("replay", &names).and_then(|node| {
         let lv = Qos::LATEST_VALUE;
         let state_svc = msg::open_service::<JointState>(&node, &names, lv)?;
