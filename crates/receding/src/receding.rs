@@ -294,6 +294,8 @@ pub struct RecedingHorizon {
     /// Since when the arm has been at rest away from the goal, past the
     /// deadline (a stall), and when the last guide was solved.
     stalled_since: Option<f64>,
+    /// Since when the arm has been at rest far behind its guide.
+    behind_since: Option<f64>,
     last_guide: f64,
     /// The last successful solution and the absolute time of its first node.
     previous: Option<(Solution, f64)>,
@@ -364,6 +366,7 @@ impl RecedingHorizon {
             guide_unchecked: false,
             deadline: settings.deadline,
             stalled_since: None,
+            behind_since: None,
             last_guide: f64::NEG_INFINITY,
             previous: None,
             last_good: None,
@@ -441,6 +444,29 @@ impl RecedingHorizon {
         t_now - since >= STALL_TIME && t_now - self.last_guide >= 2.5 * STALL_TIME
     }
 
+    /// Whether the arm is at rest far from where its guide is now (more than
+    /// [`GUIDE_ACCEPT`] off, for [`STALL_TIME`]): it was stopped on the way
+    /// (the controller braked and held without a plan, the drive's brake
+    /// locked) while the guide's clock ran on, and windows that chase a guide
+    /// already far ahead fail one after another (a 6-link arm after a
+    /// controller's silence: 70 failed windows, the goal missed). Then a new
+    /// guide from where the arm is, with time to arrive
+    /// ([`RecedingHorizon::guide_request`] moves the deadline on), at most
+    /// one per [`STALL_TIME`]·2.5.
+    fn left_behind(&mut self, t_now: f64, state: &ArmState) -> bool {
+        let n = self.arm.n();
+        let Some(g) = &self.guide else { return false };
+        let (q, _) = g.state_at(t_now);
+        let off = (0..n).map(|i| (q[i] - state.q[i]).abs()).fold(0.0, f64::max);
+        let at_rest = (0..n).all(|i| state.qd[i].abs() < STALL_SPEED);
+        if off <= GUIDE_ACCEPT || !at_rest || t_now > self.deadline {
+            self.behind_since = None;
+            return false;
+        }
+        let since = *self.behind_since.get_or_insert(t_now);
+        t_now - since >= STALL_TIME && t_now - self.last_guide >= 2.5 * STALL_TIME
+    }
+
     /// A guide that arrived from elsewhere must start near where the arm is:
     /// one that took longer than its lead leaves the arm behind it, and
     /// pulling the arm onto it costs more than it saves. It is dropped (and
@@ -493,11 +519,14 @@ impl RecedingHorizon {
         if !first {
             self.stats.reguides += 1;
         }
-        if t_now >= self.deadline {
-            // A re-guide after a stall: the remaining motion gets a share of
-            // the task's time, at least `REGUIDE_MIN`.
-            self.deadline = t_now + (REGUIDE_SHARE * self.settings.deadline).max(REGUIDE_MIN);
+        if t_now >= self.deadline || self.behind_since.is_some() {
+            // A re-guide after a stall, or for an arm left behind its guide:
+            // the remaining motion gets a share of the task's time, at least
+            // `REGUIDE_MIN` (and never less than the deadline already had).
+            let share = t_now + (REGUIDE_SHARE * self.settings.deadline).max(REGUIDE_MIN);
+            self.deadline = if t_now >= self.deadline { share } else { self.deadline.max(share) };
         }
+        self.behind_since = None;
         self.last_guide = t_now;
         self.stalled_since = None;
         self.guide_from = Some((t_now, obstacles.to_vec()));
@@ -626,7 +655,10 @@ impl RecedingHorizon {
         let started = Instant::now();
         self.check_new_guide(t_now, state);
         let want_guide = !self.guide_pending
-            && (!self.guide_tried || self.stalled(t_now, state) || self.guide_stale(t_now, obstacles));
+            && (!self.guide_tried
+                || self.stalled(t_now, state)
+                || self.left_behind(t_now, state)
+                || self.guide_stale(t_now, obstacles));
         if want_guide && self.settings.guide_inline {
             if let Some(req) = self.guide_request(t_now, t_now, state, obstacles) {
                 self.set_guide(req.solve());
