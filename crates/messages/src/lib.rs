@@ -88,7 +88,7 @@ pub use port::{
     drain_each, drain_latest, drain_latest_kept, loan_horizon, node, open_existing, open_named, open_service, publish,
     publisher, subscriber, Ipc, IpcError,
 };
-pub use qos::Qos;
+pub use qos::{Qos, CONTROL_PATH_BUFFER};
 pub use resources::{cleanup_dead_nodes, dead_nodes, leftover_nodes, leftover_services};
 pub use service_status::{SeriesStatus, ServiceStatus, StatusCounters, StatusPercentiles, MAX_SERIES};
 pub use services::{BadRunId, ServiceNames};

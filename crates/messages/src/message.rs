@@ -5,23 +5,28 @@ use core::fmt::Debug;
 
 use iceoryx2::prelude::*;
 
-use crate::{services, Header, Horizon, JointState, ObstacleSet, TorqueCommand};
+use crate::{services, Header, Horizon, JointState, ObstacleSet, Qos, TorqueCommand};
 
 /// A message type that travels on a horizon service.
 pub trait Message: Debug + ZeroCopySend + Copy + 'static {
     /// The relative service name it travels on.
     const SERVICE: &'static str;
+    /// The quality of service its service is created with and its own
+    /// services' subscribers use ([`Qos::LATEST_VALUE`] unless said).
+    const QOS: Qos = Qos::LATEST_VALUE;
     /// The message's header (sequence number and stamps).
     fn header(&self) -> &Header;
 }
 impl Message for JointState {
     const SERVICE: &'static str = services::ARM_STATE;
+    const QOS: Qos = Qos::CONTROL_PATH;
     fn header(&self) -> &Header {
         &self.header
     }
 }
 impl Message for TorqueCommand {
     const SERVICE: &'static str = services::ARM_TORQUE;
+    const QOS: Qos = Qos::CONTROL_PATH;
     fn header(&self) -> &Header {
         &self.header
     }

@@ -53,6 +53,12 @@ pub fn open_service<M: Message>(
     names: &ServiceNames,
     qos: Qos,
 ) -> Result<PubSubFactory<Ipc, M, ()>, IpcError> {
+    // The service is created with at least the message's own queue depth
+    // ([`Message::QOS`]), whoever opens it first: iceoryx2 refuses to open
+    // a service whose subscriber buffer is smaller than asked for, so a
+    // control-path service created shallow by a test or a tool would keep
+    // the services from opening it.
+    let qos = Qos { buffer: qos.buffer.max(M::QOS.buffer), ..qos };
     open_named::<M>(node, &names.full(M::SERVICE), qos)
 }
 

@@ -1,5 +1,7 @@
-//! Quality of service of horizon's publish-subscribe services: one preset,
-//! [`Qos::LATEST_VALUE`], for every service of the loop.
+//! Quality of service of horizon's publish-subscribe services: the preset
+//! [`Qos::LATEST_VALUE`] for every service of the loop, and its deeper
+//! variant [`Qos::CONTROL_PATH`] for the two topics whose every sample
+//! counts (the state into the controller, the torque into the plant).
 
 /// Quality of service of a publish-subscribe service.
 ///
@@ -39,4 +41,19 @@ impl Qos {
         max_nodes: 12,
         max_borrowed: 4,
     };
+
+    /// The control path (`arm/state`, `arm/torque`): latest value as seen
+    /// by the receiver (it drains its queue every tick and acts on the
+    /// newest sound sample), but a queue of [`CONTROL_PATH_BUFFER`] samples,
+    /// so that a receiver frozen for a while (a host that stops its vCPU,
+    /// a stall) finds every sample of the freeze on waking instead of only
+    /// the last: its `lost` counter (gaps in the sequence numbers) then
+    /// means samples really lost, not overwritten while it was not
+    /// running. 64 samples are 64 ms at 1 kHz; the memory is the
+    /// publisher's data segment, a few hundred bytes a sample. Never blocks
+    /// the publisher either (safe overflow past the depth).
+    pub const CONTROL_PATH: Qos = Qos { buffer: CONTROL_PATH_BUFFER, ..Qos::LATEST_VALUE };
 }
+
+/// Samples a control-path subscriber's queue holds ([`Qos::CONTROL_PATH`]).
+pub const CONTROL_PATH_BUFFER: usize = 64;

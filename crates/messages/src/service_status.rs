@@ -75,6 +75,9 @@ pub struct StatusCounters {
     /// path's inputs (the state into the controller, the torque into the
     /// plant); 0 for the other services.
     pub lost: u64,
+    /// Collisions of the executed motion with the true obstacles (the
+    /// plant's count of collision episodes); 0 for the other services.
+    pub collisions: u64,
 }
 
 /// The live status of one service process, published about once a second.

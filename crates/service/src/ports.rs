@@ -6,7 +6,7 @@ use horizon_messages as msg;
 use crate::setup::fail;
 
 /// A service's iceoryx2 node, and opening its ports on the run's services
-/// with [`msg::Qos::LATEST_VALUE`] (exits through [`fail`] on any error).
+/// with the message's QoS ([`msg::Message::QOS`]; exits through [`fail`] on any error).
 /// Keep the returned service factories alive as long as their ports; drop
 /// ports, then factories, then this.
 pub struct Ports {
@@ -29,8 +29,7 @@ impl Ports {
     }
     /// Opens (or creates) the service of `M`.
     pub fn open<M: msg::Message>(&self) -> Factory<M> {
-        msg::open_service::<M>(&self.node, &self.names, msg::Qos::LATEST_VALUE)
-            .unwrap_or_else(|e| fail(self.service, e))
+        msg::open_service::<M>(&self.node, &self.names, M::QOS).unwrap_or_else(|e| fail(self.service, e))
     }
     /// Opens the service of `M` and a publisher on it.
     pub fn publisher<M: msg::Message>(
@@ -45,7 +44,8 @@ impl Ports {
         &self,
     ) -> (Factory<M>, msg::iceoryx2::port::subscriber::Subscriber<msg::Ipc, M, ()>) {
         let svc = self.open::<M>();
-        let port = msg::subscriber(&svc, msg::Qos::LATEST_VALUE).unwrap_or_else(|e| fail(self.service, e));
+        // The message's own depth: the control path's receivers queue every sample.
+        let port = msg::subscriber(&svc, M::QOS).unwrap_or_else(|e| fail(self.service, e));
         (svc, port)
     }
 }

@@ -13,6 +13,10 @@
 //!     checked by `horizon_scenario` at load time and turned into the same
 //!     waypoints: linear between rows, the last row held);
 //!   - [`Motion::Circle`]: uniform motion on a circle (`circle:` spec);
+//!   - [`Motion::Cross`]: back and forth on a segment, forever (`cross:` spec);
+//!   - [`Motion::Roam`]: a seeded random roam in a disk, forever, in
+//!     constant memory: each knot comes from (seed, knot index) alone by a
+//!     counter-based hash (`roam:` spec; what a soak of hours uses);
 //!   - [`Motion::Walk`]: a seeded random walk. Its knots are drawn once at
 //!     setup from the seed (so every process that is given the same seed
 //!     gets the same walk) and interpolated linearly (`walk:` spec);

@@ -1,4 +1,5 @@
-//! Obstacle specs from the command line (`circle:`, `walk:`, `point:`),
+//! Obstacle specs from the command line (`circle:`, `walk:`, `point:`,
+//! `cross:`, `roam:`),
 //! added to a script by [`ObstacleScript::add_spec`].
 
 use horizon_arm::Point;
@@ -24,6 +25,12 @@ impl ObstacleScript {
     ///   from (X, Y) with knots every KNOT_DT s (default 0.5) whose steps are
     ///   uniform in [−STEP, STEP]² (m), for DURATION s (default 120).
     /// * `point:X,Y[,RADIUS]` — a static obstacle.
+    /// * `cross:AX,AY,BX,BY,PERIOD[,RADIUS[,PHASE]]` — back and forth
+    ///   between A and B, one round trip per PERIOD s, PHASE in [0, 1) of
+    ///   it done at t = 0; without end.
+    /// * `roam:SEED,CX,CY,EXTENT,KNOT_DT[,RADIUS]` — a seeded random roam
+    ///   in the disk of radius EXTENT around (CX, CY), a new random knot
+    ///   every KNOT_DT s; without end, in constant memory.
     pub fn add_spec(&mut self, spec: &str) -> Result<(), SpecError> {
         let (kind, rest) = spec.split_once(':').ok_or_else(|| SpecError(format!("{spec:?}: expected KIND:ARGS")))?;
         let args: Vec<f64> = rest
@@ -78,6 +85,40 @@ impl ObstacleScript {
                     radius: radius(4)?,
                 }
             }
+            "cross" => {
+                need(5)?;
+                let (period, phase) = (args[4], arg(6, 0.0));
+                if period <= 0.0 || !(0.0..1.0).contains(&phase) {
+                    return Err(SpecError(format!("{spec:?}: period must be > 0 and phase in [0, 1)")));
+                }
+                Scripted {
+                    motion: Motion::Cross {
+                        a: Point::new(args[0], args[1]),
+                        b: Point::new(args[2], args[3]),
+                        period,
+                        phase,
+                    },
+                    radius: radius(5)?,
+                }
+            }
+            "roam" => {
+                need(5)?;
+                let (extent, knot_dt) = (args[3], args[4]);
+                if extent < 0.0 || knot_dt <= 0.0 || args[0] < 0.0 || args[0].fract() != 0.0 {
+                    return Err(SpecError(format!(
+                        "{spec:?}: SEED must be a whole number >= 0, EXTENT >= 0 and KNOT_DT > 0"
+                    )));
+                }
+                Scripted {
+                    motion: Motion::Roam {
+                        seed: args[0] as u64,
+                        center: Point::new(args[1], args[2]),
+                        extent,
+                        knot_dt,
+                    },
+                    radius: radius(5)?,
+                }
+            }
             "point" => {
                 need(2)?;
                 Scripted {
@@ -89,7 +130,11 @@ impl ObstacleScript {
                     radius: radius(2)?,
                 }
             }
-            other => return Err(SpecError(format!("{spec:?}: unknown obstacle kind {other:?} (circle, walk, point)"))),
+            other => {
+                return Err(SpecError(format!(
+                    "{spec:?}: unknown obstacle kind {other:?} (circle, walk, point, cross, roam)"
+                )))
+            }
         };
         if self.obstacles.len() >= MAX_OBSTACLES {
             return Err(SpecError(format!("at most {MAX_OBSTACLES} obstacles")));

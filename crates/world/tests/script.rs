@@ -83,3 +83,41 @@ fn paths_circles_and_walks() {
     assert_eq!(script.obstacles_at(0.5, &mut out), 4);
     assert_eq!(out[2].at, Point::new(c.x, c.y));
 }
+
+#[test]
+fn crossings_and_roams_last_any_run_in_constant_memory() {
+    let mut script = ObstacleScript::default();
+    script.add_spec("cross:0.2,-0.5,0.2,0.5,8.0,0.03,0.25").unwrap();
+    script.add_spec("roam:7,0.6,0.1,0.15,2.0,0.03").unwrap();
+    for bad in ["cross:0,0,1,1,0", "cross:0,0,1,1,2,0.01,1.0", "roam:7,0,0,-1,2", "roam:1.5,0,0,0.1,2", "roam:1,0,0,1"]
+    {
+        assert!(script.add_spec(bad).is_err(), "{bad} accepted");
+    }
+    let (cross, roam) = (&script.obstacles[0], &script.obstacles[1]);
+    // Crossing: at the midpoint at t = 0 (a quarter round trip done), at B a
+    // quarter later, back at A after half a period, periodic.
+    assert!((cross.position(0.0) - Point::new(0.2, 0.0)).norm() < 1e-12);
+    assert!((cross.position(2.0) - Point::new(0.2, 0.5)).norm() < 1e-12);
+    assert!((cross.position(6.0) - Point::new(0.2, -0.5)).norm() < 1e-12);
+    assert!((cross.position(3600.0 + 2.0) - cross.position(2.0)).norm() < 1e-9);
+    assert!((cross.velocity(1.0).norm() - 0.25).abs() < 1e-6);
+    // Roam: deterministic, inside its disk at every time of a day, moving,
+    // linear between knots, and nothing stored.
+    let mut again = ObstacleScript::default();
+    again.add_spec("roam:7,0.6,0.1,0.15,2.0,0.03").unwrap();
+    let mut moved = 0.0f64;
+    for i in 0..2000 {
+        let t = i as f64 * 43.21;
+        let p = roam.position(t);
+        assert_eq!(p, again.obstacles[0].position(t));
+        assert!((p - Point::new(0.6, 0.1)).norm() <= 0.15 + 1e-12, "t = {t}: {p:?}");
+        moved = moved.max((p - roam.position(t + 1.0)).norm());
+    }
+    assert!(moved > 0.01);
+    let mid = (roam.position(4.0) + roam.position(6.0)) / 2.0;
+    assert!((roam.position(5.0) - mid).norm() < 1e-12);
+    let mut other = ObstacleScript::default();
+    other.add_spec("roam:8,0.6,0.1,0.15,2.0,0.03").unwrap();
+    assert_ne!(other.obstacles[0].position(5.0), roam.position(5.0));
+    assert!(matches!(roam.motion, horizon_world::Motion::Roam { .. }));
+}

@@ -25,7 +25,7 @@ struct Args {
     rate: f64,
     #[arg(
         long = "obstacle",
-        help = "Extra scripted obstacles (circle:CX,CY,ORBIT,PERIOD[,R[,PHASE]] | walk:SEED,X,Y,STEP[,R[,KNOT_DT[,DURATION]]] | point:X,Y[,R])"
+        help = "Extra scripted obstacles (circle:CX,CY,ORBIT,PERIOD[,R[,PHASE]] | walk:SEED,X,Y,STEP[,R[,KNOT_DT[,DURATION]]] | point:X,Y[,R] | cross:AX,AY,BX,BY,PERIOD[,R[,PHASE]] | roam:SEED,CX,CY,EXTENT,KNOT_DT[,R])"
     )]
     obstacles: Vec<String>,
 }

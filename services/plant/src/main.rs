@@ -38,7 +38,7 @@ struct Args {
     /// A torque command older than this (ms, in (0, 10000]) is not applied: the drive brakes to rest and locks its holding brake.
     #[arg(long, default_value_t = 5.0, allow_hyphen_values = true, value_parser = real(0.0, true, 10_000.0, "a timeout in ms"))]
     torque_timeout_ms: f64,
-    /// Extra scripted obstacles (circle:…, walk:…, point:…), also given to the obstacle service.
+    /// Extra scripted obstacles (circle:…, walk:…, point:…, cross:…, roam:…), also given to the obstacle service.
     #[arg(long = "obstacle")]
     obstacles: Vec<String>,
     /// Start state override: q1,q2,… (rad, each in [-100, 100]).

@@ -163,6 +163,7 @@ impl Task for PlantTask {
         w.counters.received = self.sim.torque_received;
         w.counters.rejected = self.sim.plant.stats.rejected_commands;
         w.counters.lost = self.sim.torque_lost;
+        w.counters.collisions = self.sim.plant.stats.collisions;
     }
 
     fn write_files(&self, dir: &std::path::Path) {

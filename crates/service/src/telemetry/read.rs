@@ -128,6 +128,7 @@ impl StatusEntry {
                 "received": c.received,
                 "rejected": c.rejected,
                 "lost": c.lost,
+                "collisions": c.collisions,
             },
             "series": series,
             "rss_kib": self.process.map(|p| p.rss_kib),
