@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod commands;
+pub mod deployment;
 pub mod graph;
 pub mod instance;
 pub mod limits;

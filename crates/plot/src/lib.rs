@@ -4,7 +4,8 @@
 //! of a trajectory — joint states, torques against their limits, and the
 //! workspace path with the obstacles and the link ellipses drawn at several
 //! instants (the thesis's Figures 5.2 and 5.3) — and of latency
-//! distributions (percentile curves of an HdrHistogram-style record).
+//! distributions (percentile curves of an HdrHistogram-style record), and
+//! figures over time (a soak's windows, with reference lines).
 //!
 //! Plots are written to a temporary file and renamed into place, so a
 //! failed plot never leaves a half-written file behind.
@@ -12,9 +13,11 @@
 
 mod latency;
 mod motion;
+mod timeseries;
 
 pub use latency::{latency_plot, LatencySeries};
 pub use motion::{joint_plot, torque_plot, workspace_plot, Motion, ObstacleTrack};
+pub use timeseries::{timeseries_plot, Reference, TimeSeries};
 
 /// Why a plot could not be written.
 #[derive(Debug, thiserror::Error)]

@@ -8,14 +8,13 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use horizon_messages::{self as msg, ServiceNames};
-use horizon_rt::{monotonic_ns, shutdown};
+use horizon_messages as msg;
+use horizon_rt::shutdown;
 use horizon_service::telemetry;
-use horizon_supervisor::{Event, ServiceSpec, Supervisor};
 
+use crate::deployment::{Deployment, Request};
 use crate::exit;
-use crate::graph::{load_graph, Launch, SERVICES};
-use crate::instance;
+use crate::graph::SERVICES;
 use crate::limits::real;
 
 /// `horizon up`'s command line.
@@ -80,50 +79,6 @@ fn fail(code: u8, m: impl std::fmt::Display) -> u8 {
     code
 }
 
-/// Everything of set `names` still in shared memory: its services and its
-/// nodes (`name (alive|dead)`).
-fn leftovers(names: &ServiceNames) -> Vec<String> {
-    msg::leftover_services(names)
-        .into_iter()
-        .chain(
-            msg::leftover_nodes(names)
-                .into_iter()
-                .map(|(n, alive)| format!("{n} ({})", if alive { "alive" } else { "dead" })),
-        )
-        .collect()
-}
-
-/// The stale resources of a crashed earlier instance, removed: refuses
-/// (Err) when a process of the set is still alive (an orphaned service of
-/// a `horizon up` killed alone, or a `horizon run --set` of the same name).
-fn clean_stale(names: &ServiceNames) -> Result<(), String> {
-    let nodes = msg::leftover_nodes(names);
-    let alive: Vec<&str> = nodes.iter().filter(|(_, a)| *a).map(|(n, _)| n.as_str()).collect();
-    if !alive.is_empty() {
-        return Err(format!(
-            "set {:?} has live processes without a `horizon up` (nodes {alive:?}): stop them first \
-             (`pgrep -af 'run-id {}'` lists them)",
-            names.run_id(),
-            names.run_id()
-        ));
-    }
-    let before = leftovers(names);
-    if before.is_empty() {
-        return Ok(());
-    }
-    let removed = msg::cleanup_dead_nodes();
-    let after = leftovers(names);
-    say(format!(
-        "stale resources of an earlier instance: {before:?}; removed {removed} dead nodes' resources{}",
-        if after.is_empty() { String::new() } else { format!("; still there: {after:?}") }
-    ));
-    if after.is_empty() {
-        Ok(())
-    } else {
-        Err(format!("stale iceoryx2 resources of set {:?} could not be removed: {after:?}", names.run_id()))
-    }
-}
-
 /// One status line: per service its ticks, misses, lost and main series' p99.
 fn status_line(set: &str) -> Option<String> {
     let s = telemetry::read(set, &SERVICES, Duration::from_millis(1200)).ok()?;
@@ -158,93 +113,28 @@ fn status_line(set: &str) -> Option<String> {
 
 /// Runs the command; returns the exit status.
 pub fn run(args: &Args) -> u8 {
-    let scenario = match horizon_scenario::load(&args.experiment) {
-        Ok(s) => s,
-        Err(e) => return fail(exit::BAD_INPUT, e),
-    };
-    if scenario.rhc.is_none() || scenario.run.is_none() {
-        return fail(
-            exit::BAD_INPUT,
-            format!(
-                "{}: an experiment needs [rhc] and [run] tables (this is a one-shot scenario: use `horizon solve`)",
-                args.experiment.display()
-            ),
-        );
-    }
-    let graph = match load_graph(args.graph.as_deref()) {
-        Ok(g) => g,
-        Err(e) => return fail(exit::BAD_INPUT, e),
-    };
-    let names = match ServiceNames::new(&args.set) {
-        Ok(n) => n,
-        Err(e) => return fail(exit::BAD_INPUT, format!("--set: {e}")),
-    };
-    if let Err(problems) = horizon_scenario::precheck(&scenario) {
-        for p in problems {
-            say(format!("{}: {p}", args.experiment.display()));
-        }
-        return exit::FAILED;
-    }
-    let bins = match super::run::bin_dir(args.bin_dir.as_deref()) {
-        Ok(d) => d,
-        Err(e) => return fail(exit::FAILED, e),
-    };
-    // One per set name: the lock is held until this process ends.
-    let lock = match instance::acquire(&args.set) {
-        Ok(l) => l,
-        Err(e) => return fail(exit::FAILED, e),
-    };
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(instance::LOCK_DIR).join(&args.set));
-    if let Err(e) = std::fs::create_dir_all(&out) {
-        return fail(exit::BAD_INPUT, format!("--out {}: cannot create the output directory: {e}", out.display()));
-    }
-
     shutdown::install();
-    msg::iceoryx2::prelude::set_log_level_from_env_or(msg::iceoryx2::prelude::LogLevel::Error);
-    if let Err(e) = clean_stale(&names) {
-        return fail(exit::FAILED, e);
-    }
-    // One epoch for the whole deployment: every restart is given the same
-    // `--epoch-ns` (the supervisor starts a service with the same
-    // arguments every time), so it rejoins the set's clock.
-    let epoch = monotonic_ns() + 2_000_000_000;
-    let launch = Launch {
-        bins: &bins,
+    let no_extra = |_: &str| Vec::new();
+    let request = Request {
+        who: "horizon up",
         experiment: &args.experiment,
-        run_id: &args.set,
-        epoch_ns: epoch,
-        duration_s: 0.0,
-        out: Some(&out),
+        graph: args.graph.as_deref(),
+        set: &args.set,
+        out: args.out.clone(),
+        bin_dir: args.bin_dir.as_deref(),
+        extra_args: &no_extra,
     };
-    let mut specs = Vec::with_capacity(SERVICES.len());
-    for name in SERVICES {
-        let (stdout, stderr) = (out.join(format!("{name}.stdout.log")), out.join(format!("{name}.stderr.log")));
-        for f in [&stdout, &stderr] {
-            if let Err(e) = std::fs::File::create(f) {
-                return fail(exit::FAILED, format!("{}: {e}", f.display()));
-            }
-        }
-        let mut a = launch.args(&graph, name);
-        if name == "plant" {
-            a.push("--no-trajectory".into());
-        }
-        let policy =
-            graph.placement(name).policy(name).unwrap_or_else(|_| horizon_supervisor::Policy::default_for(name));
-        specs.push(ServiceSpec::new(name, launch.program(name), stdout, stderr).args(a).policy(policy));
-    }
-    let mut sup = match Supervisor::start(specs) {
-        Ok(s) => s,
-        Err(e) => return fail(exit::FAILED, format!("cannot start horizon-{}: {}", e.service, e.error)),
+    let mut set = match Deployment::start(&request) {
+        Ok(d) => d,
+        Err((code, e)) => return fail(code, e),
     };
-    let pids: Vec<String> =
-        SERVICES.iter().map(|s| format!("{s} {}", sup.pid(s).map_or("-".into(), |p| p.to_string()))).collect();
     say(format!(
         "set {:?} up (pid {}, lock {}): {}; logs in {}; stop with SIGINT/SIGTERM",
         args.set,
         std::process::id(),
-        lock.path.display(),
-        pids.join(", "),
-        out.display()
+        set.lock_path.display(),
+        set.pids(),
+        set.out.display()
     ));
 
     let every = Duration::from_secs_f64(args.status_every);
@@ -256,60 +146,25 @@ pub fn run(args: &Args) -> u8 {
             say("signal: stopping the set");
             break;
         }
-        let t = (monotonic_ns() as f64 - epoch as f64) * 1e-9;
-        for event in sup.poll(Instant::now()) {
-            say(format!("t = {t:.1} s  {event}"));
-            match &event {
-                // A dead process's node holds publisher and subscriber
-                // slots: free them before its restart opens new ones.
-                Event::Exited { status, .. } if !status.success() => {
-                    msg::cleanup_dead_nodes();
-                }
-                Event::CriticalFailure { service, reason } => {
-                    failure.get_or_insert(format!("protective stop: horizon-{service} lost ({reason})"));
-                }
-                Event::GaveUp { service, reason } => {
-                    failure.get_or_insert(format!("horizon-{service} stays down ({reason})"));
-                }
-                _ => {}
-            }
-        }
-        if failure.is_some() || sup.all_down() {
+        if let Some(f) = set.poll(|_, _| {}) {
+            failure = Some(f).filter(|f| f != "every service is down");
             break;
         }
         if Instant::now() >= next_status {
             next_status = Instant::now() + every;
             if let Some(line) = status_line(&args.set) {
-                say(format!("t = {t:.0} s  {line}"));
+                say(format!("t = {:.0} s  {line}", set.t()));
             }
         }
     }
-    // A protective stop lets the drive come to rest first: the plant, alone
-    // now, brakes and locks its holding brake within BRAKE_MAX_S.
-    if failure.as_deref().is_some_and(|f| f.starts_with("protective stop") && !f.contains("horizon-plant ")) {
-        let until = Instant::now() + Duration::from_secs_f64(horizon_plant_model::BRAKE_MAX_S + 0.5);
-        while Instant::now() < until && sup.pid("plant").is_some() {
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
-    sup.stop_all(Duration::from_secs(5));
-    // A `horizon status` reading at this moment holds its node and the
-    // status services for up to its timeout (3 s): give it that long.
-    let mut left = leftovers(&names);
-    let until = Instant::now() + Duration::from_secs(4);
-    while !left.is_empty() && Instant::now() < until {
-        msg::cleanup_dead_nodes();
-        std::thread::sleep(Duration::from_millis(100));
-        left = leftovers(&names);
-    }
-    let restarts: Vec<String> = sup.restarts().into_iter().map(|(s, n)| format!("{s} {n}")).collect();
+    let stopped = set.stop(failure.as_deref());
+    let restarts: Vec<String> = stopped.restarts.iter().map(|(s, n)| format!("{s} {n}")).collect();
     say(format!("set {:?} stopped; restarts: {}", args.set, restarts.join(", ")));
-    drop(lock);
     if let Some(f) = failure {
         return fail(exit::FAILED, f);
     }
-    if !left.is_empty() {
-        return fail(exit::FAILED, format!("iceoryx2 resources left behind: {left:?}"));
+    if !stopped.left.is_empty() {
+        return fail(exit::FAILED, format!("iceoryx2 resources left behind: {:?}", stopped.left));
     }
     exit::OK
 }

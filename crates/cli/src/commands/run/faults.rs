@@ -15,7 +15,7 @@ use horizon_supervisor::{Fault, FaultKind, Supervisor};
 use serde_json::{json, Value};
 
 /// One scheduled fault and what became of it.
-pub(super) struct Injection {
+pub(crate) struct Injection {
     /// The fault.
     pub fault: Fault,
     /// The flag it came from (`--fault` or `--stall`).
@@ -30,7 +30,7 @@ pub(super) struct Injection {
 }
 
 /// Every `--fault` and `--stall` of a run of `duration` seconds, checked.
-pub(super) fn parse(faults: &[String], stalls: &[String], duration: f64) -> Result<Vec<Injection>, String> {
+pub(crate) fn parse(faults: &[String], stalls: &[String], duration: f64) -> Result<Vec<Injection>, String> {
     let total = faults.len() + stalls.len();
     if total > horizon_supervisor::fault::MAX_FAULTS {
         return Err(format!(
@@ -60,7 +60,7 @@ fn signal_pid(pid: u32, sig: i32) {
 
 /// What a corruption publishes through: `horizon run`'s own node on the
 /// run's services (opened at the first corruption).
-pub(super) struct Corrupter<'a> {
+pub(crate) struct Corrupter<'a> {
     names: &'a ServiceNames,
     node: Option<msg::iceoryx2::prelude::Node<msg::Ipc>>,
     /// The publisher and service of each topic corrupted so far, kept open
@@ -155,7 +155,7 @@ fn publisher_for<'k, M: horizon_messages::Message + 'static>(
 
 /// Injects the faults due at run time `t_run` and ends the stalls and
 /// silences due at `now`; returns a line per action for the progress output.
-pub(super) fn step(
+pub(crate) fn step(
     injections: &mut [Injection],
     t_run: f64,
     now: Instant,
@@ -216,7 +216,7 @@ pub(super) fn step(
 /// Continues every process still stopped by a stall and lets every silenced
 /// one speak (before the set is stopped, so that each can handle its
 /// SIGTERM and print its summary).
-pub(super) fn resume_all(injections: &mut [Injection], sup: &Supervisor) {
+pub(crate) fn resume_all(injections: &mut [Injection], sup: &Supervisor) {
     for inj in injections.iter_mut() {
         if let Some((_, pid, sig)) = inj.resume.take() {
             if sup.pid(&inj.fault.target) == Some(pid) {
@@ -227,7 +227,7 @@ pub(super) fn resume_all(injections: &mut [Injection], sup: &Supervisor) {
 }
 
 /// The report's `faults` list.
-pub(super) fn report(injections: &[Injection], ctl: Option<&ControllerSummary>, supervision: &[Value]) -> Value {
+pub(crate) fn report(injections: &[Injection], ctl: Option<&ControllerSummary>, supervision: &[Value]) -> Value {
     let first_at_or_after = |times: &[f64], t: f64| times.iter().copied().find(|&x| x >= t);
     Value::Array(
         injections
@@ -275,7 +275,7 @@ pub(super) fn report(injections: &[Injection], ctl: Option<&ControllerSummary>, 
 }
 
 /// The report's `stalls` list (the `--stall` flag's own key, kept).
-pub(super) fn stalls_report(injections: &[Injection]) -> Value {
+pub(crate) fn stalls_report(injections: &[Injection]) -> Value {
     Value::Array(
         injections
             .iter()

@@ -24,7 +24,7 @@ pub use crate::graph::check_graph_file;
 use crate::graph::{load_graph, Launch, SERVICES};
 use plots::Row as TrajectoryRow;
 
-mod faults;
+pub(crate) mod faults;
 mod plots;
 use crate::exit;
 use crate::limits::{self, real};
@@ -112,7 +112,7 @@ pub struct Args {
 }
 
 /// One `--stall` spec of a run of `duration` seconds.
-fn parse_stall(spec: &str, duration: f64) -> Result<Fault, String> {
+pub(crate) fn parse_stall(spec: &str, duration: f64) -> Result<Fault, String> {
     let bad = || {
         format!(
             "--stall {spec:?}: expected SERVICE@AT:MS with SERVICE one of {SERVICES:?}, AT in [0, {}) s (within the run's duration), MS in (0, {}]",
