@@ -44,6 +44,7 @@ enum Command {
     Doctor(commands::doctor::Args),
     Up(commands::up::Args),
     Status(commands::status::Args),
+    Soak(commands::soak::Args),
     Deploy(commands::deploy::Args),
 }
 
@@ -57,6 +58,7 @@ fn main() -> ExitCode {
         Command::Doctor(args) => commands::doctor::run(&args),
         Command::Up(args) => commands::up::run(&args),
         Command::Status(args) => commands::status::run(&args),
+        Command::Soak(args) => commands::soak::run(&args),
         Command::Deploy(args) => commands::deploy::run(&args),
     };
     ExitCode::from(status)

@@ -4,6 +4,7 @@ pub mod compare;
 pub mod deploy;
 pub mod doctor;
 pub mod run;
+pub mod soak;
 pub mod solve;
 pub mod status;
 pub mod up;
