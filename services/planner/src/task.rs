@@ -104,6 +104,8 @@ pub(crate) fn publish(
 /// its obstacle watcher and its ports.
 pub(crate) struct PlannerTask {
     pub(crate) planner: RecedingHorizon,
+    /// Goals from `plan/goal` and their statuses.
+    pub(crate) goals: crate::goal::GoalPort,
     pub(crate) n: usize,
     pub(crate) epoch_ns: u64,
     pub(crate) period_ns: u64,
@@ -164,6 +166,11 @@ impl Task for PlannerTask {
         });
         if let Some(s) = s {
             self.state = Some(*s);
+        }
+        self.goals.poll(&mut self.planner, self.state.as_ref(), now);
+        if !self.goals.ready(now) {
+            std::thread::sleep(Duration::from_millis(1));
+            return;
         }
         let obstacles = *self.shared.newest.lock().unwrap();
         let new_obstacles = obstacles.map(|o| o.header.seq != self.last_obstacle_seq).unwrap_or(false);
@@ -325,6 +332,7 @@ impl Task for PlannerTask {
                 state_to_planner: self.hop_state.summary(),
                 obstacles_to_planner: self.hop_obstacles.summary(),
             },
+            goals: self.goals.counts(),
             rt: end.rt.clone(),
         }
     }

@@ -3,6 +3,7 @@ pub mod check;
 pub mod compare;
 pub mod deploy;
 pub mod doctor;
+pub mod goal;
 pub mod run;
 pub mod soak;
 pub mod solve;

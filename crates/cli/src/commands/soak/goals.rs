@@ -9,6 +9,7 @@
 //! `plan/goal_status`.
 
 use horizon_arm::{Arm, Joints, Obstacle};
+use horizon_messages::iceoryx2::port::update_connections::UpdateConnections;
 use horizon_messages::{self as msg, goal_state, Goal, GoalStatus, Header, Qos, ServiceNames, MAX_OBSTACLES};
 use horizon_world::ObstacleScript;
 use rand::{Rng, SeedableRng};
@@ -231,7 +232,9 @@ impl Driver {
             match s.state {
                 goal_state::REACHED => book.settle(s.goal_id, Outcome::Reached(s.elapsed_s)),
                 x if goal_state::is_refusal(x) => book.settle(s.goal_id, Outcome::Refused(refusal(x))),
-                goal_state::FAILED => book.settle(s.goal_id, Outcome::Failed("failed: deadline passed unreached".into())),
+                goal_state::FAILED => {
+                    book.settle(s.goal_id, Outcome::Failed("failed: deadline passed unreached".into()))
+                }
                 goal_state::SUPERSEDED => {
                     book.settle(s.goal_id, Outcome::Failed("superseded before it was reached".into()))
                 }

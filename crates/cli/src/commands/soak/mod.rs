@@ -242,7 +242,8 @@ pub fn run(args: &Args) -> u8 {
         out.display()
     ));
     let n = set.scenario.arm.n();
-    let mut corrupter = crate::commands::run::faults::Corrupter::new(&set.names, n);
+    let names = set.names.clone();
+    let mut corrupter = crate::commands::run::faults::Corrupter::new(&names, n);
     let mut tap = match windows::StatusTap::new(&set.names) {
         Ok(t) => Some(t),
         Err(e) => {

@@ -23,11 +23,18 @@ pub fn write(dir: &Path, windows: &[Window], floor_p999_us: Option<f64>) -> Vec<
             points: over(&|w| w.service(s).process.map(|p| p.rss_kib as f64 / 1024.0)),
         })
         .collect();
-    if let Err(e) = timeseries_plot(&dir.join("rss.svg"), "resident memory per process", ("run time (s)", "MiB"), &rss, &[]) {
+    if let Err(e) =
+        timeseries_plot(&dir.join("rss.svg"), "resident memory per process", ("run time (s)", "MiB"), &rss, &[])
+    {
         errors.push(e.to_string());
     }
     let mut lat = Vec::new();
-    for (svc, series) in [("controller", "lateness"), ("controller", "hop_state"), ("controller", "hop_horizon"), ("plant", "hop_torque")] {
+    for (svc, series) in [
+        ("controller", "lateness"),
+        ("controller", "hop_state"),
+        ("controller", "hop_horizon"),
+        ("plant", "hop_torque"),
+    ] {
         let p = |f: fn(&super::windows::SeriesWindow) -> f64| {
             over(&|w: &Window| w.service(svc).series.get(series).filter(|x| x.count > 0).map(f))
         };
@@ -55,7 +62,9 @@ pub fn write(dir: &Path, windows: &[Window], floor_p999_us: Option<f64>) -> Vec<
         TimeSeries { label: "refused".into(), points: g(|w| w.goals.refused) },
         TimeSeries { label: "failed".into(), points: g(|w| w.goals.failed) },
     ];
-    if let Err(e) = timeseries_plot(&dir.join("goals.svg"), "goals (cumulative)", ("run time (s)", "goals"), &goals, &[]) {
+    if let Err(e) =
+        timeseries_plot(&dir.join("goals.svg"), "goals (cumulative)", ("run time (s)", "goals"), &goals, &[])
+    {
         errors.push(e.to_string());
     }
     errors

@@ -173,7 +173,10 @@ pub fn lateness_p999(w: &Window) -> Option<f64> {
 fn lateness(w: &[Window], floor: Option<f64>) -> Criterion {
     let floor_text = floor.map_or("no floor measured".into(), |f| format!("floor p99.9 {f:.1} µs"));
     let (Some(first), Some(last)) = (w.first().and_then(lateness_p999), w.last().and_then(lateness_p999)) else {
-        return not_judged("lateness", "the controller's lateness was not reported in the first and last windows".into());
+        return not_judged(
+            "lateness",
+            "the controller's lateness was not reported in the first and last windows".into(),
+        );
     };
     if w.len() < 2 {
         return not_judged("lateness", "one window only".into());
@@ -194,8 +197,11 @@ pub fn verdict(mut list: Vec<Criterion>, advisory: &[String]) -> (Value, bool) {
         c.hard = !advisory.iter().any(|a| a == c.name);
     }
     let pass = list.iter().all(|c| !c.hard || c.result != "fail");
-    let failed: Vec<Value> =
-        list.iter().filter(|c| c.result == "fail").map(|c| json!({ "criterion": c.name, "reason": c.detail, "hard": c.hard })).collect();
+    let failed: Vec<Value> = list
+        .iter()
+        .filter(|c| c.result == "fail")
+        .map(|c| json!({ "criterion": c.name, "reason": c.detail, "hard": c.hard }))
+        .collect();
     let criteria: serde_json::Map<String, Value> = list
         .iter()
         .map(|c| (c.name.to_string(), json!({ "result": c.result, "detail": c.detail, "hard": c.hard })))

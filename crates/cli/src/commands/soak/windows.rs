@@ -44,12 +44,12 @@ impl StatusTap {
             if port.is_none() {
                 *port = msg::open_existing::<ServiceStatus>(&self.node, &self.names.status(SERVICES[i]))
                     .ok()
-                    .and_then(|svc| {
-                        msg::subscriber(&svc, msg::Qos::LATEST_VALUE).ok().map(|sub| (sub, svc))
-                    });
+                    .and_then(|svc| msg::subscriber(&svc, msg::Qos::LATEST_VALUE).ok().map(|sub| (sub, svc)));
             }
             if let Some((sub, _)) = port {
-                msg::drain_each(sub, |s| into.add(i, s));
+                while let Ok(Some(s)) = sub.receive() {
+                    into.add(i, &s);
+                }
             }
         }
     }
@@ -209,12 +209,24 @@ pub fn csv(windows: &[Window]) -> String {
         head.extend(COUNTERS.iter().map(|c| format!("{s}_{c}")));
     }
     for (i, name) in &cols {
-        head.extend(["count", "p50_us", "p99_us", "p999_us", "max_us"].iter().map(|c| format!("{}_{name}_{c}", SERVICES[*i])));
+        head.extend(
+            ["count", "p50_us", "p99_us", "p999_us", "max_us"].iter().map(|c| format!("{}_{name}_{c}", SERVICES[*i])),
+        );
     }
     head.extend(
-        ["goals_sent", "goals_reached", "goals_refused", "goals_failed", "goals_pending", "goal_time_p50_s", "goal_time_max_s", "faults", "restarts"]
-            .iter()
-            .map(|c| c.to_string()),
+        [
+            "goals_sent",
+            "goals_reached",
+            "goals_refused",
+            "goals_failed",
+            "goals_pending",
+            "goal_time_p50_s",
+            "goal_time_max_s",
+            "faults",
+            "restarts",
+        ]
+        .iter()
+        .map(|c| c.to_string()),
     );
     let mut out = head.join(",") + "\n";
     for w in windows {
