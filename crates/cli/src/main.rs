@@ -23,6 +23,7 @@ horizon compare data/scenarios/s1.toml data/scenarios/s4.toml --out out/compare\
 horizon run data/experiments/default.toml --out out/run\n  \
 horizon goal --set lab 0.8 0.4                # to `horizon run --set lab`\n  \
 horizon up --set lab            # until Ctrl-C; then `horizon status --set lab`\n  \
+horizon soak --duration 10m      # random goals and obstacles; soak.csv, soak.json, plots\n  \
 horizon doctor\n  \
 horizon deploy systemd --out out/units\n\n\
 Exit status: 0 success (a solve that ends almost_solved included: see `horizon solve \

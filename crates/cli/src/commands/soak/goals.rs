@@ -1,11 +1,12 @@
 //! The soak's goal driver: seeded random goals that are reachable (inside
-//! the joint limits with a margin) and clear of the obstacles at the time
-//! sent (and a second later), one at a time: a new goal when the last one
+//! the joint limits with a margin) and clear of the obstacles from the
+//! time sent to its deadline, one at a time: a new goal when the last one
 //! was reached or refused, or after the timeout; and the book of what
 //! became of each (sent, reached, refused with the planner's reason,
 //! failed, timed out) with the time to goal. Goals go out on the set's
-//! `plan/goal` with a deadline of the timeout (so the planner itself says
-//! `failed` when one is not reached in time), outcomes come back on
+//! `plan/goal` with a deadline of 3 s + 1.5 s per radian of the largest
+//! joint move (the planner paces a goal to arrive by its deadline, and
+//! says `failed` when it is not reached by then), outcomes come back on
 //! `plan/goal_status`.
 
 use horizon_arm::{Arm, Joints, Obstacle};
@@ -32,9 +33,11 @@ impl GoalSource {
         GoalSource { rng: rand::rngs::SmallRng::seed_from_u64(seed ^ 0x60A1_5EED), arm: arm.clone() }
     }
 
-    /// A goal clear of `script`'s obstacles at run times `t` and `t + 1`
-    /// (the first of at most 200 draws that is), `None` when none is.
-    pub fn draw(&mut self, script: &ObstacleScript, t: f64) -> Option<Vec<f64>> {
+    /// A goal clear of `script`'s obstacles from run time `t` to `t +
+    /// within` (every 0.25 s: it stays reachable and clear for as long as
+    /// it may take; the first of at most 200 draws that is), `None` when
+    /// none is.
+    pub fn draw(&mut self, script: &ObstacleScript, t: f64, within: f64) -> Option<Vec<f64>> {
         let mut obstacles = [Obstacle::point(0.0, 0.0); MAX_OBSTACLES];
         for _ in 0..200 {
             let q: Vec<f64> = self
@@ -52,8 +55,9 @@ impl GoalSource {
             for (j, v) in joints.iter_mut().zip(&q) {
                 *j = *v;
             }
-            let clear = [t, t + 1.0].iter().all(|&at| {
-                let m = script.obstacles_at(at, &mut obstacles);
+            let steps = (within / 0.25).ceil() as usize;
+            let clear = (0..=steps).all(|k| {
+                let m = script.obstacles_at(t + k as f64 * 0.25, &mut obstacles);
                 self.arm.clearance(&joints, &obstacles[..m]).value >= GOAL_CLEARANCE
             });
             if clear {
@@ -182,7 +186,20 @@ pub struct Driver {
     retry_at: f64,
     /// Why the link could not be opened (said once).
     said: bool,
+    /// Where the arm should be: the last goal's target (the start at first).
+    from: Vec<f64>,
 }
+
+/// A goal's deadline (s after it is sent) for a largest joint distance of
+/// `rad`: the planner paces a goal to arrive by its deadline, so this is
+/// also about how long reaching it takes.
+pub fn deadline_s(rad: f64, timeout_s: f64) -> f64 {
+    (DEADLINE_BASE_S + DEADLINE_PER_RAD_S * rad).min(timeout_s)
+}
+/// A goal's deadline: this much ...
+const DEADLINE_BASE_S: f64 = 3.0;
+/// ... and this much per radian of the largest joint distance.
+const DEADLINE_PER_RAD_S: f64 = 1.5;
 
 /// The planner's reason for a refusal, in words.
 pub fn refusal(state: u32) -> String {
@@ -196,7 +213,7 @@ pub fn refusal(state: u32) -> String {
 
 impl Driver {
     /// A driver for set `names` with `arm`; goals time out after `timeout_s`.
-    pub fn new(seed: u64, arm: &Arm, names: &ServiceNames, timeout_s: f64) -> Driver {
+    pub fn new(seed: u64, arm: &Arm, start: &[f64], names: &ServiceNames, timeout_s: f64) -> Driver {
         Driver {
             source: GoalSource::new(seed, arm),
             names: names.clone(),
@@ -207,6 +224,7 @@ impl Driver {
             next_id: 100,
             retry_at: 0.0,
             said: false,
+            from: start.to_vec(),
         }
     }
 
@@ -242,7 +260,8 @@ impl Driver {
             }
         }
         if let Some(p) = book.pending() {
-            // The planner's deadline is the timeout; a little grace for its report.
+            // The planner reports a failure at the deadline (before the
+            // timeout); the timeout catches a planner that says nothing.
             if t - p.t < self.timeout_s + 3.0 {
                 return;
             }
@@ -252,15 +271,17 @@ impl Driver {
         if t < self.retry_at {
             return;
         }
-        let Some(q) = self.source.draw(script, t) else {
+        let Some(q) = self.source.draw(script, t, self.timeout_s) else {
             self.retry_at = t + 1.0;
             return;
         };
         let header = Header::source(self.next_id);
         let mut g = Goal { header, goal_id: self.next_id, n: self.n as u32, ..Default::default() };
         g.q[..self.n].copy_from_slice(&q);
-        g.deadline_ns = header.publish_ns + (self.timeout_s * 1e9) as u64;
+        let rad = q.iter().zip(&self.from).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        g.deadline_ns = header.publish_ns + (deadline_s(rad, self.timeout_s) * 1e9) as u64;
         if msg::publish(&l.publ, g) {
+            self.from = q.clone();
             book.goals.push(Sent { id: self.next_id, t, q, outcome: Outcome::Pending });
             self.next_id += 1;
         } else {

@@ -171,22 +171,23 @@ pub fn lateness_p999(w: &Window) -> Option<f64> {
 }
 
 fn lateness(w: &[Window], floor: Option<f64>) -> Criterion {
-    let floor_text = floor.map_or("no floor measured".into(), |f| format!("floor p99.9 {f:.1} µs"));
-    let (Some(first), Some(last)) = (w.first().and_then(lateness_p999), w.last().and_then(lateness_p999)) else {
-        return not_judged(
-            "lateness",
-            "the controller's lateness was not reported in the first and last windows".into(),
-        );
-    };
-    if w.len() < 2 {
-        return not_judged("lateness", "one window only".into());
+    let floor_text = floor.map_or("no floor measured".into(), |f| format!("floor p99.9 {f:.1} µs (whole run)"));
+    // The first window holds the set's start (page faults, the floor
+    // measurement, the first solves): the first after it is the baseline.
+    if w.len() < 3 {
+        return not_judged("lateness", format!("{} windows: the ratio needs 3 (the first is the start)", w.len()));
     }
-    let ratio = last / first.max(1.0);
+    let (Some(first), Some(last)) = (lateness_p999(&w[1]), w.last().and_then(lateness_p999)) else {
+        return not_judged("lateness", "the controller's lateness was not reported in the windows compared".into());
+    };
+    // Below 1 µs the loop's spin makes the figure 0.x µs: compare from 1 µs.
+    let ratio = last.max(1.0) / first.max(1.0);
     judge(
         "lateness",
         ratio <= LATENESS_RATIO,
         format!(
-            "controller lateness p99.9 last {last:.1} µs ÷ first {first:.1} µs = {ratio:.2} (≤ {LATENESS_RATIO}); {floor_text}"
+            "controller lateness p99.9 last window {last:.1} µs ÷ window 1 {first:.1} µs = {ratio:.2} (≤ {LATENESS_RATIO}, \
+             from 1 µs); {floor_text}"
         ),
     )
 }

@@ -4,9 +4,10 @@
 //! plant (which computes the true clearance from the same script), and the
 //! script itself for the goal driver's "clear at the time sent".
 //!
-//! Avoidable by construction: both stay outside the inner 45 % of the
-//! arm's reach (around the base the arm cannot get out of the way) and
-//! move slowly (at most about 0.1 m/s for a 0.5 m reach).
+//! Avoidable by construction: both stay in the outer ring of the
+//! workspace, beyond 0.8 of the arm's reach (where only the outer link
+//! can meet them, and it can fold away: near the base the arm could not
+//! get out of the way), and move slowly (a few cm/s).
 
 use horizon_arm::Arm;
 use horizon_world::ObstacleScript;
@@ -17,16 +18,16 @@ pub fn specs(seed: u64, arm: &Arm) -> Vec<String> {
     let mut rng = rand::rngs::SmallRng::seed_from_u64(seed ^ 0x5EED_0B57);
     let reach = arm.reach();
     let r = 0.03 * reach / 0.53;
-    // A roam: a disk of 0.2 reach around a point at 0.75 reach.
+    // A roam: a disk of 0.1 reach around a point at 0.95 reach.
     let a = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
-    let (cx, cy) = (0.75 * reach * a.cos(), 0.75 * reach * a.sin());
-    let roam = format!("roam:{},{cx:.4},{cy:.4},{:.4},{:.2},{r:.4}", rng.random_range(0..1u64 << 32), 0.2 * reach, 4.0);
-    // A crossing: a chord at 0.6 reach from the base, on the other side,
-    // 1.4 reach long, one round trip in 30-50 s.
+    let (cx, cy) = (0.95 * reach * a.cos(), 0.95 * reach * a.sin());
+    let roam = format!("roam:{},{cx:.4},{cy:.4},{:.4},{:.2},{r:.4}", rng.random_range(0..1u64 << 32), 0.1 * reach, 4.0);
+    // A crossing: a chord at 0.9 reach from the base on the other side,
+    // 0.9 reach long, one round trip in 30-50 s.
     let b = a + std::f64::consts::PI + rng.random_range(-0.6..0.6);
     let (nx, ny) = (b.cos(), b.sin());
-    let (mx, my) = (0.6 * reach * nx, 0.6 * reach * ny);
-    let half = 0.7 * reach;
+    let (mx, my) = (0.9 * reach * nx, 0.9 * reach * ny);
+    let half = 0.45 * reach;
     let (ax, ay, bx, by) = (mx - ny * half, my + nx * half, mx + ny * half, my - nx * half);
     let cross = format!(
         "cross:{ax:.4},{ay:.4},{bx:.4},{by:.4},{:.1},{r:.4},{:.3}",
