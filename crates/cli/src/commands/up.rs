@@ -137,6 +137,23 @@ pub fn run(args: &Args) -> u8 {
         set.out.display()
     ));
 
+    // Goals: the file's goal as goal 1 on plan/goal, the goals the planner
+    // accepts (`horizon goal --set NAME`) kept for a restarted planner.
+    let n = set.scenario.arm.n();
+    let file_goal: Option<Vec<f64>> = set.scenario.task.goal.q.map(|q| q.as_slice()[..n].to_vec());
+    let file_goal_qd: Option<Vec<f64>> = set.scenario.task.goal.qd.map(|qd| qd.as_slice()[..n].to_vec());
+    let goal_node = msg::node("up", &set.names).ok();
+    let mut relay = goal_node.as_ref().and_then(|node| {
+        super::run::goals::GoalRelay::start(
+            node,
+            &set.names,
+            file_goal.as_deref(),
+            file_goal_qd.as_deref(),
+            set.epoch_ns,
+        )
+        .map_err(|e| say(format!("plan/goal: {e} (the planner keeps the file's goal)")))
+        .ok()
+    });
     let every = Duration::from_secs_f64(args.status_every);
     let mut next_status = Instant::now() + every.min(Duration::from_secs(3));
     let mut failure: Option<String> = None;
@@ -150,6 +167,12 @@ pub fn run(args: &Args) -> u8 {
             failure = Some(f).filter(|f| f != "every service is down");
             break;
         }
+        if let Some(r) = relay.as_mut() {
+            let t = set.t();
+            for line in r.poll() {
+                say(format!("t = {t:.1} s  {line}"));
+            }
+        }
         if Instant::now() >= next_status {
             next_status = Instant::now() + every;
             if let Some(line) = status_line(&args.set) {
@@ -157,6 +180,8 @@ pub fn run(args: &Args) -> u8 {
             }
         }
     }
+    drop(relay);
+    drop(goal_node);
     let stopped = set.stop(failure.as_deref());
     let restarts: Vec<String> = stopped.restarts.iter().map(|(s, n)| format!("{s} {n}")).collect();
     say(format!("set {:?} stopped; restarts: {}", args.set, restarts.join(", ")));
