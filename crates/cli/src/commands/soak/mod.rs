@@ -27,10 +27,10 @@ use crate::graph::SERVICES;
     about = "Run the set for a long time with random goals, obstacles and faults, and judge it",
     long_about = "Run the service set as `horizon up` does (supervised, set name --set) for \
 --duration, in a seeded random world: besides the experiment's obstacles, a roaming obstacle \
-(a new random knot every 4 s in a disk at 0.75 of the arm's reach) and one crossing the \
-workspace back and forth (both given alike to the obstacle source and the plant, without end \
+(a new random knot every 4 s in a disk of 0.1 reach at 0.95 of the arm's reach) and one crossing \
+the outer ring of the workspace back and forth (both given alike to the obstacle source and the plant, without end \
 and in constant memory); seeded random goals inside the joint limits and clear of the obstacles \
-when sent, a new one when the last was reached or refused, or failed (its deadline: 3 s + 1.5 s per radian of the largest joint move, at most --goal-timeout); and with \
+from when sent to their deadline, a new one when the last was reached or refused, or failed (its deadline: 3 s + 1.5 s per radian of the largest joint move, at most --goal-timeout); and with \
 --faults RATE, random faults at RATE per minute on average: kill, stall (0.2-1 s) or silence \
 (0.2-1 s) of the planner or the obstacle source, or one corrupt message on a topic. The \
 controller and the plant are never targeted: their loss is a protective stop that ends the soak.\n\n\
@@ -47,7 +47,7 @@ Verdict (issue 16's targets): ran (no protective stop), collisions = 0, lost = 0
 reached or refused with a reason; the one pending at the end is not judged), rss_slope (after \
 the first 5 min, over at least 6 windows: ≤ 64 KiB/h per process and no growth in the \
 controller and the plant; not judged in a shorter run), lateness (the controller's lateness \
-p99.9, last window ÷ first ≤ 1.5, the floor beside it), resources (none left after the stop). \
+p99.9, last window ÷ the second, the first holding the start, ≤ 1.5, the floor beside it), resources (none left after the stop). \
 --advisory lists criteria that are reported but do not decide the exit status.\n\n\
 Durations: a number with a unit s, m or h (`90s`, `10m`, `1h`, `1.5h`).\n\n\
 Examples:\n  \
