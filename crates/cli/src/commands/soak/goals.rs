@@ -4,10 +4,12 @@
 //! was reached or refused, or after the timeout; and the book of what
 //! became of each (sent, reached, refused with the planner's reason,
 //! failed, timed out) with the time to goal. Goals go out on the set's
-//! `plan/goal` with a deadline of 3 s + 1.5 s per radian of the largest
-//! joint move (the planner paces a goal to arrive by its deadline, and
-//! says `failed` when it is not reached by then), outcomes come back on
-//! `plan/goal_status`.
+//! `plan/goal` without a deadline (the planner paces one as it paces the
+//! file's task); outcomes come back on `plan/goal_status`, and a goal not
+//! reached within the timeout has failed. A deadline would be a timing
+//! criterion: the planner paces a goal to arrive just by its deadline
+//! (97.5 % of the time left), so any detour or host freeze misses it (2 of
+//! 92 goals in a 10-minute soak, bench/log/2026-12-18-soak.md).
 
 use horizon_arm::{Arm, Joints, Obstacle};
 use horizon_messages::iceoryx2::port::update_connections::UpdateConnections;
@@ -186,20 +188,7 @@ pub struct Driver {
     retry_at: f64,
     /// Why the link could not be opened (said once).
     said: bool,
-    /// Where the arm should be: the last goal's target (the start at first).
-    from: Vec<f64>,
 }
-
-/// A goal's deadline (s after it is sent) for a largest joint distance of
-/// `rad`: the planner paces a goal to arrive by its deadline, so this is
-/// also about how long reaching it takes.
-pub fn deadline_s(rad: f64, timeout_s: f64) -> f64 {
-    (DEADLINE_BASE_S + DEADLINE_PER_RAD_S * rad).min(timeout_s)
-}
-/// A goal's deadline: this much ...
-const DEADLINE_BASE_S: f64 = 3.0;
-/// ... and this much per radian of the largest joint distance.
-const DEADLINE_PER_RAD_S: f64 = 1.5;
 
 /// The planner's reason for a refusal, in words.
 pub fn refusal(state: u32) -> String {
@@ -212,8 +201,8 @@ pub fn refusal(state: u32) -> String {
 }
 
 impl Driver {
-    /// A driver for set `names` with `arm`; goals time out after `timeout_s`.
-    pub fn new(seed: u64, arm: &Arm, start: &[f64], names: &ServiceNames, timeout_s: f64) -> Driver {
+    /// A driver for set `names` with `arm`; a goal not reached within `timeout_s` has failed.
+    pub fn new(seed: u64, arm: &Arm, names: &ServiceNames, timeout_s: f64) -> Driver {
         Driver {
             source: GoalSource::new(seed, arm),
             names: names.clone(),
@@ -224,7 +213,6 @@ impl Driver {
             next_id: 100,
             retry_at: 0.0,
             said: false,
-            from: start.to_vec(),
         }
     }
 
@@ -260,13 +248,11 @@ impl Driver {
             }
         }
         if let Some(p) = book.pending() {
-            // The planner reports a failure at the deadline (before the
-            // timeout); the timeout catches a planner that says nothing.
-            if t - p.t < self.timeout_s + 3.0 {
+            if t - p.t < self.timeout_s {
                 return;
             }
             let id = p.id;
-            book.settle(id, Outcome::Failed(format!("no outcome within {:.0} s", self.timeout_s + 3.0)));
+            book.settle(id, Outcome::Failed(format!("not reached within --goal-timeout {:.0} s", self.timeout_s)));
         }
         if t < self.retry_at {
             return;
@@ -278,10 +264,9 @@ impl Driver {
         let header = Header::source(self.next_id);
         let mut g = Goal { header, goal_id: self.next_id, n: self.n as u32, ..Default::default() };
         g.q[..self.n].copy_from_slice(&q);
-        let rad = q.iter().zip(&self.from).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        g.deadline_ns = header.publish_ns + (deadline_s(rad, self.timeout_s) * 1e9) as u64;
+        // No deadline: the planner paces the goal as it paces the file's
+        // task and never calls it failed; the driver's timeout does.
         if msg::publish(&l.publ, g) {
-            self.from = q.clone();
             book.goals.push(Sent { id: self.next_id, t, q, outcome: Outcome::Pending });
             self.next_id += 1;
         } else {

@@ -30,7 +30,7 @@ use crate::graph::SERVICES;
 (a new random knot every 4 s in a disk of 0.1 reach at 0.95 of the arm's reach) and one crossing \
 the outer ring of the workspace back and forth (both given alike to the obstacle source and the plant, without end \
 and in constant memory); seeded random goals inside the joint limits and clear of the obstacles \
-from when sent to their deadline, a new one when the last was reached or refused, or failed (its deadline: 3 s + 1.5 s per radian of the largest joint move, at most --goal-timeout); and with \
+from when sent to their deadline, a new one when the last was reached or refused, or after --goal-timeout (then it has failed; goals carry no deadline: the planner paces them as the file's task); and with \
 --faults RATE, random faults at RATE per minute on average: kill, stall (0.2-1 s) or silence \
 (0.2-1 s) of the planner or the obstacle source, or one corrupt message on a topic. The \
 controller and the plant are never targeted: their loss is a protective stop that ends the soak.\n\n\
@@ -74,9 +74,8 @@ pub struct Args {
     /// The recording window: `10s` (2 s to 1 h).
     #[arg(long, value_name = "D", default_value = "10s", value_parser = parse_window)]
     pub window: f64,
-    /// Longest goal deadline (s; a goal's deadline is 3 s + 1.5 s per radian
-    /// of its largest joint move, at most this; a goal without any outcome
-    /// 3 s past it has failed), in [2, 600].
+    /// A goal not reached within this many seconds has failed (goals are
+    /// sent without a deadline), in [2, 600].
     #[arg(long, value_name = "S", default_value_t = 20.0, allow_hyphen_values = true,
           value_parser = crate::limits::real(2.0, false, 600.0, "a timeout in seconds"))]
     pub goal_timeout: f64,
@@ -255,8 +254,7 @@ pub fn run(args: &Args) -> u8 {
     };
     let mut acc = windows::Accumulator::new();
     let mut book = goals::Book::default();
-    let start_q: Vec<f64> = set.scenario.task.start.q.as_slice()[..n].to_vec();
-    let mut driver = goals::Driver::new(args.seed, &set.scenario.arm, &start_q, &set.names, args.goal_timeout);
+    let mut driver = goals::Driver::new(args.seed, &set.scenario.arm, &set.names, args.goal_timeout);
     let mut recorded: Vec<windows::Window> = Vec::new();
     let mut failure: Option<String> = None;
     let mut restarts = 0u64;
