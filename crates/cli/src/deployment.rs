@@ -84,9 +84,10 @@ const STALE_GRACE: Duration = Duration::from_secs(5);
 /// (Err) when a process of the set is still alive (an orphaned service of
 /// a `horizon up` killed alone, or a `horizon run --set` of the same name).
 fn clean_stale(who: &str, names: &ServiceNames) -> Result<(), String> {
-    // Readers that come and go (`horizon status`, `horizon goal`) are not
-    // processes of the set: they leave on their own.
-    let client = |n: &str| n.starts_with("status-reader-") || n.starts_with("goal@");
+    // Readers that come and go (`horizon status`, `horizon goal`, the Python
+    // client's `python-PID@SET` nodes) are not processes of the set: they
+    // leave on their own.
+    let client = |n: &str| n.starts_with("status-reader-") || n.starts_with("goal@") || n.starts_with("python-");
     // A process killed a moment ago may still hold its node's monitoring
     // lock while its threads are torn down (its main thread already shows
     // as a zombie), so a node that looks alive gets a few seconds to die.
@@ -164,7 +165,8 @@ impl Deployment {
         let launch =
             Launch { bins: &bins, experiment: r.experiment, run_id: r.set, epoch_ns, duration_s: 0.0, out: Some(&out) };
         let mut specs = Vec::with_capacity(SERVICES.len());
-        for name in SERVICES {
+        // Without the obstacle source when the world comes from outside.
+        for name in graph.services() {
             let (stdout, stderr) = (out.join(format!("{name}.stdout.log")), out.join(format!("{name}.stderr.log")));
             for f in [&stdout, &stderr] {
                 std::fs::File::create(f).map_err(|e| failed(format!("{}: {e}", f.display())))?;

@@ -25,7 +25,8 @@ horizon goal --set lab 0.8 0.4                # to `horizon run --set lab`\n  \
 horizon up --set lab            # until Ctrl-C; then `horizon status --set lab`\n  \
 horizon soak --duration 10m      # random goals and obstacles; soak.csv, soak.json, plots\n  \
 horizon doctor\n  \
-horizon deploy systemd --out out/units\n\n\
+horizon deploy systemd --out out/units\n  \
+horizon messages --json       # the wire layouts, for other languages\n\n\
 Exit status: 0 success (a solve that ends almost_solved included: see `horizon solve \
 --help`); 1 a well-formed problem is impossible or a task failed; 2 a file or the \
 command line is invalid (every count, duration and rate has a bound, given in each \
@@ -49,6 +50,7 @@ enum Command {
     Status(commands::status::Args),
     Soak(commands::soak::Args),
     Deploy(commands::deploy::Args),
+    Messages(commands::messages::Args),
 }
 
 fn main() -> ExitCode {
@@ -64,6 +66,7 @@ fn main() -> ExitCode {
         Command::Status(args) => commands::status::run(&args),
         Command::Soak(args) => commands::soak::run(&args),
         Command::Deploy(args) => commands::deploy::run(&args),
+        Command::Messages(args) => commands::messages::run(&args),
     };
     ExitCode::from(status)
 }

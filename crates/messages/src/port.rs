@@ -53,13 +53,7 @@ pub fn open_service<M: Message>(
     names: &ServiceNames,
     qos: Qos,
 ) -> Result<PubSubFactory<Ipc, M, ()>, IpcError> {
-    // The service is created with at least the message's own queue depth
-    // ([`Message::QOS`]), whoever opens it first: iceoryx2 refuses to open
-    // a service whose subscriber buffer is smaller than asked for, so a
-    // control-path service created shallow by a test or a tool would keep
-    // the services from opening it.
-    let qos = Qos { buffer: qos.buffer.max(M::QOS.buffer), ..qos };
-    open_named::<M>(node, &names.full(M::SERVICE), qos)
+    open_named::<M>(node, &names.full(M::SERVICE), qos.observed(M::OBSERVER_BUFFER))
 }
 
 /// Opens (or creates) the publish-subscribe service `full` (a whole name,
@@ -73,7 +67,7 @@ pub fn open_named<M: Debug + ZeroCopySend + Copy + 'static>(
     node.service_builder(&name)
         .publish_subscribe::<M>()
         .history_size(qos.history)
-        .subscriber_max_buffer_size(qos.buffer)
+        .subscriber_max_buffer_size(qos.max_buffer.max(qos.buffer))
         .enable_safe_overflow(qos.safe_overflow)
         .max_publishers(qos.max_publishers)
         .max_subscribers(qos.max_subscribers)
