@@ -10,6 +10,7 @@ pub mod deployment;
 pub mod graph;
 pub mod instance;
 pub mod limits;
+pub mod record;
 
 /// Exit statuses shared by all commands.
 pub mod exit {
