@@ -198,6 +198,7 @@ class StatusCounters(_Message):
         ("received", _u64),
         ("rejected", _u64),
         ("lost", _u64),
+        ("collisions", _u64),
     ]
 
 

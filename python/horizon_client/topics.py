@@ -29,8 +29,12 @@ class Qos:
     max_borrowed: int = 4
 
 
-#: The loop's preset (newest value only): the four loop topics and the status topics.
+#: The loop's preset (newest value only): the loop topics but the control path's, and the status topics.
 LATEST_VALUE = Qos()
+#: ``arm/state`` and ``arm/torque`` (horizon_messages::Qos::CONTROL_PATH): the
+#: control path's own receivers queue 64 samples, so that one frozen a while
+#: finds every sample (``lost`` then means lost).
+CONTROL_PATH = Qos(buffer=64)
 #: ``plan/goal`` (horizon_messages::Qos::GOAL).
 GOAL = Qos(history=1, buffer=4, max_publishers=8, max_subscribers=8, max_nodes=16)
 #: ``plan/goal_status`` (horizon_messages::Qos::GOAL_STATUS).
@@ -54,8 +58,8 @@ class Topic:
 TOPICS = {
     t.name: t
     for t in (
-        Topic("arm/state", m.JointState, 256),
-        Topic("arm/torque", m.TorqueCommand, 256),
+        Topic("arm/state", m.JointState, 256, CONTROL_PATH),
+        Topic("arm/torque", m.TorqueCommand, 256, CONTROL_PATH),
         Topic("world/obstacles", m.ObstacleSet, 64),
         Topic("plan/horizon", m.Horizon, 1),
         Topic("plan/goal", m.Goal, 4, GOAL),

@@ -23,6 +23,7 @@ horizon compare data/scenarios/s1.toml data/scenarios/s4.toml --out out/compare\
 horizon run data/experiments/default.toml --out out/run\n  \
 horizon goal --set lab 0.8 0.4                # to `horizon run --set lab`\n  \
 horizon up --set lab            # until Ctrl-C; then `horizon status --set lab`\n  \
+horizon soak --duration 10m      # random goals and obstacles; soak.csv, soak.json, plots\n  \
 horizon doctor\n  \
 horizon deploy systemd --out out/units\n  \
 horizon messages --json       # the wire layouts, for other languages\n  \
@@ -48,6 +49,7 @@ enum Command {
     Doctor(commands::doctor::Args),
     Up(commands::up::Args),
     Status(commands::status::Args),
+    Soak(commands::soak::Args),
     Deploy(commands::deploy::Args),
     Messages(commands::messages::Args),
     Record(commands::record::Args),
@@ -66,6 +68,7 @@ fn main() -> ExitCode {
         Command::Doctor(args) => commands::doctor::run(&args),
         Command::Up(args) => commands::up::run(&args),
         Command::Status(args) => commands::status::run(&args),
+        Command::Soak(args) => commands::soak::run(&args),
         Command::Deploy(args) => commands::deploy::run(&args),
         Command::Messages(args) => commands::messages::run(&args),
         Command::Record(args) => commands::record::run(&args),

@@ -165,7 +165,7 @@ pub fn catalog() -> Vec<TypeLayout> {
         layout::<Header>("Header", None, fields!(Header { seq: u64, publish_ns: u64, origin_ns: u64 })),
         message::<JointState>(
             "JointState",
-            Qos::LATEST_VALUE,
+            Qos::CONTROL_PATH,
             fields!(JointState {
                 header: Header,
                 n: u32,
@@ -179,7 +179,7 @@ pub fn catalog() -> Vec<TypeLayout> {
         ),
         message::<TorqueCommand>(
             "TorqueCommand",
-            Qos::LATEST_VALUE,
+            Qos::CONTROL_PATH,
             fields!(TorqueCommand {
                 header: Header,
                 n: u32,
@@ -277,6 +277,7 @@ pub fn catalog() -> Vec<TypeLayout> {
                 received: u64,
                 rejected: u64,
                 lost: u64,
+                collisions: u64,
             }),
         ),
         layout::<ServiceStatus>(

@@ -5,7 +5,7 @@ use core::fmt::Debug;
 
 use iceoryx2::prelude::*;
 
-use crate::{services, Goal, GoalStatus, Header, Horizon, JointState, ObstacleSet, TorqueCommand};
+use crate::{services, Goal, GoalStatus, Header, Horizon, JointState, ObstacleSet, Qos, TorqueCommand};
 
 /// A message type that travels on a horizon service.
 pub trait Message: Debug + ZeroCopySend + Copy + 'static {
@@ -20,12 +20,17 @@ pub trait Message: Debug + ZeroCopySend + Copy + 'static {
     /// per publisher (≈ max subscribers × this × the message size), so the
     /// 157 kB [`Horizon`] admits no queue.
     const OBSERVER_BUFFER: usize;
+    /// The preset horizon's own ports on the type's service use
+    /// (`horizon_service::Ports`): [`Qos::LATEST_VALUE`] unless said; the
+    /// control path's receivers queue [`Qos::CONTROL_PATH`]'s depth.
+    const QOS: Qos = Qos::LATEST_VALUE;
     /// The message's header (sequence number and stamps).
     fn header(&self) -> &Header;
 }
 impl Message for JointState {
     const SERVICE: &'static str = services::ARM_STATE;
     const OBSERVER_BUFFER: usize = 256;
+    const QOS: Qos = Qos::CONTROL_PATH;
     fn header(&self) -> &Header {
         &self.header
     }
@@ -33,6 +38,7 @@ impl Message for JointState {
 impl Message for TorqueCommand {
     const SERVICE: &'static str = services::ARM_TORQUE;
     const OBSERVER_BUFFER: usize = 256;
+    const QOS: Qos = Qos::CONTROL_PATH;
     fn header(&self) -> &Header {
         &self.header
     }

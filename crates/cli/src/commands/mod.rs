@@ -9,6 +9,7 @@ pub mod record;
 pub mod replay;
 pub mod report;
 pub mod run;
+pub mod soak;
 pub mod solve;
 pub mod status;
 pub mod up;

@@ -117,7 +117,7 @@ pub fn service_status(s: &ServiceStatus, receive_ns: u64) -> Value {
         "window_start_ns": s.window_start_ns, "window_end_ns": s.window_end_ns,
         "counters": {
             "ticks": c.ticks, "deadline_misses": c.deadline_misses, "published": c.published,
-            "received": c.received, "rejected": c.rejected, "lost": c.lost,
+            "received": c.received, "rejected": c.rejected, "lost": c.lost, "collisions": c.collisions,
         },
         "series": series,
     })
@@ -220,7 +220,7 @@ pub fn schema(topic: &str) -> Value {
                     "window_start_ns": int(), "window_end_ns": int(),
                     "counters": object("horizon.StatusCounters", json!({
                         "ticks": int(), "deadline_misses": int(), "published": int(), "received": int(),
-                        "rejected": int(), "lost": int(),
+                        "rejected": int(), "lost": int(), "collisions": int(),
                     })),
                     "series": { "type": "array", "items": object("horizon.SeriesStatus", json!({
                         "name": { "type": "string" }, "window": p.clone(), "run": p,
