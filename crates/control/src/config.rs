@@ -66,6 +66,10 @@ pub struct ControllerConfig {
     pub max_qd_error: f64,
     /// Braking rate k_b (1/s): q̈ = −k_b q̇ while within limits.
     pub brake_rate: f64,
+    /// When the active plan runs out of validity, slow down along its
+    /// remaining path over this long (s; shortened to fit the path left;
+    /// 0: brake in place at once), [`path_stop`](crate::path_stop).
+    pub path_stop_s: f64,
     /// Speed under which a braking arm counts as at rest (rad/s).
     pub rest_speed: f64,
     /// Holding proportional gain (1/s²), on top of gravity compensation.
@@ -95,6 +99,7 @@ impl Default for ControllerConfig {
             max_q_error: 0.15,
             max_qd_error: 1.5,
             brake_rate: 10.0,
+            path_stop_s: 0.25,
             rest_speed: 0.02,
             hold_kp: 100.0,
             hold_kd: 20.0,

@@ -31,6 +31,8 @@ pub struct Controller {
     pub(crate) cursor: usize,
     /// The position being held once the arm came to rest without a plan.
     pub(crate) hold: Option<Joints>,
+    /// The stop along the expired plan's path, if one is under way.
+    pub(crate) stop: crate::path_stop::PathStop,
     pub(crate) seen_seq: u64,
     /// What the controller did so far, for the service's summary.
     pub counters: Counters,
@@ -47,6 +49,7 @@ impl Controller {
             active_expires_ns: 0,
             cursor: 0,
             hold: None,
+            stop: crate::path_stop::PathStop::default(),
             seen_seq: 0,
             counters: Counters::default(),
         }
@@ -82,6 +85,7 @@ impl Controller {
                 self.has_active = true;
                 self.cursor = 0;
                 self.hold = None;
+                self.stop.on = false;
                 self.counters.accepted += 1;
                 if h.status == status::SOLVED_ELASTIC {
                     self.counters.accepted_relaxed += 1;
@@ -114,6 +118,7 @@ impl Controller {
     /// Drops the active plan (e.g. on operator request).
     pub fn drop_plan(&mut self) {
         self.has_active = false;
+        self.stop.on = false;
     }
 
     /// One control tick on the measured state at `now_ns`.
@@ -127,6 +132,7 @@ impl Controller {
         if self.has_active && now_ns >= self.active_expires_ns {
             self.has_active = false;
             self.counters.expired += 1;
+            self.begin_path_stop(now_ns);
         }
         let (raw, mut mode_bits, seq) = if self.has_active {
             self.counters.tracking_ticks += 1;
@@ -141,6 +147,9 @@ impl Controller {
                 (tau, if limited { law | mode::SATURATED } else { law })
             };
             (tau, mode::TRACKING | law_bits, self.active.header.seq)
+        } else if let Some((tau, m)) = self.path_stop(q, qd, now_ns) {
+            // Braking (along the expired plan's path), not executing it: no seq.
+            (tau, m, 0)
         } else {
             let (tau, m) = self.brake_or_hold(q, qd);
             (tau, m, 0)

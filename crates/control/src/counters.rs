@@ -25,6 +25,11 @@ pub struct Counters {
     pub gains_ticks: u64,
     /// Ticks without a valid plan while the arm was still moving (braking).
     pub braking_ticks: u64,
+    /// Of the braking ticks: those slowing down along the expired plan's path.
+    pub path_stop_ticks: u64,
+    /// Stops along the path given up for the brake in place (the arm was
+    /// more than `max_q_error` off the path).
+    pub path_stops_abandoned: u64,
     /// Ticks without a valid plan with the arm at rest (holding).
     pub holding_ticks: u64,
     /// Ticks without a usable measured state (gravity compensation or zero torque).

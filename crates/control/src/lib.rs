@@ -24,6 +24,8 @@
 //!    feedback gains);
 //! 3. with no valid plan (none yet, the active one expired, or every new one
 //!    rejected) the controller brakes to rest and then holds ([`brake`]);
+//!    when the active plan ran out of validity, it first slows down along
+//!    the plan's remaining (collision-checked) path ([`path_stop`]);
 //!    beyond the torque limits both tracking and braking apply the nearest
 //!    feasible acceleration ([`feasible`]);
 //! 4. whatever happens, the output is saturated to the arm's torque limits
@@ -41,6 +43,7 @@ pub mod counters;
 pub mod events;
 pub mod feasible;
 pub mod law;
+pub mod path_stop;
 pub mod plan;
 pub mod reference;
 pub mod state;

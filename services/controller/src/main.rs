@@ -105,6 +105,12 @@ struct Args {
     /// Braking rate (1/s, in (0, 1000]).
     #[arg(long, default_value_t = 10.0, allow_hyphen_values = true, value_parser = real(0.0, true, 1_000.0, "a braking rate in 1/s"))]
     brake_rate: f64,
+    /// When the active plan runs out of validity, slow down along its
+    /// remaining planned (collision-checked) path over this long instead of
+    /// braking in place (ms, in [0, 10000]; shortened to fit the path left;
+    /// 0: brake in place at once).
+    #[arg(long, default_value_t = 250.0, allow_hyphen_values = true, value_parser = real(0.0, false, 10_000.0, "a duration in ms"))]
+    path_stop_ms: f64,
     /// A joint state older than this counts as missing (ms, in (0, 10000]).
     #[arg(long, default_value_t = 5.0, allow_hyphen_values = true, value_parser = real(0.0, true, 10_000.0, "a timeout in ms"))]
     state_timeout_ms: f64,
@@ -173,6 +179,7 @@ fn main() {
         max_q_error: args.max_q_error,
         max_qd_error: args.max_qd_error,
         brake_rate: args.brake_rate,
+        path_stop_s: args.path_stop_ms * 1e-3,
         run_relaxed_plans: !args.no_relaxed_plans,
         ..ControllerConfig::default()
     };

@@ -249,6 +249,8 @@ impl Task for ControllerTask {
                 tracking: k.tracking_ticks,
                 gains: k.gains_ticks,
                 braking: k.braking_ticks,
+                braking_along_path: k.path_stop_ticks,
+                path_stops_abandoned: k.path_stops_abandoned,
                 holding: k.holding_ticks,
                 no_state: k.no_state_ticks,
                 saturated: k.saturated_ticks,

@@ -46,6 +46,13 @@ pub struct ModeCounts {
     pub gains: u64,
     /// Braking.
     pub braking: u64,
+    /// Of the braking ticks: slowing down along an expired plan's path.
+    #[serde(default)]
+    pub braking_along_path: u64,
+    /// Stops along an expired plan's path given up for the brake in place
+    /// (the arm was more than the far-state threshold off the path).
+    #[serde(default)]
+    pub path_stops_abandoned: u64,
     /// Holding still.
     pub holding: u64,
     /// Without a fresh state (gravity compensation only).
