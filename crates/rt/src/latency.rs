@@ -141,11 +141,43 @@ pub fn write_hlog(path: &Path, duration_s: f64, hists: &[&Latency]) -> std::io::
 /// (values in ns), in the file's order. A line that does not decode is an
 /// error naming the file and the tag.
 pub fn read_hlog(path: &Path) -> Result<Vec<(String, hdrhistogram::Histogram<u64>)>, String> {
+    Ok(read_hlog_intervals(path)?.into_iter().map(|i| (i.tag, i.hist)).collect())
+}
+
+/// One interval of an interval log.
+pub struct LogInterval {
+    /// Its tag (the series' name).
+    pub tag: String,
+    /// Its start (s; for a live-status log, run time).
+    pub start_s: f64,
+    /// Its length (s).
+    pub length_s: f64,
+    /// Its values (ns).
+    pub hist: hdrhistogram::Histogram<u64>,
+}
+
+/// Every interval of an HdrHistogram interval log ([`write_hlog`]'s, or a
+/// service's `--status-log`), in the file's order. A line that does not
+/// decode is an error naming the file and the tag; a last line cut short
+/// (a log still being written) is left out.
+pub fn read_hlog_intervals(path: &Path) -> Result<Vec<LogInterval>, String> {
+    let mut out = Vec::new();
+    for_each_interval(path, |i| out.push(i))?;
+    Ok(out)
+}
+
+/// [`read_hlog_intervals`] one interval at a time, in constant memory
+/// beyond the file's text (a long run's log holds thousands of histograms).
+pub fn for_each_interval(path: &Path, mut f: impl FnMut(LogInterval)) -> Result<(), String> {
     use base64::Engine;
     use hdrhistogram::serialization::interval_log::{IntervalLogIterator, LogEntry};
     use hdrhistogram::serialization::Deserializer;
-    let text = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut out = Vec::new();
+    let mut text = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    // Only whole lines: a writer may be in the middle of one.
+    match text.iter().rposition(|&b| b == b'\n') {
+        Some(last) => text.truncate(last + 1),
+        None => text.clear(),
+    }
     let mut de = Deserializer::new();
     for entry in IntervalLogIterator::new(&text) {
         let LogEntry::Interval(h) = entry.map_err(|e| format!("{}: {e:?}", path.display()))? else { continue };
@@ -156,9 +188,9 @@ pub fn read_hlog(path: &Path) -> Result<Vec<(String, hdrhistogram::Histogram<u64
         let hist: hdrhistogram::Histogram<u64> = de
             .deserialize(&mut std::io::Cursor::new(&bytes))
             .map_err(|e| format!("{}: histogram {tag:?}: {e:?}", path.display()))?;
-        out.push((tag, hist));
+        f(LogInterval { tag, start_s: h.start_timestamp().as_secs_f64(), length_s: h.duration().as_secs_f64(), hist });
     }
-    Ok(out)
+    Ok(())
 }
 
 /// The whole distribution of `hist` (ns) as (percentile in [0, 100), µs)

@@ -215,6 +215,12 @@ pub struct CommonArgs {
     /// Directory for histograms (HdrHistogram log), CSV and the JSON summary.
     #[arg(long)]
     pub out: Option<std::path::PathBuf>,
+    /// Also append every live-status window's histograms (about one a
+    /// second per series) to an HdrHistogram interval log in this directory,
+    /// `SERVICE.PID.hlog`, for exact percentiles over any span of windows
+    /// (`horizon soak` does). It grows by a few MiB an hour: off by default.
+    #[arg(long, value_name = "DIR")]
+    pub status_log: Option<std::path::PathBuf>,
 }
 
 impl CommonArgs {

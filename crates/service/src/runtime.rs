@@ -121,6 +121,8 @@ pub struct Runtime {
     pub start_ns: u64,
     /// Publish the live status (`horizon/<run>/status/<service>`).
     pub telemetry: bool,
+    /// `--status-log`: the directory of the live status's interval log.
+    pub status_log: Option<PathBuf>,
 }
 
 impl Runtime {
@@ -167,7 +169,14 @@ impl Runtime {
             _ => None,
         };
         let Ok(names) = horizon_messages::ServiceNames::new(&self.run_id) else { return Link::off() };
-        let id = Identity { service: self.service, names, start_ns: self.start_ns, epoch_ns: self.epoch_ns, loop_core };
+        let id = Identity {
+            service: self.service,
+            names,
+            start_ns: self.start_ns,
+            epoch_ns: self.epoch_ns,
+            loop_core,
+            status_log: self.status_log.clone(),
+        };
         Link::register(id, monotonic_ns(), |w| {
             if let Pacing::Deadlines(lp) = pacing {
                 w.series(&mut lp.stats.lateness);

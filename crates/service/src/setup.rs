@@ -89,6 +89,7 @@ impl<E> Setup<E> {
             end_ns,
             start_ns: self.start_ns,
             telemetry: true,
+            status_log: common.status_log.clone(),
         }
     }
 }

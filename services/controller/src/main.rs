@@ -203,13 +203,14 @@ fn main() {
     let lp = DeadlineLoop::new(period_ns, c.spin_us * US, setup.policy, first);
     // From here on this thread's small allocations come from the static pool.
     horizon_alloc_count::use_pool(!args.heap_in_loop);
-    let companion = if args.floor_companion {
+    let mut companion = if args.floor_companion {
         FloorCompanion::spawn(c.rt_config(), period_ns, c.spin_us * US, first + period_ns / 2)
             .map_err(|e| eprintln!("controller: floor companion not started: {e}"))
             .ok()
     } else {
         None
     };
+    let floor_windows = companion.as_mut().and_then(|c| c.take_windows());
     let keep_awake = if args.keep_awake {
         KeepAwake::spawn(c.rt_config().core)
             .map_err(|e| eprintln!("controller: keep-awake thread not started: {e}"))
@@ -229,6 +230,7 @@ fn main() {
         pool_in_loop: !args.heap_in_loop,
         floor,
         companion,
+        floor_windows,
         floor_concurrent: None,
         keep_awake,
         keep_awake_grant: None,

@@ -4,7 +4,7 @@
 
 use horizon_control::{check_state, ControlLoop, Law, Reject, StateReject};
 use horizon_messages::{self as msg, Horizon, JointState, TorqueCommand};
-use horizon_rt::{monotonic_ns, FloorCompanion, Grant, KeepAwake, Latency, LoopStats, OverrunPolicy, RtReport};
+use horizon_rt::{monotonic_ns, FloorCompanion, FloorWindows, Grant, KeepAwake, Latency, LoopStats, OverrunPolicy, RtReport};
 use horizon_service::summary::{ControllerSummary, FloorConcurrent, HorizonCounts, ModeCounts};
 use horizon_service::{End, Factory, Schedule, StatusWindow, Step, Task};
 
@@ -24,6 +24,8 @@ pub(crate) struct ControllerTask {
     pub(crate) pool_in_loop: bool,
     pub(crate) floor: Option<LoopStats>,
     pub(crate) companion: Option<FloorCompanion>,
+    /// The companion's lateness windows, for the live status's `floor_lateness`.
+    pub(crate) floor_windows: Option<FloorWindows>,
     pub(crate) floor_concurrent: Option<(LoopStats, RtReport)>,
     pub(crate) keep_awake: Option<KeepAwake>,
     pub(crate) keep_awake_grant: Option<Grant>,
@@ -273,6 +275,11 @@ impl Task for ControllerTask {
         w.series(&mut self.hop_state);
         w.series(&mut self.hop_horizon);
         w.series(&mut self.e2e_horizon);
+        // The floor measured beside the loop, window by window (what a
+        // soak sets beside each window's lateness).
+        if let Some(fw) = self.floor_windows.as_mut() {
+            w.series_exchanged("floor_lateness", |fresh| fw.exchange(fresh));
+        }
         let k = &self.ctl.ctl.counters;
         w.counters.published = self.ctl.seq();
         w.counters.received = self.hop_state.count() + k.offered;

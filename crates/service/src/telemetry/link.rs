@@ -66,6 +66,29 @@ impl StatusWindow<'_> {
     }
 }
 
+impl StatusWindow<'_> {
+    /// A latency series whose windows another thread cuts (e.g. the floor
+    /// companion's, [`horizon_rt::FloorWindows`]): at setup registers
+    /// `name`; once a window, `exchange` takes an empty histogram and gives
+    /// back that thread's full window, if it has one. No allocation.
+    pub fn series_exchanged(
+        &mut self,
+        name: &'static str,
+        exchange: impl FnOnce(Histogram<u64>) -> Option<Histogram<u64>>,
+    ) {
+        let i = self.index;
+        if i >= MAX_SERIES {
+            return;
+        }
+        self.index += 1;
+        if self.registering {
+            self.link.names.push(name);
+        } else if let Some(fresh) = self.link.spares.as_mut().and_then(|s| s.pop().ok()) {
+            self.hists[i] = exchange(fresh);
+        }
+    }
+}
+
 impl Link {
     /// No telemetry (a runtime without, or before [`Link::register`]).
     pub fn off() -> Link {

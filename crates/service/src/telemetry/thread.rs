@@ -22,6 +22,8 @@ pub(crate) struct Identity {
     pub(crate) epoch_ns: u64,
     /// The loop thread's core when it is pinned to one (the thread avoids it).
     pub(crate) loop_core: Option<usize>,
+    /// Where to append every window's histograms as an interval log.
+    pub(crate) status_log: Option<std::path::PathBuf>,
 }
 
 fn percentiles(h: &Histogram<u64>) -> StatusPercentiles {
@@ -60,6 +62,13 @@ pub(crate) fn run(
         }
     };
     let mut run: Vec<Histogram<u64>> = names.iter().map(|_| Latency::histogram()).collect();
+    let mut log = id.status_log.as_deref().and_then(|dir| match WindowLog::create(dir, id.service) {
+        Ok(l) => Some(l),
+        Err(e) => {
+            eprintln!("horizon-{}: status log off: {e}", id.service);
+            None
+        }
+    });
     let incarnation = std::env::var("HORIZON_INCARNATION").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
     let mut seq = 0;
     loop {
@@ -84,6 +93,12 @@ pub(crate) fn run(
                 if let Some(h) = slot.as_mut() {
                     let _ = run[i].add(&*h);
                     s.window = percentiles(h);
+                    if let Some(l) = log.as_mut() {
+                        if let Err(e) = l.write(h, names[i], w.start_ns.saturating_sub(id.epoch_ns), w.end_ns.saturating_sub(w.start_ns)) {
+                            eprintln!("horizon-{}: status log stopped: {e}", id.service);
+                            log = None;
+                        }
+                    }
                 }
                 s.run = percentiles(&run[i]);
                 status.series[i] = s;
@@ -91,6 +106,9 @@ pub(crate) fn run(
                     h.reset();
                     let _ = spares.push(h);
                 }
+            }
+            if let Some(l) = log.as_mut() {
+                l.flush();
             }
             status.header = Header::source(seq);
             if !horizon_rt::silence::active() {
@@ -101,5 +119,56 @@ pub(crate) fn run(
             return;
         }
         std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The live status's windows as an HdrHistogram interval log (V2 +
+/// deflate, base64, one tagged interval per series and window; interval
+/// start = run time of the window's start, values in ns), flushed after
+/// every window so that a reader sees whole windows.
+struct WindowLog {
+    file: std::io::BufWriter<std::fs::File>,
+    ser: horizon_rt::hdrhistogram::serialization::V2DeflateSerializer,
+    path: std::path::PathBuf,
+}
+
+impl WindowLog {
+    fn create(dir: &std::path::Path, service: &str) -> Result<WindowLog, String> {
+        use std::io::Write;
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let path = dir.join(format!("{service}.{}.hlog", std::process::id()));
+        let f = std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut file = std::io::BufWriter::new(f);
+        writeln!(
+            file,
+            "#horizon-{service} live-status windows: values in ns, interval start = run time (s)\n\
+             \"StartTimestamp\",\"Interval_Length\",\"Interval_Max\",\"Interval_Compressed_Histogram\""
+        )
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(WindowLog { file, ser: horizon_rt::hdrhistogram::serialization::V2DeflateSerializer::new(), path })
+    }
+
+    /// One interval line, in the format hdrhistogram's interval log
+    /// writer uses: `Tag=NAME,START,LENGTH,MAX,BASE64`.
+    fn write(&mut self, h: &Histogram<u64>, tag: &str, start_ns: u64, length_ns: u64) -> Result<(), String> {
+        use base64::Engine;
+        use horizon_rt::hdrhistogram::serialization::Serializer;
+        use std::io::Write;
+        let mut bytes = Vec::new();
+        self.ser.serialize(h, &mut bytes).map_err(|e| format!("{}: {e:?}", self.path.display()))?;
+        writeln!(
+            self.file,
+            "Tag={tag},{:.3},{:.3},{:.3},{}",
+            start_ns as f64 * 1e-9,
+            length_ns as f64 * 1e-9,
+            h.max() as f64 * 1e-9,
+            base64::engine::general_purpose::STANDARD.encode(&bytes)
+        )
+        .map_err(|e| format!("{}: {e}", self.path.display()))
+    }
+
+    fn flush(&mut self) {
+        use std::io::Write;
+        let _ = self.file.flush();
     }
 }

@@ -4,6 +4,7 @@
 //! window by window ([`windows`]) and judged against issue 16's targets
 //! ([`verdict`]); outputs `soak.csv`, `soak.json` and SVG plots ([`plots`]).
 
+pub mod exact;
 pub mod goals;
 pub mod plots;
 pub mod verdict;
@@ -36,8 +37,10 @@ from when sent to their deadline, a new one when the last was reached or refused
 controller and the plant are never targeted: their loss is a protective stop that ends the soak.\n\n\
 Every --window it records per process RSS, its high-water mark and CPU time; per series (the \
 controller's lateness, the hops, the planner's solve time) count, p50, p99, p99.9 and max \
-(from the services' ~1 s status windows: the max is exact, the percentiles are the largest of \
-the second-windows', an upper bound); per service ticks, deadline misses, published, received, \
+(exact: every service appends its ~1 s status windows' histograms to an HdrHistogram interval \
+log in --out/status-log, merged per window after the soak; the progress lines show upper bounds, \
+the largest of the second-windows'), and beside the controller's lateness the floor measured \
+in the same window (a bare loop on its core); per service ticks, deadline misses, published, received, \
 rejected and lost (sequence gaps on the control path); collisions; goals sent, reached, \
 refused, failed and the time to goal. One progress line per window on stderr.\n\n\
 Outputs in --out (default a fresh directory, printed): soak.csv (a row per window), soak.json \
@@ -47,7 +50,7 @@ Verdict (issue 16's targets): ran (no protective stop), collisions = 0, lost = 0
 reached or refused with a reason; the one pending at the end is not judged), rss_slope (after \
 the first 5 min, over at least 6 windows: ≤ 64 KiB/h per process and no growth in the \
 controller and the plant; not judged in a shorter run), lateness (the controller's lateness \
-p99.9, last window ÷ the second, the first holding the start, ≤ 1.5, the floor beside it), resources (none left after the stop). \
+p99.9, last window ÷ the second, the first holding the start, ≤ 1.5, the floor of the same windows beside it), resources (none left after the stop). \
 --advisory lists criteria that are reported but do not decide the exit status.\n\n\
 Durations: a number with a unit s, m or h (`90s`, `10m`, `1h`, `1.5h`).\n\n\
 Examples:\n  \
@@ -209,12 +212,13 @@ pub fn run(args: &Args) -> u8 {
             return exit::FAILED;
         }
     };
+    let status_log = out.join("status-log");
     let obstacle_args = |name: &str| -> Vec<std::ffi::OsString> {
+        let mut a: Vec<std::ffi::OsString> = vec!["--status-log".into(), status_log.clone().into()];
         if matches!(name, "plant" | "obstacles") {
-            specs.iter().flat_map(|s| ["--obstacle".into(), s.into()]).collect()
-        } else {
-            Vec::new()
+            a.extend(specs.iter().flat_map(|s| ["--obstacle".into(), s.into()]));
         }
+        a
     };
     let request = Request {
         who: "horizon soak",
@@ -308,6 +312,10 @@ pub fn run(args: &Args) -> u8 {
     driver.close();
     let stopped = set.stop(failure.as_deref().filter(|f| *f != "stopped by a signal"));
     let floor = floor_p999(&out);
+    match exact::apply(&status_log, &mut recorded) {
+        Ok(n) => say(format!("exact window percentiles from the interval logs: {n} series-windows")),
+        Err(e) => say(format!("window percentiles stay upper bounds: {e}")),
+    }
     let criteria = verdict::criteria(&verdict::Inputs {
         windows: &recorded,
         book: &book,
@@ -436,7 +444,15 @@ fn summary(
         "controller_lateness_p999_us": {
             "first_window": w.first().and_then(verdict::lateness_p999),
             "last_window": w.last().and_then(verdict::lateness_p999),
+            "floor_first_window": w.first().and_then(verdict::floor_p999),
+            "floor_last_window": w.last().and_then(verdict::floor_p999),
             "floor_whole_run": floor,
+            "per_window": w.iter().map(|x| json!([verdict::lateness_p999(x), verdict::floor_p999(x)])).collect::<Vec<_>>(),
+        },
+        "window_percentiles": if w.iter().any(|x| x.service("controller").series.values().any(|s| s.exact)) {
+            "exact (merged from the services' interval logs, status-log/)"
+        } else {
+            "upper bounds (the largest of the ~1 s status windows')"
         },
         "goals": { "sent": c.sent, "reached": c.reached, "refused": c.refused, "failed": c.failed, "pending": c.pending, "list": goals },
         "resources_left": stopped.left,

@@ -31,6 +31,7 @@ pub fn write(dir: &Path, windows: &[Window], floor_p999_us: Option<f64>) -> Vec<
     let mut lat = Vec::new();
     for (svc, series) in [
         ("controller", "lateness"),
+        ("controller", "floor_lateness"),
         ("controller", "hop_state"),
         ("controller", "hop_horizon"),
         ("plant", "hop_torque"),
@@ -46,9 +47,15 @@ pub fn write(dir: &Path, windows: &[Window], floor_p999_us: Option<f64>) -> Vec<
     }
     let floor: Vec<Reference> =
         floor_p999_us.map(|v| Reference { label: "floor p99.9 (whole run)".into(), value: v }).into_iter().collect();
+    let exact = windows.iter().any(|w| w.service("controller").series.values().any(|s| s.exact));
+    let title = if exact {
+        "controller lateness, the floor beside it, and hops per window"
+    } else {
+        "controller lateness and hops per window (upper bounds of the percentiles)"
+    };
     if let Err(e) = timeseries_plot(
         &dir.join("latency.svg"),
-        "controller lateness and hops per window (upper bounds of the percentiles)",
+        title,
         ("run time (s)", "µs"),
         &lat,
         &floor,

@@ -4,7 +4,9 @@
 //! record per soak window (default 10 s) with each process's memory and
 //! CPU time from /proc at the window's end; and the records as CSV.
 //!
-//! A soak window's percentiles come from the services' ~1 s windows: its
+//! While the soak runs, a window's percentiles come from the services' ~1 s
+//! windows (after it, [`super::exact`] replaces them with the exact ones
+//! from the interval logs): its
 //! count is their sum, its max their max (exact), and its p50/p99/p99.9
 //! the largest of theirs: an upper bound of the window's own (a quantile
 //! of a union never exceeds the largest quantile of its parts), so a
@@ -68,6 +70,9 @@ pub struct SeriesWindow {
     pub p999_us: f64,
     /// Largest (µs).
     pub max_us: f64,
+    /// The percentiles are exact (merged from the interval logs,
+    /// [`super::exact`]), not the upper bounds of the status messages.
+    pub exact: bool,
 }
 
 /// One service in one window.
