@@ -58,7 +58,10 @@ pub use deadline::{DeadlineLoop, LoopStats, LoopSummary, OverrunPolicy, Tick};
 pub use floor::{floor_loop, FloorCompanion, FloorWindows, FLOOR_WINDOW_NS};
 pub use hdrhistogram;
 pub use keep_awake::KeepAwake;
-pub use latency::{for_each_interval, percentile_curve, read_hlog, read_hlog_intervals, write_hlog, Latency, LatencySummary, LogInterval};
+pub use latency::{
+    for_each_interval, percentile_curve, read_hlog, read_hlog_intervals, write_hlog, Latency, LatencySummary,
+    LogInterval,
+};
 pub use os::{
     apply, best_effort_thread, current_affinity, current_scheduler, fifo_priorities, online_cpus, Grant, RtConfig,
     RtReport,

@@ -4,7 +4,9 @@
 
 use horizon_control::{check_state, ControlLoop, Law, Reject, StateReject};
 use horizon_messages::{self as msg, Horizon, JointState, TorqueCommand};
-use horizon_rt::{monotonic_ns, FloorCompanion, FloorWindows, Grant, KeepAwake, Latency, LoopStats, OverrunPolicy, RtReport};
+use horizon_rt::{
+    monotonic_ns, FloorCompanion, FloorWindows, Grant, KeepAwake, Latency, LoopStats, OverrunPolicy, RtReport,
+};
 use horizon_service::summary::{ControllerSummary, FloorConcurrent, HorizonCounts, ModeCounts};
 use horizon_service::{End, Factory, Schedule, StatusWindow, Step, Task};
 

@@ -18,7 +18,15 @@ fn handing_windows_over_makes_no_heap_allocation_and_the_reader_gets_them() {
     let names = ServiceNames::new(&set).unwrap();
     let (mut a, mut b) = (Latency::new("a"), Latency::new("b"));
     let now = monotonic_ns();
-    let id = Identity { service: "teltest", names: names.clone(), start_ns: now, epoch_ns: now, loop_core: None };
+    let log_dir = std::env::temp_dir().join(format!("horizon-status-log-{set}"));
+    let id = Identity {
+        service: "teltest",
+        names: names.clone(),
+        start_ns: now,
+        epoch_ns: now,
+        loop_core: None,
+        status_log: Some(log_dir.clone()),
+    };
     let mut link = Link::register(id, now, |w| {
         w.series(&mut a);
         w.series(&mut b);
@@ -62,6 +70,24 @@ fn handing_windows_over_makes_no_heap_allocation_and_the_reader_gets_them() {
     assert!(sb.run.p50_ns > sa.run.p50_ns);
     assert_eq!(s.counters.ticks, s.counters.published);
     assert!(s.window_end_ns > s.window_start_ns);
+    // The interval log holds every window handed over, series by series.
+    let log = log_dir.join(format!("teltest.{}.hlog", std::process::id()));
+    let intervals = horizon_rt::read_hlog_intervals(&log).unwrap();
+    let logged = |tag: &str| intervals.iter().filter(|i| i.tag == tag).map(|i| i.hist.len()).sum::<u64>();
+    assert!(
+        logged("a") >= sa.run.count && logged("a") % 100 == 0,
+        "{} logged, {} in the run",
+        logged("a"),
+        sa.run.count
+    );
+    assert_eq!(logged("a"), logged("b"));
+    assert!(intervals.windows(2).all(|w| w[0].start_s <= w[1].start_s), "windows in time order");
+    assert!(
+        intervals.iter().all(|i| i.length_s > 0.0 && i.hist.max() <= 201_000),
+        "{:?}",
+        intervals.iter().map(|i| (i.length_s, i.hist.max())).collect::<Vec<_>>()
+    );
+    let _ = std::fs::remove_dir_all(&log_dir);
     assert!(horizon_messages::leftover_nodes(&names).is_empty(), "the telemetry node is gone after stop");
     assert!(horizon_messages::leftover_services(&names).is_empty());
 }

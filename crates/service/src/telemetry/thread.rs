@@ -94,7 +94,12 @@ pub(crate) fn run(
                     let _ = run[i].add(&*h);
                     s.window = percentiles(h);
                     if let Some(l) = log.as_mut() {
-                        if let Err(e) = l.write(h, names[i], w.start_ns.saturating_sub(id.epoch_ns), w.end_ns.saturating_sub(w.start_ns)) {
+                        if let Err(e) = l.write(
+                            h,
+                            names[i],
+                            w.start_ns.saturating_sub(id.epoch_ns),
+                            w.end_ns.saturating_sub(w.start_ns),
+                        ) {
                             eprintln!("horizon-{}: status log stopped: {e}", id.service);
                             log = None;
                         }

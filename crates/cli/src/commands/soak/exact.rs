@@ -105,3 +105,59 @@ pub fn apply(dir: &Path, windows: &mut [Window]) -> Result<usize, String> {
     }
     Ok(made)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use horizon_rt::hdrhistogram::serialization::interval_log::{IntervalLogWriterBuilder, Tag};
+    use horizon_rt::hdrhistogram::serialization::V2DeflateSerializer;
+    use std::time::Duration;
+
+    fn hist(from_us: u64, to_us: u64) -> Histogram<u64> {
+        let mut h = horizon_rt::Latency::histogram();
+        for v in from_us..=to_us {
+            h.record(v * 1_000).unwrap();
+        }
+        h
+    }
+
+    fn window(index: usize, t0: f64, t1: f64) -> Window {
+        Window { index, t0, t1, services: vec![Default::default(); SERVICES.len()], ..Default::default() }
+    }
+
+    /// Two status windows in soak window 0 merge into the percentiles of
+    /// their union (the upper bound, the larger of their medians, would be
+    /// 1500 µs); restarted processes' logs join; what lies outside every
+    /// soak window is left out.
+    #[test]
+    fn windows_get_the_percentiles_of_their_union() {
+        let dir = std::env::temp_dir().join(format!("horizon-exact-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let write = |name: &str, intervals: &[(f64, Histogram<u64>)]| {
+            let mut file = std::fs::File::create(dir.join(name)).unwrap();
+            let mut ser = V2DeflateSerializer::new();
+            let mut w = IntervalLogWriterBuilder::new().begin_log_with(&mut file, &mut ser).unwrap();
+            for (start, h) in intervals {
+                w.write_histogram(h, Duration::from_secs_f64(*start), Duration::from_secs(1), Tag::new("lateness"))
+                    .unwrap();
+            }
+        };
+        write("controller.100.hlog", &[(1.0, hist(1, 1000)), (5.0, hist(1001, 2000))]);
+        write("controller.200.hlog", &[(12.0, hist(5000, 5000)), (99.0, hist(9000, 9000))]);
+        write("notaservice.1.hlog", &[(1.0, hist(1, 1))]);
+        let mut ws = vec![window(0, 0.0, 10.0), window(1, 10.0, 20.0)];
+        let c = SERVICES.iter().position(|s| *s == "controller").unwrap();
+        ws[0].services[c]
+            .series
+            .insert("lateness".into(), SeriesWindow { count: 2000, p50_us: 1500.0, ..Default::default() });
+        let made = apply(&dir, &mut ws).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(made, 2);
+        let a = ws[0].services[c].series["lateness"];
+        assert!(a.exact && a.count == 2000, "{a:?}");
+        assert!((a.p50_us - 1000.0).abs() < 2.0, "{a:?}");
+        assert!((a.p999_us - 1998.0).abs() < 3.0 && (a.max_us - 2000.0).abs() < 3.0, "{a:?}");
+        let b = ws[1].services[c].series["lateness"];
+        assert!(b.exact && b.count == 1 && (b.p50_us - 5000.0).abs() < 5.0, "{b:?}");
+    }
+}

@@ -53,13 +53,7 @@ pub fn write(dir: &Path, windows: &[Window], floor_p999_us: Option<f64>) -> Vec<
     } else {
         "controller lateness and hops per window (upper bounds of the percentiles)"
     };
-    if let Err(e) = timeseries_plot(
-        &dir.join("latency.svg"),
-        title,
-        ("run time (s)", "µs"),
-        &lat,
-        &floor,
-    ) {
+    if let Err(e) = timeseries_plot(&dir.join("latency.svg"), title, ("run time (s)", "µs"), &lat, &floor) {
         errors.push(e.to_string());
     }
     let g = |f: fn(&Window) -> u64| over(&|w| Some(f(w) as f64));

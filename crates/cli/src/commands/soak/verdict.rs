@@ -179,7 +179,10 @@ pub fn floor_p999(w: &Window) -> Option<f64> {
 fn lateness(w: &[Window], floor: Option<f64>) -> Criterion {
     let mut floor_text = floor.map_or("no floor measured".into(), |f| format!("floor p99.9 {f:.1} µs (whole run)"));
     if let (Some(a), Some(b)) = (w.get(1).and_then(floor_p999), w.last().and_then(floor_p999)) {
-        floor_text = format!("floor p99.9 in the same windows {b:.1} µs ÷ {a:.1} µs = {:.2}; {floor_text}", b.max(1.0) / a.max(1.0));
+        floor_text = format!(
+            "floor p99.9 in the same windows {b:.1} µs ÷ {a:.1} µs = {:.2}; {floor_text}",
+            b.max(1.0) / a.max(1.0)
+        );
     }
     // The first window holds the set's start (page faults, the floor
     // measurement, the first solves): the first after it is the baseline.
