@@ -88,6 +88,10 @@ fn a_silent_obstacle_source_stops_the_arm_until_the_world_is_fresh_again() {
     // A second of silence is four times the world timeout: the planner must
     // have refused to plan on it, and the arm braked while it waited.
     assert!(r["planner"]["stale_world_skips"].as_u64().unwrap() > 0, "{r:#}");
+    // About 100 sets withheld (a second at 100 Hz), none by the others.
+    let withheld = &r["silenced_publishes"];
+    assert!((50..=150).contains(&withheld["obstacles"].as_u64().unwrap()), "{withheld}");
+    assert_eq!(withheld["plant"].as_u64(), Some(0), "{withheld}");
     assert!(braking_s(&r) > 0.0, "{r:#}");
     assert_eq!(restarts(&r), [0, 0, 0, 0], "{r:#}");
     check_safe_and_at_goal(file, &r);
@@ -98,6 +102,7 @@ fn a_silent_planner_makes_the_arm_brake_and_hold_then_resume() {
     let file = "data/experiments/default.toml";
     let r = run(file, "silence:planner@0.5:800", true);
     assert!(braking_s(&r) > 0.0, "{r:#}");
+    assert!(r["silenced_publishes"]["planner"].as_u64().unwrap() > 0, "{r:#}");
     // It stopped tracking in the silence and tracked again after it.
     let resumed = r["faults"][0]["tracking_resumed_at_s"].as_f64();
     assert!(resumed.is_some_and(|t| t >= 0.5), "{r:#}");

@@ -4,9 +4,10 @@
 //! each service checks [`active`] before it publishes. A lock-free flag: the
 //! check is one relaxed load on the hot path.
 
-use core::sync::atomic::{AtomicBool, Ordering};
+use core::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 static SILENT: AtomicBool = AtomicBool::new(false);
+static WITHHELD: AtomicU64 = AtomicU64::new(0);
 
 extern "C" fn on_signal(sig: libc::c_int) {
     SILENT.store(sig == libc::SIGUSR1, Ordering::SeqCst);
@@ -32,6 +33,24 @@ pub fn active() -> bool {
     SILENT.load(Ordering::Relaxed)
 }
 
+/// Whether to withhold a publish now (the process is silenced), counting
+/// each one withheld ([`withheld`]): a service calls it instead of
+/// publishing when it returns true. One relaxed load, and one relaxed add
+/// while silenced.
+#[inline]
+pub fn withhold() -> bool {
+    let silent = active();
+    if silent {
+        WITHHELD.fetch_add(1, Ordering::Relaxed);
+    }
+    silent
+}
+
+/// Publishes withheld so far ([`withhold`]), for the service's summary.
+pub fn withheld() -> u64 {
+    WITHHELD.load(Ordering::Relaxed)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -43,7 +62,12 @@ mod tests {
         // SAFETY: raise(3) to this process, whose handler was just installed.
         unsafe { libc::raise(libc::SIGUSR1) };
         assert!(active());
+        let before = withheld();
+        assert!(withhold() && withhold());
+        assert_eq!(withheld(), before + 2);
         unsafe { libc::raise(libc::SIGUSR2) };
         assert!(!active());
+        assert!(!withhold());
+        assert_eq!(withheld(), before + 2);
     }
 }

@@ -190,7 +190,7 @@ impl Task for ControllerTask {
         if out.took_horizon {
             self.pending = None;
         }
-        if !horizon_rt::silence::active() && !msg::publish(&self.torque_pub, out.cmd) {
+        if !horizon_rt::silence::withhold() && !msg::publish(&self.torque_pub, out.cmd) {
             self.send_failures += 1;
         }
         phase(0);
@@ -235,6 +235,7 @@ impl Task for ControllerTask {
             counted_ticks: stats.ticks.saturating_sub(10),
             torque_published: self.ctl.seq(),
             send_failures: self.send_failures,
+            silenced_publishes: horizon_rt::silence::withheld(),
             horizons: HorizonCounts {
                 offered: k.offered,
                 accepted: k.accepted,

@@ -47,7 +47,7 @@ impl Task for ObstaclesTask {
     fn tick(&mut self, step: &Step) {
         let t = step.tick.deadline_ns.saturating_sub(self.epoch_ns) as f64 * 1e-9;
         self.seq += 1;
-        if !horizon_rt::silence::active() && !msg::publish(&self.publ, self.script.set_at(t, Header::source(self.seq)))
+        if !horizon_rt::silence::withhold() && !msg::publish(&self.publ, self.script.set_at(t, Header::source(self.seq)))
         {
             self.send_failures += 1;
         }
@@ -59,8 +59,9 @@ impl Task for ObstaclesTask {
             run_id: end.run_id.into(),
             exit: end.exit,
             obstacles: self.script.len() as u64,
-            published: self.seq,
+            published: self.seq - self.send_failures - horizon_rt::silence::withheld(),
             send_failures: self.send_failures,
+            silenced_publishes: horizon_rt::silence::withheld(),
             loop_stats: end.stats.map(LoopStats::summary).unwrap_or_default(),
             rt: end.rt.clone(),
         }
@@ -71,7 +72,7 @@ impl Task for ObstaclesTask {
     }
 
     fn status(&mut self, w: &mut StatusWindow<'_>) {
-        w.counters.published = self.seq - self.send_failures;
+        w.counters.published = self.seq - self.send_failures - horizon_rt::silence::withheld();
     }
 }
 

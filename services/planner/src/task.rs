@@ -250,7 +250,7 @@ impl Task for PlannerTask {
                     }
                     None => None,
                 };
-                if !horizon_rt::silence::active()
+                if !horizon_rt::silence::withhold()
                     && publish(
                         &self.horizon_pub,
                         &plan,
@@ -309,6 +309,7 @@ impl Task for PlannerTask {
             guide_failed: stats.guide_failed,
             reguides: stats.reguides,
             send_failures: self.send_failures,
+            silenced_publishes: horizon_rt::silence::withheld(),
             obstacle_sets_received: self.shared.received.load(Ordering::Relaxed),
             rejected_states: lie_map(&self.rejected_states),
             rejected_obstacle_sets: lie_map(&self.shared.rejected.lock().unwrap()),

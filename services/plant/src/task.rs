@@ -55,7 +55,7 @@ impl Task for PlantTask {
                 self.sim.catch_up(tick.deadline_ns, monotonic_ns);
                 // 2. Publish the state of run time k·period at its deadline.
                 let state = self.sim.next_state();
-                if !horizon_rt::silence::active() {
+                if !horizon_rt::silence::withhold() {
                     msg::publish(&self.state_pub, state);
                 }
                 let published_ns = monotonic_ns();
@@ -98,7 +98,7 @@ impl Task for PlantTask {
                 let pending = step.skipped + std::mem::take(&mut self.late_ticks);
                 self.sim.step_ticks(now, pending + 1);
                 let state = self.sim.next_state();
-                if !horizon_rt::silence::active() {
+                if !horizon_rt::silence::withhold() {
                     msg::publish(&self.state_pub, state);
                 }
             }
@@ -124,6 +124,7 @@ impl Task for PlantTask {
             exit: end.exit,
             sim_time: plant.time(),
             loop_stats: end.stats.map(LoopStats::summary).unwrap_or_default(),
+            silenced_publishes: horizon_rt::silence::withheld(),
             states_published: self.sim.seq(),
             torque_received: self.sim.torque_received,
             commanded_steps: st.commanded_steps,

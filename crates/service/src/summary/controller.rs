@@ -102,6 +102,9 @@ pub struct ControllerSummary {
     pub torque_published: u64,
     /// Commands that could not be sent.
     pub send_failures: u64,
+    /// Publishes withheld while silenced (`--fault silence:…`, SIGUSR1).
+    #[serde(default)]
+    pub silenced_publishes: u64,
     /// What became of the horizons.
     pub horizons: HorizonCounts,
     /// Joint states received and not used, all reasons (0 in a summary from

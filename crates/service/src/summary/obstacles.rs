@@ -20,6 +20,9 @@ pub struct ObstaclesSummary {
     pub published: u64,
     /// Sets that could not be sent.
     pub send_failures: u64,
+    /// Publishes withheld while silenced (`--fault silence:…`, SIGUSR1).
+    #[serde(default)]
+    pub silenced_publishes: u64,
     /// The deadline loop's counters.
     #[serde(rename = "loop")]
     pub loop_stats: LoopSummary,

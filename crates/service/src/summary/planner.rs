@@ -102,6 +102,9 @@ pub struct PlannerSummary {
     pub reguides: u64,
     /// Horizons that could not be sent.
     pub send_failures: u64,
+    /// Publishes withheld while silenced (`--fault silence:…`, SIGUSR1).
+    #[serde(default)]
+    pub silenced_publishes: u64,
     /// Obstacle sets the watcher received.
     pub obstacle_sets_received: u64,
     /// Joint states refused as lies, by reason (`horizon_receding::inputs`).

@@ -23,6 +23,9 @@ pub struct PlantSummary {
     /// The deadline loop's counters.
     #[serde(rename = "loop")]
     pub loop_stats: LoopSummary,
+    /// Publishes withheld while silenced (`--fault silence:…`, SIGUSR1).
+    #[serde(default)]
+    pub silenced_publishes: u64,
     /// Joint states published (the one at run time 0 included).
     pub states_published: u64,
     /// Torque commands received.

@@ -823,6 +823,12 @@ pub fn run(args: &Args) -> u8 {
         "rejected_horizons": ctl.map(|c| c.horizons.rejected_total),
         "rejected_by_reason": ctl.map(|c| &c.horizons.rejected),
         "obstacle_sets_published": obstacles.map(|o| o.published),
+        "silenced_publishes": {
+            "plant": plant.map(|p| p.silenced_publishes),
+            "obstacles": obstacles.map(|o| o.silenced_publishes),
+            "planner": planner.map(|p| p.silenced_publishes),
+            "controller": ctl.map(|c| c.silenced_publishes),
+        },
         "rt": { "controller": ctl.map(|c| &c.rt), "plant": plant.map(|p| &p.rt) },
         "leftover_iceoryx2": leftover,
         "stalls": faults::stalls_report(&injections),
