@@ -115,6 +115,14 @@ impl Controller {
         }
     }
 
+    /// Counts a received horizon as offered and rejected for `r` without
+    /// judging it (the caller found the reason, e.g. its state unknown).
+    pub fn refuse(&mut self, h: &Horizon, r: Reject) {
+        self.counters.offered += 1;
+        self.seen_seq = h.header.seq;
+        self.counters.rejected[r as usize] += 1;
+    }
+
     /// Drops the active plan (e.g. on operator request).
     pub fn drop_plan(&mut self) {
         self.has_active = false;

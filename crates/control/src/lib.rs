@@ -48,6 +48,7 @@ pub mod plan;
 pub mod reference;
 pub mod state;
 mod tick;
+pub mod time_base;
 pub mod validate;
 
 pub use config::{ControllerConfig, Law};
@@ -57,4 +58,5 @@ pub use events::EventTimes;
 pub use reference::{interpolate, RefPoint};
 pub use state::{check_state, lags, StateReject, FUTURE_TOLERANCE_NS};
 pub use tick::{ControlLoop, ControlStep};
+pub use time_base::TimeBase;
 pub use validate::Reject;

@@ -58,7 +58,7 @@ impl Controller {
         }
         let s0 = (now_ns as f64 - self.active.t0_ns as f64) * 1e-9;
         let remaining = self.active.t[nodes - 1] - s0;
-        if !(remaining >= MIN_REMAINING_S) {
+        if remaining.is_nan() || remaining < MIN_REMAINING_S {
             return;
         }
         let duration = self.cfg.path_stop_s.min(2.0 * PATH_SHARE * remaining);

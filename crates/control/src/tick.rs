@@ -12,7 +12,8 @@ use horizon_arm::Joints;
 use horizon_messages::{mode, Header, Horizon, JointState, TorqueCommand, MAX_JOINTS};
 
 use crate::state::{check_state, lags, StateReject};
-use crate::{Controller, EventTimes};
+use crate::time_base::{Lookup, StateTimes, TimeBase};
+use crate::{Controller, EventTimes, Reject};
 
 /// The controller's side of the loop: the control law and the counters
 /// that belong to the tick rather than to the law.
@@ -48,6 +49,11 @@ pub struct ControlLoop {
     pub new_planner_executed: EventTimes,
     was_tracking: bool,
     last_executed_seq: u64,
+    time_base: TimeBase,
+    /// The run times of the recent states (for [`TimeBase::PlannedState`]).
+    state_times: StateTimes,
+    /// A horizon read in this host's clock ([`TimeBase::PlannedState`]).
+    rebased: Box<Horizon>,
 }
 
 /// What one tick produced.
@@ -79,6 +85,58 @@ impl ControlLoop {
             new_planner_executed: EventTimes::default(),
             was_tracking: false,
             last_executed_seq: 0,
+            time_base: TimeBase::PlannerClock,
+            state_times: StateTimes::default(),
+            rebased: Horizon::boxed_zeroed(),
+        }
+    }
+
+    /// Reads horizons in `time_base` ([`crate::time_base`]).
+    pub fn with_time_base(mut self, time_base: TimeBase) -> ControlLoop {
+        self.time_base = time_base;
+        self
+    }
+
+    /// The clock horizons are read in.
+    pub fn time_base(&self) -> TimeBase {
+        self.time_base
+    }
+
+    /// Screens a received horizon for lies ([`Controller::screen`]). With
+    /// [`TimeBase::PlannedState`] its stamps are another host's, so only
+    /// what does not depend on a clock is judged here; its times are judged
+    /// when it is offered, read in this host's clock.
+    pub fn screen(&mut self, h: &Horizon, now_ns: u64) -> bool {
+        match self.time_base {
+            TimeBase::PlannerClock => self.ctl.screen(h, now_ns),
+            // No stamp is from the future of the far future: the timed checks pass here.
+            TimeBase::PlannedState => self.ctl.screen(h, u64::MAX / 4),
+        }
+    }
+
+    /// Offers `h` to the law, read in this host's clock.
+    fn offer(&mut self, h: &Horizon, q: &Joints, qd: &Joints, now_ns: u64) {
+        match self.time_base {
+            TimeBase::PlannerClock => {
+                let _ = self.ctl.offer(h, q, qd, now_ns);
+            }
+            TimeBase::PlannedState => match self.state_times.lookup(h.state_seq) {
+                Lookup::At(t0) => {
+                    let r = &mut *self.rebased;
+                    r.copy_used_from(h);
+                    r.t0_ns = t0;
+                    r.valid_until_ns = if h.valid_until_ns != 0 {
+                        t0.saturating_add(h.valid_until_ns.saturating_sub(h.t0_ns))
+                    } else {
+                        0
+                    };
+                    // Received now: its age is the age of its state.
+                    r.header.publish_ns = now_ns;
+                    let _ = self.ctl.offer(&self.rebased, q, qd, now_ns);
+                }
+                Lookup::TooOld => self.ctl.refuse(h, Reject::Stale),
+                Lookup::NotYet => self.ctl.refuse(h, Reject::FutureStart),
+            },
         }
     }
 
@@ -130,6 +188,12 @@ impl ControlLoop {
                 // An old state still says where the arm was; a lying one says nothing.
                 if matches!(verdict, Ok(()) | Err(StateReject::Stale)) {
                     self.last_sound_q = Some(first_n(&s.q, n));
+                    // The planner starts a plan at its state's run time (epoch + t).
+                    let at = match self.epoch_ns {
+                        Some(epoch) => epoch.saturating_add((s.t * 1e9) as u64),
+                        None => s.header.origin_ns,
+                    };
+                    self.state_times.record(s.header.seq, at);
                 }
                 verdict.ok().map(|()| s)
             }
@@ -142,7 +206,7 @@ impl ControlLoop {
         let mut took_horizon = false;
         if fresh.is_some() {
             if let Some(h) = pending {
-                let _ = self.ctl.offer(h, &q, &qd, now_ns);
+                self.offer(h, &q, &qd, now_ns);
                 took_horizon = true;
             }
         } else if pending.is_some() {

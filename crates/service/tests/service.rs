@@ -100,6 +100,7 @@ fn the_runtime_runs_a_task_to_the_end_and_writes_its_outputs() {
         end_ns: now + 20 * horizon_rt::MS,
         start_ns: now,
         telemetry: true,
+        status_log: None,
     };
     let task = Counter { ticks: 0, stopped: false, hist: Latency::new("counter") };
     rt.run(ports, task, Pacing::Free, horizon_rt::apply(&RtConfig::default()));

@@ -31,7 +31,7 @@
 //! counters and percentiles.
 
 use clap::Parser;
-use horizon_control::{ControlLoop, Controller, ControllerConfig, Law};
+use horizon_control::{ControlLoop, Controller, ControllerConfig, Law, TimeBase};
 use horizon_messages::{Horizon, JointState, TorqueCommand};
 use horizon_rt::{
     first_deadline_on_grid, floor_loop, monotonic_ns, DeadlineLoop, FloorCompanion, KeepAwake, Latency, US,
@@ -50,6 +50,16 @@ static GLOBAL: horizon_alloc_count::CountingAlloc = horizon_alloc_count::Countin
 pub(crate) const PHASE_IPC: usize = 1;
 pub(crate) const PHASE_LAW: usize = 2;
 pub(crate) use horizon_alloc_count::set_phase as phase;
+
+/// `--time-base`: the clock a horizon's times are read in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum TimeBaseArg {
+    /// The planner's clock is this host's (the planner on this machine).
+    Clock,
+    /// Read each horizon from the state it was planned from, on this
+    /// host's clock (the planner on another machine: no shared clock).
+    State,
+}
 
 /// `--law`: the tracking laws by their names in the experiment files.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -111,6 +121,13 @@ struct Args {
     /// 0: brake in place at once).
     #[arg(long, default_value_t = 250.0, allow_hyphen_values = true, value_parser = real(0.0, false, 10_000.0, "a duration in ms"))]
     path_stop_ms: f64,
+    /// The clock a horizon's times are read in: `clock` (default), the
+    /// planner's clock is this host's; `state`, the planner is on another
+    /// host: a horizon starts at the run time of the state it was planned
+    /// from, as this controller received it (horizon_control::time_base),
+    /// so nothing is assumed about the other host's clock.
+    #[arg(long, default_value = "clock", value_parser = Choice::<TimeBaseArg>::new())]
+    time_base: TimeBaseArg,
     /// A joint state older than this counts as missing (ms, in (0, 10000]).
     #[arg(long, default_value_t = 5.0, allow_hyphen_values = true, value_parser = real(0.0, true, 10_000.0, "a timeout in ms"))]
     state_timeout_ms: f64,
@@ -198,7 +215,11 @@ fn main() {
 
     let runtime = setup.runtime(c, duration);
     let epoch = runtime.epoch_ns;
-    let ctl = ControlLoop::new(Controller::new(arm, cfg), state_timeout_ns).with_epoch(epoch);
+    let time_base = match args.time_base {
+        TimeBaseArg::Clock => TimeBase::PlannerClock,
+        TimeBaseArg::State => TimeBase::PlannedState,
+    };
+    let ctl = ControlLoop::new(Controller::new(arm, cfg), state_timeout_ns).with_epoch(epoch).with_time_base(time_base);
     let first = first_deadline_on_grid(epoch + phase_us * US, period_ns, monotonic_ns() + period_ns);
     let lp = DeadlineLoop::new(period_ns, c.spin_us * US, setup.policy, first);
     // From here on this thread's small allocations come from the static pool.

@@ -168,7 +168,7 @@ impl Task for ControllerTask {
         let now = self.receive_state(step);
         // Every horizon is screened for lies (counted, dropped); the newest
         // sound one waits to be offered.
-        let ctl = &mut self.ctl.ctl;
+        let ctl = &mut self.ctl;
         let (h, _) = msg::drain_latest_kept(&self.horizon_sub, |h| ctl.screen(h, monotonic_ns()));
         // The clock after the last receive: every message taken was then
         // stamped before it, so the future-stamp checks can only catch lies
@@ -218,6 +218,7 @@ impl Task for ControllerTask {
             run_id: end.run_id.into(),
             exit: end.exit,
             law: self.law.name().into(),
+            time_base: self.ctl.time_base().name().into(),
             period_us: self.period_ns / 1_000,
             overrun_policy: self.policy.name().into(),
             loop_stats: stats,

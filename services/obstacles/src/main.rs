@@ -47,7 +47,8 @@ impl Task for ObstaclesTask {
     fn tick(&mut self, step: &Step) {
         let t = step.tick.deadline_ns.saturating_sub(self.epoch_ns) as f64 * 1e-9;
         self.seq += 1;
-        if !horizon_rt::silence::withhold() && !msg::publish(&self.publ, self.script.set_at(t, Header::source(self.seq)))
+        if !horizon_rt::silence::withhold()
+            && !msg::publish(&self.publ, self.script.set_at(t, Header::source(self.seq)))
         {
             self.send_failures += 1;
         }

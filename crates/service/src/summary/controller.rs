@@ -72,6 +72,9 @@ pub struct ControllerSummary {
     pub exit: Exit,
     /// The tracking law.
     pub law: String,
+    /// The clock horizons are read in (`clock`, `state`: `--time-base`).
+    #[serde(default)]
+    pub time_base: String,
     /// The tick period (µs); 0 in a summary from before it was reported.
     #[serde(default)]
     pub period_us: u64,
