@@ -21,6 +21,7 @@
 //! | [`port`] | opening nodes, services, publishers and subscribers ([`open_service`], [`drain_latest`], …) |
 //! | [`service_status`] | [`ServiceStatus`], every service → `horizon status` (live telemetry, ~1 Hz) |
 //! | [`catalog`] | every message type's type name, size, alignment, field offsets and service, for other languages ([`catalog::catalog`]) |
+//! | [`domain`] | which iceoryx2 domain a process joins (`HORIZON_IOX2_CONFIG`, [`domain::config`]) |
 //! | [`resources`] | finding and removing what a run left behind ([`leftover_nodes`], …) |
 //!
 //! ## Layout rules
@@ -66,6 +67,7 @@
 pub mod capacity;
 pub mod catalog;
 pub mod clock;
+pub mod domain;
 pub mod goal;
 pub mod goal_status;
 pub mod header;
@@ -93,11 +95,14 @@ pub use joint_state::JointState;
 pub use message::Message;
 pub use obstacle_set::{ObstacleSet, ObstacleState};
 pub use port::{
-    drain_each, drain_latest, drain_latest_kept, loan_horizon, node, open_existing, open_named, open_service, publish,
-    publisher, subscriber, Ipc, IpcError,
+    drain_each, drain_latest, drain_latest_kept, loan_horizon, node, node_in, open_existing, open_named, open_named_on,
+    open_service, open_service_on, publish, publisher, subscriber, Ipc, IpcError,
 };
 pub use qos::{Qos, CONTROL_PATH_BUFFER};
-pub use resources::{cleanup_dead_nodes, dead_nodes, leftover_nodes, leftover_services};
+pub use resources::{
+    cleanup_dead_nodes, cleanup_dead_nodes_in, dead_nodes, dead_nodes_in, leftover_nodes, leftover_nodes_in,
+    leftover_services, leftover_services_in,
+};
 pub use service_status::{SeriesStatus, ServiceStatus, StatusCounters, StatusPercentiles, MAX_SERIES};
 pub use services::{BadRunId, ServiceNames};
 pub use torque_command::{mode, TorqueCommand};

@@ -33,17 +33,31 @@ fn err(what: &str, e: impl Debug) -> IpcError {
 }
 
 /// Creates the node of one process of run `names`, named `<service>@<run id>`
-/// (so that [`leftover_nodes`](crate::leftover_nodes) can find it). Signal
-/// handling is left to the caller (`horizon_rt::shutdown`), so the node
-/// installs no handler of its own.
+/// (so that [`leftover_nodes`](crate::leftover_nodes) can find it), in the
+/// process's iceoryx2 domain ([`domain::config`](crate::domain::config):
+/// `HORIZON_IOX2_CONFIG`, else iceoryx2's own lookup). Signal handling is
+/// left to the caller (`horizon_rt::shutdown`), so the node installs no
+/// handler of its own.
 pub fn node(service: &str, names: &ServiceNames) -> Result<Node<Ipc>, IpcError> {
+    node_in(crate::domain::config()?, service, names)
+}
+
+/// [`node`] in the domain of iceoryx2 configuration `config`, of service
+/// type `S` ([`Ipc`], or `ipc_threadsafe::Service` for ports shared between
+/// threads, as the bridge's): the same shared memory either way.
+pub fn node_in<S: iceoryx2::service::Service>(
+    config: &Config,
+    service: &str,
+    names: &ServiceNames,
+) -> Result<Node<S>, IpcError> {
     // iceoryx2 logs to the console; keep it to errors unless IOX2_LOG_LEVEL says otherwise.
     set_log_level_from_env_or(LogLevel::Error);
     let node_name = NodeName::new(&format!("{service}@{}", names.run_id())).map_err(|e| err("node name", e))?;
     NodeBuilder::new()
         .name(&node_name)
+        .config(config)
         .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<Ipc>()
+        .create::<S>()
         .map_err(|e| err("create node", e))
 }
 
@@ -53,7 +67,16 @@ pub fn open_service<M: Message>(
     names: &ServiceNames,
     qos: Qos,
 ) -> Result<PubSubFactory<Ipc, M, ()>, IpcError> {
-    open_named::<M>(node, &names.full(M::SERVICE), qos.observed(M::OBSERVER_BUFFER))
+    open_service_on::<Ipc, M>(node, names, qos)
+}
+
+/// [`open_service`] on a node of service type `S` (see [`node_in`]).
+pub fn open_service_on<S: iceoryx2::service::Service, M: Message>(
+    node: &Node<S>,
+    names: &ServiceNames,
+    qos: Qos,
+) -> Result<PubSubFactory<S, M, ()>, IpcError> {
+    open_named_on::<S, M>(node, &names.full(M::SERVICE), qos.observed(M::OBSERVER_BUFFER))
 }
 
 /// Opens (or creates) the publish-subscribe service `full` (a whole name,
@@ -63,6 +86,15 @@ pub fn open_named<M: Debug + ZeroCopySend + Copy + 'static>(
     full: &str,
     qos: Qos,
 ) -> Result<PubSubFactory<Ipc, M, ()>, IpcError> {
+    open_named_on::<Ipc, M>(node, full, qos)
+}
+
+/// [`open_named`] on a node of service type `S` (see [`node_in`]).
+pub fn open_named_on<S: iceoryx2::service::Service, M: Debug + ZeroCopySend + Copy + 'static>(
+    node: &Node<S>,
+    full: &str,
+    qos: Qos,
+) -> Result<PubSubFactory<S, M, ()>, IpcError> {
     let name = ServiceName::new(full).map_err(|e| err("service name", e))?;
     node.service_builder(&name)
         .publish_subscribe::<M>()
@@ -89,23 +121,26 @@ pub fn open_existing<M: Debug + ZeroCopySend + Copy + 'static>(
 }
 
 /// A publisher on an opened service.
-pub fn publisher<M: Debug + ZeroCopySend + Copy + 'static>(
-    service: &PubSubFactory<Ipc, M, ()>,
-) -> Result<Publisher<Ipc, M, ()>, IpcError> {
+pub fn publisher<S: iceoryx2::service::Service, M: Debug + ZeroCopySend + Copy + 'static>(
+    service: &PubSubFactory<S, M, ()>,
+) -> Result<Publisher<S, M, ()>, IpcError> {
     service.publisher_builder().max_loaned_samples(2).create().map_err(|e| err("create publisher", e))
 }
 
 /// A subscriber on an opened service with the preset's buffer.
-pub fn subscriber<M: Debug + ZeroCopySend + Copy + 'static>(
-    service: &PubSubFactory<Ipc, M, ()>,
+pub fn subscriber<S: iceoryx2::service::Service, M: Debug + ZeroCopySend + Copy + 'static>(
+    service: &PubSubFactory<S, M, ()>,
     qos: Qos,
-) -> Result<Subscriber<Ipc, M, ()>, IpcError> {
+) -> Result<Subscriber<S, M, ()>, IpcError> {
     service.subscriber_builder().buffer_size(qos.buffer).create().map_err(|e| err("create subscriber", e))
 }
 
 /// Publishes a small message by moving it into a loaned slot
 /// (`loan_uninit` + `write_payload`). Returns whether it was sent.
-pub fn publish<M: Debug + ZeroCopySend + Copy + 'static>(publisher: &Publisher<Ipc, M, ()>, msg: M) -> bool {
+pub fn publish<S: iceoryx2::service::Service, M: Debug + ZeroCopySend + Copy + 'static>(
+    publisher: &Publisher<S, M, ()>,
+    msg: M,
+) -> bool {
     match publisher.loan_uninit() {
         Ok(sample) => sample.write_payload(msg).send().is_ok(),
         Err(_) => false,
@@ -161,9 +196,9 @@ pub fn drain_latest_kept<M: Message>(
 /// newest"). Never blocks. With [`Qos::LATEST_VALUE`] at most one sample is
 /// queued, but the drain makes the result independent of the buffer size.
 /// Returns `(newest, number of samples received)`.
-pub fn drain_latest<M: Debug + ZeroCopySend + Copy + 'static>(
-    subscriber: &Subscriber<Ipc, M, ()>,
-) -> (Option<Sample<Ipc, M, ()>>, usize) {
+pub fn drain_latest<S: iceoryx2::service::Service, M: Debug + ZeroCopySend + Copy + 'static>(
+    subscriber: &Subscriber<S, M, ()>,
+) -> (Option<Sample<S, M, ()>>, usize) {
     let mut newest = None;
     let mut count = 0;
     while let Ok(Some(sample)) = subscriber.receive() {
