@@ -1,0 +1,71 @@
+//! The zenoh session of a bridge: peer mode (no router between the two
+//! hosts), the endpoints given explicitly, multicast scouting off unless
+//! asked for (a robot's network should not find planners by itself), and
+//! zenoh's shared memory off (this crate is built without it; the
+//! messages are copied into iceoryx2's shared memory on each side).
+
+use zenoh::{Config, Session, Wait};
+
+/// How a bridge reaches its peer.
+#[derive(Clone, Debug, Default)]
+pub struct LinkOptions {
+    /// zenoh endpoints to listen on (`tcp/0.0.0.0:7447`).
+    pub listen: Vec<String>,
+    /// zenoh endpoints to connect to (`tcp/10.0.0.2:7447`).
+    pub connect: Vec<String>,
+    /// Find peers by UDP multicast scouting as well.
+    pub scout: bool,
+}
+
+/// Checks one endpoint: `tcp/HOST:PORT` (the one transport this build has).
+pub fn check_endpoint(e: &str) -> Result<String, String> {
+    let Some(addr) = e.strip_prefix("tcp/") else {
+        return Err(format!("expected a zenoh endpoint tcp/HOST:PORT, got {e:?}"));
+    };
+    let ok = addr.rsplit_once(':').is_some_and(|(host, port)| !host.is_empty() && port.parse::<u16>().is_ok());
+    if ok {
+        Ok(e.to_string())
+    } else {
+        Err(format!("expected a zenoh endpoint tcp/HOST:PORT, got {e:?}"))
+    }
+}
+
+/// The zenoh configuration of `opts`.
+pub fn config(opts: &LinkOptions) -> Result<Config, String> {
+    let json = |v: &[String]| serde_json::to_string(v).unwrap_or_else(|_| "[]".into());
+    let mut c = Config::default();
+    let mut set = |key: &str, value: &str| c.insert_json5(key, value).map_err(|e| format!("zenoh config {key}: {e}"));
+    set("mode", "\"peer\"")?;
+    set("listen/endpoints", &json(&opts.listen))?;
+    set("connect/endpoints", &json(&opts.connect))?;
+    set("scouting/multicast/enabled", if opts.scout { "true" } else { "false" })?;
+    // Keep retrying a peer that is not up yet (the two halves start in any
+    // order, and a cut link comes back): every 250 ms at most.
+    set("connect/timeout_ms", "-1")?;
+    set("connect/exit_on_failure", "false")?;
+    set("connect/retry/period_init_ms", "100")?;
+    set("connect/retry/period_max_ms", "250")?;
+    set("listen/exit_on_failure", "true")?;
+    // No peer found by gossip either: exactly the endpoints given (unless scouting).
+    set("scouting/gossip/enabled", if opts.scout { "true" } else { "false" })?;
+    drop(set);
+    Ok(c)
+}
+
+impl LinkOptions {
+    /// Whether the options give a way to reach the peer, and a zenoh
+    /// configuration can be built from them (checked before anything opens).
+    pub fn check(&self) -> Result<(), String> {
+        if self.listen.is_empty() && self.connect.is_empty() && !self.scout {
+            return Err("no way to reach the peer: give --listen ENDPOINT, --connect ENDPOINT or --scout".into());
+        }
+        config(self).map(|_| ())
+    }
+}
+
+/// Opens the session (blocking until zenoh's runtime is up and the
+/// listeners are bound).
+pub fn open(opts: &LinkOptions) -> Result<Session, String> {
+    opts.check()?;
+    zenoh::open(config(opts)?).wait().map_err(|e| format!("zenoh: {e}"))
+}
