@@ -19,7 +19,8 @@
 //! Usage: cargo run -p horizon-bench --example bridge_hop -- [ROUNDS] [SECONDS] [CARRIERS]
 //! (defaults 3, 10, `bridge,tunnel`); `BRIDGE_BIN` (default
 //! target/debug/horizon-bridge) and `TUNNEL_BIN` (default
-//! /tmp/iox2tunnel/bin/iox2-link-tunnel-zenoh) name the carriers.
+//! /tmp/iox2tunnel/bin/iox2-link-tunnel-zenoh) name the carriers;
+//! `BRIDGE_POLL_US` sets the bridges' `--poll-us`.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -57,10 +58,12 @@ fn free_port() -> u16 {
 }
 
 fn spawn_bridge(bin: &str, d: &Domain, side: &str, run: &str, link: (&str, String), secs: u64) -> Child {
+    let summary = std::fs::File::create(d.dir.join("bridge.json")).unwrap();
     Command::new(bin)
         .env(msg::domain::CONFIG_ENV, &d.file)
         .args(["--side", side, "--run-id", run, "--duration", &(secs + 5).to_string(), link.0, &link.1])
-        .stdout(Stdio::null())
+        .args(std::env::var("BRIDGE_POLL_US").map(|p| vec!["--poll-us".to_string(), p]).unwrap_or_default())
+        .stdout(summary)
         .stderr(Stdio::inherit())
         .spawn()
         .unwrap_or_else(|e| panic!("{bin}: {e}"))
@@ -148,8 +151,9 @@ fn measure(a: &Domain, b: &Domain, run: &str, secs: u64) -> (Histogram<u64>, His
             break;
         }
         horizon_rt::sleep_until(deadline);
-        let counted = deadline > t0 + WARMUP_NS;
         let st = JointState { header: Header::source(k + 1), t: k as f64 * 1e-3, ..Default::default() };
+        // Counted as the receiver counts: by the publish stamp.
+        let counted = st.header.publish_ns > t0 + WARMUP_NS;
         if msg::publish(&pub_s, st) && counted {
             sent_s += 1;
         }
@@ -158,6 +162,7 @@ fn measure(a: &Domain, b: &Domain, run: &str, secs: u64) -> (Histogram<u64>, His
                 let h = s.payload_mut();
                 h.nodes = 2;
                 h.header = Header::source(k / 10 + 1);
+                let counted = h.header.publish_ns > t0 + WARMUP_NS;
                 if s.send().is_ok() && counted {
                     sent_h += 1;
                 }
@@ -204,6 +209,26 @@ fn main() {
             let (hs, hh, sent_s, sent_h) = measure(&da, &db, &run, secs);
             stop(ca);
             stop(cb);
+            if carrier == "bridge" {
+                // The bridges' own figures: pickup (publish → taken, on the
+                // sending side) and forwarding (zenoh → published, on the receiving side).
+                for d in [&da, &db] {
+                    let text = std::fs::read_to_string(d.dir.join("bridge.json")).unwrap_or_default();
+                    if let Ok(r) = serde_json::from_str::<serde_json::Value>(text.trim()) {
+                        for t in r["topics"].as_array().into_iter().flatten() {
+                            if t["forwarded"].as_u64().unwrap_or(0) > 0 {
+                                eprintln!(
+                                    "{}",
+                                    serde_json::json!({"round": round, "bridge": r["side"], "topic": t["topic"],
+                                        "direction": t["direction"], "forwarded": t["forwarded"],
+                                        "rejected": t["rejected_size"].as_u64().unwrap_or(0) + t["rejected_unpublished"].as_u64().unwrap_or(0),
+                                        "latency_us": t["latency_us"]})
+                                );
+                            }
+                        }
+                    }
+                }
+            }
             for (topic, h, sent) in [("state", hs, sent_s), ("horizon", hh, sent_h)] {
                 eprintln!(
                     "{}",

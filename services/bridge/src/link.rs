@@ -43,8 +43,7 @@ pub fn config(opts: &LinkOptions) -> Result<Config, String> {
     // order, and a cut link comes back): every 250 ms at most.
     set("connect/timeout_ms", "-1")?;
     set("connect/exit_on_failure", "false")?;
-    set("connect/retry/period_init_ms", "100")?;
-    set("connect/retry/period_max_ms", "250")?;
+    set("connect/retry", "{ period_init_ms: 100, period_max_ms: 250, period_increase_factor: 2 }")?;
     set("listen/exit_on_failure", "true")?;
     // No peer found by gossip either: exactly the endpoints given (unless scouting).
     set("scouting/gossip/enabled", if opts.scout { "true" } else { "false" })?;

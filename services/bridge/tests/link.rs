@@ -84,7 +84,7 @@ fn the_bridge_forwards_bytes_unchanged_and_refuses_garbage() {
     let horizon = loop {
         assert!(monotonic_ns() < deadline, "the sound horizon was not published within 10 s");
         if let (Some(s), _) = msg::drain_latest(&hsub) {
-            break *s.header();
+            break s.payload().header;
         }
         std::thread::sleep(Duration::from_millis(5));
     };
