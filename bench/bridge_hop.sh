@@ -17,7 +17,8 @@ cd "$(dirname "$0")/.."
 rounds=${ROUNDS:-3}
 seconds=${SECONDS_EACH:-10}
 tunnel=${TUNNEL_BIN:-/tmp/iox2tunnel/bin/iox2-link-tunnel-zenoh}
-nice -n 19 cargo build -q -p horizon-bridge-service -p horizon-bench --example bridge_hop
+nice -n 19 cargo build -q -p horizon-bridge-service
+nice -n 19 cargo build -q -p horizon-bench --example bridge_hop
 carriers=bridge,tunnel
 if [ ! -x "$tunnel" ]; then
   echo "SKIP tunnel: $tunnel not installed (see the comment at the top of $0); measuring the bridge only" >&2

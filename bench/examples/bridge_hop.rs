@@ -20,7 +20,7 @@
 //! (defaults 3, 10, `bridge,tunnel`); `BRIDGE_BIN` (default
 //! target/debug/horizon-bridge) and `TUNNEL_BIN` (default
 //! /tmp/iox2tunnel/bin/iox2-link-tunnel-zenoh) name the carriers;
-//! `BRIDGE_POLL_US` sets the bridges' `--poll-us`.
+//! `BRIDGE_POLL_US` sets the bridges' `--poll-us`, `BRIDGE_ZENOH` one `--zenoh KEY=JSON5`.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -63,6 +63,7 @@ fn spawn_bridge(bin: &str, d: &Domain, side: &str, run: &str, link: (&str, Strin
         .env(msg::domain::CONFIG_ENV, &d.file)
         .args(["--side", side, "--run-id", run, "--duration", &(secs + 5).to_string(), link.0, &link.1])
         .args(std::env::var("BRIDGE_POLL_US").map(|p| vec!["--poll-us".to_string(), p]).unwrap_or_default())
+        .args(std::env::var("BRIDGE_ZENOH").map(|z| vec!["--zenoh".to_string(), z]).unwrap_or_default())
         .stdout(summary)
         .stderr(Stdio::inherit())
         .spawn()
@@ -87,6 +88,17 @@ fn spawn_tunnel(bin: &str, d: &Domain, run: &str, link: (&str, String)) -> Child
         .stderr(Stdio::null())
         .spawn()
         .unwrap_or_else(|e| panic!("{bin}: {e}"))
+}
+
+/// CPU seconds (user + system) the process has used so far.
+fn cpu_s(c: &Child) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{}/stat", c.id())).unwrap_or_default();
+    // Fields after the command's closing parenthesis; utime and stime are the 14th and 15th of the line.
+    let rest = stat.rsplit_once(')').map(|(_, r)| r).unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) } as f64;
+    (ticks(11) + ticks(12)) / hz
 }
 
 fn stop(mut c: Child) {
@@ -206,7 +218,12 @@ fn main() {
                 other => panic!("carrier {other:?}: expected bridge or tunnel"),
             };
             std::thread::sleep(Duration::from_millis(500));
+            let t_start = monotonic_ns();
+            let cpu0 = cpu_s(&ca) + cpu_s(&cb);
             let (hs, hh, sent_s, sent_h) = measure(&da, &db, &run, secs);
+            let cpu = cpu_s(&ca) + cpu_s(&cb) - cpu0;
+            let wall = (monotonic_ns() - t_start) as f64 * 1e-9;
+            eprintln!("{}", serde_json::json!({"round": round, "carrier": carrier, "cpu_pct_of_one_core_both_processes": (1000.0 * cpu / wall).round() / 10.0}));
             stop(ca);
             stop(cb);
             if carrier == "bridge" {

@@ -190,6 +190,13 @@ fn the_default_experiment_with_the_planner_across_the_bridge() {
     let states = count(topic(&far, "arm/state"), "received");
     assert!(states as f64 >= 0.5 * DURATION_S * 1000.0 * 0.5, "only {states} states crossed");
 
+    eprintln!(
+        "bridge set: {states} states and {} horizons crossed, {} horizons accepted by the controller, min clearance {}, final q {q:?}",
+        count(topic(&robot, "plan/horizon"), "received"),
+        count(&controller["horizons"], "accepted"),
+        plant["min_clearance"],
+    );
+
     // Nothing left: no process of the run, nothing of it in either domain.
     assert!(common::processes_with(&run).is_empty(), "{:?}", common::processes_with(&run));
     for (tag, (_, c)) in ["A", "B"].iter().zip(&domains) {

@@ -28,6 +28,8 @@ pub trait Outlet: Send {
     fn poll(&mut self) -> usize;
     /// The topic and its counters so far.
     fn summary(&self) -> TopicSummary;
+    /// Its counters so far (for the live status: no allocation).
+    fn counters(&self) -> Counters;
     /// Hands the pickup-delay histogram out.
     fn take_latency(&mut self) -> Latency;
 }
@@ -128,6 +130,9 @@ impl<M: Message + Send> Outlet for TypedOutlet<M> {
             counters: self.counters,
             latency_us: self.taken.summary(),
         }
+    }
+    fn counters(&self) -> Counters {
+        self.counters
     }
     fn take_latency(&mut self) -> Latency {
         std::mem::replace(&mut self.taken, Latency::new("pickup"))

@@ -34,6 +34,9 @@ struct Lane<M: Message + Send> {
 pub trait Inlet: Send {
     /// The topic and its counters so far.
     fn summary(&self) -> TopicSummary;
+    /// Its counters so far (for the live status: no allocation; a brief
+    /// lock shared with zenoh's receive thread).
+    fn counters(&self) -> Counters;
     /// Stops receiving (undeclares the zenoh subscriber); the counters stay.
     fn close(&mut self);
     /// Hands the forwarding-time histogram out (after [`Inlet::close`]).
@@ -115,6 +118,9 @@ impl<M: Message + Send> Inlet for TypedInlet<M> {
             counters: lane.counters,
             latency_us: lane.forward.summary(),
         }
+    }
+    fn counters(&self) -> Counters {
+        self.lane.lock().unwrap_or_else(|e| e.into_inner()).counters
     }
     fn close(&mut self) {
         if let Some(sub) = self.sub.take() {

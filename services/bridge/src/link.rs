@@ -15,6 +15,17 @@ pub struct LinkOptions {
     pub connect: Vec<String>,
     /// Find peers by UDP multicast scouting as well.
     pub scout: bool,
+    /// Further zenoh settings, `(key, JSON5 value)`, applied last
+    /// (`transport/link/tx/queue/batching/enabled`, `false`).
+    pub set: Vec<(String, String)>,
+}
+
+/// Parses one `--zenoh KEY=VALUE` (VALUE in JSON5).
+pub fn check_setting(s: &str) -> Result<(String, String), String> {
+    match s.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() && !v.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
+        _ => Err(format!("expected a zenoh setting KEY=JSON5 (e.g. transport/link/tx/queue/batching/enabled=false), got {s:?}")),
+    }
 }
 
 /// Checks one endpoint: `tcp/HOST:PORT` (the one transport this build has).
@@ -47,6 +58,9 @@ pub fn config(opts: &LinkOptions) -> Result<Config, String> {
     set("listen/exit_on_failure", "true")?;
     // No peer found by gossip either: exactly the endpoints given (unless scouting).
     set("scouting/gossip/enabled", if opts.scout { "true" } else { "false" })?;
+    for (k, v) in &opts.set {
+        set(k, v)?;
+    }
     drop(set);
     Ok(c)
 }

@@ -12,7 +12,7 @@
 use clap::Parser;
 use horizon_bridge::egress::{self, Outlet};
 use horizon_bridge::ingress::{self, Inlet};
-use horizon_bridge::link::{self, check_endpoint, LinkOptions};
+use horizon_bridge::link::{self, check_endpoint, check_setting, LinkOptions};
 use horizon_bridge::summary::BridgeSummary;
 use horizon_bridge::topics::Side;
 use horizon_bridge::Shared;
@@ -69,6 +69,11 @@ struct Args {
     /// wake-up latency.
     #[arg(long, value_name = "US", default_value_t = 20, value_parser = whole::<u64>(1, 1_000, "a poll period in µs"))]
     poll_us: u64,
+    /// A further zenoh setting, KEY=JSON5, applied after the above
+    /// (repeatable; keys as in zenoh's DEFAULT_CONFIG.json5, e.g.
+    /// transport/link/tx/queue/batching/enabled=false). A bad key or value is refused.
+    #[arg(long = "zenoh", value_name = "KEY=JSON5", value_parser = check_setting)]
+    zenoh: Vec<(String, String)>,
 }
 
 /// The bridge's task: the polled outlets, the inlets zenoh drives, the session.
@@ -141,10 +146,10 @@ impl Task for BridgeTask {
     fn status(&mut self, w: &mut StatusWindow<'_>) {
         let (mut sent, mut got, mut rejected) = (0, 0, 0);
         for o in &self.outlets {
-            sent += o.summary().counters.forwarded;
+            sent += o.counters().forwarded;
         }
         for i in &self.inlets {
-            let c = i.summary().counters;
+            let c = i.counters();
             got += c.forwarded;
             rejected += c.rejected_size + c.rejected_unpublished;
         }
@@ -179,7 +184,12 @@ fn main() {
     let c = &args.common;
     let setup = horizon_service::setup("bridge", c, start_ns, experiment::load);
     let duration = setup.duration(c);
-    let opts = LinkOptions { listen: args.listen.clone(), connect: args.connect.clone(), scout: args.scout };
+    let opts = LinkOptions {
+        listen: args.listen.clone(),
+        connect: args.connect.clone(),
+        scout: args.scout,
+        set: args.zenoh.clone(),
+    };
     opts.check().unwrap_or_else(|e| setup.fail(e));
     let config = domain::config().unwrap_or_else(|e| setup.fail(e));
 
