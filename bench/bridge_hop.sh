@@ -11,7 +11,8 @@
 #   nice -n 19 cargo install iceoryx2-integrations-zenoh-link-tunnel-cli \
 #       --version 0.10.0 --root /tmp/iox2tunnel
 # Without it only the bridge is measured (said loudly).
-# Usage: [ROUNDS=3] [SECONDS_EACH=10] [TUNNEL_BIN=...] bench/bridge_hop.sh
+# Usage: [ROUNDS=3] [SECONDS_EACH=10] [CARRIERS=bridge,bridge@20,tunnel] [TUNNEL_BIN=...] bench/bridge_hop.sh
+# (bridge@US: the bridge with --poll-us US)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 rounds=${ROUNDS:-3}
@@ -19,7 +20,7 @@ seconds=${SECONDS_EACH:-10}
 tunnel=${TUNNEL_BIN:-/tmp/iox2tunnel/bin/iox2-link-tunnel-zenoh}
 nice -n 19 cargo build -q -p horizon-bridge-service
 nice -n 19 cargo build -q -p horizon-bench --example bridge_hop
-carriers=bridge,tunnel
+carriers=${CARRIERS:-bridge,tunnel}
 if [ ! -x "$tunnel" ]; then
   echo "SKIP tunnel: $tunnel not installed (see the comment at the top of $0); measuring the bridge only" >&2
   carriers=bridge

@@ -17,10 +17,10 @@
 //! (round, carrier, topic) on stderr and the merged table on stdout.
 //!
 //! Usage: cargo run -p horizon-bench --example bridge_hop -- [ROUNDS] [SECONDS] [CARRIERS]
-//! (defaults 3, 10, `bridge,tunnel`); `BRIDGE_BIN` (default
+//! (defaults 3, 10, `bridge,tunnel`; e.g. `bridge,bridge@20,tunnel`); `BRIDGE_BIN` (default
 //! target/debug/horizon-bridge) and `TUNNEL_BIN` (default
 //! /tmp/iox2tunnel/bin/iox2-link-tunnel-zenoh) name the carriers;
-//! `BRIDGE_POLL_US` sets the bridges' `--poll-us`, `BRIDGE_ZENOH` one `--zenoh KEY=JSON5`.
+//! `bridge@US` is the bridge with `--poll-us US`; `BRIDGE_ZENOH` passes one `--zenoh KEY=JSON5`.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -57,12 +57,20 @@ fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
 }
 
-fn spawn_bridge(bin: &str, d: &Domain, side: &str, run: &str, link: (&str, String), secs: u64) -> Child {
+fn spawn_bridge(
+    bin: &str,
+    d: &Domain,
+    side: &str,
+    run: &str,
+    link: (&str, String),
+    secs: u64,
+    poll: Option<&str>,
+) -> Child {
     let summary = std::fs::File::create(d.dir.join("bridge.json")).unwrap();
     Command::new(bin)
         .env(msg::domain::CONFIG_ENV, &d.file)
         .args(["--side", side, "--run-id", run, "--duration", &(secs + 5).to_string(), link.0, &link.1])
-        .args(std::env::var("BRIDGE_POLL_US").map(|p| vec!["--poll-us".to_string(), p]).unwrap_or_default())
+        .args(poll.map(|p| vec!["--poll-us".to_string(), p.to_string()]).unwrap_or_default())
         .args(std::env::var("BRIDGE_ZENOH").map(|z| vec!["--zenoh".to_string(), z]).unwrap_or_default())
         .stdout(summary)
         .stderr(Stdio::inherit())
@@ -83,7 +91,15 @@ fn spawn_tunnel(bin: &str, d: &Domain, run: &str, link: (&str, String)) -> Child
     .unwrap();
     Command::new(bin)
         .current_dir(&d.dir)
-        .args(["--zenoh-config", zc.to_str().unwrap(), "--poll", "1", "--reactive", "--allow", &format!("horizon/{run}/*")])
+        .args([
+            "--zenoh-config",
+            zc.to_str().unwrap(),
+            "--poll",
+            "1",
+            "--reactive",
+            "--allow",
+            &format!("horizon/{run}/*"),
+        ])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -199,7 +215,8 @@ fn main() {
     let carriers: Vec<String> =
         a.next().unwrap_or_else(|| "bridge,tunnel".into()).split(',').map(str::to_string).collect();
     let bridge_bin = std::env::var("BRIDGE_BIN").unwrap_or_else(|_| "target/debug/horizon-bridge".into());
-    let tunnel_bin = std::env::var("TUNNEL_BIN").unwrap_or_else(|_| "/tmp/iox2tunnel/bin/iox2-link-tunnel-zenoh".into());
+    let tunnel_bin =
+        std::env::var("TUNNEL_BIN").unwrap_or_else(|_| "/tmp/iox2tunnel/bin/iox2-link-tunnel-zenoh".into());
     let mut merged: Vec<(String, &str, Histogram<u64>, u64)> = Vec::new();
     for round in 1..=rounds {
         for carrier in &carriers {
@@ -209,13 +226,19 @@ fn main() {
             let port = free_port();
             let listen = ("--listen", format!("tcp/127.0.0.1:{port}"));
             let connect = ("--connect", format!("tcp/127.0.0.1:{port}"));
-            let (ca, cb) = match carrier.as_str() {
+            let (kind, poll) = match carrier.split_once('@') {
+                Some((k, p)) => (k, Some(p)),
+                None => (carrier.as_str(), None),
+            };
+            let (ca, cb) = match kind {
                 "bridge" => (
-                    spawn_bridge(&bridge_bin, &da, "robot", &run, listen, secs),
-                    spawn_bridge(&bridge_bin, &db, "planner", &run, connect, secs),
+                    spawn_bridge(&bridge_bin, &da, "robot", &run, listen, secs, poll),
+                    spawn_bridge(&bridge_bin, &db, "planner", &run, connect, secs, poll),
                 ),
-                "tunnel" => (spawn_tunnel(&tunnel_bin, &da, &run, listen), spawn_tunnel(&tunnel_bin, &db, &run, connect)),
-                other => panic!("carrier {other:?}: expected bridge or tunnel"),
+                "tunnel" => {
+                    (spawn_tunnel(&tunnel_bin, &da, &run, listen), spawn_tunnel(&tunnel_bin, &db, &run, connect))
+                }
+                other => panic!("carrier {other:?}: expected bridge, bridge@POLL_US or tunnel"),
             };
             std::thread::sleep(Duration::from_millis(500));
             let t_start = monotonic_ns();
@@ -223,10 +246,13 @@ fn main() {
             let (hs, hh, sent_s, sent_h) = measure(&da, &db, &run, secs);
             let cpu = cpu_s(&ca) + cpu_s(&cb) - cpu0;
             let wall = (monotonic_ns() - t_start) as f64 * 1e-9;
-            eprintln!("{}", serde_json::json!({"round": round, "carrier": carrier, "cpu_pct_of_one_core_both_processes": (1000.0 * cpu / wall).round() / 10.0}));
+            eprintln!(
+                "{}",
+                serde_json::json!({"round": round, "carrier": carrier, "cpu_pct_of_one_core_both_processes": (1000.0 * cpu / wall).round() / 10.0})
+            );
             stop(ca);
             stop(cb);
-            if carrier == "bridge" {
+            if kind == "bridge" {
                 // The bridges' own figures: pickup (publish → taken, on the
                 // sending side) and forwarding (zenoh → published, on the receiving side).
                 for d in [&da, &db] {

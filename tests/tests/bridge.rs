@@ -173,11 +173,9 @@ fn the_default_experiment_with_the_planner_across_the_bridge() {
             assert_eq!(count(t, "rejected_size") + count(t, "rejected_unpublished") + count(t, "failures"), 0, "{t}");
         }
     }
-    for (t, from, to) in [
-        ("arm/state", &robot, &far),
-        ("world/obstacles", &robot, &far),
-        ("plan/horizon", &far, &robot),
-    ] {
+    for (t, from, to) in
+        [("arm/state", &robot, &far), ("world/obstacles", &robot, &far), ("plan/horizon", &far, &robot)]
+    {
         let (out, inn) = (topic(from, t), topic(to, t));
         assert_eq!((out["direction"].as_str(), inn["direction"].as_str()), (Some("out"), Some("in")));
         let (sent, got) = (count(out, "forwarded"), count(inn, "received"));
@@ -201,7 +199,11 @@ fn the_default_experiment_with_the_planner_across_the_bridge() {
     assert!(common::processes_with(&run).is_empty(), "{:?}", common::processes_with(&run));
     for (tag, (_, c)) in ["A", "B"].iter().zip(&domains) {
         assert!(msg::leftover_nodes_in(c, &names).is_empty(), "domain {tag}: {:?}", msg::leftover_nodes_in(c, &names));
-        assert!(msg::leftover_services_in(c, &names).is_empty(), "domain {tag}: {:?}", msg::leftover_services_in(c, &names));
+        assert!(
+            msg::leftover_services_in(c, &names).is_empty(),
+            "domain {tag}: {:?}",
+            msg::leftover_services_in(c, &names)
+        );
     }
     let _ = std::fs::remove_dir_all(root);
 }

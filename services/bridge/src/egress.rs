@@ -159,7 +159,9 @@ pub fn open(
         services::PLAN_HORIZON => {
             Box::new(TypedOutlet::<Horizon>::open(node, names, session, topic, Horizon::QOS, rt, false)?)
         }
-        services::PLAN_GOAL => Box::new(TypedOutlet::<Goal>::open(node, names, session, topic, msg::Qos::GOAL, hi, true)?),
+        services::PLAN_GOAL => {
+            Box::new(TypedOutlet::<Goal>::open(node, names, session, topic, msg::Qos::GOAL, hi, true)?)
+        }
         services::PLAN_GOAL_STATUS => {
             Box::new(TypedOutlet::<GoalStatus>::open(node, names, session, topic, msg::Qos::GOAL_STATUS, hi, false)?)
         }

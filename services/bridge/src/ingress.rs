@@ -5,9 +5,9 @@
 
 use std::sync::{Arc, Mutex};
 
+use horizon_messages::iceoryx2::node::Node;
 use horizon_messages::iceoryx2::port::publisher::Publisher;
 use horizon_messages::iceoryx2::service::port_factory::publish_subscribe::PortFactory;
-use horizon_messages::iceoryx2::node::Node;
 use horizon_messages::{
     self as msg, monotonic_ns, services, Goal, GoalStatus, Header, Horizon, JointState, Message, ObstacleSet,
     ServiceNames,
@@ -135,7 +135,12 @@ impl<M: Message + Send> Inlet for TypedInlet<M> {
 
 /// Opens the received side of `topic`: its iceoryx2 publisher (with the
 /// topic's QoS, as the domain's own processes open it) and its zenoh subscriber.
-pub fn open(node: &Node<Shared>, names: &ServiceNames, session: &Session, topic: &'static str) -> Result<Box<dyn Inlet>, String> {
+pub fn open(
+    node: &Node<Shared>,
+    names: &ServiceNames,
+    session: &Session,
+    topic: &'static str,
+) -> Result<Box<dyn Inlet>, String> {
     Ok(match topic {
         services::ARM_STATE => Box::new(TypedInlet::<JointState>::open(node, names, session, topic, JointState::QOS)?),
         services::WORLD_OBSTACLES => {

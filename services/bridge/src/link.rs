@@ -23,8 +23,12 @@ pub struct LinkOptions {
 /// Parses one `--zenoh KEY=VALUE` (VALUE in JSON5).
 pub fn check_setting(s: &str) -> Result<(String, String), String> {
     match s.split_once('=') {
-        Some((k, v)) if !k.trim().is_empty() && !v.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
-        _ => Err(format!("expected a zenoh setting KEY=JSON5 (e.g. transport/link/tx/queue/batching/enabled=false), got {s:?}")),
+        Some((k, v)) if !k.trim().is_empty() && !v.trim().is_empty() => {
+            Ok((k.trim().to_string(), v.trim().to_string()))
+        }
+        _ => Err(format!(
+            "expected a zenoh setting KEY=JSON5 (e.g. transport/link/tx/queue/batching/enabled=false), got {s:?}"
+        )),
     }
 }
 
@@ -56,6 +60,10 @@ pub fn config(opts: &LinkOptions) -> Result<Config, String> {
     set("connect/exit_on_failure", "false")?;
     set("connect/retry", "{ period_init_ms: 100, period_max_ms: 250, period_increase_factor: 2 }")?;
     set("listen/exit_on_failure", "true")?;
+    // Room for 16 express messages per priority in flight (zenoh's default
+    // is 2 batches): a stream at 1 kHz then survives a 16 ms stall of the
+    // TX thread on a loaded host instead of dropping after 1 ms.
+    set("transport/link/tx/queue/size", "{ control: 2, real_time: 16, interactive_high: 16, interactive_low: 2, data_high: 2, data: 2, data_low: 2, background: 2 }")?;
     // No peer found by gossip either: exactly the endpoints given (unless scouting).
     set("scouting/gossip/enabled", if opts.scout { "true" } else { "false" })?;
     for (k, v) in &opts.set {

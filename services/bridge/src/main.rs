@@ -66,8 +66,8 @@ struct Args {
     scout: bool,
     /// Sleep between polls of the sent topics when nothing was queued (µs,
     /// in [1, 1000]): the bridge's pickup delay is about half of it plus the
-    /// wake-up latency.
-    #[arg(long, value_name = "US", default_value_t = 20, value_parser = whole::<u64>(1, 1_000, "a poll period in µs"))]
+    /// wake-up latency; shorter costs CPU (bench/RESULTS.md §2c).
+    #[arg(long, value_name = "US", default_value_t = 100, value_parser = whole::<u64>(1, 1_000, "a poll period in µs"))]
     poll_us: u64,
     /// A further zenoh setting, KEY=JSON5, applied after the above
     /// (repeatable; keys as in zenoh's DEFAULT_CONFIG.json5, e.g.
@@ -109,7 +109,8 @@ impl Task for BridgeTask {
             i.close();
         }
         self.peers = self.session.info().peers_zid().wait().count() as u64;
-        self.summaries = self.outlets.iter().map(|o| o.summary()).chain(self.inlets.iter().map(|i| i.summary())).collect();
+        self.summaries =
+            self.outlets.iter().map(|o| o.summary()).chain(self.inlets.iter().map(|i| i.summary())).collect();
         self.latencies = self
             .outlets
             .iter_mut()

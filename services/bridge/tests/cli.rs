@@ -50,7 +50,12 @@ fn help_teaches_the_options_and_the_domain() {
 #[test]
 fn bad_input_is_refused_before_shared_memory() {
     refused(&["--listen", "tcp/127.0.0.1:7447"], None, "bridge-cli-1", &["--side"]);
-    refused(&["--side", "robot", "--listen", "udp/127.0.0.1:7447"], None, "bridge-cli-2", &["--listen", "tcp/HOST:PORT"]);
+    refused(
+        &["--side", "robot", "--listen", "udp/127.0.0.1:7447"],
+        None,
+        "bridge-cli-2",
+        &["--listen", "tcp/HOST:PORT"],
+    );
     refused(&["--side", "robot", "--connect", "tcp/127.0.0.1:99999"], None, "bridge-cli-3", &["--connect"]);
     refused(&["--side", "sideways", "--scout"], None, "bridge-cli-4", &["--side", "robot", "planner"]);
     refused(&["--side", "robot"], None, "bridge-cli-5", &["--listen", "--connect"]);
