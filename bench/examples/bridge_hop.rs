@@ -185,7 +185,7 @@ fn measure(a: &Domain, b: &Domain, run: &str, secs: u64) -> (Histogram<u64>, His
         if msg::publish(&pub_s, st) && counted {
             sent_s += 1;
         }
-        if k % 10 == 0 {
+        if k.is_multiple_of(10) {
             if let Ok(mut s) = msg::loan_horizon(&pub_h) {
                 let h = s.payload_mut();
                 h.nodes = 2;

@@ -69,7 +69,6 @@ pub fn config(opts: &LinkOptions) -> Result<Config, String> {
     for (k, v) in &opts.set {
         set(k, v)?;
     }
-    drop(set);
     Ok(c)
 }
 

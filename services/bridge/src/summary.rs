@@ -20,9 +20,9 @@ pub struct Counters {
     pub rejected_unpublished: u64,
     /// Out: zenoh put failures. In: iceoryx2 loan or send failures.
     pub failures: u64,
-    /// In: forwarded messages whose sequence number was not the last one's
-    /// + 1 (samples the latest-value ports or the link skipped, or a
-    /// restarted publisher).
+    /// In: forwarded messages whose sequence number did not follow the
+    /// last one's (samples the latest-value ports or the link skipped, or
+    /// a restarted publisher).
     pub seq_jumps: u64,
     /// The last forwarded message's sequence number (0: none).
     pub last_seq: u64,
