@@ -130,6 +130,8 @@ fn the_default_experiment_with_the_planner_across_the_bridge() {
     }
     let in_a = node_names(&a.1, &names);
     let in_b = node_names(&b.1, &names);
+    // iceoryx2's own default domain (this test process sets no HORIZON_IOX2_CONFIG).
+    msg::iceoryx2::prelude::set_log_level_from_env_or(msg::iceoryx2::prelude::LogLevel::Error);
     let in_default = node_names(Config::global_config(), &names);
     let has = |v: &[String], s: &str| v.iter().any(|n| n.starts_with(&format!("{s}@")));
     for s in ["plant", "obstacles", "controller", "bridge"] {
@@ -206,4 +208,24 @@ fn the_default_experiment_with_the_planner_across_the_bridge() {
         );
     }
     let _ = std::fs::remove_dir_all(root);
+}
+
+/// `horizon run` and `horizon up` refuse a bad domain file before anything
+/// starts: exit 2, the variable, the file and the key named.
+#[test]
+fn a_bad_domain_file_is_refused_before_the_set_starts() {
+    let dir = std::env::temp_dir().join(format!("hz-bridge-bad-{}-{}", std::process::id(), monotonic_ns()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("domain.toml");
+    std::fs::write(&file, "[global]\nroot-path = 5\n").unwrap();
+    for cmd in [&["run", "data/experiments/default.toml", "--json"][..], &["up", "--set", "bridge-bad-domain"][..]] {
+        let out = common::horizon().env(msg::domain::CONFIG_ENV, &file).args(cmd).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{cmd:?}: {:?}\n{err}", out.status);
+        for needle in ["HORIZON_IOX2_CONFIG", "domain.toml", "global.root-path"] {
+            assert!(err.contains(needle), "{cmd:?}: stderr does not name {needle}: {err}");
+        }
+    }
+    assert!(common::processes_with("bridge-bad-domain").is_empty());
+    let _ = std::fs::remove_dir_all(dir);
 }

@@ -113,6 +113,11 @@ fn status_line(set: &str) -> Option<String> {
 
 /// Runs the command; returns the exit status.
 pub fn run(args: &Args) -> u8 {
+    // The set's iceoryx2 domain (HORIZON_IOX2_CONFIG, inherited by every
+    // service): a bad file is bad input, refused before anything starts.
+    if let Err(e) = msg::domain::config() {
+        return fail(exit::BAD_INPUT, e);
+    }
     shutdown::install();
     let no_extra = |_: &str| Vec::new();
     let request = Request {

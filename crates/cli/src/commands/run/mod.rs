@@ -508,6 +508,11 @@ pub fn run(args: &Args) -> u8 {
         );
     }
 
+    // The set's iceoryx2 domain (HORIZON_IOX2_CONFIG, inherited by every
+    // service): a bad file is bad input, refused before anything starts.
+    if let Err(e) = msg::domain::config() {
+        return fail(exit::BAD_INPUT, e);
+    }
     shutdown::install();
     // iceoryx2 logs to the console; keep it to errors unless IOX2_LOG_LEVEL says otherwise.
     msg::iceoryx2::prelude::set_log_level_from_env_or(msg::iceoryx2::prelude::LogLevel::Error);
