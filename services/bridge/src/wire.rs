@@ -1,9 +1,9 @@
 //! A message as bytes on the link and back. horizon's messages are
 //! `#[repr(C)]`, fixed-size and made only of integers, floats and arrays of
 //! them with explicit padding (`horizon_messages`' layout rules), so their
-//! bytes are the whole wire format: the same on both hosts (both are
-//! little-endian x86-64 or aarch64, the only targets horizon builds for)
-//! and any bit pattern of the right length is a value of the type.
+//! bytes are the whole wire format: the same on both hosts (little-endian;
+//! a big-endian build is refused at compile time below) and any bit
+//! pattern of the right length is a value of the type.
 
 use horizon_messages::iceoryx2::port::publisher::Publisher;
 use horizon_messages::iceoryx2::service::Service;

@@ -59,6 +59,8 @@ fn bad_input_is_refused_before_shared_memory() {
     refused(&["--side", "robot", "--connect", "tcp/127.0.0.1:99999"], None, "bridge-cli-3", &["--connect"]);
     refused(&["--side", "sideways", "--scout"], None, "bridge-cli-4", &["--side", "robot", "planner"]);
     refused(&["--side", "robot"], None, "bridge-cli-5", &["--listen", "--connect"]);
+    refused(&["--side", "robot", "--scout", "--zenoh", "nonsense/key=1"], None, "bridge-cli-8", &["nonsense/key"]);
+    refused(&["--side", "robot", "--scout", "--zenoh", "novalue"], None, "bridge-cli-9", &["--zenoh", "KEY=JSON5"]);
     let dir = std::env::temp_dir().join(format!("hz-bridge-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("bad.toml");
