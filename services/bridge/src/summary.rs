@@ -20,7 +20,7 @@ pub struct Counters {
     pub rejected_unpublished: u64,
     /// Out: zenoh put failures. In: iceoryx2 loan or send failures.
     pub failures: u64,
-    /// In: forwarded messages whose sequence number did not follow the
+    /// Forwarded messages whose sequence number did not follow the
     /// last one's (samples the latest-value ports or the link skipped, or
     /// a restarted publisher).
     pub seq_jumps: u64,
