@@ -135,6 +135,11 @@ struct WindowLog {
     file: std::io::BufWriter<std::fs::File>,
     ser: horizon_rt::hdrhistogram::serialization::V2DeflateSerializer,
     path: std::path::PathBuf,
+    /// A window serialised, and as base64: reused, and sized at setup for
+    /// the largest histogram there can be, so that a long run's memory does
+    /// not creep up each time a window is wider than every one before.
+    bytes: Vec<u8>,
+    text: String,
 }
 
 impl WindowLog {
@@ -150,7 +155,33 @@ impl WindowLog {
              \"StartTimestamp\",\"Interval_Length\",\"Interval_Max\",\"Interval_Compressed_Histogram\""
         )
         .map_err(|e| format!("{}: {e}", path.display()))?;
-        Ok(WindowLog { file, ser: horizon_rt::hdrhistogram::serialization::V2DeflateSerializer::new(), path })
+        let mut log = WindowLog {
+            file,
+            ser: horizon_rt::hdrhistogram::serialization::V2DeflateSerializer::new(),
+            path,
+            bytes: Vec::new(),
+            text: String::new(),
+        };
+        log.prewarm()?;
+        Ok(log)
+    }
+
+    /// Serialises once a histogram with a count in every bucket (the
+    /// largest encoding there is), so the serialiser's buffers and ours
+    /// reach their final size here.
+    fn prewarm(&mut self) -> Result<(), String> {
+        use base64::Engine;
+        use horizon_rt::hdrhistogram::serialization::Serializer;
+        let mut full = Latency::histogram();
+        let mut v = 1;
+        while v < Latency::HIGH_NS {
+            let _ = full.record(v);
+            v = full.next_non_equivalent(v);
+        }
+        self.ser.serialize(&full, &mut self.bytes).map_err(|e| format!("{}: {e:?}", self.path.display()))?;
+        base64::engine::general_purpose::STANDARD.encode_string(&self.bytes, &mut self.text);
+        self.text.reserve(64);
+        Ok(())
     }
 
     /// One interval line, in the format hdrhistogram's interval log
@@ -159,15 +190,17 @@ impl WindowLog {
         use base64::Engine;
         use horizon_rt::hdrhistogram::serialization::Serializer;
         use std::io::Write;
-        let mut bytes = Vec::new();
-        self.ser.serialize(h, &mut bytes).map_err(|e| format!("{}: {e:?}", self.path.display()))?;
+        self.bytes.clear();
+        self.ser.serialize(h, &mut self.bytes).map_err(|e| format!("{}: {e:?}", self.path.display()))?;
+        self.text.clear();
+        base64::engine::general_purpose::STANDARD.encode_string(&self.bytes, &mut self.text);
         writeln!(
             self.file,
             "Tag={tag},{:.3},{:.3},{:.3},{}",
             start_ns as f64 * 1e-9,
             length_ns as f64 * 1e-9,
             h.max() as f64 * 1e-9,
-            base64::engine::general_purpose::STANDARD.encode(&bytes)
+            self.text
         )
         .map_err(|e| format!("{}: {e}", self.path.display()))
     }
