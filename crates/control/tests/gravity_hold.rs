@@ -9,7 +9,10 @@
 //! output within the limits, bring the arm to rest, and hold the pose it
 //! came to rest at: no sag over the following 3 s of simulated time.
 
-use horizon_arm::{Arm, ArmState, Ellipse, Integrator, Joints, Limits, Link};
+mod common;
+
+use common::{joints, light_chain, G};
+use horizon_arm::{Arm, ArmState, Integrator, Joints};
 use horizon_control::{plan, Controller, ControllerConfig};
 use horizon_messages::{mode, Horizon};
 
@@ -17,37 +20,6 @@ use horizon_messages::{mode, Horizon};
 static ALLOC: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;
 
 const MS: u64 = 1_000_000;
-const G: f64 = 9.81;
-
-/// A chain of `n` uniform rods (0.3 m, 1 kg) whose torque limits are
-/// `factor` × the largest gravity torque each joint can see (arm stretched
-/// level): joint i holds Σ_{j ≥ i} m g (distance of link j's centre of mass).
-fn light_chain(n: usize, factor: f64) -> Arm {
-    let (len, mass) = (0.3, 1.0);
-    let links: Vec<Link> = (0..n)
-        .map(|i| {
-            let lever: f64 = (0..n - i).map(|k| (k as f64 + 0.5) * len).sum();
-            let tau = factor * mass * G * lever;
-            Link {
-                length: len,
-                mass,
-                inertia: mass * len * len / 12.0,
-                com: len / 2.0,
-                ellipse: Ellipse { center: len / 2.0, a: 0.6 * len, b: 0.05 },
-                q: Limits::new(-std::f64::consts::PI, std::f64::consts::PI),
-                qd: Limits::new(-10.0, 10.0),
-                tau: Limits::new(-tau, tau),
-            }
-        })
-        .collect();
-    Arm::new(&links, G).unwrap()
-}
-
-fn joints(v: &[f64]) -> Joints {
-    let mut j = Joints::zeros();
-    j.as_mut_slice()[..v.len()].copy_from_slice(v);
-    j
-}
 
 /// What a braking-and-holding run measured.
 #[derive(Debug)]

@@ -5,7 +5,10 @@
 //! goes straight along the tangent in joint space, or where the brake
 //! saturates, wherever the nearest feasible acceleration points.
 
-use horizon_arm::{Arm, ArmState, Ellipse, Integrator, Joints, Limits, Link};
+mod common;
+
+use common::{light_chain, G};
+use horizon_arm::{Arm, ArmState, Integrator, Joints};
 use horizon_control::{Controller, ControllerConfig};
 use horizon_messages::{horizon_flags, mode, status, Header, Horizon};
 
@@ -13,30 +16,6 @@ use horizon_messages::{horizon_flags, mode, status, Header, Horizon};
 static ALLOC: horizon_alloc_count::CountingAlloc = horizon_alloc_count::CountingAlloc;
 
 const MS: u64 = 1_000_000;
-const G: f64 = 9.81;
-
-/// A chain of `n` uniform rods (0.3 m, 1 kg) with torque limits `factor` ×
-/// the largest gravity torque each joint can see.
-fn light_chain(n: usize, factor: f64) -> Arm {
-    let (len, mass) = (0.3, 1.0);
-    let links: Vec<Link> = (0..n)
-        .map(|i| {
-            let lever: f64 = (0..n - i).map(|k| (k as f64 + 0.5) * len).sum();
-            let tau = factor * mass * G * lever;
-            Link {
-                length: len,
-                mass,
-                inertia: mass * len * len / 12.0,
-                com: len / 2.0,
-                ellipse: Ellipse { center: len / 2.0, a: 0.6 * len, b: 0.05 },
-                q: Limits::new(-std::f64::consts::PI, std::f64::consts::PI),
-                qd: Limits::new(-10.0, 10.0),
-                tau: Limits::new(-tau, tau),
-            }
-        })
-        .collect();
-    Arm::new(&links, G).unwrap()
-}
 
 /// A curved path in joint space: joints 1 and 2 go round a circle of
 /// radius `r` (rad) at `w` rad/s, the others swing gently.

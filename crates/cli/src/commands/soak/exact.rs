@@ -41,6 +41,19 @@ fn finish(windows: &mut [Window], service: usize, wi: usize, acc: &mut BTreeMap<
     }
 }
 
+/// The start of a log's first interval (s; infinity for an empty log),
+/// read from its first `Tag=NAME,START,…` line without decoding anything.
+fn first_start(path: &Path) -> Result<f64, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let Some(line) = text.lines().find(|l| l.starts_with("Tag=") || l.starts_with(|c: char| c.is_ascii_digit())) else {
+        return Ok(f64::INFINITY);
+    };
+    let field = if line.starts_with("Tag=") { line.split(',').nth(1) } else { line.split(',').next() };
+    field
+        .and_then(|f| f.trim().parse().ok())
+        .ok_or_else(|| format!("{}: first interval line has no start time: {line:?}", path.display()))
+}
+
 /// Replaces the windows' percentiles with the exact ones from the logs in
 /// `dir`; returns how many (window, service, series) figures became exact.
 /// A log that cannot be read is an error naming it (the upper bounds stay).
@@ -61,15 +74,7 @@ pub fn apply(dir: &Path, windows: &mut [Window]) -> Result<usize, String> {
         // time; taken in order of their first interval they form one stream.
         let mut own: Vec<(f64, &std::path::PathBuf)> = Vec::new();
         for (_, p) in files.iter().filter(|(i, _)| *i == service) {
-            let mut first = f64::INFINITY;
-            let mut seen = false;
-            horizon_rt::for_each_interval(p, |iv| {
-                if !seen {
-                    first = iv.start_s;
-                    seen = true;
-                }
-            })?;
-            own.push((first, p));
+            own.push((first_start(p)?, p));
         }
         own.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut acc: BTreeMap<String, Histogram<u64>> = BTreeMap::new();
